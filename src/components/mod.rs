@@ -1,0 +1,1 @@
+//! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
