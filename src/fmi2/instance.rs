@@ -1,0 +1,797 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine around a [`Model`].
+//!
+//! Everything here is safe Rust; `exports.rs` turns C calls into calls on [`Instance`].
+
+use super::logger::Logger;
+use super::vars::{Causality, Kind, ModelInfo, Store, Variability, VariableInfo};
+use crate::model::{Log, Model, Resources, StepError};
+use serde::{Deserialize, Serialize};
+use std::any::Any;
+
+/// The states of FMI 2.0 co-simulation (section 4.2.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepInProgress,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl State {
+    pub const fn bit(self) -> u32 {
+        1 << (self as u32)
+    }
+}
+
+/// Allowed-state masks of every function (FMI 2.0 CS state machine table).
+pub mod mask {
+    use super::State::*;
+    pub const ANY: u32 = Instantiated.bit()
+        | InitializationMode.bit()
+        | StepComplete.bit()
+        | StepInProgress.bit()
+        | StepFailed.bit()
+        | StepCanceled.bit()
+        | Terminated.bit()
+        | Error.bit()
+        | Fatal.bit();
+    pub const SET_DEBUG_LOGGING: u32 = ANY & !Fatal.bit();
+    pub const FREE_INSTANCE: u32 = ANY & !StepInProgress.bit();
+    pub const SETUP_EXPERIMENT: u32 = Instantiated.bit();
+    pub const ENTER_INITIALIZATION_MODE: u32 = Instantiated.bit();
+    pub const EXIT_INITIALIZATION_MODE: u32 = InitializationMode.bit();
+    pub const TERMINATE: u32 = StepComplete.bit() | StepFailed.bit();
+    pub const RESET: u32 = Instantiated.bit()
+        | InitializationMode.bit()
+        | StepComplete.bit()
+        | StepFailed.bit()
+        | StepCanceled.bit()
+        | Terminated.bit()
+        | Error.bit();
+    pub const GET: u32 = InitializationMode.bit()
+        | StepComplete.bit()
+        | StepFailed.bit()
+        | StepCanceled.bit()
+        | Terminated.bit()
+        | Error.bit();
+    pub const SET: u32 = Instantiated.bit() | InitializationMode.bit() | StepComplete.bit();
+    pub const FMU_STATE: u32 = RESET;
+    pub const DIRECTIONAL_DERIVATIVE: u32 = GET & !Instantiated.bit();
+    pub const SET_INPUT_DERIVATIVES: u32 = SET;
+    pub const GET_OUTPUT_DERIVATIVES: u32 =
+        StepComplete.bit() | StepFailed.bit() | StepCanceled.bit() | Terminated.bit() | Error.bit();
+    pub const DO_STEP: u32 = StepComplete.bit();
+    pub const CANCEL_STEP: u32 = StepInProgress.bit();
+    pub const GET_STATUS: u32 = StepComplete.bit()
+        | StepInProgress.bit()
+        | StepFailed.bit()
+        | StepCanceled.bit()
+        | Terminated.bit();
+}
+
+/// Outcome of an instance operation, mapped to fmi2Status by the exports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+}
+
+/// The model-specific half of an instance, behind a trait object so one library can hold
+/// several models and pick one by GUID.
+pub trait SlaveOps {
+    fn info(&self) -> &'static ModelInfo;
+    fn store(&self) -> &Store;
+    fn store_mut(&mut self) -> &mut Store;
+    fn initialize(&mut self, log: &mut dyn Log) -> Result<(), String>;
+    fn update_outputs(&mut self, log: &mut dyn Log);
+    fn max_internal_step_s(&self) -> f64;
+    fn step(&mut self, time_s: f64, dt_s: f64, log: &mut dyn Log) -> Result<(), StepError>;
+    fn reset(&mut self);
+    fn snapshot(&self) -> Box<dyn Any>;
+    fn restore(&mut self, snapshot: &dyn Any) -> bool;
+    fn serialize(&self) -> Result<Vec<u8>, String>;
+    fn deserialize(&mut self, bytes: &[u8]) -> Result<(), String>;
+}
+
+pub struct Slave<M: Model> {
+    model: M,
+    store: Store,
+    pristine: M,
+}
+
+impl<M: Model> Slave<M> {
+    pub fn new(model: M) -> Slave<M> {
+        Slave {
+            store: Store::with_start_values(M::info()),
+            pristine: model.clone(),
+            model,
+        }
+    }
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+}
+
+#[derive(Deserialize)]
+struct SerializedSlave<M> {
+    model: M,
+    store: Store,
+}
+
+#[derive(Serialize)]
+struct SerializedSlaveRef<'a, M> {
+    model: &'a M,
+    store: &'a Store,
+}
+
+impl<M: Model> SlaveOps for Slave<M> {
+    fn info(&self) -> &'static ModelInfo {
+        M::info()
+    }
+    fn store(&self) -> &Store {
+        &self.store
+    }
+    fn store_mut(&mut self) -> &mut Store {
+        &mut self.store
+    }
+    fn initialize(&mut self, log: &mut dyn Log) -> Result<(), String> {
+        self.model.initialize(&mut self.store, log)
+    }
+    fn update_outputs(&mut self, log: &mut dyn Log) {
+        self.model.update_outputs(&mut self.store, log)
+    }
+    fn max_internal_step_s(&self) -> f64 {
+        self.model.max_internal_step_s(&self.store)
+    }
+    fn step(&mut self, time_s: f64, dt_s: f64, log: &mut dyn Log) -> Result<(), StepError> {
+        self.model.step(&mut self.store, time_s, dt_s, log)
+    }
+    fn reset(&mut self) {
+        self.model = self.pristine.clone();
+        self.store = Store::with_start_values(M::info());
+    }
+    fn snapshot(&self) -> Box<dyn Any> {
+        Box::new((self.model.clone(), self.store.clone()))
+    }
+    fn restore(&mut self, snapshot: &dyn Any) -> bool {
+        match snapshot.downcast_ref::<(M, Store)>() {
+            Some((m, s)) => {
+                self.model = m.clone();
+                self.store = s.clone();
+                true
+            }
+            None => false,
+        }
+    }
+    fn serialize(&self) -> Result<Vec<u8>, String> {
+        bincode::serialize(&SerializedSlaveRef {
+            model: &self.model,
+            store: &self.store,
+        })
+        .map_err(|e| format!("cannot serialize the model state: {e}"))
+    }
+    fn deserialize(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let s: SerializedSlave<M> = bincode::deserialize(bytes)
+            .map_err(|e| format!("the serialized model state does not decode: {e}"))?;
+        let info = M::info();
+        if s.store.real.len() != info.n_real
+            || s.store.integer.len() != info.n_integer
+            || s.store.boolean.len() != info.n_boolean
+            || s.store.string.len() != info.n_string
+        {
+            return Err("the serialized state has the wrong number of variables".into());
+        }
+        self.model = s.model;
+        self.store = s.store;
+        Ok(())
+    }
+}
+
+/// A snapshot taken by fmi2GetFMUstate.
+pub struct FmuState {
+    pub guid: &'static str,
+    pub time: f64,
+    pub state: State,
+    pub last_successful_time: f64,
+    pub slave: Box<dyn Any>,
+}
+
+pub const STATE_MAGIC: &[u8; 8] = b"HEVFMUST";
+pub const STATE_FORMAT_VERSION: u32 = 1;
+
+pub struct Instance {
+    pub name: String,
+    pub state: State,
+    pub logger: Logger,
+    pub slave: Box<dyn SlaveOps>,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    /// Inputs or parameters changed since the outputs were last computed.
+    pub dirty: bool,
+    /// Keeps the strings returned by fmi2GetString alive until the next call.
+    pub string_buffers: Vec<std::ffi::CString>,
+}
+
+/// Relative tolerance on `currentCommunicationPoint`: a host that accumulates `t += h` drifts by
+/// a few ulps per step, which must not count as a wrong time.
+const TIME_TOLERANCE: f64 = 1e-8;
+/// Guard against a communication step that would need absurdly many internal steps.
+const MAX_INTERNAL_STEPS_PER_CALL: f64 = 1e8;
+
+impl Instance {
+    pub fn new(name: &str, logger: Logger, slave: Box<dyn SlaveOps>) -> Instance {
+        Instance {
+            name: name.to_string(),
+            state: State::Instantiated,
+            logger,
+            slave,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            dirty: true,
+            string_buffers: Vec::new(),
+        }
+    }
+
+    pub fn info(&self) -> &'static ModelInfo {
+        self.slave.info()
+    }
+
+    fn fail(&mut self, fname: &str, msg: &str) -> Status {
+        self.logger.error(&format!("{fname}: {msg}"));
+        Status::Error
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        if !start.is_finite() || stop.map(|s| !s.is_finite() || s < start).unwrap_or(false) {
+            return self.fail(
+                "fmi2SetupExperiment",
+                &format!("invalid time interval start={start} stop={stop:?}"),
+            );
+        }
+        self.start_time = start;
+        self.time = start;
+        self.last_successful_time = start;
+        self.stop_time = stop;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.state = State::InitializationMode;
+        self.time = self.start_time;
+        self.dirty = true;
+        Status::Ok
+    }
+
+    fn ensure_initialized_values(&mut self, fname: &str) -> Status {
+        if !self.dirty {
+            return Status::Ok;
+        }
+        let result = if self.state == State::InitializationMode {
+            self.slave.initialize(&mut self.logger)
+        } else {
+            self.slave.update_outputs(&mut self.logger);
+            Ok(())
+        };
+        match result {
+            Ok(()) => {
+                self.dirty = false;
+                Status::Ok
+            }
+            Err(e) => self.fail(fname, &e),
+        }
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        match self.slave.initialize(&mut self.logger) {
+            Ok(()) => {
+                self.dirty = false;
+                self.state = State::StepComplete;
+                self.last_successful_time = self.time;
+                Status::Ok
+            }
+            Err(e) => self.fail("fmi2ExitInitializationMode", &e),
+        }
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        self.state = State::Terminated;
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        self.slave.reset();
+        self.logger.clear_warned();
+        self.state = State::Instantiated;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.last_successful_time = 0.0;
+        self.dirty = true;
+        Status::Ok
+    }
+
+    fn lookup(
+        &mut self,
+        fname: &str,
+        vr: u32,
+        kind: Kind,
+    ) -> Result<&'static VariableInfo, Status> {
+        match self.info().variable_by_vr(vr) {
+            Some(v) if v.kind == kind => Ok(v),
+            Some(v) => Err(self.fail(
+                fname,
+                &format!(
+                    "value reference {vr} is `{}` of type {:?}, not {kind:?}",
+                    v.name, v.kind
+                ),
+            )),
+            None => Err(self.fail(
+                fname,
+                &format!(
+                    "unknown value reference {vr} for {}",
+                    self.info().model_name
+                ),
+            )),
+        }
+    }
+
+    /// Check the FMI rules for setting `v` in the current state.
+    fn check_settable(&mut self, fname: &str, v: &VariableInfo) -> Result<(), Status> {
+        let ok = match self.state {
+            State::Instantiated | State::InitializationMode => v.settable_before_init(),
+            State::StepComplete => v.settable_between_steps(),
+            _ => false,
+        };
+        if ok {
+            return Ok(());
+        }
+        let why = if v.variability == Variability::Constant {
+            "is a constant and can never be set".to_string()
+        } else if matches!(
+            v.causality,
+            Causality::Output | Causality::Local | Causality::CalculatedParameter
+        ) {
+            format!("is a calculated {:?} and cannot be set", v.causality).to_lowercase()
+        } else if v.causality == Causality::Parameter && v.variability == Variability::Fixed {
+            "is a fixed parameter and can only be set before fmi2ExitInitializationMode".to_string()
+        } else {
+            format!("cannot be set in state {:?}", self.state)
+        };
+        Err(self.fail(
+            fname,
+            &format!("`{}` (vr {}) {why}", v.name, v.value_reference),
+        ))
+    }
+
+    fn check_range(&mut self, fname: &str, v: &VariableInfo, x: f64) -> Result<(), Status> {
+        if v.causality != Causality::Parameter {
+            return Ok(()); // inputs are clamped by the model, with a warning
+        }
+        let below = v.min.map(|m| x < m).unwrap_or(false);
+        let above = v.max.map(|m| x > m).unwrap_or(false);
+        if below || above {
+            return Err(self.fail(
+                fname,
+                &format!(
+                    "`{}` = {x} {} is outside its range [{}, {}]",
+                    v.name,
+                    v.unit.unwrap_or(""),
+                    v.min.map(|m| m.to_string()).unwrap_or("-inf".into()),
+                    v.max.map(|m| m.to_string()).unwrap_or("inf".into())
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        const F: &str = "fmi2SetReal";
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = match self.lookup(F, vr, Kind::Real) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, v) {
+                return s;
+            }
+            if !x.is_finite() {
+                return self.fail(F, &format!("`{}` = {x} is not a finite number", v.name));
+            }
+            if let Err(s) = self.check_range(F, v, x) {
+                return s;
+            }
+            self.slave.store_mut().real[v.slot] = x;
+        }
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        const F: &str = "fmi2SetInteger";
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = match self.lookup(F, vr, Kind::Integer) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, v) {
+                return s;
+            }
+            if let Err(s) = self.check_range(F, v, x as f64) {
+                return s;
+            }
+            self.slave.store_mut().integer[v.slot] = x;
+        }
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        const F: &str = "fmi2SetBoolean";
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = match self.lookup(F, vr, Kind::Boolean) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, v) {
+                return s;
+            }
+            self.slave.store_mut().boolean[v.slot] = x;
+        }
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[Option<String>]) -> Status {
+        const F: &str = "fmi2SetString";
+        for (&vr, x) in vrs.iter().zip(values) {
+            let v = match self.lookup(F, vr, Kind::String) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, v) {
+                return s;
+            }
+            match x {
+                Some(x) => self.slave.store_mut().string[v.slot] = x.clone(),
+                None => return self.fail(F, &format!("`{}`: NULL or non-UTF-8 string", v.name)),
+            }
+        }
+        self.dirty = true;
+        Status::Ok
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        const F: &str = "fmi2GetReal";
+        let s = self.ensure_initialized_values(F);
+        if s != Status::Ok {
+            return s;
+        }
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.lookup(F, vr, Kind::Real) {
+                Ok(v) => *o = self.slave.store().real[v.slot],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        const F: &str = "fmi2GetInteger";
+        let s = self.ensure_initialized_values(F);
+        if s != Status::Ok {
+            return s;
+        }
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.lookup(F, vr, Kind::Integer) {
+                Ok(v) => *o = self.slave.store().integer[v.slot],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+        const F: &str = "fmi2GetBoolean";
+        let s = self.ensure_initialized_values(F);
+        if s != Status::Ok {
+            return s;
+        }
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.lookup(F, vr, Kind::Boolean) {
+                Ok(v) => *o = self.slave.store().boolean[v.slot],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Status> {
+        const F: &str = "fmi2GetString";
+        let s = self.ensure_initialized_values(F);
+        if s != Status::Ok {
+            return Err(s);
+        }
+        let mut out = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let v = self.lookup(F, vr, Kind::String)?;
+            out.push(self.slave.store().string[v.slot].clone());
+        }
+        Ok(out)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if !t.is_finite() || !h.is_finite() {
+            return self.fail(F, &format!("non-finite arguments t={t} h={h}"));
+        }
+        if h <= 0.0 {
+            return self.fail(F, &format!("communicationStepSize must be > 0, got {h}"));
+        }
+        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if (t - self.time).abs() > tol {
+            return self.fail(
+                F,
+                &format!(
+                    "currentCommunicationPoint {t} is not the model time {}",
+                    self.time
+                ),
+            );
+        }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return self.fail(
+                    F,
+                    &format!("the step to {} goes beyond the stop time {stop}", t + h),
+                );
+            }
+        }
+        let hmax = self.slave.max_internal_step_s();
+        if !(hmax.is_finite() && hmax > 0.0) {
+            return self.fail(F, &format!("invalid internal step {hmax} s"));
+        }
+        let n = (h / hmax - 1e-9).ceil().max(1.0);
+        if n > MAX_INTERNAL_STEPS_PER_CALL {
+            return self.fail(
+                F,
+                &format!("a step of {h} s would need {n:e} internal steps of {hmax} s"),
+            );
+        }
+        let n = n as u64;
+        let dt = h / n as f64;
+        self.logger.warned_in_call = false;
+        for i in 0..n {
+            let ti = t + dt * i as f64;
+            match self.slave.step(ti, dt, &mut self.logger) {
+                Ok(()) => {}
+                Err(StepError::Discard(msg)) => {
+                    self.last_successful_time = ti;
+                    self.time = ti;
+                    self.state = State::StepFailed;
+                    self.logger.log(
+                        fmi_sys::fmi2::fmi2Status_fmi2Discard,
+                        super::logger::CAT_WARNING,
+                        &format!("{F}: step discarded at t = {ti} s: {msg}"),
+                    );
+                    return Status::Discard;
+                }
+                Err(StepError::Error(msg)) => {
+                    return self.fail(F, &format!("at t = {ti} s: {msg}"));
+                }
+            }
+        }
+        self.time = t + h;
+        self.slave.update_outputs(&mut self.logger);
+        self.dirty = false;
+        if let Some(v) = self.first_non_finite() {
+            self.last_successful_time = t;
+            self.state = State::StepFailed;
+            self.logger.log(
+                fmi_sys::fmi2::fmi2Status_fmi2Discard,
+                super::logger::CAT_WARNING,
+                &format!(
+                    "{F}: `{}` became non-finite during the step to {} s",
+                    v,
+                    t + h
+                ),
+            );
+            return Status::Discard;
+        }
+        self.last_successful_time = self.time;
+        if self.logger.warned_in_call {
+            Status::Warning
+        } else {
+            Status::Ok
+        }
+    }
+
+    fn first_non_finite(&self) -> Option<&'static str> {
+        let store = self.slave.store();
+        self.info()
+            .variables
+            .iter()
+            .find(|v| v.kind == Kind::Real && !store.real[v.slot].is_finite())
+            .map(|v| v.name)
+    }
+
+    pub fn get_fmu_state(&mut self) -> FmuState {
+        FmuState {
+            guid: self.info().guid,
+            time: self.time,
+            state: self.state,
+            last_successful_time: self.last_successful_time,
+            slave: self.slave.snapshot(),
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, st: &FmuState) -> Status {
+        if st.guid != self.info().guid || !self.slave.restore(st.slave.as_ref()) {
+            return self.fail("fmi2SetFMUstate", "the FMU state belongs to another model");
+        }
+        self.time = st.time;
+        self.state = st.state;
+        self.last_successful_time = st.last_successful_time;
+        self.dirty = true;
+        Status::Ok
+    }
+
+    /// Layout: magic, format version, GUID, time, FMI state, last successful time, payload
+    /// length, payload, FNV-1a checksum of everything before it.
+    pub fn serialize_state(&mut self, st: &FmuState) -> Result<Vec<u8>, Status> {
+        // Serialize the snapshot, not the live instance: restore it into a scratch copy.
+        let live = self.slave.snapshot();
+        if !self.slave.restore(st.slave.as_ref()) {
+            return Err(self.fail(
+                "fmi2SerializeFMUstate",
+                "the FMU state belongs to another model",
+            ));
+        }
+        let payload = self.slave.serialize();
+        self.slave.restore(live.as_ref());
+        let payload = match payload {
+            Ok(p) => p,
+            Err(e) => return Err(self.fail("fmi2SerializeFMUstate", &e)),
+        };
+        let mut out = Vec::with_capacity(payload.len() + 96);
+        out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
+        let guid = self.info().guid.as_bytes();
+        out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(guid);
+        out.extend_from_slice(&st.time.to_le_bytes());
+        out.push(st.state as u8);
+        out.extend_from_slice(&st.last_successful_time.to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        let sum = fnv1a(&out);
+        out.extend_from_slice(&sum.to_le_bytes());
+        Ok(out)
+    }
+
+    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<FmuState, Status> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let parsed = parse_state_blob(bytes, self.info().guid);
+        let (time, state, last, payload) = match parsed {
+            Ok(p) => p,
+            Err(e) => return Err(self.fail(F, &e)),
+        };
+        let live = self.slave.snapshot();
+        if let Err(e) = self.slave.deserialize(payload) {
+            self.slave.restore(live.as_ref());
+            return Err(self.fail(F, &e));
+        }
+        let snap = self.slave.snapshot();
+        self.slave.restore(live.as_ref());
+        Ok(FmuState {
+            guid: self.info().guid,
+            time,
+            state,
+            last_successful_time: last,
+            slave: snap,
+        })
+    }
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| format!("truncated FMU state: {} bytes", self.bytes.len()))?;
+        let s = &self.bytes[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+}
+
+type ParsedState<'a> = (f64, State, f64, &'a [u8]);
+
+fn parse_state_blob<'a>(bytes: &'a [u8], guid: &str) -> Result<ParsedState<'a>, String> {
+    let mut r = Reader { bytes, pos: 0 };
+    if r.take(8)? != STATE_MAGIC {
+        return Err("not an hevfmu FMU state (bad magic)".into());
+    }
+    let version = r.u32()?;
+    if version != STATE_FORMAT_VERSION {
+        return Err(format!(
+            "FMU state format version {version} is not supported (expected {STATE_FORMAT_VERSION})"
+        ));
+    }
+    let glen = r.u32()? as usize;
+    if glen > 256 {
+        return Err("corrupt FMU state (GUID length)".into());
+    }
+    let g = r.take(glen)?;
+    if g != guid.as_bytes() {
+        return Err(format!(
+            "the FMU state was saved by a different model (GUID {}), this is {guid}",
+            String::from_utf8_lossy(g)
+        ));
+    }
+    let time = r.f64()?;
+    let state = match r.take(1)?[0] {
+        0 => State::Instantiated,
+        1 => State::InitializationMode,
+        2 => State::StepComplete,
+        4 => State::StepFailed,
+        5 => State::StepCanceled,
+        6 => State::Terminated,
+        7 => State::Error,
+        s => return Err(format!("corrupt FMU state (FMI state {s})")),
+    };
+    let last = r.f64()?;
+    let plen = usize::try_from(r.u64()?).map_err(|_| "corrupt FMU state (length)".to_string())?;
+    let payload = r.take(plen)?;
+    let body_end = r.pos;
+    let sum = r.u64()?;
+    if r.pos != bytes.len() {
+        return Err(format!(
+            "FMU state has {} trailing bytes",
+            bytes.len() - r.pos
+        ));
+    }
+    if fnv1a(&bytes[..body_end]) != sum {
+        return Err("FMU state checksum mismatch (corrupt data)".into());
+    }
+    Ok((time, state, last, payload))
+}
+
+/// Build an instance of model `M` (used by the exports and by Rust tests).
+pub fn new_slave<M: Model>(resources: &Resources) -> Result<Box<dyn SlaveOps>, String> {
+    Ok(Box::new(Slave::new(M::instantiate(resources)?)))
+}

@@ -1,0 +1,230 @@
+//! Variable metadata (generated from the XML by build.rs) and the typed value store.
+
+use serde::{Deserialize, Serialize};
+use std::ops::{Index, IndexMut};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    None,
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+/// One row of the generated variable table.
+#[derive(Debug)]
+pub struct VariableInfo {
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub kind: Kind,
+    pub is_enumeration: bool,
+    /// Index into the store vector of this variable's kind.
+    pub slot: usize,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Start,
+    pub unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+}
+
+impl VariableInfo {
+    /// Whether the variable carries a value the host may set before initialization ends
+    /// (FMI 2.0 section 4.2.4: variables with initial = exact/approx, and inputs).
+    pub fn settable_before_init(&self) -> bool {
+        self.variability != Variability::Constant
+            && (self.causality == Causality::Input
+                || matches!(self.initial, Some(Initial::Exact) | Some(Initial::Approx))
+                || self.causality == Causality::Parameter)
+    }
+    /// Settable between communication steps: inputs and tunable parameters.
+    pub fn settable_between_steps(&self) -> bool {
+        self.causality == Causality::Input
+            || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+    }
+    /// Read by the model (parameters and inputs), as opposed to computed by it.
+    pub fn is_model_input(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+    }
+}
+
+/// Everything the FMI layer needs to know about one model, generated from its XML.
+#[derive(Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub guid: &'static str,
+    pub model_description_xml: &'static str,
+    pub variables: &'static [VariableInfo],
+    pub log_categories: &'static [&'static str],
+    pub n_real: usize,
+    pub n_integer: usize,
+    pub n_boolean: usize,
+    pub n_string: usize,
+}
+
+impl ModelInfo {
+    pub fn variable_by_vr(&self, vr: u32) -> Option<&'static VariableInfo> {
+        // Tables are small (< a few hundred rows) and value references are dense and sorted in
+        // the XML, so try the direct index before scanning.
+        let vars = self.variables;
+        if let Some(v) = vars.get(vr.wrapping_sub(1) as usize) {
+            if v.value_reference == vr {
+                return Some(v);
+            }
+        }
+        vars.iter().find(|v| v.value_reference == vr)
+    }
+    pub fn variable_by_name(&self, name: &str) -> Option<&'static VariableInfo> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RealVar(pub usize);
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IntegerVar(pub usize);
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BooleanVar(pub usize);
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StringVar(pub usize);
+
+/// Values of all variables of one instance, by kind and slot. Models read parameters and inputs
+/// and write outputs through the typed handles generated from the XML.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Store {
+    pub real: Vec<f64>,
+    pub integer: Vec<i32>,
+    pub boolean: Vec<bool>,
+    pub string: Vec<String>,
+    #[cfg(test)]
+    #[serde(skip)]
+    pub audit: audit::Audit,
+}
+
+impl Store {
+    /// A store holding the start values of every variable (calculated ones start at zero).
+    pub fn with_start_values(info: &ModelInfo) -> Store {
+        let mut s = Store {
+            real: vec![0.0; info.n_real],
+            integer: vec![0; info.n_integer],
+            boolean: vec![false; info.n_boolean],
+            string: vec![String::new(); info.n_string],
+            #[cfg(test)]
+            audit: audit::Audit::new(info),
+        };
+        for v in info.variables {
+            match v.start {
+                Start::None => {}
+                Start::Real(x) => s.real[v.slot] = x,
+                Start::Integer(x) => s.integer[v.slot] = x,
+                Start::Boolean(x) => s.boolean[v.slot] = x,
+                Start::String(x) => s.string[v.slot] = x.to_string(),
+            }
+        }
+        s
+    }
+    pub fn str(&self, v: StringVar) -> &str {
+        #[cfg(test)]
+        self.audit.read(Kind::String, v.0);
+        &self.string[v.0]
+    }
+    pub fn set_str(&mut self, v: StringVar, value: &str) {
+        #[cfg(test)]
+        self.audit.write(Kind::String, v.0);
+        value.clone_into(&mut self.string[v.0]);
+    }
+}
+
+macro_rules! store_index {
+    ($handle:ty, $field:ident, $t:ty, $kind:expr) => {
+        impl Index<$handle> for Store {
+            type Output = $t;
+            #[inline]
+            fn index(&self, h: $handle) -> &$t {
+                #[cfg(test)]
+                self.audit.read($kind, h.0);
+                &self.$field[h.0]
+            }
+        }
+        impl IndexMut<$handle> for Store {
+            #[inline]
+            fn index_mut(&mut self, h: $handle) -> &mut $t {
+                #[cfg(test)]
+                self.audit.write($kind, h.0);
+                &mut self.$field[h.0]
+            }
+        }
+    };
+}
+store_index!(RealVar, real, f64, Kind::Real);
+store_index!(IntegerVar, integer, i32, Kind::Integer);
+store_index!(BooleanVar, boolean, bool, Kind::Boolean);
+
+#[cfg(test)]
+pub mod audit {
+    //! Records which slots a model reads and writes, so a test can prove that every variable of
+    //! the XML is handled by the model.
+    use super::{Kind, ModelInfo};
+    use std::cell::RefCell;
+
+    #[derive(Clone, Debug, Default, PartialEq)]
+    pub struct Audit {
+        pub reads: RefCell<Vec<(Kind, usize)>>,
+        pub writes: RefCell<Vec<(Kind, usize)>>,
+    }
+    impl Audit {
+        pub fn new(_info: &ModelInfo) -> Audit {
+            Audit::default()
+        }
+        pub fn read(&self, k: Kind, slot: usize) {
+            let mut r = self.reads.borrow_mut();
+            if !r.contains(&(k, slot)) {
+                r.push((k, slot));
+            }
+        }
+        pub fn write(&self, k: Kind, slot: usize) {
+            let mut w = self.writes.borrow_mut();
+            if !w.contains(&(k, slot)) {
+                w.push((k, slot));
+            }
+        }
+    }
+}
