@@ -77,6 +77,10 @@ impl Logger {
         if !(always || self.is_enabled(category)) {
             return;
         }
+        if status == fmi2Status_fmi2Warning {
+            // FMI: fmi2Warning means the logger was called with the explanation.
+            self.warned_in_call = true;
+        }
         if self.history.len() < HISTORY_LIMIT {
             self.history.push((status, message.to_string()));
         }
@@ -101,7 +105,6 @@ impl Logger {
         self.log(fmi2Status_fmi2Error, CAT_ERROR, message);
     }
     pub fn warning(&mut self, message: &str) {
-        self.warned_in_call = true;
         self.log(fmi2Status_fmi2Warning, CAT_WARNING, message);
     }
     pub fn clear_warned(&mut self) {

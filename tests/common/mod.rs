@@ -1,0 +1,147 @@
+//! Helpers for driving the exported C API of the library directly from Rust.
+#![allow(dead_code)]
+
+use fmi_sys::fmi2::*;
+use hevfmu::fmi2::exports::*;
+use hevfmu::fmi2::instance::Instance;
+use hevfmu::models::{find_by_name, Entry};
+use std::ffi::{CStr, CString};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub const OK: fmi2Status = fmi2Status_fmi2OK;
+pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
+pub const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+pub const ERROR: fmi2Status = fmi2Status_fmi2Error;
+
+static COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+pub fn entry(model: &str) -> &'static Entry {
+    find_by_name(model).unwrap_or_else(|| panic!("model {model} not registered"))
+}
+
+/// Unpack what the packager would put into `resources/` into a fresh folder (whose name has a
+/// space, to exercise percent-encoding) and return that folder.
+pub fn unpack_resources(model: &str) -> PathBuf {
+    let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+    let root = std::env::temp_dir().join(format!("hevfmu test {}-{model}-{n}", std::process::id()));
+    let files = hevfmu::packaging::fmu_files(entry(model), b"not a library");
+    for (name, bytes) in files {
+        if let Some(rel) = name.strip_prefix("resources/") {
+            let p = root.join("resources").join(rel);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        }
+    }
+    root.join("resources")
+}
+
+pub fn file_uri(path: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in path.to_string_lossy().bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => {
+                s.push(b as char)
+            }
+            _ => s.push_str(&format!("%{b:02X}")),
+        }
+    }
+    s
+}
+
+pub fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
+pub fn instantiate_at(
+    model: &str,
+    guid: &str,
+    resource_uri: Option<&str>,
+    kind: fmi2Type,
+) -> fmi2Component {
+    let name = CString::new(format!("{model}-test")).unwrap();
+    let guid = CString::new(guid).unwrap();
+    let uri = resource_uri.map(|u| CString::new(u).unwrap());
+    let cb = callbacks();
+    unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            kind,
+            guid.as_ptr(),
+            uri.as_ref().map(|u| u.as_ptr()).unwrap_or(std::ptr::null()),
+            &cb,
+            0,
+            0,
+        )
+    }
+}
+
+pub fn instantiate(model: &str) -> fmi2Component {
+    let dir = unpack_resources(model);
+    let c = instantiate_at(
+        model,
+        (entry(model).info)().guid,
+        Some(&file_uri(&dir)),
+        fmi2Type_fmi2CoSimulation,
+    );
+    assert!(!c.is_null(), "instantiate {model}");
+    c
+}
+
+pub fn vr(model: &str, name: &str) -> u32 {
+    (entry(model).info)()
+        .variable_by_name(name)
+        .unwrap_or_else(|| panic!("{model} has no variable {name}"))
+        .value_reference
+}
+
+pub fn set_real(c: fmi2Component, vr: u32, x: f64) -> fmi2Status {
+    unsafe { fmi2SetReal(c, &vr, 1, &x) }
+}
+
+pub fn get_real(c: fmi2Component, vr: u32) -> (fmi2Status, f64) {
+    let mut x = f64::NAN;
+    let s = unsafe { fmi2GetReal(c, &vr, 1, &mut x) };
+    (s, x)
+}
+
+pub fn get_reals(c: fmi2Component, vrs: &[u32]) -> Vec<f64> {
+    let mut out = vec![0.0; vrs.len()];
+    let s = unsafe { fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+    assert_eq!(s, OK);
+    out
+}
+
+pub fn init(c: fmi2Component, start: f64) {
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, start, 0, 0.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+    }
+}
+
+/// Messages the instance has logged (the layer keeps a bounded copy for diagnostics).
+pub fn log_history(c: fmi2Component) -> Vec<String> {
+    let inst = unsafe { &*(c as *const Instance) };
+    inst.logger.history.iter().map(|(_, m)| m.clone()).collect()
+}
+
+pub fn clear_log(c: fmi2Component) {
+    let inst = unsafe { &mut *(c as *mut Instance) };
+    inst.logger.history.clear();
+}
+
+pub fn state_name(c: fmi2Component) -> String {
+    let inst = unsafe { &*(c as *const Instance) };
+    format!("{:?}", inst.state)
+}
+
+pub fn c_str(p: *const std::ffi::c_char) -> String {
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
