@@ -1,1 +1,2 @@
 //! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
+pub mod interp;
