@@ -1,2 +1,3 @@
 //! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
 pub mod interp;
+pub mod engine_map;
