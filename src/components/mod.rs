@@ -1,3 +1,6 @@
 //! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
 pub mod interp;
 pub mod engine_map;
+pub mod body;
+pub mod brake;
+pub mod gearbox;
