@@ -4,3 +4,4 @@ pub mod engine_map;
 pub mod body;
 pub mod brake;
 pub mod gearbox;
+pub mod clutch;
