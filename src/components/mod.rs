@@ -5,3 +5,4 @@ pub mod body;
 pub mod brake;
 pub mod gearbox;
 pub mod clutch;
+pub mod dc_motor;
