@@ -6,3 +6,4 @@ pub mod brake;
 pub mod gearbox;
 pub mod clutch;
 pub mod dc_motor;
+pub mod battery;
