@@ -115,7 +115,10 @@ impl Battery {
             ("battery r0_cell_ohm", params.r0_cell_ohm),
             ("battery r1_cell_ohm", params.r1_cell_ohm),
             ("battery c1_cell_f", params.c1_cell_f),
-            ("battery max_discharge_current_a", params.max_discharge_current_a),
+            (
+                "battery max_discharge_current_a",
+                params.max_discharge_current_a,
+            ),
             ("battery max_charge_current_a", params.max_charge_current_a),
             ("battery dc_link_voltage_v", params.dc_link_voltage_v),
         ] {
@@ -131,7 +134,8 @@ impl Battery {
                 return Err(format!("{n} must be in (0, 1], got {v}"));
             }
         }
-        if !(params.min_cell_voltage_v > 0.0 && params.min_cell_voltage_v < params.max_cell_voltage_v)
+        if !(params.min_cell_voltage_v > 0.0
+            && params.min_cell_voltage_v < params.max_cell_voltage_v)
         {
             return Err("battery cell voltage window must satisfy 0 < min < max".into());
         }
@@ -170,7 +174,11 @@ impl Battery {
         let tau = self.r1_pack_ohm() * self.c1_pack_f();
         let x = dt_s / tau;
         // k = (1 - e^-x) / x, evaluated without cancellation for tiny x.
-        let k = if x < 1e-6 { 1.0 - 0.5 * x } else { -(-x).exp_m1() / x };
+        let k = if x < 1e-6 {
+            1.0 - 0.5 * x
+        } else {
+            -(-x).exp_m1() / x
+        };
         let e = self.ocv_pack_v(state.soc) - k * state.polarisation_v;
         let r = self.r0_pack_ohm() + self.r1_pack_ohm() * (1.0 - k);
         (e, r, k)
@@ -383,7 +391,11 @@ mod tests {
         let (mut chem, mut term, mut loss) = (0.0, 0.0, 0.0);
         let c0 = b.capacitor_energy_j(&s);
         for k in 0..20_000 {
-            let p = if (k / 2000) % 2 == 0 { 15_000.0 } else { -6_000.0 };
+            let p = if (k / 2000) % 2 == 0 {
+                15_000.0
+            } else {
+                -6_000.0
+            };
             let o = b.step_power(&mut s, p, 1e-3);
             chem += o.chemical_power_w * 1e-3;
             term += o.terminal_power_w * 1e-3;

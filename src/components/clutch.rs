@@ -60,8 +60,14 @@ impl ClutchParams {
             ("clutch disengage_time_s", self.disengage_time_s),
             ("clutch synchronise_time_s", self.synchronise_time_s),
             ("clutch engage_time_s", self.engage_time_s),
-            ("clutch launch_speed_span_rad_s", self.launch_speed_span_rad_s),
-            ("clutch launch_engage_rate_per_s", self.launch_engage_rate_per_s),
+            (
+                "clutch launch_speed_span_rad_s",
+                self.launch_speed_span_rad_s,
+            ),
+            (
+                "clutch launch_engage_rate_per_s",
+                self.launch_engage_rate_per_s,
+            ),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{n} must be positive, got {v}"));
@@ -79,7 +85,10 @@ impl ClutchParams {
     /// Paper eq. 13.
     pub fn capacity_n_m(&self) -> f64 {
         let (ro, ri) = (self.outer_radius_m, self.inner_radius_m);
-        2.0 / 3.0 * self.friction_coefficient * self.normal_force_n * self.faces
+        2.0 / 3.0
+            * self.friction_coefficient
+            * self.normal_force_n
+            * self.faces
             * (ro.powi(3) - ri.powi(3))
             / (ro * ro - ri * ri)
     }
@@ -228,7 +237,9 @@ impl Clutch {
         } else {
             0.0
         };
-        state.launch_factor = target.min(lf + p.launch_engage_rate_per_s * dt_s).clamp(0.0, 1.0);
+        state.launch_factor = target
+            .min(lf + p.launch_engage_rate_per_s * dt_s)
+            .clamp(0.0, 1.0);
         if !engine_on {
             state.launch_factor = 0.0;
         }

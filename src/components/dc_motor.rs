@@ -83,13 +83,22 @@ impl DcMotorParams {
 
     pub fn validate(&self) -> Result<(), String> {
         for (n, v) in [
-            ("motor torque_constant_v_s_per_rad", self.torque_constant_v_s_per_rad),
-            ("motor armature_resistance_ohm", self.armature_resistance_ohm),
+            (
+                "motor torque_constant_v_s_per_rad",
+                self.torque_constant_v_s_per_rad,
+            ),
+            (
+                "motor armature_resistance_ohm",
+                self.armature_resistance_ohm,
+            ),
             ("motor armature_inductance_h", self.armature_inductance_h),
             ("motor peak_torque_n_m", self.peak_torque_n_m),
             ("motor rated_power_w", self.rated_power_w),
             ("motor max_speed_rad_s", self.max_speed_rad_s),
-            ("motor current_bandwidth_rad_s", self.current_bandwidth_rad_s),
+            (
+                "motor current_bandwidth_rad_s",
+                self.current_bandwidth_rad_s,
+            ),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{n} must be positive, got {v}"));
@@ -213,7 +222,11 @@ impl DcMotor {
         dt_s: f64,
     ) -> MotorOutput {
         let p = &self.params;
-        let w = if speed_rad_s.is_finite() { speed_rad_s } else { 0.0 };
+        let w = if speed_rad_s.is_finite() {
+            speed_rad_s
+        } else {
+            0.0
+        };
         let req = if torque_request_n_m.is_finite() {
             torque_request_n_m
         } else {
@@ -313,7 +326,11 @@ mod tests {
         // At the current limit I_max = 200 / 1.98 with the halved flux 0.99 V s/rad the
         // electromagnetic torque is 100 N m; the shaft gets that minus drag 0.5 + 0.0066 * 120.
         let drag = 0.5 + 0.0066 * 120.0;
-        assert!((o.torque_n_m - (100.0 - drag)).abs() < 0.05, "{}", o.torque_n_m);
+        assert!(
+            (o.torque_n_m - (100.0 - drag)).abs() < 0.05,
+            "{}",
+            o.torque_n_m
+        );
         assert!((o.current_a - 200.0 / 1.98).abs() < 0.05, "{}", o.current_a);
         // EMF held at K_T w_base = 118.8 V.
         assert!((o.voltage_v - (118.8 + 0.082 * o.current_a)).abs() < 0.05);
@@ -355,7 +372,10 @@ mod tests {
             o.torque_n_m * w / o.electric_power_w
         };
         let (e5, e30, e140) = (eff(5.0), eff(30.0), eff(140.0));
-        assert!(e5 < 0.6 && e30 > e5 + 0.2 && e140 > 0.88, "{e5} {e30} {e140}");
+        assert!(
+            e5 < 0.6 && e30 > e5 + 0.2 && e140 > 0.88,
+            "{e5} {e30} {e140}"
+        );
     }
 
     #[test]

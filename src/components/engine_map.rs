@@ -385,10 +385,11 @@ impl Engine {
         // Idle governor with conditional integration (integrate only while not saturated, or when
         // the error would pull the output back), so it cannot wind up during overrun or launch.
         let err = p.idle_speed_rad_s - w;
-        let raw = p.governor_kp_per_rad_s * err + p.governor_ki_per_rad * state.governor_integral_rad;
+        let raw =
+            p.governor_kp_per_rad_s * err + p.governor_ki_per_rad * state.governor_integral_rad;
         let saturated_high = raw >= p.governor_max_throttle && err > 0.0;
         let saturated_low = raw <= 0.0 && err < 0.0;
-        if !(saturated_high || saturated_low) && !state.fuel_cut_active {
+        if !(saturated_high || saturated_low || state.fuel_cut_active) {
             state.governor_integral_rad += err * dt_s;
         }
         if state.fuel_cut_active || state.governor_integral_rad < 0.0 {
@@ -505,7 +506,11 @@ mod tests {
         assert_eq!(o.torque_n_m, e.map.closed_throttle_torque_n_m(200.0));
         run_free(&e, &mut s, 0.0, true, 8.0);
         let idle = e.params.idle_speed_rad_s;
-        assert!((s.speed_rad_s - idle).abs() < 0.01 * idle, "{}", s.speed_rad_s);
+        assert!(
+            (s.speed_rad_s - idle).abs() < 0.01 * idle,
+            "{}",
+            s.speed_rad_s
+        );
         let o = e.step(&mut s, 0.0, true, 1e-3);
         // Holding idle needs torque equal to the friction there, so the throttle is open.
         assert!(o.fuel_rate_kg_s > 0.0 && o.effective_throttle > 0.05);

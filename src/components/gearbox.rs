@@ -77,7 +77,10 @@ impl GearboxParams {
             ));
         }
         for (n, v) in [
-            ("differential_inertia_kg_m2", self.differential_inertia_kg_m2),
+            (
+                "differential_inertia_kg_m2",
+                self.differential_inertia_kg_m2,
+            ),
             ("wheels_inertia_kg_m2", self.wheels_inertia_kg_m2),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -170,11 +173,15 @@ mod tests {
 
     #[test]
     fn validation_rejects_nonsense() {
-        let mut g = GearboxParams::default();
-        g.efficiency = 1.2;
+        let g = GearboxParams {
+            efficiency: 1.2,
+            ..Default::default()
+        };
         assert!(g.validate().is_err());
-        let mut g = GearboxParams::default();
-        g.ratios[2] = -1.0;
+        let g = GearboxParams {
+            ratios: [4.27, 2.35, -1.0, 1.05, 0.8],
+            ..Default::default()
+        };
         assert!(g.validate().is_err());
         assert!(GearboxParams::default().validate().is_ok());
     }

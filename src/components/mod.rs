@@ -1,9 +1,10 @@
 //! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
-pub mod interp;
-pub mod engine_map;
+pub mod battery;
 pub mod body;
 pub mod brake;
-pub mod gearbox;
 pub mod clutch;
 pub mod dc_motor;
-pub mod battery;
+pub mod engine_map;
+pub mod gearbox;
+pub mod interp;
+pub mod traction;
