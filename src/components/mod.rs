@@ -1,2 +1,11 @@
 //! Pure physics: no FFI, no FMI types. Each component is unit-tested against hand calculations.
+pub mod battery;
+pub mod body;
+pub mod brake;
+pub mod clutch;
+pub mod dc_motor;
+pub mod engine_map;
+pub mod gearbox;
+pub mod interp;
+pub mod traction;
 pub mod vehicle_body;
