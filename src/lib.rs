@@ -7,3 +7,4 @@ pub mod fmi2;
 pub mod model;
 pub mod models;
 pub mod packaging;
+pub mod runner;

@@ -30,10 +30,111 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// Co-simulate an SSP archive (or a bare .ssd with FMUs next to it), writing a results CSV.
+    Simulate {
+        /// SystemStructure: an .ssp archive or an .ssd file.
+        system: PathBuf,
+        /// Results CSV (written while the simulation runs).
+        #[arg(long, short, default_value = "results.csv")]
+        out: PathBuf,
+        /// Communication step [s].
+        #[arg(long, default_value_t = 0.01)]
+        step: f64,
+        /// Start time [s] (default: the SSD's DefaultExperiment, else 0).
+        #[arg(long)]
+        start: Option<f64>,
+        /// Stop time [s] (default: the SSD's DefaultExperiment).
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Step all FMUs with the inputs of the previous exchange (as fmpy.ssp does).
+        #[arg(long)]
+        jacobi: bool,
+        /// Override a parameter: component.variable=value (repeatable).
+        #[arg(long = "set", value_name = "COMP.VAR=VALUE")]
+        set: Vec<String>,
+        /// Also record component.variable (repeatable).
+        #[arg(long = "output", value_name = "COMP.VAR")]
+        output: Vec<String>,
+        /// Ask the FMUs for debug logging.
+        #[arg(long)]
+        verbose: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn simulate(
+    system: PathBuf,
+    out: PathBuf,
+    opts: hevfmu::runner::master::Options,
+) -> Result<(), String> {
+    use hevfmu::runner::master::System;
+    let mut sys = System::load(&system, &opts)?;
+    let file =
+        std::fs::File::create(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    match sys.run(&opts, &mut w) {
+        Ok(stats) => {
+            eprintln!(
+                "simulated {} to t = {} s in {} steps; results in {}",
+                system.display(),
+                stats.stop_time,
+                stats.steps,
+                out.display()
+            );
+            Ok(())
+        }
+        Err(e) => {
+            use std::io::Write;
+            let _ = w.flush();
+            Err(match e.last_time {
+                Some(t) => format!("{e}; results up to t = {t} s are in {}", out.display()),
+                None => e.message,
+            })
+        }
+    }
 }
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Simulate {
+            system,
+            out,
+            step,
+            start,
+            stop,
+            jacobi,
+            set,
+            output,
+            verbose,
+            quiet,
+        } => {
+            let _ = log::set_boxed_logger(Box::new(hevfmu::runner::fmu::StderrLogger { verbose }));
+            log::set_max_level(log::LevelFilter::Trace);
+            let mut overrides = Vec::new();
+            for s in set {
+                let (k, v) = s
+                    .split_once('=')
+                    .ok_or_else(|| format!("--set {s}: expected component.variable=value"))?;
+                overrides.push((k.to_string(), v.to_string()));
+            }
+            let opts = hevfmu::runner::master::Options {
+                start_time: start,
+                stop_time: stop,
+                step_size: step,
+                algorithm: if jacobi {
+                    hevfmu::runner::master::Algorithm::Jacobi
+                } else {
+                    hevfmu::runner::master::Algorithm::GaussSeidel
+                },
+                overrides,
+                record: output,
+                progress: !quiet,
+                logging_on: verbose,
+            };
+            simulate(system, out, opts)
+        }
         Command::Package { lib, out, models } => {
             for p in hevfmu::packaging::package_all(&lib, &out, &models)? {
                 println!("wrote {}", p.display());

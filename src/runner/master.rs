@@ -1,0 +1,583 @@
+//! The co-simulation master: FMUs connected as an SSD says, stepped at a fixed communication
+//! step, Gauss-Seidel (in connection order) or Jacobi.
+
+use super::archive::{extract, Limits, TempDir};
+use super::fmu::{status_name, CallError, Fmu, VarType};
+use super::ssd::{parse_ssd, reader_for_dir, SystemDecl, Value};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Algorithm {
+    GaussSeidel,
+    Jacobi,
+}
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub step_size: f64,
+    pub algorithm: Algorithm,
+    /// Extra `component.variable` values to apply before initialization (after the .ssv).
+    pub overrides: Vec<(String, String)>,
+    /// Extra variables to record besides the connected outputs (`component.variable`).
+    pub record: Vec<String>,
+    pub progress: bool,
+    pub logging_on: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            start_time: None,
+            stop_time: None,
+            step_size: 0.01,
+            algorithm: Algorithm::GaussSeidel,
+            overrides: Vec::new(),
+            record: Vec::new(),
+            progress: true,
+            logging_on: false,
+        }
+    }
+}
+
+/// A connection resolved to value references, with one value buffer.
+#[derive(Clone, Debug)]
+struct Link {
+    from: usize,
+    from_vr: u32,
+    to: usize,
+    to_vr: u32,
+    ty: VarType,
+}
+
+/// A loaded system ready to run.
+pub struct System {
+    pub decl: SystemDecl,
+    pub fmus: Vec<Fmu>,
+    links: Vec<Link>,
+    /// Step order (indices into fmus).
+    order: Vec<usize>,
+    /// Recorded columns: (fmu, vr, type, header).
+    columns: Vec<(usize, u32, VarType, String)>,
+    // Unpacked archives live as long as the system.
+    _dirs: Vec<TempDir>,
+}
+
+/// What went wrong during a run, with enough context to act on it.
+#[derive(Debug)]
+pub struct RunError {
+    pub message: String,
+    /// Time up to which results were written.
+    pub last_time: Option<f64>,
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{}", self.message)
+    }
+}
+
+fn call_err(fmu: &Fmu, t: f64, e: CallError) -> String {
+    format!(
+        "FMU '{}' ({}) returned {} from {} at t = {t} s",
+        fmu.name,
+        fmu.md.model_name,
+        status_name(e.status),
+        e.function
+    )
+}
+
+impl System {
+    /// Load `path`: an `.ssp` archive or a bare `.ssd` file (FMUs relative to it).
+    pub fn load(path: &Path, opts: &Options) -> Result<System, String> {
+        let mut dirs = Vec::new();
+        let is_ssd = path.extension().map(|e| e == "ssd").unwrap_or(false);
+        let root: PathBuf = if is_ssd {
+            path.parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("."))
+        } else {
+            let d = TempDir::new("ssp")?;
+            extract(path, &d.path, Limits::default())?;
+            let p = d.path.clone();
+            dirs.push(d);
+            p
+        };
+        let ssd_path = if is_ssd {
+            path.to_path_buf()
+        } else {
+            root.join("SystemStructure.ssd")
+        };
+        let text = std::fs::read_to_string(&ssd_path).map_err(|e| {
+            format!(
+                "cannot read {} ({e}); an SSP must contain SystemStructure.ssd",
+                ssd_path.display()
+            )
+        })?;
+        let read = reader_for_dir(&root);
+        let label = if is_ssd {
+            path.display().to_string()
+        } else {
+            format!("{}!SystemStructure.ssd", path.display())
+        };
+        let decl = parse_ssd(&text, &label, &read)?;
+        let mut fmus = Vec::new();
+        for c in &decl.components {
+            let rel = super::archive::safe_relative(&c.source).ok_or_else(|| {
+                format!(
+                    "component {}: source '{}' escapes the system folder",
+                    c.name, c.source
+                )
+            })?;
+            let fmu_path = root.join(rel);
+            let d = TempDir::new(&format!("fmu-{}", c.name))?;
+            extract(&fmu_path, &d.path, Limits::default())
+                .map_err(|e| format!("component {}: {e}", c.name))?;
+            let fmu = Fmu::load(&d.path, &c.name, opts.logging_on)?;
+            dirs.push(d);
+            fmus.push(fmu);
+        }
+        let index = |name: &str| decl.components.iter().position(|c| c.name == name);
+        let mut links = Vec::new();
+        for conn in &decl.connections {
+            let (a, b) = (
+                index(&conn.start_element).unwrap(),
+                index(&conn.end_element).unwrap(),
+            );
+            let va = fmus[a].md.var(&conn.start_connector).ok_or_else(|| {
+                format!(
+                    "connection: {} has no variable '{}'",
+                    conn.start_element, conn.start_connector
+                )
+            })?;
+            let vb = fmus[b].md.var(&conn.end_connector).ok_or_else(|| {
+                format!(
+                    "connection: {} has no variable '{}'",
+                    conn.end_element, conn.end_connector
+                )
+            })?;
+            if va.ty != vb.ty {
+                return Err(format!(
+                    "connection {}.{} -> {}.{} joins a {:?} to a {:?}",
+                    conn.start_element,
+                    conn.start_connector,
+                    conn.end_element,
+                    conn.end_connector,
+                    va.ty,
+                    vb.ty
+                ));
+            }
+            if vb.causality != "input" {
+                return Err(format!(
+                    "connection target {}.{} is not an input",
+                    conn.end_element, conn.end_connector
+                ));
+            }
+            links.push(Link {
+                from: a,
+                from_vr: va.vr,
+                to: b,
+                to_vr: vb.vr,
+                ty: va.ty,
+            });
+        }
+        // Gauss-Seidel order: components in the order they first start a connection, then the rest.
+        let mut order = Vec::new();
+        for l in &links {
+            if !order.contains(&l.from) {
+                order.push(l.from);
+            }
+        }
+        for i in 0..fmus.len() {
+            if !order.contains(&i) {
+                order.push(i);
+            }
+        }
+        // Record every connected output once, in declaration order, plus what was asked for.
+        let mut columns: Vec<(usize, u32, VarType, String)> = Vec::new();
+        for l in &links {
+            let h = format!(
+                "{}.{}",
+                fmus[l.from].name,
+                var_name(&fmus[l.from], l.from_vr)
+            );
+            if !columns.iter().any(|c| c.3 == h) {
+                columns.push((l.from, l.from_vr, l.ty, h));
+            }
+        }
+        for r in &opts.record {
+            let (comp, var) = r
+                .split_once('.')
+                .ok_or_else(|| format!("--output {r}: expected component.variable"))?;
+            let i = index(comp).ok_or_else(|| format!("--output {r}: no component '{comp}'"))?;
+            let v = fmus[i]
+                .md
+                .var(var)
+                .ok_or_else(|| format!("--output {r}: {comp} has no variable '{var}'"))?;
+            if v.ty == VarType::String {
+                return Err(format!("--output {r}: String variables cannot be recorded"));
+            }
+            if !columns.iter().any(|c| &c.3 == r) {
+                columns.push((i, v.vr, v.ty, r.clone()));
+            }
+        }
+        Ok(System {
+            decl,
+            fmus,
+            links,
+            order,
+            columns,
+            _dirs: dirs,
+        })
+    }
+
+    pub fn column_names(&self) -> Vec<String> {
+        self.columns.iter().map(|c| c.3.clone()).collect()
+    }
+
+    fn apply(&mut self, comp: usize, var: &str, value: &Value, what: &str) -> Result<(), String> {
+        let fmu = &mut self.fmus[comp];
+        let v = fmu
+            .md
+            .var(var)
+            .ok_or_else(|| format!("{what}: {} has no variable '{var}'", fmu.name))?
+            .clone();
+        let fname = fmu.name.clone();
+        let bad = |e: CallError| {
+            format!(
+                "{what}: setting {fname}.{var} failed with {}",
+                status_name(e.status)
+            )
+        };
+        let mismatch = || {
+            format!(
+                "{what}: {fname}.{var} is {:?}; the value {value:?} does not fit",
+                v.ty
+            )
+        };
+        match (v.ty, value) {
+            (VarType::Real, Value::Real(x)) => fmu.set_real(&[v.vr], &[*x]).map_err(bad),
+            (VarType::Real, Value::Integer(x)) => fmu.set_real(&[v.vr], &[*x as f64]).map_err(bad),
+            (VarType::Integer, Value::Integer(x)) => {
+                let x = i32::try_from(*x).map_err(|_| mismatch())?;
+                fmu.set_integer(&[v.vr], &[x]).map_err(bad)
+            }
+            (VarType::Boolean, Value::Boolean(b)) => {
+                fmu.set_boolean(&[v.vr], &[*b as i32]).map_err(bad)
+            }
+            (VarType::String, Value::String(s)) => fmu.set_string(v.vr, s).map_err(bad),
+            _ => Err(mismatch()),
+        }
+    }
+
+    /// Parse a `--set` text value for variable `comp.var` by its type.
+    fn parse_override(&self, name: &str, text: &str) -> Result<(usize, String, Value), String> {
+        let (comp, var) = name
+            .split_once('.')
+            .ok_or_else(|| format!("--set {name}: expected component.variable"))?;
+        let i = self
+            .decl
+            .components
+            .iter()
+            .position(|c| c.name == comp)
+            .ok_or_else(|| format!("--set {name}: no component '{comp}'"))?;
+        let v = self.fmus[i]
+            .md
+            .var(var)
+            .ok_or_else(|| format!("--set {name}: {comp} has no variable '{var}'"))?;
+        let bad = || format!("--set {name}={text}: not a valid {:?}", v.ty);
+        let value = match v.ty {
+            VarType::Real => Value::Real(text.parse().map_err(|_| bad())?),
+            VarType::Integer => Value::Integer(text.parse().map_err(|_| bad())?),
+            VarType::Boolean => Value::Boolean(match text {
+                "true" | "1" => true,
+                "false" | "0" => false,
+                _ => return Err(bad()),
+            }),
+            VarType::String => Value::String(text.to_string()),
+        };
+        Ok((i, var.to_string(), value))
+    }
+
+    /// Run from start to stop, writing one CSV row per communication point to `out`.
+    pub fn run(&mut self, opts: &Options, out: &mut dyn Write) -> Result<RunStats, RunError> {
+        let start = opts.start_time.or(self.decl.start_time).unwrap_or(0.0);
+        let stop = opts
+            .stop_time
+            .or(self.decl.stop_time)
+            .ok_or_else(|| RunError {
+                message: "no stop time: give --stop or a DefaultExperiment".into(),
+                last_time: None,
+            })?;
+        let h = opts.step_size;
+        if !(h > 0.0 && h.is_finite() && stop > start) {
+            return Err(RunError {
+                message: format!("invalid experiment: start {start}, stop {stop}, step {h}"),
+                last_time: None,
+            });
+        }
+        let e = |m: String| RunError {
+            message: m,
+            last_time: None,
+        };
+        for f in self.fmus.iter_mut() {
+            let name = f.name.clone();
+            f.setup_and_enter_init(start, Some(stop)).map_err(|err| {
+                e(format!(
+                    "initializing '{name}': {}",
+                    call_err(f, start, err)
+                ))
+            })?;
+        }
+        // Parameters: system-level set, then component-level sets, then overrides.
+        let params = self.decl.parameters.clone();
+        for p in &params {
+            let (comp, var) = p.name.split_once('.').ok_or_else(|| {
+                e(format!(
+                    "system parameter '{}' must be component.variable",
+                    p.name
+                ))
+            })?;
+            let i = self
+                .decl
+                .components
+                .iter()
+                .position(|c| c.name == comp)
+                .ok_or_else(|| {
+                    e(format!(
+                        "system parameter '{}': no component '{comp}'",
+                        p.name
+                    ))
+                })?;
+            self.apply(i, var, &p.value, "parameter set").map_err(e)?;
+        }
+        for i in 0..self.fmus.len() {
+            for p in self.decl.components[i].parameters.clone() {
+                self.apply(i, &p.name, &p.value, "component parameter set")
+                    .map_err(e)?;
+            }
+        }
+        for (name, text) in opts.overrides.clone() {
+            let (i, var, value) = self.parse_override(&name, &text).map_err(e)?;
+            self.apply(i, &var, &value, "--set").map_err(e)?;
+        }
+        for f in self.fmus.iter_mut() {
+            let name = f.name.clone();
+            f.exit_init().map_err(|err| {
+                e(format!(
+                    "initializing '{name}': {}",
+                    call_err(f, start, err)
+                ))
+            })?;
+        }
+        let header: Vec<String> = std::iter::once("time".to_string())
+            .chain(self.column_names())
+            .collect();
+        writeln!(out, "{}", header.join(","))
+            .map_err(|x| e(format!("cannot write results: {x}")))?;
+
+        let n_steps = ((stop - start) / h - 1e-9).ceil() as u64;
+        let bar = if opts.progress {
+            let b = indicatif::ProgressBar::new(n_steps);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} {msg} [{bar:40}] {percent}% ({eta})",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_message(self.decl.name.clone());
+            Some(b)
+        } else {
+            None
+        };
+        let mut values = vec![0.0f64; self.links.len()];
+        let mut ints = vec![0i32; self.links.len()];
+        let mut row = String::with_capacity(64 * (self.columns.len() + 1));
+        let mut stats = RunStats::default();
+        match opts.algorithm {
+            // Initial exchange: inputs see the outputs of initialization.
+            Algorithm::GaussSeidel => {
+                for k in 0..self.links.len() {
+                    self.transfer(k, &mut values, &mut ints)
+                        .map_err(|m| e(m(start)))?;
+                }
+            }
+            // As fmpy.ssp.simulate_ssp: connected inputs start from zero and see the outputs of
+            // step k-1 during step k.
+            Algorithm::Jacobi => {
+                for k in 0..self.links.len() {
+                    self.write_link(k, &values, &ints)
+                        .map_err(|m| e(m(start)))?;
+                }
+            }
+        }
+        self.write_row(start, &mut row, out).map_err(e)?;
+        let mut last_written = start;
+        for step in 0..n_steps {
+            let t = start + step as f64 * h;
+            let hh = h.min(stop - t);
+            let fail = |m: String| RunError {
+                message: m,
+                last_time: Some(last_written),
+            };
+            match opts.algorithm {
+                Algorithm::GaussSeidel => {
+                    for oi in 0..self.order.len() {
+                        let i = self.order[oi];
+                        let f = &mut self.fmus[i];
+                        if let Err(err) = f.do_step(t, hh) {
+                            return Err(fail(call_err(f, t, err)));
+                        }
+                        for k in 0..self.links.len() {
+                            if self.links[k].from == i {
+                                self.transfer(k, &mut values, &mut ints)
+                                    .map_err(|m| fail(m(t)))?;
+                            }
+                        }
+                    }
+                }
+                Algorithm::Jacobi => {
+                    for i in 0..self.fmus.len() {
+                        let f = &mut self.fmus[i];
+                        if let Err(err) = f.do_step(t, hh) {
+                            return Err(fail(call_err(f, t, err)));
+                        }
+                    }
+                    for k in 0..self.links.len() {
+                        self.read_link(k, &mut values, &mut ints)
+                            .map_err(|m| fail(m(t)))?;
+                    }
+                    for k in 0..self.links.len() {
+                        self.write_link(k, &values, &ints).map_err(|m| fail(m(t)))?;
+                    }
+                }
+            }
+            stats.steps += 1;
+            let t_next = t + hh;
+            self.write_row(t_next, &mut row, out).map_err(fail)?;
+            last_written = t_next;
+            if let Some(b) = &bar {
+                if step % 256 == 0 {
+                    b.set_position(step);
+                }
+            }
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        out.flush()
+            .map_err(|x| e(format!("cannot write results: {x}")))?;
+        for f in self.fmus.iter_mut() {
+            let _ = f.terminate();
+        }
+        stats.stop_time = last_written;
+        Ok(stats)
+    }
+
+    fn read_link(
+        &mut self,
+        k: usize,
+        values: &mut [f64],
+        ints: &mut [i32],
+    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
+        let l = &self.links[k];
+        let f = &self.fmus[l.from];
+        let r = match l.ty {
+            VarType::Real => f.get_real(&[l.from_vr], &mut values[k..k + 1]),
+            VarType::Integer => f.get_integer(&[l.from_vr], &mut ints[k..k + 1]),
+            VarType::Boolean => f.get_boolean(&[l.from_vr], &mut ints[k..k + 1]),
+            VarType::String => Ok(()),
+        };
+        r.map_err(|err| {
+            let msg = format!(
+                "FMU '{}' returned {} from {}",
+                f.name,
+                status_name(err.status),
+                err.function
+            );
+            Box::new(move |t: f64| format!("{msg} at t = {t} s")) as Box<dyn Fn(f64) -> String>
+        })
+    }
+
+    fn write_link(
+        &mut self,
+        k: usize,
+        values: &[f64],
+        ints: &[i32],
+    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
+        let l = self.links[k].clone();
+        let f = &mut self.fmus[l.to];
+        let r = match l.ty {
+            VarType::Real => f.set_real(&[l.to_vr], &values[k..k + 1]),
+            VarType::Integer => f.set_integer(&[l.to_vr], &ints[k..k + 1]),
+            VarType::Boolean => f.set_boolean(&[l.to_vr], &ints[k..k + 1]),
+            VarType::String => Ok(()),
+        };
+        r.map_err(|err| {
+            let msg = format!(
+                "FMU '{}' returned {} from {}",
+                f.name,
+                status_name(err.status),
+                err.function
+            );
+            Box::new(move |t: f64| format!("{msg} at t = {t} s")) as Box<dyn Fn(f64) -> String>
+        })
+    }
+
+    fn transfer(
+        &mut self,
+        k: usize,
+        values: &mut [f64],
+        ints: &mut [i32],
+    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
+        self.read_link(k, values, ints)?;
+        self.write_link(k, values, ints)
+    }
+
+    fn write_row(&self, t: f64, row: &mut String, out: &mut dyn Write) -> Result<(), String> {
+        use std::fmt::Write as _;
+        row.clear();
+        let _ = write!(row, "{t}");
+        for (i, vr, ty, name) in &self.columns {
+            let f = &self.fmus[*i];
+            match ty {
+                VarType::Real => {
+                    let mut x = [0.0];
+                    f.get_real(&[*vr], &mut x)
+                        .map_err(|e| format!("reading {name}: {}", status_name(e.status)))?;
+                    let _ = write!(row, ",{}", x[0]);
+                }
+                VarType::Integer | VarType::Boolean => {
+                    let mut x = [0];
+                    let r = if *ty == VarType::Integer {
+                        f.get_integer(&[*vr], &mut x)
+                    } else {
+                        f.get_boolean(&[*vr], &mut x)
+                    };
+                    r.map_err(|e| format!("reading {name}: {}", status_name(e.status)))?;
+                    let _ = write!(row, ",{}", x[0]);
+                }
+                VarType::String => {}
+            }
+        }
+        row.push('\n');
+        out.write_all(row.as_bytes())
+            .map_err(|e| format!("cannot write results: {e}"))
+    }
+}
+
+fn var_name(f: &Fmu, vr: u32) -> String {
+    f.md.variables
+        .iter()
+        .find(|v| v.vr == vr)
+        .map(|v| v.name.clone())
+        .unwrap_or_default()
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct RunStats {
+    pub steps: u64,
+    pub stop_time: f64,
+}

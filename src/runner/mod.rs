@@ -1,0 +1,7 @@
+//! The co-simulation runner: SSP/SSD parsing, safe unpacking, FMU loading (libloading), the
+//! master algorithm and results.
+
+pub mod archive;
+pub mod fmu;
+pub mod master;
+pub mod ssd;
