@@ -325,7 +325,7 @@ mod tests {
         let bad = SSD.replace("endElement=\"b\"", "endElement=\"zz\"");
         let e = parse_ssd(&bad, "t.ssd", &|_| Ok(SSV.to_string())).unwrap_err();
         assert!(
-            e.contains("t.ssd") && e.contains("line 20") && e.contains("zz"),
+            e.contains("t.ssd") && e.contains("line 18, column 7") && e.contains("zz"),
             "{e}"
         );
         let bad_ssv = SSV.replace("980", "nine");
