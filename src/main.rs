@@ -30,6 +30,17 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// Pack a system folder (SystemStructure.ssd + .ssv files) and its FMUs into an .ssp.
+    PackSsp {
+        /// Folder with SystemStructure.ssd.
+        system: PathBuf,
+        /// Where the component FMUs are (resources/X.fmu is taken from FMUS/X.fmu).
+        #[arg(long, default_value = "dist")]
+        fmus: PathBuf,
+        /// Output .ssp file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Co-simulate an SSP archive (or a bare .ssd with FMUs next to it), writing a results CSV.
     Simulate {
         /// SystemStructure: an .ssp archive or an .ssd file.
@@ -139,6 +150,11 @@ fn run(cli: Cli) -> Result<(), String> {
             for p in hevfmu::packaging::package_all(&lib, &out, &models)? {
                 println!("wrote {}", p.display());
             }
+            Ok(())
+        }
+        Command::PackSsp { system, fmus, out } => {
+            hevfmu::packaging::pack_ssp(&system, &fmus, &out)?;
+            println!("wrote {}", out.display());
             Ok(())
         }
         Command::Models => {

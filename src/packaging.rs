@@ -169,3 +169,54 @@ pub fn package_all(
     }
     Ok(written)
 }
+
+/// Pack a system folder (`SystemStructure.ssd` plus any `.ssv` files) into an `.ssp`, taking each
+/// component's FMU (`source="resources/X.fmu"`) from `fmu_dir/X.fmu`.
+pub fn pack_ssp(system_dir: &Path, fmu_dir: &Path, out: &Path) -> Result<(), String> {
+    let ssd_path = system_dir.join("SystemStructure.ssd");
+    let text = std::fs::read_to_string(&ssd_path)
+        .map_err(|e| format!("cannot read {}: {e}", ssd_path.display()))?;
+    let read = crate::runner::ssd::reader_for_dir(system_dir);
+    let decl = crate::runner::ssd::parse_ssd(&text, &ssd_path.display().to_string(), &read)?;
+    let mut files = BTreeMap::new();
+    files.insert("SystemStructure.ssd".to_string(), text.into_bytes());
+    for c in &decl.components {
+        let file_name = Path::new(&c.source)
+            .file_name()
+            .ok_or_else(|| format!("component {}: bad source {}", c.name, c.source))?;
+        let src = fmu_dir.join(file_name);
+        let bytes = std::fs::read(&src).map_err(|e| {
+            format!(
+                "component {}: cannot read {} ({e}); build the FMUs first",
+                c.name,
+                src.display()
+            )
+        })?;
+        files.insert(c.source.clone(), bytes);
+    }
+    let mut extra = vec![system_dir.to_path_buf()];
+    while let Some(dir) = extra.pop() {
+        let entries =
+            std::fs::read_dir(&dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                extra.push(p);
+            } else if p.extension().map(|x| x == "ssv" || x == "csv").unwrap_or(false) {
+                let rel = p
+                    .strip_prefix(system_dir)
+                    .map_err(|_| "path outside the system folder".to_string())?
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                let bytes =
+                    std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+                files.insert(rel, bytes);
+            }
+        }
+    }
+    if let Some(parent) = out.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    }
+    write_zip(out, &files)
+}

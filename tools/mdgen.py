@@ -13,7 +13,7 @@ UNITS = {
     "kg/s": dict(kg=1, s=-1), "ml": dict(m=3, factor=1e-6), "kg/l": dict(kg=1, m=-3, factor=1000),
     "g/kWh": dict(kg=1, m=-2, s=2, factor=1/3.6e9), "Pa": dict(kg=1, m=-1, s=-2),
     "1": dict(), "N.m/s": dict(kg=1, m=2, s=-3), "N.m/Pa": dict(m=3), "V.s/rad": dict(kg=1, m=2, s=-2, A=-1, rad=-1),
-    "1/s": dict(s=-1), "m/s4": dict(m=1, s=-4),
+    "1/s": dict(s=-1), "m/s4": dict(m=1, s=-4), "A.h": dict(s=1, A=1, factor=3600),
 }
 
 def main():

@@ -1,0 +1,433 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="ParallelHev" guid="@GUID@"
+  description="Parallel hybrid car (Eckert et al.): 1.0 L SI engine, clutch and 5-speed gearbox on the front axle, DC motors at the rear (differential or in-wheel), Li-ion battery behind a boost converter, tyre traction limits with weight transfer"
+  generationTool="hevfmu" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="ParallelHev" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"
+    canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="A"><BaseUnit A="1"/></Unit>
+    <Unit name="A.h"><BaseUnit s="1" A="1" factor="3600"/></Unit>
+    <Unit name="F"><BaseUnit kg="-1" m="-2" s="4" A="2"/></Unit>
+    <Unit name="H"><BaseUnit kg="1" m="2" s="-2" A="-2"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="V.s/rad"><BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
+    <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
+    <Unit name="kg/s"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="m/s3"><BaseUnit m="1" s="-3"/></Unit>
+    <Unit name="m2"><BaseUnit m="2"/></Unit>
+    <Unit name="ml"><BaseUnit m="3" factor="1e-06"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
+    <Category name="logStatusWarning" description="Warnings: clamped inputs"/>
+    <Category name="logStatusError" description="Errors: illegal calls, bad values"/>
+    <Category name="logAll" description="Everything, including debug detail"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="1369" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="configuration" valueReference="1" description="Propulsion configuration: 0 conventional (engine only), 1 one rear motor through a differential, 2 two in-wheel rear motors" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_variant" valueReference="2" description="Electric machine of the paper: 12 (12 kW, 200 N.m, 1500 rpm) or 5 (5 kW, 50 N.m, 4000 rpm)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="5" max="12" start="12"/>
+    </ScalarVariable>
+    <ScalarVariable name="mass" valueReference="3" description="Vehicle mass (paper: 980 kg conventional, 1130 kg hybrid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="100" max="5000" start="1130.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_radius" valueReference="4" description="Tyre effective radius (175/70R13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.1" max="1" start="0.2876"/>
+    </ScalarVariable>
+    <ScalarVariable name="drag_coefficient" valueReference="5" description="Aerodynamic drag coefficient Cd" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="2" start="0.33"/>
+    </ScalarVariable>
+    <ScalarVariable name="frontal_area" valueReference="6" description="Frontal area A" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.1" max="10" start="1.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_density" valueReference="7" description="Air density" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="kg/m3" min="0" max="2" start="1.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_f0" valueReference="8" description="Rolling resistance coefficient at rest (paper eq. 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.1" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_f1" valueReference="9" description="Speed dependence f = f0 (1 + f1 |v|); 1/44.704 s/m is Gillespie's (1 + V_mph/100) of eq. 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s/m" min="0" max="1" start="0.0223694"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheelbase" valueReference="10" description="Wheelbase L" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="1" max="6" start="2.44"/>
+    </ScalarVariable>
+    <ScalarVariable name="cg_height" valueReference="11" description="Height of the centre of gravity h" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.1" max="3" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="cg_to_front_axle" valueReference="12" description="Longitudinal distance front axle to CG (b); must add up with cg_to_rear_axle to the wheelbase" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.1" max="5" start="0.98"/>
+    </ScalarVariable>
+    <ScalarVariable name="cg_to_rear_axle" valueReference="13" description="Longitudinal distance rear axle to CG (c)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.1" max="5" start="1.46"/>
+    </ScalarVariable>
+    <ScalarVariable name="road_friction" valueReference="14" description="Tyre-road peak friction coefficient mu (eqs. 14-15)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.05" max="1.5" start="0.9"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_inertia" valueReference="15" description="Engine inertia I_e (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.01" max="2" start="0.1367"/>
+    </ScalarVariable>
+    <ScalarVariable name="idle_speed" valueReference="16" description="Idle speed held by the idle governor (800 rpm)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="50" max="150" start="83.7758"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_density" valueReference="17" description="Gasoline density for eqs. 19-20" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg/m3" min="600" max="900" start="749.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_ratio_1" valueReference="18" description="Gearbox ratio, 1st gear" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.3" max="10" start="4.27"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_ratio_2" valueReference="19" description="Gearbox ratio, 2nd gear" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.3" max="10" start="2.35"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_ratio_3" valueReference="20" description="Gearbox ratio, 3rd gear" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.3" max="10" start="1.48"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_ratio_4" valueReference="21" description="Gearbox ratio, 4th gear" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.3" max="10" start="1.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_ratio_5" valueReference="22" description="Gearbox ratio, 5th gear" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.3" max="10" start="0.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_inertia_1" valueReference="23" description="Gearbox inertia in 1st gear, engine side (Table 1: 17e-4)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0017"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_inertia_2" valueReference="24" description="Gearbox inertia in 2nd gear, engine side" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0022"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_inertia_3" valueReference="25" description="Gearbox inertia in 3rd gear, engine side" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0029"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_inertia_4" valueReference="26" description="Gearbox inertia in 4th gear, engine side" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0039"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_inertia_5" valueReference="27" description="Gearbox inertia in 5th gear, engine side" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0054"/>
+    </ScalarVariable>
+    <ScalarVariable name="differential_ratio" valueReference="28" description="Differential ratio N_d (front, and rear in the differential configuration)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="10" start="4.87"/>
+    </ScalarVariable>
+    <ScalarVariable name="differential_inertia" valueReference="29" description="Differential inertia I_d (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.000922"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheels_inertia" valueReference="30" description="Wheels and tyres inertia I_w, all four (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="20" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_efficiency" valueReference="31" description="Driveline efficiency eta_td (not given in the paper; 0.95 typical of a manual transaxle)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.5" max="1" start="0.95"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_friction_coefficient" valueReference="32" description="Clutch friction coefficient mu_cl (eq. 13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.05" max="1" start="0.27"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_faces" valueReference="33" description="Number of friction faces n (eq. 13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="20" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_outer_radius" valueReference="34" description="Clutch disc outer radius R_o (eq. 13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.02" max="0.3" start="0.095"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_inner_radius" valueReference="35" description="Clutch disc inner radius R_i (eq. 13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.01" max="0.3" start="0.0675"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_normal_force" valueReference="36" description="Clutch clamp force F_n (eq. 13)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" min="100" max="50000" start="2500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="shift_disengage_time" valueReference="37" description="Gear shift phase 1: clutch disengagement" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.01" max="2" start="0.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="shift_synchronise_time" valueReference="38" description="Gear shift phase 2: synchronisation" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.01" max="2" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="shift_engage_time" valueReference="39" description="Gear shift phase 3: re-engagement with rising capacity" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.01" max="2" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_torque_constant" valueReference="40" description="DC machine torque constant K_T (eq. 21)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0.01" max="10" start="1.98"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_armature_resistance" valueReference="41" description="Armature resistance r_a (eq. 22)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0.001" max="10" start="0.082"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_armature_inductance" valueReference="42" description="Armature inductance L_a (eq. 22)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="1e-05" max="1" start="0.002"/>
+    </ScalarVariable>
+    <ScalarVariable name="regen_fraction" valueReference="43" description="Regenerative torque limit as a fraction of the maximum torque curve (paper: 20 %)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_capacity" valueReference="44" description="Battery capacity (eq. 24)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A.h" min="0.1" max="500" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_cells_in_series" valueReference="45" description="Cells in series (NMC, 3.0-4.2 V each)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="400" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_r0_cell" valueReference="46" description="Ohmic resistance per cell" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_r1_cell" valueReference="47" description="Polarisation resistance per cell (RC pair)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0" max="1" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_c1_cell" valueReference="48" description="Polarisation capacitance per cell (RC pair)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="F" min="1" max="10000000.0" start="20000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dc_link_voltage" valueReference="49" description="DC-link voltage behind the boost converter (the motors' supply)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="12" max="1000" start="400.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="converter_efficiency" valueReference="50" description="Boost converter efficiency" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.5" max="1" start="0.97"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_front_share" valueReference="51" description="Front share of the friction brake torque" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_soc" valueReference="52" description="State of charge at the start (the paper starts full)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="internal_step" valueReference="53" description="Fixed internal integration step (at most 1 ms)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-05" max="0.001" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="throttle" valueReference="54" description="Accelerator command 0..1" causality="input" variability="continuous">
+      <Real unit="1" min="0" max="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear_request" valueReference="55" description="Requested gear 0 (neutral) .. 5" causality="input" variability="discrete">
+      <Integer min="0" max="5" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_torque_request" valueReference="56" description="Torque request per motor at its shaft (negative = regeneration)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_torque_request" valueReference="57" description="Friction brake torque request, all wheels together (magnitude)" causality="input" variability="continuous">
+      <Real unit="N.m" min="0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="road_grade" valueReference="58" description="Road slope angle, positive uphill" causality="input" variability="continuous">
+      <Real unit="rad" min="-0.5" max="0.5" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_on" valueReference="59" description="Engine running (false: no fuel, clutch open)" causality="input" variability="discrete">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="vehicle_speed" valueReference="60" description="Vehicle speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="acceleration" valueReference="61" description="Vehicle acceleration" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="jerk" valueReference="62" description="Jerk (derivative of the acceleration)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="distance" valueReference="63" description="Distance travelled" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_speed" valueReference="64" description="Engine speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque" valueReference="65" description="Engine brake torque" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_rate" valueReference="66" description="Fuel mass flow" causality="output" variability="continuous" initial="calculated">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_used" valueReference="67" description="Fuel volume used since the start (eqs. 19-20)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="ml"/>
+    </ScalarVariable>
+    <ScalarVariable name="gear" valueReference="68" description="Gear engaged (0 = neutral or synchronising)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_slip_speed" valueReference="69" description="Clutch slip speed, engine minus clutch disc" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_locked" valueReference="70" description="Clutch locked (no slip)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_phase" valueReference="71" description="Clutch phase: 0 engaged, 1 disengaging, 2 synchronising, 3 re-engaging, 4 launch, 5 open" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_capacity" valueReference="72" description="Present clutch torque capacity (eq. 13 times the engagement)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="clutch_torque" valueReference="73" description="Torque transmitted by the clutch" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_wheel_torque" valueReference="74" description="Engine torque arriving at the front wheels" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor1_speed" valueReference="75" description="Motor 1 speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor1_torque" valueReference="76" description="Motor 1 shaft torque" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor1_current" valueReference="77" description="Motor 1 armature current" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor1_voltage" valueReference="78" description="Motor 1 armature voltage V_t" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor2_speed" valueReference="79" description="Motor 2 speed (in-wheel only, else 0)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor2_torque" valueReference="80" description="Motor 2 shaft torque" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor2_current" valueReference="81" description="Motor 2 armature current" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor2_voltage" valueReference="82" description="Motor 2 armature voltage V_t" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_current" valueReference="83" description="Battery current (positive = discharge)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_voltage" valueReference="84" description="Battery terminal voltage" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_soc" valueReference="85" description="Battery state of charge (eq. 24)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_wheel_speed" valueReference="86" description="Front wheel speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_wheel_speed" valueReference="87" description="Rear wheel speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_tractive_force" valueReference="88" description="Longitudinal tyre force, front axle" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_tractive_force" valueReference="89" description="Longitudinal tyre force, rear axle" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_traction_limit" valueReference="90" description="Front traction limit mu W_f (eq. 14)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_traction_limit" valueReference="91" description="Rear traction limit mu W_r (eq. 15)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_traction_limited" valueReference="92" description="Front axle at its traction limit" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_traction_limited" valueReference="93" description="Rear axle at its traction limit" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_shaft_work" valueReference="94" description="Engine shaft work since the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_energy" valueReference="95" description="Fuel chemical energy (lower heating value) since the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_chemical_energy" valueReference="96" description="Energy taken from the battery's open-circuit source" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="total_losses" valueReference="97" description="All losses since the start (driveline, clutch, motors, battery, brakes, tyres, rolling, aero)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="kinetic_energy" valueReference="98" description="Kinetic energy of the vehicle and its rotating parts" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="potential_energy" valueReference="99" description="Potential energy relative to the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="energy_residual" valueReference="100" description="Energy audit residual: sources - losses - stored (should stay near zero)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

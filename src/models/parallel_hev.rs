@@ -1,0 +1,273 @@
+//! `ParallelHev`: the plant of the parallel-HEV paper, wired to `plants::parallel_hev`.
+
+use crate::components::dc_motor::DcMotorParams;
+use crate::fmi2::generated::parallel_hev::{v, INFO};
+use crate::fmi2::vars::{ModelInfo, Store};
+use crate::model::{Log, Model, Resources, StepError};
+use crate::plants::parallel_hev::{Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, State};
+use serde::{Deserialize, Serialize};
+
+/// The plant is built from the parameters at initialization. Its FMU state is the parameter set
+/// plus the dynamic state; restoring rebuilds the plant from the parameters (the engine map is
+/// embedded in the library and identical to the shipped resource files).
+#[derive(Clone, Default)]
+pub struct ParallelHev {
+    plant: Option<ParallelHevPlant>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    params: Option<Params>,
+    state: Option<State>,
+}
+
+impl Serialize for ParallelHev {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Saved {
+            params: self.plant.as_ref().map(|p| p.params().clone()),
+            state: self.plant.as_ref().map(|p| p.state().clone()),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for ParallelHev {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let saved = Saved::deserialize(d)?;
+        let plant = match (saved.params, saved.state) {
+            (Some(p), Some(st)) => {
+                let mut plant = ParallelHevPlant::new(p).map_err(serde::de::Error::custom)?;
+                plant.set_state(st);
+                Some(plant)
+            }
+            _ => None,
+        };
+        Ok(ParallelHev { plant })
+    }
+}
+
+fn params(s: &Store) -> Result<Params, String> {
+    let configuration = match s[v::CONFIGURATION] {
+        0 => Configuration::Conventional,
+        1 => Configuration::Differential,
+        2 => Configuration::InWheel,
+        c => return Err(format!("configuration {c} is not 0, 1 or 2")),
+    };
+    let variant = match s[v::MOTOR_VARIANT] {
+        5 => MotorVariant::Kw5,
+        12 => MotorVariant::Kw12,
+        m => return Err(format!("motor_variant {m} is not 5 or 12 (kW)")),
+    };
+    let mut p = Params::new(configuration, variant);
+    p.body.mass_kg = s[v::MASS_KG];
+    p.body.tyre_radius_m = s[v::TYRE_RADIUS_M];
+    p.body.drag_coefficient = s[v::DRAG_COEFFICIENT];
+    p.body.frontal_area_m2 = s[v::FRONTAL_AREA_M2];
+    p.body.air_density_kg_per_m3 = s[v::AIR_DENSITY_KG_M3];
+    p.body.rolling_f0 = s[v::ROLLING_F0];
+    p.body.rolling_f1_s_per_m = s[v::ROLLING_F1_S_M];
+    p.traction.wheelbase_m = s[v::WHEELBASE_M];
+    p.traction.cg_height_m = s[v::CG_HEIGHT_M];
+    p.traction.cg_to_front_axle_m = s[v::CG_TO_FRONT_AXLE_M];
+    p.traction.cg_to_rear_axle_m = s[v::CG_TO_REAR_AXLE_M];
+    p.traction.friction_coefficient = s[v::ROAD_FRICTION];
+    p.engine.inertia_kg_m2 = s[v::ENGINE_INERTIA_KG_M2];
+    p.engine.idle_speed_rad_s = s[v::IDLE_SPEED_RAD_S];
+    p.engine.fuel_density_kg_per_l = s[v::FUEL_DENSITY_KG_M3] / 1000.0;
+    p.gearbox.ratios = [
+        s[v::GEAR_RATIO_1],
+        s[v::GEAR_RATIO_2],
+        s[v::GEAR_RATIO_3],
+        s[v::GEAR_RATIO_4],
+        s[v::GEAR_RATIO_5],
+    ];
+    p.gearbox.gear_inertias_kg_m2 = [
+        s[v::GEAR_INERTIA_1_KG_M2],
+        s[v::GEAR_INERTIA_2_KG_M2],
+        s[v::GEAR_INERTIA_3_KG_M2],
+        s[v::GEAR_INERTIA_4_KG_M2],
+        s[v::GEAR_INERTIA_5_KG_M2],
+    ];
+    p.gearbox.differential_ratio = s[v::DIFFERENTIAL_RATIO];
+    p.gearbox.differential_inertia_kg_m2 = s[v::DIFFERENTIAL_INERTIA_KG_M2];
+    p.gearbox.wheels_inertia_kg_m2 = s[v::WHEELS_INERTIA_KG_M2];
+    p.gearbox.efficiency = s[v::DRIVELINE_EFFICIENCY];
+    p.clutch.friction_coefficient = s[v::CLUTCH_FRICTION_COEFFICIENT];
+    p.clutch.faces = s[v::CLUTCH_FACES];
+    p.clutch.outer_radius_m = s[v::CLUTCH_OUTER_RADIUS_M];
+    p.clutch.inner_radius_m = s[v::CLUTCH_INNER_RADIUS_M];
+    p.clutch.normal_force_n = s[v::CLUTCH_NORMAL_FORCE_N];
+    p.clutch.disengage_time_s = s[v::SHIFT_DISENGAGE_TIME_S];
+    p.clutch.synchronise_time_s = s[v::SHIFT_SYNCHRONISE_TIME_S];
+    p.clutch.engage_time_s = s[v::SHIFT_ENGAGE_TIME_S];
+    p.motor = DcMotorParams {
+        torque_constant_v_s_per_rad: s[v::MOTOR_TORQUE_CONSTANT_V_S_RAD],
+        armature_resistance_ohm: s[v::MOTOR_ARMATURE_RESISTANCE_OHM],
+        armature_inductance_h: s[v::MOTOR_ARMATURE_INDUCTANCE_H],
+        regen_fraction: s[v::REGEN_FRACTION],
+        ..p.motor
+    };
+    p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
+    p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
+    p.battery.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
+    p.battery.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
+    p.battery.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    p.battery.dc_link_voltage_v = s[v::DC_LINK_VOLTAGE_V];
+    p.battery.converter_efficiency = s[v::CONVERTER_EFFICIENCY];
+    p.brake.front_share = s[v::BRAKE_FRONT_SHARE];
+    p.initial_soc = s[v::INITIAL_SOC];
+    p.internal_step_s = s[v::INTERNAL_STEP_S];
+    if (p.traction.cg_to_front_axle_m + p.traction.cg_to_rear_axle_m - p.traction.wheelbase_m).abs()
+        > 1e-6
+    {
+        return Err(format!(
+            "cg_to_front_axle ({}) + cg_to_rear_axle ({}) must equal the wheelbase ({})",
+            p.traction.cg_to_front_axle_m, p.traction.cg_to_rear_axle_m, p.traction.wheelbase_m
+        ));
+    }
+    if p.clutch.inner_radius_m >= p.clutch.outer_radius_m {
+        return Err("clutch_inner_radius must be smaller than clutch_outer_radius".into());
+    }
+    Ok(p)
+}
+
+/// Inputs clamped to their physical ranges (a warning once per cause).
+fn inputs(s: &Store, log: &mut dyn Log) -> Inputs {
+    let mut throttle = s[v::THROTTLE];
+    if !(0.0..=1.0).contains(&throttle) {
+        log.warn_once("throttle", &format!("throttle {throttle} clamped to 0..1"));
+        throttle = throttle.clamp(0.0, 1.0);
+    }
+    let mut gear = s[v::GEAR_REQUEST];
+    if !(0..=5).contains(&gear) {
+        log.warn_once("gear_request", &format!("gear_request {gear} clamped to 0..5"));
+        gear = gear.clamp(0, 5);
+    }
+    let mut brake = s[v::BRAKE_TORQUE_REQUEST_N_M];
+    if brake < 0.0 {
+        log.warn_once("brake", &format!("brake_torque_request {brake} N.m < 0 clamped to 0"));
+        brake = 0.0;
+    }
+    let mut grade = s[v::ROAD_GRADE_RAD];
+    if grade.abs() > 0.5 {
+        log.warn_once("road_grade", &format!("road_grade {grade} rad clamped to +-0.5 rad"));
+        grade = grade.clamp(-0.5, 0.5);
+    }
+    Inputs {
+        throttle,
+        gear_request: gear,
+        motor_torque_request_n_m: s[v::MOTOR_TORQUE_REQUEST_N_M],
+        brake_torque_request_n_m: brake,
+        road_grade_rad: grade,
+        engine_on: s[v::ENGINE_ON],
+    }
+}
+
+impl Model for ParallelHev {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn resource_files() -> Vec<(&'static str, &'static [u8])> {
+        vec![
+            ("si_1l_full_load.csv", include_bytes!("../../data/engines/si_1l_full_load.csv")),
+            ("si_1l_bsfc.csv", include_bytes!("../../data/engines/si_1l_bsfc.csv")),
+            ("ENGINE_DATA_README.md", include_bytes!("../../data/engines/README.md")),
+        ]
+    }
+
+    fn documentation() -> &'static str {
+        include_str!("../../modelDescription/ParallelHev.html")
+    }
+
+    fn instantiate(resources: &Resources) -> Result<Self, String> {
+        // The maps must parse: a corrupt shipped map is caught here as well as by the manifest.
+        let full = resources.text("si_1l_full_load.csv")?;
+        let bsfc = resources.text("si_1l_bsfc.csv")?;
+        crate::components::engine_map::EngineMap::from_csv(&full, &bsfc)
+            .map_err(|e| format!("{}: {e}", resources.describe("si_1l_*.csv")))?;
+        Ok(ParallelHev { plant: None })
+    }
+
+    fn initialize(&mut self, s: &mut Store, log: &mut dyn Log) -> Result<(), String> {
+        let p = params(s)?;
+        let plant = ParallelHevPlant::new(p)?;
+        self.plant = Some(plant);
+        self.update_outputs(s, log);
+        Ok(())
+    }
+
+    fn max_internal_step_s(&self, s: &Store) -> f64 {
+        s[v::INTERNAL_STEP_S]
+    }
+
+    fn step(&mut self, s: &mut Store, _t: f64, dt: f64, log: &mut dyn Log) -> Result<(), StepError> {
+        let u = inputs(s, log);
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| StepError::Error("the plant is not initialized".into()))?;
+        plant.set_tunable(s[v::AIR_DENSITY_KG_M3], s[v::ROAD_FRICTION]);
+        let gear_before = plant.outputs().gear;
+        plant.step(&u, dt).map_err(StepError::Discard)?;
+        let gear_after = plant.outputs().gear;
+        if gear_after != gear_before {
+            log.event(&format!("gear {gear_before} -> {gear_after}"));
+        }
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
+        let Some(plant) = &self.plant else { return };
+        let o = plant.outputs();
+        s[v::VEHICLE_SPEED_M_S] = o.vehicle_speed_m_s;
+        s[v::ACCELERATION_M_S2] = o.acceleration_m_s2;
+        s[v::JERK_M_S3] = o.jerk_m_s3;
+        s[v::DISTANCE_M] = o.distance_m;
+        s[v::ENGINE_SPEED_RAD_S] = o.engine_speed_rad_s;
+        s[v::ENGINE_TORQUE_N_M] = o.engine_torque_n_m;
+        s[v::FUEL_RATE_KG_S] = o.fuel_rate_kg_s;
+        s[v::FUEL_USED_ML] = o.fuel_used_ml;
+        s[v::GEAR] = o.gear;
+        s[v::CLUTCH_SLIP_SPEED_RAD_S] = o.clutch_slip_rad_s;
+        s[v::CLUTCH_LOCKED] = o.clutch_locked;
+        s[v::CLUTCH_PHASE] = o.clutch_phase;
+        s[v::CLUTCH_CAPACITY_N_M] = o.clutch_capacity_n_m;
+        s[v::CLUTCH_TORQUE_N_M] = o.clutch_torque_n_m;
+        s[v::ENGINE_WHEEL_TORQUE_N_M] = o.engine_wheel_torque_n_m;
+        s[v::MOTOR1_SPEED_RAD_S] = o.motor_speed_rad_s[0];
+        s[v::MOTOR1_TORQUE_N_M] = o.motor_torque_n_m[0];
+        s[v::MOTOR1_CURRENT_A] = o.motor_current_a[0];
+        s[v::MOTOR1_VOLTAGE_V] = o.motor_voltage_v[0];
+        s[v::MOTOR2_SPEED_RAD_S] = o.motor_speed_rad_s[1];
+        s[v::MOTOR2_TORQUE_N_M] = o.motor_torque_n_m[1];
+        s[v::MOTOR2_CURRENT_A] = o.motor_current_a[1];
+        s[v::MOTOR2_VOLTAGE_V] = o.motor_voltage_v[1];
+        s[v::BATTERY_CURRENT_A] = o.battery_current_a;
+        s[v::BATTERY_VOLTAGE_V] = o.battery_voltage_v;
+        s[v::BATTERY_SOC] = o.battery_soc;
+        s[v::FRONT_WHEEL_SPEED_RAD_S] = o.front_wheel_speed_rad_s;
+        s[v::REAR_WHEEL_SPEED_RAD_S] = o.rear_wheel_speed_rad_s;
+        s[v::FRONT_TRACTIVE_FORCE_N] = o.front_tractive_force_n;
+        s[v::REAR_TRACTIVE_FORCE_N] = o.rear_tractive_force_n;
+        s[v::FRONT_TRACTION_LIMIT_N] = o.front_traction_limit_n;
+        s[v::REAR_TRACTION_LIMIT_N] = o.rear_traction_limit_n;
+        s[v::FRONT_TRACTION_LIMITED] = o.front_traction_limited;
+        s[v::REAR_TRACTION_LIMITED] = o.rear_traction_limited;
+        let e = &o.energy;
+        s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
+        s[v::FUEL_ENERGY_J] = e.fuel_energy_j;
+        s[v::BATTERY_CHEMICAL_ENERGY_J] = e.battery_chemical_j;
+        s[v::TOTAL_LOSSES_J] = e.total_losses_j();
+        s[v::KINETIC_ENERGY_J] = e.kinetic_j;
+        s[v::POTENTIAL_ENERGY_J] = e.potential_j;
+        s[v::ENERGY_RESIDUAL_J] = e.residual_j();
+    }
+
+    fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
+        vec![
+            vec![("configuration", 2.0), ("throttle", 0.3), ("motor_torque_request", 50.0), ("road_grade", 0.01)],
+            vec![("configuration", 1.0), ("motor_variant", 5.0), ("brake_torque_request", 10.0)],
+        ]
+    }
+}
