@@ -192,3 +192,51 @@ def run_snippet(code: str, timeout: float = 120, **params) -> SnippetResult:
         cwd=str(REPO),
     )
     return SnippetResult(proc, full)
+
+
+# --------------------------------------------------------------------------------------------
+# Snippet preamble and runner used by the misuse/logging/state/resources tests
+
+PRE = """
+md = read_model_description(UNZIP + '/modelDescription.xml')
+VR = vr_map(md)
+def new(name='inst', logging_on=False):
+    log = LogCollector()
+    fmu = slave(UNZIP, md, name=name, logger=log, logging_on=logging_on)
+    return fmu, log
+def setr(fmu, vr, x):
+    from fmpy.fmi2 import fmi2ValueReference, fmi2Real
+    return raw(fmu, 'fmi2SetReal', fmu.component, (fmi2ValueReference * 1)(vr), 1,
+               (fmi2Real * 1)(x))
+def getr(fmu, vr):
+    from fmpy.fmi2 import fmi2ValueReference, fmi2Real
+    out = (fmi2Real * 1)()
+    s = raw(fmu, 'fmi2GetReal', fmu.component, (fmi2ValueReference * 1)(vr), 1, out)
+    return s, out[0]
+def initialized(name='inst', stop=None):
+    fmu, log = new(name)
+    init(fmu, stop=stop)
+    return fmu, log
+"""
+
+
+def run(fmu, code, **params):
+    """Run a snippet (after PRE) against the extracted FMU `fmu`; it must exit cleanly and
+    emit done=1."""
+    r = run_snippet(PRE + code, UNZIP=str(fmu.unzipdir), **params)
+    assert r.returncode == 0, r.describe()
+    assert "done" in r.values, "snippet did not finish\n" + r.describe()
+    return r
+
+
+def pick(md, pred):
+    return next((v for v in md.modelVariables if pred(v)), None)
+
+
+def assert_logged(r, key, *words):
+    msgs = r[key]
+    assert any(all(w in m[2] for w in words) and m[0] == ERROR for m in msgs), (
+        f"no error message containing {words} in {key}: {msgs}"
+    )
+
+

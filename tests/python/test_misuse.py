@@ -6,40 +6,7 @@ import math
 
 import pytest
 
-from fmu_tools import ERROR, OK, WARNING, run_snippet
-
-PRE = """
-md = read_model_description(UNZIP + '/modelDescription.xml')
-VR = vr_map(md)
-def new(name='inst', logging_on=False):
-    log = LogCollector()
-    fmu = slave(UNZIP, md, name=name, logger=log, logging_on=logging_on)
-    return fmu, log
-def setr(fmu, vr, x):
-    from fmpy.fmi2 import fmi2ValueReference, fmi2Real
-    return raw(fmu, 'fmi2SetReal', fmu.component, (fmi2ValueReference * 1)(vr), 1,
-               (fmi2Real * 1)(x))
-def getr(fmu, vr):
-    from fmpy.fmi2 import fmi2ValueReference, fmi2Real
-    out = (fmi2Real * 1)()
-    s = raw(fmu, 'fmi2GetReal', fmu.component, (fmi2ValueReference * 1)(vr), 1, out)
-    return s, out[0]
-def initialized(name='inst', stop=None):
-    fmu, log = new(name)
-    init(fmu, stop=stop)
-    return fmu, log
-"""
-
-
-def run(fmu, code, **params):
-    r = run_snippet(PRE + code, UNZIP=str(fmu.unzipdir), **params)
-    assert r.returncode == 0, r.describe()
-    assert "done" in r.values, "snippet did not finish\n" + r.describe()
-    return r
-
-
-def pick(md, pred):
-    return next((v for v in md.modelVariables if pred(v)), None)
+from fmu_tools import ERROR, OK, assert_logged, pick, run
 
 
 def real_input(md):
@@ -47,13 +14,6 @@ def real_input(md):
     if v is None:
         pytest.skip(f"{md.modelName} has no Real input")
     return v
-
-
-def assert_logged(r, key, *words):
-    msgs = r[key]
-    assert any(all(w in m[2] for w in words) and m[0] == ERROR for m in msgs), (
-        f"no error message containing {words} in {key}: {msgs}"
-    )
 
 
 def test_do_step_before_initialization(fmu):
