@@ -100,15 +100,22 @@ def test_hill_hold_on_a_10_percent_grade_and_roll_back(vehicle_body):
     assert res["distance"][-1] < 0.0
 
 
-def test_energy_balance_within_a_tenth_of_a_percent(vehicle_body):
+ENERGY_SCENARIOS = {
     # drive up a hill, cruise, brake to a stop, roll down without drive, stop and hold again
-    table, stop = phases_table([
-        (20.0, 900.0, 0.0, 0.03),
-        (30.0, 350.0, 0.0, 0.0),
-        (15.0, 0.0, 900.0, -0.02),
-        (20.0, 0.0, 0.0, -0.04),
-        (20.0, 0.0, 1500.0, -0.04),
-    ])
+    "hill_cruise_brake": [(20.0, 900.0, 0.0, 0.03), (30.0, 350.0, 0.0, 0.0),
+                          (15.0, 0.0, 900.0, -0.02), (20.0, 0.0, 0.0, -0.04),
+                          (20.0, 0.0, 1500.0, -0.04)],
+    # released on a 10 % hill: rolls back, then the brake stops and holds it
+    "roll_back": [(20.0, 0.0, 0.0, 0.1), (10.0, 0.0, 3000.0, 0.1)],
+    # forwards, backwards through zero speed, forwards again, brake to a stop
+    "through_zero": [(5.0, 500.0, 0.0, 0.0), (5.0, -900.0, 0.0, 0.0), (5.0, 900.0, 0.0, 0.0),
+                     (5.0, -900.0, 0.0, 0.0), (10.0, 0.0, 2000.0, 0.0)],
+}
+
+
+@pytest.mark.parametrize("scenario", sorted(ENERGY_SCENARIOS))
+def test_energy_balance_within_a_tenth_of_a_percent(vehicle_body, scenario):
+    table, stop = phases_table(ENERGY_SCENARIOS[scenario])
     res = simulate_fmu(str(vehicle_body.path), stop_time=stop, output_interval=0.05,
                        input=table,
                        output=["speed", "drive_work", "kinetic_energy", "potential_energy",
@@ -122,9 +129,19 @@ def test_energy_balance_within_a_tenth_of_a_percent(vehicle_body):
     i = int(np.argmax(np.where(meaningful, residual, 0)))
     assert worst < 1e-3, f"energy residual {worst:.2e} at t = {res['time'][i]} s"
     assert res["dissipated_energy"][-1] > 0
-    assert res["potential_energy"][-1] != 0
+    if scenario != "through_zero":
+        assert res["potential_energy"][-1] != 0
     assert np.all(np.diff(res["dissipated_energy"]) >= -1e-9), "dissipated energy decreased"
     assert res["speed"][-1] == 0.0 and res["held"][-1], "should end held at rest"
+
+
+def test_reverse_coast_down_mirrors_the_forward_one(vehicle_body):
+    fwd = coast_down.simulate(str(vehicle_body.path), v0=20.0, stop=20.0, step=0.01)
+    rev = coast_down.simulate(str(vehicle_body.path), v0=-20.0, stop=20.0, step=0.01)
+    assert np.array_equal(rev["speed"], -fwd["speed"])
+    assert np.array_equal(rev["distance"], -fwd["distance"])
+    assert np.array_equal(rev["aero_drag_force"], -fwd["aero_drag_force"])  # signed
+    assert np.array_equal(rev["rolling_resistance_force"], fwd["rolling_resistance_force"])
 
 
 def test_coast_down_script_writes_csv_and_png(vehicle_body, tmp_path):
