@@ -202,7 +202,11 @@ pub fn pack_ssp(system_dir: &Path, fmu_dir: &Path, out: &Path) -> Result<(), Str
             let p = e.path();
             if p.is_dir() {
                 extra.push(p);
-            } else if p.extension().map(|x| x == "ssv" || x == "csv").unwrap_or(false) {
+            } else if p
+                .extension()
+                .map(|x| x == "ssv" || x == "csv")
+                .unwrap_or(false)
+            {
                 let rel = p
                     .strip_prefix(system_dir)
                     .map_err(|_| "path outside the system folder".to_string())?

@@ -310,8 +310,8 @@ fn state_machine_table_every_function_in_every_state() {
                         && log.contains(&format!("{s:?}")),
                     "{name} in {s:?}: the log must name the function and the state: {log}"
                 );
-                // An illegal call changes nothing.
-                assert_eq!(state_name(c), format!("{s:?}"));
+                // fmi2Error: only get, reset, set-state and free remain allowed.
+                assert_eq!(state_name(c), "Error");
             }
             unsafe { fmi2FreeInstance(c) };
             checked += 1;

@@ -72,6 +72,10 @@ fn with_instance(
             "{fname}: illegal call sequence: not allowed in state {:?}",
             inst.state
         ));
+        // FMI 2.0 section 2.1.3: after fmi2Error only get, reset, set-state and free remain.
+        if inst.state != State::Fatal {
+            inst.state = State::Error;
+        }
         return fmi2Status_fmi2Error;
     }
     let result = catch_unwind(AssertUnwindSafe(|| f(inst)));

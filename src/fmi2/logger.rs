@@ -114,7 +114,8 @@ impl Logger {
 
 impl Log for Logger {
     fn warn_once(&mut self, key: &'static str, message: &str) {
-        if self.warned.insert(key) {
+        // A warning nobody could see does not use up its "once".
+        if self.is_enabled(CAT_WARNING) && self.warned.insert(key) {
             self.warning(message);
         }
     }
