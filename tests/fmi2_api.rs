@@ -408,7 +408,11 @@ fn misuse_returns_errors_and_never_crashes() {
         // DoStep before initialization.
         let c = instantiate(M);
         assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ERROR);
-        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), ERROR, "in Error state now");
+        assert_eq!(
+            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            ERROR,
+            "in Error state now"
+        );
         assert_eq!(fmi2Reset(c), OK);
         init(c, 0.0);
         // NULL arrays with nvr > 0.
