@@ -14,6 +14,7 @@ UNITS = {
     "g/kWh": dict(kg=1, m=-2, s=2, factor=1/3.6e9), "Pa": dict(kg=1, m=-1, s=-2),
     "1": dict(), "N.m/s": dict(kg=1, m=2, s=-3), "N.m/Pa": dict(m=3), "V.s/rad": dict(kg=1, m=2, s=-2, A=-1, rad=-1),
     "1/s": dict(s=-1), "m/s4": dict(m=1, s=-4),
+    "km/h": dict(m=1, s=-1, factor=1/3.6), "N.m.s/m": dict(kg=1, m=1, s=-1), "N.m/m": dict(kg=1, m=1, s=-2),
 }
 
 def main():

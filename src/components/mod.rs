@@ -4,6 +4,7 @@ pub mod body;
 pub mod brake;
 pub mod clutch;
 pub mod dc_motor;
+pub mod drive_cycle;
 pub mod engine_map;
 pub mod gearbox;
 pub mod interp;

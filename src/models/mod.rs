@@ -1,5 +1,6 @@
 //! One file per FMU: maps the variables of its XML to components and wires them.
 
+pub mod driver;
 pub mod vehicle_body;
 
 use crate::fmi2::instance::{new_slave, SlaveOps};
@@ -26,7 +27,10 @@ const fn entry<M: Model>() -> Entry {
 }
 
 /// Every model this library provides; fmi2Instantiate picks one by GUID.
-pub static REGISTRY: &[Entry] = &[entry::<vehicle_body::VehicleBody>()];
+pub static REGISTRY: &[Entry] = &[
+    entry::<vehicle_body::VehicleBody>(),
+    entry::<driver::Driver>(),
+];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static Entry> {
     REGISTRY.iter().find(|e| (e.info)().guid == guid)
