@@ -1,6 +1,7 @@
 //! One file per FMU: maps the variables of its XML to components and wires them.
 
 pub mod driver;
+pub mod parallel_hev_pms;
 pub mod vehicle_body;
 
 use crate::fmi2::instance::{new_slave, SlaveOps};
@@ -30,6 +31,7 @@ const fn entry<M: Model>() -> Entry {
 pub static REGISTRY: &[Entry] = &[
     entry::<vehicle_body::VehicleBody>(),
     entry::<driver::Driver>(),
+    entry::<parallel_hev_pms::ParallelHevPms>(),
 ];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static Entry> {
