@@ -464,6 +464,30 @@ mod tests {
         assert_eq!(s[v::CYCLE_DURATION_S], 765.0);
     }
 
+    #[test]
+    fn serialized_state_continues_identically() {
+        use crate::fmi2::instance::new_slave;
+        let res = Resources::embedded(&Driver::resource_files());
+        let mut log = NullLog::default();
+        let mut a = new_slave::<Driver>(&res).unwrap();
+        a.store_mut().real[v::VEHICLE_SPEED_M_S.0] = 3.0;
+        a.initialize(&mut log).unwrap();
+        for k in 0..2500 {
+            a.step(k as f64 * 0.01, 0.01, &mut log).unwrap();
+        }
+        let bytes = a.serialize().unwrap();
+        let mut b = new_slave::<Driver>(&res).unwrap();
+        b.deserialize(&bytes).unwrap();
+        for k in 2500..2600 {
+            a.step(k as f64 * 0.01, 0.01, &mut log).unwrap();
+            b.step(k as f64 * 0.01, 0.01, &mut log).unwrap();
+        }
+        a.update_outputs(&mut log);
+        b.update_outputs(&mut log);
+        assert_eq!(a.store().real, b.store().real);
+        assert!(a.store().real[v::WHEEL_TORQUE_DEMAND_N_M.0] != 0.0);
+    }
+
     /// Closed loop with the vehicle-body component: the default driver follows the UDDS.
     #[test]
     fn follows_udds_closed_loop() {
