@@ -22,7 +22,7 @@
     <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
+    <Category name="logEvents" description="Events: end of the drive cycle"/>
     <Category name="logStatusWarning" description="Warnings: clamped inputs"/>
     <Category name="logStatusError" description="Errors: illegal calls, bad values"/>
     <Category name="logAll" description="Everything, including debug detail"/>

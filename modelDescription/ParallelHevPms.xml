@@ -16,7 +16,7 @@
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
+    <Category name="logEvents" description="Events: gear schedule, mode and SoC-latch changes"/>
     <Category name="logStatusWarning" description="Warnings: clamped inputs"/>
     <Category name="logStatusError" description="Errors: illegal calls, bad values"/>
     <Category name="logAll" description="Everything, including debug detail"/>

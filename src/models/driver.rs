@@ -130,10 +130,10 @@ impl Params {
 }
 
 impl Driver {
+    /// The cycle chosen at initialization (a placeholder before: initialization always sets
+    /// it or fails).
     fn cycle(&self) -> &DriveCycle {
-        self.cycle
-            .as_ref()
-            .expect("the cycle is chosen at initialization")
+        self.cycle.as_ref().unwrap_or(&self.builtin[0].1)
     }
 
     /// Choose the cycle named by the `cycle` parameter.

@@ -345,10 +345,11 @@ pub struct ParallelHevPms {
 }
 
 impl ParallelHevPms {
-    fn decide(&self, s: &Store) -> (Params, Decision) {
-        let p = read_params(s).expect("parameters are validated at initialization");
-        let d = p.decide(&self.map, &self.state, &read_inputs(s));
-        (p, d)
+    /// The rules applied to the present inputs (the parameters were validated at
+    /// initialization; they are fixed afterwards).
+    fn decide(&self, s: &Store) -> Result<Decision, String> {
+        let p = read_params(s)?;
+        Ok(p.decide(&self.map, &self.state, &read_inputs(s)))
     }
 }
 
@@ -395,7 +396,7 @@ impl Model for ParallelHevPms {
         dt_s: f64,
         log: &mut dyn Log,
     ) -> Result<(), StepError> {
-        let (_, d) = self.decide(s);
+        let d = self.decide(s).map_err(StepError::Error)?;
         let t = time_s + dt_s;
         if d.state.scheduled_gear != self.state.scheduled_gear {
             log.event(&format!(
@@ -419,7 +420,9 @@ impl Model for ParallelHevPms {
     }
 
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
-        let (_, d) = self.decide(s);
+        let Ok(d) = self.decide(s) else {
+            return;
+        };
         s[v::THROTTLE] = d.throttle;
         s[v::GEAR_REQUEST] = d.gear_request as i32;
         s[v::MOTOR_TORQUE_REQUEST_N_M] = d.motor_torque_n_m;
