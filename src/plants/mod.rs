@@ -1,0 +1,2 @@
+//! Whole-vehicle plants composed from `crate::components`, still free of FMI types.
+pub mod parallel_hev;

@@ -1,0 +1,1040 @@
+//! Parallel hybrid of the paper (Eckert et al.): 1.0 L engine, clutch and 5-speed gearbox on the
+//! front axle, DC traction motors on the rear axle (one through a differential, or two in-wheel),
+//! battery behind a boost converter, tyre traction limits with weight transfer. The conventional
+//! car is the same plant without motors.
+//!
+//! Degrees of freedom: vehicle speed v; engine speed while the clutch slips (it locks when the
+//! slip speed crosses zero and the locked torque is within capacity, and unlocks when the locked
+//! torque exceeds capacity); the speed of an axle whose tyres are at the friction limit (it spins
+//! or locks, transmits `mu W`, and re-locks when its speed returns to v/r). Lock-ups and the
+//! gearbox synchroniser are plastic couplings that conserve angular momentum; their kinetic
+//! energy loss is booked (clutch or tyre slip).
+//!
+//! Integration: fixed internal step (<= 1 ms). Forces are evaluated at the start of a sub-step,
+//! speeds advance explicitly, and every power term is integrated with the sub-step's mean speed,
+//! which makes the discrete energy balance exact: the audit residual measures only the motor's
+//! fixed-speed current step and the battery-limit shortfall (both reported).
+//!
+//! During a gear shift the engine management follows the automated-manual pattern: while the
+//! clutch disengages the throttle is ramped with the clutch capacity, and until the clutch has
+//! re-locked the throttle is set by a rev-matching controller aiming at the new gear's input
+//! speed. The driver's throttle returns when the clutch locks.
+
+use crate::components::battery::{Battery, BatteryParams, BatteryState};
+use crate::components::body::{BodyParams, CONVENTIONAL_MASS_KG, HYBRID_MASS_KG};
+use crate::components::brake::{friction_torque, BrakeParams};
+use crate::components::clutch::{Clutch, ClutchParams, ClutchPhase, ClutchState};
+use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOutput};
+use crate::components::engine_map::{Engine, EngineMap, EngineParams, EngineState};
+use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
+use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Configuration {
+    Conventional,
+    /// One motor driving the rear axle through a differential like the front one.
+    Differential,
+    /// One motor in each rear wheel.
+    InWheel,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MotorVariant {
+    Kw5,
+    Kw12,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Params {
+    pub configuration: Configuration,
+    pub motor_variant: MotorVariant,
+    pub engine: EngineParams,
+    pub gearbox: GearboxParams,
+    pub clutch: ClutchParams,
+    pub motor: DcMotorParams,
+    pub battery: BatteryParams,
+    pub traction: TractionParams,
+    pub brake: BrakeParams,
+    pub body: BodyParams,
+    /// The paper starts the cycle with a full battery.
+    pub initial_soc: f64,
+    /// The engine idles at t = 0 (otherwise it stands still).
+    pub initial_engine_running: bool,
+    /// Fixed internal step, at most 1 ms.
+    pub internal_step_s: f64,
+    /// Proportional gain of the shift rev-matcher, throttle per rad/s.
+    pub rev_match_gain_per_rad_s: f64,
+}
+
+impl Default for Params {
+    /// The paper's conventional car (Table 1).
+    fn default() -> Self {
+        Self::new(Configuration::Conventional, MotorVariant::Kw12)
+    }
+}
+
+impl Params {
+    /// Paper values for a configuration; hybrids weigh 1130 kg, the conventional car 980 kg.
+    pub fn new(configuration: Configuration, motor_variant: MotorVariant) -> Self {
+        let motor = match motor_variant {
+            MotorVariant::Kw5 => DcMotorParams::kw5(),
+            MotorVariant::Kw12 => DcMotorParams::kw12(),
+        };
+        let mass_kg = if configuration == Configuration::Conventional {
+            CONVENTIONAL_MASS_KG
+        } else {
+            HYBRID_MASS_KG
+        };
+        Self {
+            configuration,
+            motor_variant,
+            engine: EngineParams::default(),
+            gearbox: GearboxParams::default(),
+            clutch: ClutchParams::default(),
+            motor,
+            battery: BatteryParams::default(),
+            traction: TractionParams::default(),
+            brake: BrakeParams::default(),
+            body: BodyParams {
+                mass_kg,
+                ..BodyParams::default()
+            },
+            initial_soc: 1.0,
+            initial_engine_running: true,
+            internal_step_s: 1e-3,
+            rev_match_gain_per_rad_s: 0.02,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        self.engine.validate()?;
+        self.gearbox.validate()?;
+        self.clutch.validate()?;
+        self.motor.validate()?;
+        self.traction.validate()?;
+        self.brake.validate()?;
+        self.body.validate()?;
+        if !(0.0..=1.0).contains(&self.initial_soc) {
+            return Err(format!(
+                "initial_soc must be in 0..=1, got {}",
+                self.initial_soc
+            ));
+        }
+        if !(self.internal_step_s > 0.0 && self.internal_step_s <= 1e-3) {
+            return Err(format!(
+                "internal_step_s must be in (0, 1e-3], got {}",
+                self.internal_step_s
+            ));
+        }
+        if !(self.rev_match_gain_per_rad_s.is_finite() && self.rev_match_gain_per_rad_s >= 0.0) {
+            return Err("rev_match_gain_per_rad_s must be non-negative".into());
+        }
+        // Battery checks live in its constructor; run them here too so errors surface early.
+        Battery::new(self.battery.clone()).map(|_| ())
+    }
+
+    fn motor_count(&self) -> usize {
+        match self.configuration {
+            Configuration::Conventional => 0,
+            Configuration::Differential => 1,
+            Configuration::InWheel => 2,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inputs {
+    /// 0..1.
+    pub throttle: f64,
+    /// 0 = neutral, 1..5.
+    pub gear_request: i32,
+    /// Per motor, at the motor shaft; negative = regenerative braking.
+    pub motor_torque_request_n_m: f64,
+    /// Total friction brake torque at the wheels (magnitude).
+    pub brake_torque_request_n_m: f64,
+    pub road_grade_rad: f64,
+    pub engine_on: bool,
+}
+
+/// Cumulative energy terms (J) for the audit:
+/// `engine_shaft_work + battery_chemical + dc_link_shortfall = sum of losses + delta kinetic
+/// + potential + delta stored` (stored: inductor and RC-capacitor energy).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct EnergyAudit {
+    pub engine_shaft_work_j: f64,
+    pub fuel_energy_j: f64,
+    pub battery_chemical_j: f64,
+    pub driveline_loss_j: f64,
+    /// Clutch slip, lock-up and gearbox-synchroniser dissipation.
+    pub clutch_loss_j: f64,
+    pub motor_loss_j: f64,
+    pub converter_loss_j: f64,
+    pub battery_loss_j: f64,
+    pub brake_loss_j: f64,
+    pub rolling_loss_j: f64,
+    pub aero_loss_j: f64,
+    pub tyre_slip_loss_j: f64,
+    pub kinetic_j: f64,
+    pub initial_kinetic_j: f64,
+    pub potential_j: f64,
+    pub stored_electric_j: f64,
+    pub initial_stored_electric_j: f64,
+    /// Energy the motors drew that the battery could not supply (zero unless it hit a limit).
+    pub dc_link_shortfall_j: f64,
+}
+
+impl EnergyAudit {
+    pub fn total_losses_j(&self) -> f64 {
+        self.driveline_loss_j
+            + self.clutch_loss_j
+            + self.motor_loss_j
+            + self.converter_loss_j
+            + self.battery_loss_j
+            + self.brake_loss_j
+            + self.rolling_loss_j
+            + self.aero_loss_j
+            + self.tyre_slip_loss_j
+    }
+
+    pub fn sources_j(&self) -> f64 {
+        self.engine_shaft_work_j + self.battery_chemical_j + self.dc_link_shortfall_j
+    }
+
+    /// Sources minus sinks; zero for a perfect balance.
+    pub fn residual_j(&self) -> f64 {
+        self.sources_j()
+            - self.total_losses_j()
+            - (self.kinetic_j - self.initial_kinetic_j)
+            - self.potential_j
+            - (self.stored_electric_j - self.initial_stored_electric_j)
+    }
+}
+
+/// Values of the last internal step that outputs report.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct StepSignals {
+    pub accel_m_s2: f64,
+    pub engine_torque_n_m: f64,
+    pub fuel_rate_kg_s: f64,
+    pub clutch_capacity_n_m: f64,
+    pub clutch_torque_n_m: f64,
+    pub engine_wheel_torque_n_m: f64,
+    pub motor_torque_n_m: [f64; 2],
+    pub motor_current_a: [f64; 2],
+    pub motor_voltage_v: [f64; 2],
+    pub battery_current_a: f64,
+    pub battery_voltage_v: f64,
+    pub front_force_n: f64,
+    pub rear_force_n: f64,
+    pub front_limit_n: f64,
+    pub rear_limit_n: f64,
+    pub front_limited: bool,
+    pub rear_limited: bool,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct State {
+    pub time_s: f64,
+    pub vehicle_speed_m_s: f64,
+    pub distance_m: f64,
+    pub jerk_m_s3: f64,
+    /// Wheel speeds are separate only while the axle slides; otherwise they equal v / r.
+    pub front_wheel_speed_rad_s: f64,
+    pub rear_wheel_speed_rad_s: f64,
+    pub front_sliding: bool,
+    pub rear_sliding: bool,
+    pub front_slide_sign: f64,
+    pub rear_slide_sign: f64,
+    pub engine: EngineState,
+    pub clutch: ClutchState,
+    pub clutch_locked: bool,
+    pub motors: [DcMotorState; 2],
+    pub battery: BatteryState,
+    pub energy: EnergyAudit,
+    pub last: StepSignals,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outputs {
+    pub vehicle_speed_m_s: f64,
+    pub acceleration_m_s2: f64,
+    pub jerk_m_s3: f64,
+    pub distance_m: f64,
+    pub engine_speed_rad_s: f64,
+    pub engine_torque_n_m: f64,
+    pub fuel_rate_kg_s: f64,
+    pub fuel_used_ml: f64,
+    pub gear: i32,
+    pub clutch_slip_rad_s: f64,
+    pub clutch_locked: bool,
+    pub clutch_phase: i32,
+    pub clutch_capacity_n_m: f64,
+    pub clutch_torque_n_m: f64,
+    /// Engine torque arriving at the front wheels through clutch and gearbox.
+    pub engine_wheel_torque_n_m: f64,
+    pub motor_speed_rad_s: [f64; 2],
+    pub motor_torque_n_m: [f64; 2],
+    pub motor_current_a: [f64; 2],
+    pub motor_voltage_v: [f64; 2],
+    pub battery_current_a: f64,
+    pub battery_voltage_v: f64,
+    pub battery_soc: f64,
+    pub front_wheel_speed_rad_s: f64,
+    pub rear_wheel_speed_rad_s: f64,
+    pub front_tractive_force_n: f64,
+    pub rear_tractive_force_n: f64,
+    pub front_traction_limit_n: f64,
+    pub rear_traction_limit_n: f64,
+    pub front_traction_limited: bool,
+    pub rear_traction_limited: bool,
+    pub energy: EnergyAudit,
+}
+
+#[derive(Clone, Debug)]
+pub struct ParallelHevPlant {
+    params: Params,
+    engine: Engine,
+    clutch: Clutch,
+    motor: DcMotor,
+    battery: Battery,
+    state: State,
+}
+
+/// Plastic coupling of body A (inertia `ja`, speed `wa`) to body B (`jb`, `wb`) so that
+/// afterwards `wa = n wb`; returns B's common speed (angular momentum through the ratio kept).
+fn couple(ja: f64, wa: f64, n: f64, jb: f64, wb: f64) -> f64 {
+    let den = n * n * ja + jb;
+    if den <= 0.0 {
+        return wb;
+    }
+    (n * ja * wa + jb * wb) / den
+}
+
+impl ParallelHevPlant {
+    pub fn new(params: Params) -> Result<Self, String> {
+        params.validate()?;
+        let map = EngineMap::geo_metro_1l()?;
+        let engine = Engine::new(params.engine.clone(), map)?;
+        let clutch = Clutch::new(params.clutch.clone())?;
+        let motor = DcMotor::new(params.motor.clone())?;
+        let battery = Battery::new(params.battery.clone())?;
+        let mut state = State {
+            battery: BatteryState {
+                soc: params.initial_soc,
+                polarisation_v: 0.0,
+            },
+            front_slide_sign: 1.0,
+            rear_slide_sign: 1.0,
+            ..Default::default()
+        };
+        state.clutch.phase = ClutchPhase::Open;
+        if params.initial_engine_running {
+            state.engine.speed_rad_s = params.engine.idle_speed_rad_s;
+        }
+        let mut plant = Self {
+            params,
+            engine,
+            clutch,
+            motor,
+            battery,
+            state,
+        };
+        let ke = plant.kinetic_energy_j();
+        let st = plant.stored_electric_j();
+        plant.state.energy.kinetic_j = ke;
+        plant.state.energy.initial_kinetic_j = ke;
+        plant.state.energy.stored_electric_j = st;
+        plant.state.energy.initial_stored_electric_j = st;
+        plant.refresh_signals();
+        Ok(plant)
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Restore a state previously obtained from `state()` (FMU get/set state).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    fn r(&self) -> f64 {
+        self.params.body.tyre_radius_m
+    }
+
+    fn front_wheel_speed(&self) -> f64 {
+        if self.state.front_sliding {
+            self.state.front_wheel_speed_rad_s
+        } else {
+            self.state.vehicle_speed_m_s / self.r()
+        }
+    }
+
+    fn rear_wheel_speed(&self) -> f64 {
+        if self.state.rear_sliding {
+            self.state.rear_wheel_speed_rad_s
+        } else {
+            self.state.vehicle_speed_m_s / self.r()
+        }
+    }
+
+    fn gear(&self) -> usize {
+        self.state.clutch.gear
+    }
+
+    /// Front axle inertia at the wheel, clutch-disc side, plus the engine when locked.
+    fn front_inertia(&self, gear: usize, with_engine: bool) -> f64 {
+        let g = &self.params.gearbox;
+        let n = g.overall_ratio(gear);
+        let mut j = 0.5 * g.wheels_inertia_kg_m2
+            + g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
+            + g.gear_inertia_kg_m2(gear) * n * n;
+        if with_engine && gear != 0 {
+            j += self.params.engine.inertia_kg_m2 * n * n;
+        }
+        j
+    }
+
+    fn rear_inertia(&self) -> f64 {
+        let g = &self.params.gearbox;
+        let jm = self.params.motor.inertia_kg_m2;
+        0.5 * g.wheels_inertia_kg_m2
+            + match self.params.configuration {
+                Configuration::Conventional => 0.0,
+                Configuration::Differential => {
+                    (jm + g.differential_inertia_kg_m2) * g.differential_ratio.powi(2)
+                }
+                Configuration::InWheel => 2.0 * jm,
+            }
+    }
+
+    fn motor_speed(&self, rear_wheel_speed: f64) -> f64 {
+        match self.params.configuration {
+            Configuration::Differential => {
+                rear_wheel_speed * self.params.gearbox.differential_ratio
+            }
+            _ => rear_wheel_speed,
+        }
+    }
+
+    /// Kinetic energy of everything that moves.
+    pub fn kinetic_energy_j(&self) -> f64 {
+        let s = &self.state;
+        let (wf, wr) = (self.front_wheel_speed(), self.rear_wheel_speed());
+        let gear = self.gear();
+        let locked = s.clutch_locked && gear != 0;
+        let mut ke = 0.5 * self.params.body.mass_kg * s.vehicle_speed_m_s.powi(2)
+            + 0.5 * self.front_inertia(gear, false) * wf * wf
+            + 0.5 * self.rear_inertia() * wr * wr;
+        let we = if locked {
+            self.params.gearbox.overall_ratio(gear) * wf
+        } else {
+            s.engine.speed_rad_s
+        };
+        ke += 0.5 * self.params.engine.inertia_kg_m2 * we * we;
+        ke
+    }
+
+    fn stored_electric_j(&self) -> f64 {
+        let n = self.params.motor_count();
+        let mut e = self.battery.capacitor_energy_j(&self.state.battery);
+        for m in self.state.motors.iter().take(n) {
+            e += self.motor.inductor_energy_j(m);
+        }
+        e
+    }
+
+    /// Advance by `dt_s` in fixed internal steps.
+    pub fn step(&mut self, inputs: &Inputs, dt_s: f64) -> Result<(), String> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(format!("step size must be positive and finite, got {dt_s}"));
+        }
+        let n = (dt_s / self.params.internal_step_s - 1e-9).ceil().max(1.0);
+        if n > 1e8 {
+            return Err(format!("step size {dt_s} s is too large"));
+        }
+        let n = n as u64;
+        let h = dt_s / n as f64;
+        let a0 = self.state.last.accel_m_s2;
+        for _ in 0..n {
+            self.substep(inputs, h);
+        }
+        self.state.jerk_m_s3 = (self.state.last.accel_m_s2 - a0) / dt_s;
+        let ke = self.kinetic_energy_j();
+        let st = self.stored_electric_j();
+        self.state.energy.kinetic_j = ke;
+        self.state.energy.stored_electric_j = st;
+        Ok(())
+    }
+
+    fn refresh_signals(&mut self) {
+        let v = self.battery.ocv_pack_v(self.state.battery.soc) - self.state.battery.polarisation_v;
+        self.state.last.battery_voltage_v = v;
+    }
+
+    fn substep(&mut self, inp: &Inputs, h: f64) {
+        let r = self.r();
+        let grade = if inp.road_grade_rad.is_finite() {
+            inp.road_grade_rad
+        } else {
+            0.0
+        };
+        let gear_req = inp.gear_request.clamp(0, 5) as usize;
+        let idle = self.params.engine.idle_speed_rad_s;
+
+        // Clutch and gear selection.
+        let gear_old = self.gear();
+        let wf = self.front_wheel_speed();
+        let disc_old = self.params.gearbox.overall_ratio(gear_old) * wf;
+        let disc_for_launch = if gear_old == 0 {
+            self.state.engine.speed_rad_s
+        } else {
+            disc_old
+        };
+        let cl = self.clutch.step(
+            &mut self.state.clutch,
+            gear_req,
+            inp.engine_on,
+            self.state.engine.speed_rad_s,
+            disc_for_launch,
+            idle,
+            h,
+        );
+        if cl.gear_changed {
+            self.synchronise(gear_old, cl.gear);
+        }
+        let gear = cl.gear;
+        let n_fd = self.params.gearbox.overall_ratio(gear);
+        let cap = cl.capacity_n_m;
+        if gear == 0 {
+            self.state.clutch_locked = false;
+        }
+
+        // Engine management: driver throttle, or the shift pattern.
+        let shifting = matches!(
+            cl.phase,
+            ClutchPhase::Disengaging | ClutchPhase::Synchronising | ClutchPhase::Engaging
+        );
+        let mut throttle = if inp.throttle.is_nan() {
+            0.0
+        } else {
+            inp.throttle.clamp(0.0, 1.0)
+        };
+        if shifting && gear != 0 {
+            let full = self.clutch.params.capacity_n_m();
+            if cl.phase == ClutchPhase::Disengaging {
+                throttle *= cap / full;
+            } else if !self.state.clutch_locked {
+                let target_gear = self.state.clutch.target_gear.max(1);
+                let target = (self.params.gearbox.overall_ratio(target_gear)
+                    * self.front_wheel_speed())
+                .max(idle);
+                let we = self.state.engine.speed_rad_s;
+                let tct = self.engine.map.closed_throttle_torque_n_m(we);
+                let twot = self.engine.map.wot_torque_n_m(we);
+                let hold = if twot > tct { -tct / (twot - tct) } else { 0.0 };
+                throttle =
+                    (hold + self.params.rev_match_gain_per_rad_s * (target - we)).clamp(0.0, 1.0);
+            }
+        }
+        let eng = self
+            .engine
+            .step(&mut self.state.engine, throttle, inp.engine_on, h);
+        let te = eng.torque_n_m;
+
+        // Motors and battery.
+        let nm = self.params.motor_count();
+        let wr = self.rear_wheel_speed();
+        let wm = self.motor_speed(wr);
+        let mut motor_out = [MotorOutput::default(); 2];
+        let mut rear_src = 0.0;
+        let mut link_power = 0.0;
+        let mut motor_loss = 0.0;
+        let mut diff_mesh = false;
+        if nm > 0 {
+            let req = if inp.motor_torque_request_n_m.is_finite() {
+                inp.motor_torque_request_n_m
+            } else {
+                0.0
+            };
+            let t_req = self.battery_limited_request(req, wm, nm, h);
+            let v_dc = self.params.battery.dc_link_voltage_v;
+            for (k, out) in motor_out.iter_mut().enumerate().take(nm) {
+                *out = self
+                    .motor
+                    .step(&mut self.state.motors[k], t_req, wm, v_dc, h);
+                link_power += out.electric_power_w;
+                motor_loss += out.losses_w;
+            }
+            let tm_total: f64 = motor_out.iter().take(nm).map(|o| o.torque_n_m).sum();
+            rear_src = match self.params.configuration {
+                Configuration::Differential => {
+                    let nd = self.params.gearbox.differential_ratio;
+                    let eta = self.params.gearbox.efficiency;
+                    diff_mesh = true;
+                    transmit(tm_total, wm, nd, eta)
+                }
+                _ => tm_total,
+            };
+        }
+        let p_term_req = self.battery.terminal_power_for_link_w(link_power);
+        let bat = if nm > 0 {
+            Some(
+                self.battery
+                    .step_power(&mut self.state.battery, p_term_req, h),
+            )
+        } else {
+            None
+        };
+
+        // Friction elements and road loads.
+        let body = &self.params.body;
+        let v0 = self.state.vehicle_speed_m_s;
+        let drag = body.aero_drag_n(v0);
+        let grade_f = body.grade_force_n(grade);
+        let roll_cap = body.rolling_resistance_n(v0, grade);
+        let (bf_cap, br_cap) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let jr = self.rear_inertia();
+        let ie = self.params.engine.inertia_kg_m2;
+        let eta = self.params.gearbox.efficiency;
+        let mass = body.mass_kg;
+        let g = body.gravity_m_per_s2;
+
+        let mut sol = TractionSolution::default();
+        let mut front_src = 0.0;
+        let mut t_cl = 0.0;
+        let mut jf = 0.0;
+        let mut tb_f_slide = 0.0;
+        let mut tb_r_slide = 0.0;
+        let mut rho = 0.0;
+        for _attempt in 0..6 {
+            let locked = self.state.clutch_locked && gear != 0;
+            jf = self.front_inertia(gear, locked);
+            let wf = self.front_wheel_speed();
+            let we = self.state.engine.speed_rad_s;
+            let disc = n_fd * wf;
+            if gear == 0 {
+                t_cl = 0.0;
+                front_src = 0.0;
+            } else if locked {
+                front_src = transmit(te, we, n_fd, eta);
+            } else {
+                let slip = we - disc;
+                t_cl = if slip != 0.0 {
+                    cap * slip.signum()
+                } else {
+                    te.clamp(-cap, cap)
+                };
+                front_src = transmit(t_cl, disc, n_fd, eta);
+            }
+
+            // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
+            let a_prev = self.state.last.accel_m_s2;
+            let (wf_load, wr_load) = self
+                .params
+                .traction
+                .axle_loads_n(mass, g, grade, a_prev);
+            let mu = self.params.traction.friction_coefficient;
+            let f_f_est = self.state.front_slide_sign * mu * wf_load.max(0.0);
+            let f_r_est = self.state.rear_slide_sign * mu * wr_load.max(0.0);
+
+            let mut m_eq = mass;
+            let mut f_other = -drag - grade_f;
+            let mut fric_cap = roll_cap;
+            if self.state.front_sliding {
+                f_other += f_f_est;
+                tb_f_slide = friction_torque(bf_cap, wf, front_src - f_f_est * r, jf, h);
+            } else {
+                m_eq += jf / (r * r);
+                f_other += front_src / r;
+                fric_cap += bf_cap / r;
+            }
+            if self.state.rear_sliding {
+                f_other += f_r_est;
+                let wr = self.rear_wheel_speed();
+                tb_r_slide = friction_torque(br_cap, wr, rear_src - f_r_est * r, jr, h);
+            } else {
+                m_eq += jr / (r * r);
+                f_other += rear_src / r;
+                fric_cap += br_cap / r;
+            }
+            let f_fric = friction_torque(fric_cap, v0, f_other, m_eq, h);
+            rho = if fric_cap > 0.0 { f_fric / fric_cap } else { 0.0 };
+
+            let front_mode = if self.state.front_sliding {
+                AxleMode::Sliding {
+                    sign: self.state.front_slide_sign,
+                }
+            } else {
+                AxleMode::Rolling {
+                    force_n: (front_src + rho * bf_cap) / r,
+                    inertia_kg: jf / (r * r),
+                }
+            };
+            let rear_mode = if self.state.rear_sliding {
+                AxleMode::Sliding {
+                    sign: self.state.rear_slide_sign,
+                }
+            } else {
+                AxleMode::Rolling {
+                    force_n: (rear_src + rho * br_cap) / r,
+                    inertia_kg: jr / (r * r),
+                }
+            };
+            sol = self.params.traction.solve(
+                mass,
+                g,
+                grade,
+                drag + grade_f - rho * roll_cap,
+                front_mode,
+                rear_mode,
+            );
+            let mut changed = false;
+            if !self.state.front_sliding && sol.front_limited {
+                self.state.front_sliding = true;
+                self.state.front_slide_sign = sol.front_sign;
+                self.state.front_wheel_speed_rad_s = v0 / r;
+                changed = true;
+            }
+            if !self.state.rear_sliding && sol.rear_limited {
+                self.state.rear_sliding = true;
+                self.state.rear_slide_sign = sol.rear_sign;
+                self.state.rear_wheel_speed_rad_s = v0 / r;
+                changed = true;
+            }
+            if changed {
+                continue;
+            }
+            if locked {
+                let alpha_f = if self.state.front_sliding {
+                    (front_src + tb_f_slide - sol.front_force_n * r) / jf
+                } else {
+                    sol.accel_m_s2 / r
+                };
+                let t_req = te - ie * n_fd * alpha_f;
+                if t_req.abs() > cap {
+                    self.state.clutch_locked = false;
+                    continue;
+                }
+                t_cl = t_req;
+            }
+            break;
+        }
+        let locked = self.state.clutch_locked && gear != 0;
+        let a = sol.accel_m_s2;
+
+        // Integrate.
+        let wf0 = self.front_wheel_speed();
+        let wr0 = self.rear_wheel_speed();
+        let we0 = self.state.engine.speed_rad_s;
+        let v1 = v0 + a * h;
+        let wf1 = if self.state.front_sliding {
+            wf0 + (front_src + tb_f_slide - sol.front_force_n * r) / jf * h
+        } else {
+            v1 / r
+        };
+        let wr1 = if self.state.rear_sliding {
+            wr0 + (rear_src + tb_r_slide - sol.rear_force_n * r) / jr * h
+        } else {
+            v1 / r
+        };
+        let mut we1 = if locked {
+            n_fd * wf1
+        } else {
+            we0 + (te - t_cl) / ie * h
+        };
+        let mut engine_work = te * 0.5 * (we0 + we1) * h;
+        if !locked && we1 < 0.0 {
+            // The engine's friction stops it; its work is what removes the kinetic energy.
+            we1 = 0.0;
+            engine_work = -0.5 * ie * we0 * we0 + t_cl * 0.5 * we0 * h;
+        }
+
+        // Energy terms with mean speeds.
+        let v_avg = 0.5 * (v0 + v1);
+        let wf_avg = 0.5 * (wf0 + wf1);
+        let wr_avg = 0.5 * (wr0 + wr1);
+        let we_avg = 0.5 * (we0 + we1);
+        let e = &mut self.state.energy;
+        e.engine_shaft_work_j += engine_work;
+        e.fuel_energy_j += eng.fuel_rate_kg_s * h * self.params.engine.fuel_lhv_j_per_kg;
+        if gear != 0 {
+            if locked {
+                e.driveline_loss_j += mesh_loss_w(te, we_avg, n_fd, eta) * h;
+            } else {
+                let disc_avg = n_fd * wf_avg;
+                e.driveline_loss_j += mesh_loss_w(t_cl, disc_avg, n_fd, eta) * h;
+                e.clutch_loss_j += t_cl * (we_avg - disc_avg) * h;
+            }
+        }
+        if diff_mesh {
+            let tm_total: f64 = motor_out.iter().take(nm).map(|o| o.torque_n_m).sum();
+            let nd = self.params.gearbox.differential_ratio;
+            e.driveline_loss_j += mesh_loss_w(tm_total, nd * wr_avg, nd, eta) * h;
+        }
+        // Motor: electric in = shaft out + losses + magnetic; shaft out at the mean speed.
+        e.motor_loss_j += motor_loss * h;
+        // The motor stepped its current at the start-of-step speed while the shaft moved at the
+        // mean speed; that difference, of order T dw h per step, stays in the audit residual.
+        if let Some(b) = bat {
+            e.battery_chemical_j += b.chemical_power_w * h;
+            e.battery_loss_j +=
+                (b.ohmic_loss_w + b.polarisation_loss_w + b.coulombic_loss_w) * h;
+            let link_supplied = self.battery.link_power_for_terminal_w(b.terminal_power_w);
+            e.converter_loss_j += (b.terminal_power_w - link_supplied) * h;
+            e.dc_link_shortfall_j += (link_power - link_supplied) * h;
+        }
+        let mut brake_power = 0.0;
+        if self.state.front_sliding {
+            brake_power -= tb_f_slide * wf_avg;
+        } else {
+            brake_power -= rho * bf_cap / r * v_avg;
+        }
+        if self.state.rear_sliding {
+            brake_power -= tb_r_slide * wr_avg;
+        } else {
+            brake_power -= rho * br_cap / r * v_avg;
+        }
+        e.brake_loss_j += brake_power * h;
+        e.rolling_loss_j += -rho * roll_cap * v_avg * h;
+        e.aero_loss_j += drag * v_avg * h;
+        e.potential_j += grade_f * v_avg * h;
+        if self.state.front_sliding {
+            e.tyre_slip_loss_j += sol.front_force_n * (wf_avg * r - v_avg) * h;
+        }
+        if self.state.rear_sliding {
+            e.tyre_slip_loss_j += sol.rear_force_n * (wr_avg * r - v_avg) * h;
+        }
+
+        // Commit speeds.
+        self.state.vehicle_speed_m_s = v1;
+        self.state.front_wheel_speed_rad_s = wf1;
+        self.state.rear_wheel_speed_rad_s = wr1;
+        self.state.engine.speed_rad_s = we1;
+        self.state.distance_m += v_avg * h;
+        self.state.time_s += h;
+
+        // Events: wheel re-lock, clutch lock-up.
+        if self.state.front_sliding
+            && self.state.front_slide_sign * (wf1 * r - v1) <= 0.0
+        {
+            let before = self.kinetic_energy_j();
+            self.relock_axle(true);
+            self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
+        }
+        if self.state.rear_sliding && self.state.rear_slide_sign * (wr1 * r - v1) <= 0.0 {
+            let before = self.kinetic_energy_j();
+            self.relock_axle(false);
+            self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
+        }
+        if gear != 0 && !locked && cap > 0.0 {
+            let wf_now = self.front_wheel_speed();
+            let slip0 = we0 - n_fd * wf0;
+            let slip1 = we1 - n_fd * wf_now;
+            let alpha_f = if self.state.front_sliding {
+                (wf_now - wf0) / h
+            } else {
+                a / r
+            };
+            if slip0 * slip1 <= 0.0 && (te - ie * n_fd * alpha_f).abs() <= cap {
+                let before = self.kinetic_energy_j();
+                self.lock_clutch(gear);
+                self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
+            }
+        }
+
+        // Signals.
+        let wf_now = self.front_wheel_speed();
+        let l = &mut self.state.last;
+        l.accel_m_s2 = a;
+        l.engine_torque_n_m = te;
+        l.fuel_rate_kg_s = eng.fuel_rate_kg_s;
+        l.clutch_capacity_n_m = cap;
+        l.clutch_torque_n_m = if gear == 0 { 0.0 } else { t_cl };
+        l.engine_wheel_torque_n_m = if gear == 0 {
+            0.0
+        } else {
+            transmit(t_cl, n_fd * wf_now, n_fd, eta)
+        };
+        for k in 0..2 {
+            l.motor_torque_n_m[k] = motor_out[k].torque_n_m;
+            l.motor_current_a[k] = motor_out[k].current_a;
+            l.motor_voltage_v[k] = motor_out[k].voltage_v;
+        }
+        if let Some(b) = bat {
+            l.battery_current_a = b.current_a;
+            l.battery_voltage_v = b.terminal_voltage_v;
+        }
+        l.front_force_n = sol.front_force_n;
+        l.rear_force_n = sol.rear_force_n;
+        l.front_limit_n = sol.front_limit_n;
+        l.rear_limit_n = sol.rear_limit_n;
+        l.front_limited = self.state.front_sliding;
+        l.rear_limited = self.state.rear_sliding;
+    }
+
+    /// Scale a per-motor torque request so the predicted link power fits the battery limits.
+    fn battery_limited_request(&self, req: f64, wm: f64, nm: usize, h: f64) -> f64 {
+        let (p_dis, p_chg) = self.battery.power_limits_w(&self.state.battery, h);
+        let eta = self.params.battery.converter_efficiency;
+        let (link_dis, link_chg) = (p_dis * eta, p_chg / eta);
+        let k = self.motor.flux_constant(wm);
+        let ra = self.params.motor.armature_resistance_ohm;
+        let n = nm as f64;
+        // Steady-state prediction: P(s) = n (s T w + r_a (s T / K)^2) for a scale s in 0..1.
+        let a2 = n * ra * (req / k).powi(2);
+        let b1 = n * req * wm;
+        let p_full = a2 + b1;
+        if p_full > link_dis {
+            let s = 2.0 * link_dis / (b1 + (b1 * b1 + 4.0 * a2 * link_dis).sqrt());
+            req * s.clamp(0.0, 1.0)
+        } else if p_full < -link_chg && b1 < 0.0 {
+            // Generating: |P| grows with s below the copper-loss turning point; a linear cut of
+            // the mechanical part is conservative.
+            req * (link_chg / -b1).clamp(0.0, 1.0)
+        } else {
+            req
+        }
+    }
+
+    fn synchronise(&mut self, gear_old: usize, gear_new: usize) {
+        // The clutch is open here; the gearbox input shaft is brought to the new gear's speed
+        // by the synchroniser, a plastic coupling with the front axle (or the whole car).
+        let before = self.kinetic_energy_j();
+        self.state.clutch_locked = false;
+        let gb = &self.params.gearbox;
+        let (n_old, n_new) = (gb.overall_ratio(gear_old), gb.overall_ratio(gear_new));
+        let (it_old, it_new) = (gb.gear_inertia_kg_m2(gear_old), gb.gear_inertia_kg_m2(gear_new));
+        let base = self.front_inertia(0, false);
+        let r = self.r();
+        let wf = self.front_wheel_speed();
+        let j_rest = if self.state.front_sliding {
+            base
+        } else {
+            let mut j = self.params.body.mass_kg * r * r + base;
+            if !self.state.rear_sliding {
+                j += self.rear_inertia();
+            }
+            j
+        };
+        let w_new = (j_rest * wf + n_new * it_old * n_old * wf) / (j_rest + it_new * n_new * n_new);
+        self.state.clutch.gear = gear_new;
+        if self.state.front_sliding {
+            self.state.front_wheel_speed_rad_s = w_new;
+        } else {
+            self.state.vehicle_speed_m_s = w_new * r;
+        }
+        self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
+    }
+
+    fn lock_clutch(&mut self, gear: usize) {
+        let n = self.params.gearbox.overall_ratio(gear);
+        let ie = self.params.engine.inertia_kg_m2;
+        let r = self.r();
+        let wf = self.front_wheel_speed();
+        let jf = self.front_inertia(gear, false);
+        let j_b = if self.state.front_sliding {
+            jf
+        } else {
+            let mut j = self.params.body.mass_kg * r * r + jf;
+            if !self.state.rear_sliding {
+                j += self.rear_inertia();
+            }
+            j
+        };
+        let w_b = couple(ie, self.state.engine.speed_rad_s, n, j_b, wf);
+        if self.state.front_sliding {
+            self.state.front_wheel_speed_rad_s = w_b;
+        } else {
+            self.state.vehicle_speed_m_s = w_b * r;
+        }
+        self.state.engine.speed_rad_s = n * w_b;
+        self.state.clutch_locked = true;
+    }
+
+    fn relock_axle(&mut self, front: bool) {
+        let r = self.r();
+        let gear = self.gear();
+        let locked = self.state.clutch_locked && gear != 0;
+        let (j_axle, w_axle) = if front {
+            (self.front_inertia(gear, locked), self.state.front_wheel_speed_rad_s)
+        } else {
+            (self.rear_inertia(), self.state.rear_wheel_speed_rad_s)
+        };
+        let mut j_rest = self.params.body.mass_kg * r * r;
+        if front && !self.state.rear_sliding {
+            j_rest += self.rear_inertia();
+        }
+        if !front && !self.state.front_sliding {
+            j_rest += self.front_inertia(gear, locked);
+        }
+        let w = couple(j_axle, w_axle, 1.0, j_rest, self.state.vehicle_speed_m_s / r);
+        self.state.vehicle_speed_m_s = w * r;
+        if front {
+            self.state.front_sliding = false;
+        } else {
+            self.state.rear_sliding = false;
+        }
+        if locked {
+            let n = self.params.gearbox.overall_ratio(gear);
+            self.state.engine.speed_rad_s = n * self.front_wheel_speed();
+        }
+    }
+
+    pub fn outputs(&self) -> Outputs {
+        let s = &self.state;
+        let l = &s.last;
+        let gear = self.gear();
+        let wf = self.front_wheel_speed();
+        let wr = self.rear_wheel_speed();
+        let n = self.params.gearbox.overall_ratio(gear);
+        let nm = self.params.motor_count();
+        let wm = self.motor_speed(wr);
+        let mut motor_speed = [0.0; 2];
+        for v in motor_speed.iter_mut().take(nm) {
+            *v = wm;
+        }
+        Outputs {
+            vehicle_speed_m_s: s.vehicle_speed_m_s,
+            acceleration_m_s2: l.accel_m_s2,
+            jerk_m_s3: s.jerk_m_s3,
+            distance_m: s.distance_m,
+            engine_speed_rad_s: s.engine.speed_rad_s,
+            engine_torque_n_m: l.engine_torque_n_m,
+            fuel_rate_kg_s: l.fuel_rate_kg_s,
+            fuel_used_ml: self.engine.fuel_volume_ml(&s.engine),
+            gear: gear as i32,
+            clutch_slip_rad_s: if gear == 0 {
+                0.0
+            } else {
+                s.engine.speed_rad_s - n * wf
+            },
+            clutch_locked: s.clutch_locked && gear != 0,
+            clutch_phase: s.clutch.phase.code(),
+            clutch_capacity_n_m: l.clutch_capacity_n_m,
+            clutch_torque_n_m: l.clutch_torque_n_m,
+            engine_wheel_torque_n_m: l.engine_wheel_torque_n_m,
+            motor_speed_rad_s: motor_speed,
+            motor_torque_n_m: l.motor_torque_n_m,
+            motor_current_a: l.motor_current_a,
+            motor_voltage_v: l.motor_voltage_v,
+            battery_current_a: l.battery_current_a,
+            battery_voltage_v: l.battery_voltage_v,
+            battery_soc: s.battery.soc,
+            front_wheel_speed_rad_s: wf,
+            rear_wheel_speed_rad_s: wr,
+            front_tractive_force_n: l.front_force_n,
+            rear_tractive_force_n: l.rear_force_n,
+            front_traction_limit_n: l.front_limit_n,
+            rear_traction_limit_n: l.rear_limit_n,
+            front_traction_limited: l.front_limited,
+            rear_traction_limited: l.rear_limited,
+            energy: s.energy.clone(),
+        }
+    }
+}
