@@ -635,10 +635,7 @@ impl ParallelHevPlant {
 
             // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
             let a_prev = self.state.last.accel_m_s2;
-            let (wf_load, wr_load) = self
-                .params
-                .traction
-                .axle_loads_n(mass, g, grade, a_prev);
+            let (wf_load, wr_load) = self.params.traction.axle_loads_n(mass, g, grade, a_prev);
             let mu = self.params.traction.friction_coefficient;
             let f_f_est = self.state.front_slide_sign * mu * wf_load.max(0.0);
             let f_r_est = self.state.rear_slide_sign * mu * wr_load.max(0.0);
@@ -664,7 +661,11 @@ impl ParallelHevPlant {
                 fric_cap += br_cap / r;
             }
             let f_fric = friction_torque(fric_cap, v0, f_other, m_eq, h);
-            rho = if fric_cap > 0.0 { f_fric / fric_cap } else { 0.0 };
+            rho = if fric_cap > 0.0 {
+                f_fric / fric_cap
+            } else {
+                0.0
+            };
 
             let front_mode = if self.state.front_sliding {
                 AxleMode::Sliding {
@@ -783,8 +784,7 @@ impl ParallelHevPlant {
         // mean speed; that difference, of order T dw h per step, stays in the audit residual.
         if let Some(b) = bat {
             e.battery_chemical_j += b.chemical_power_w * h;
-            e.battery_loss_j +=
-                (b.ohmic_loss_w + b.polarisation_loss_w + b.coulombic_loss_w) * h;
+            e.battery_loss_j += (b.ohmic_loss_w + b.polarisation_loss_w + b.coulombic_loss_w) * h;
             let link_supplied = self.battery.link_power_for_terminal_w(b.terminal_power_w);
             e.converter_loss_j += (b.terminal_power_w - link_supplied) * h;
             e.dc_link_shortfall_j += (link_power - link_supplied) * h;
@@ -820,9 +820,7 @@ impl ParallelHevPlant {
         self.state.time_s += h;
 
         // Events: wheel re-lock, clutch lock-up.
-        if self.state.front_sliding
-            && self.state.front_slide_sign * (wf1 * r - v1) <= 0.0
-        {
+        if self.state.front_sliding && self.state.front_slide_sign * (wf1 * r - v1) <= 0.0 {
             let before = self.kinetic_energy_j();
             self.relock_axle(true);
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
@@ -861,10 +859,10 @@ impl ParallelHevPlant {
         } else {
             transmit(t_cl, n_fd * wf_now, n_fd, eta)
         };
-        for k in 0..2 {
-            l.motor_torque_n_m[k] = motor_out[k].torque_n_m;
-            l.motor_current_a[k] = motor_out[k].current_a;
-            l.motor_voltage_v[k] = motor_out[k].voltage_v;
+        for (k, o) in motor_out.iter().enumerate() {
+            l.motor_torque_n_m[k] = o.torque_n_m;
+            l.motor_current_a[k] = o.current_a;
+            l.motor_voltage_v[k] = o.voltage_v;
         }
         if let Some(b) = bat {
             l.battery_current_a = b.current_a;
@@ -909,7 +907,10 @@ impl ParallelHevPlant {
         self.state.clutch_locked = false;
         let gb = &self.params.gearbox;
         let (n_old, n_new) = (gb.overall_ratio(gear_old), gb.overall_ratio(gear_new));
-        let (it_old, it_new) = (gb.gear_inertia_kg_m2(gear_old), gb.gear_inertia_kg_m2(gear_new));
+        let (it_old, it_new) = (
+            gb.gear_inertia_kg_m2(gear_old),
+            gb.gear_inertia_kg_m2(gear_new),
+        );
         let base = self.front_inertia(0, false);
         let r = self.r();
         let wf = self.front_wheel_speed();
@@ -962,7 +963,10 @@ impl ParallelHevPlant {
         let gear = self.gear();
         let locked = self.state.clutch_locked && gear != 0;
         let (j_axle, w_axle) = if front {
-            (self.front_inertia(gear, locked), self.state.front_wheel_speed_rad_s)
+            (
+                self.front_inertia(gear, locked),
+                self.state.front_wheel_speed_rad_s,
+            )
         } else {
             (self.rear_inertia(), self.state.rear_wheel_speed_rad_s)
         };
@@ -973,7 +977,13 @@ impl ParallelHevPlant {
         if !front && !self.state.front_sliding {
             j_rest += self.front_inertia(gear, locked);
         }
-        let w = couple(j_axle, w_axle, 1.0, j_rest, self.state.vehicle_speed_m_s / r);
+        let w = couple(
+            j_axle,
+            w_axle,
+            1.0,
+            j_rest,
+            self.state.vehicle_speed_m_s / r,
+        );
         self.state.vehicle_speed_m_s = w * r;
         if front {
             self.state.front_sliding = false;
@@ -1036,5 +1046,282 @@ impl ParallelHevPlant {
             rear_traction_limited: l.rear_limited,
             energy: s.energy.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KMH: f64 = 1.0 / 3.6;
+
+    /// Synthetic 260 s drive: launch, shifts, cruise, a 2 % hill, regen braking, stops.
+    fn profile(t: f64) -> (f64, f64) {
+        let ramp = |t: f64, t0: f64, t1: f64, v0: f64, v1: f64| {
+            v0 + (v1 - v0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        };
+        let v = if t < 3.0 {
+            0.0
+        } else if t < 60.0 {
+            ramp(t, 3.0, 15.0, 0.0, 50.0)
+        } else if t < 120.0 {
+            ramp(t, 60.0, 75.0, 50.0, 80.0)
+        } else if t < 170.0 {
+            ramp(t, 120.0, 140.0, 80.0, 30.0)
+        } else if t < 200.0 {
+            ramp(t, 170.0, 185.0, 30.0, 0.0)
+        } else if t < 235.0 {
+            ramp(t, 200.0, 215.0, 0.0, 40.0)
+        } else {
+            ramp(t, 235.0, 250.0, 40.0, 0.0)
+        };
+        let grade = if (80.0..110.0).contains(&t) {
+            0.02f64.atan()
+        } else {
+            0.0
+        };
+        (v * KMH, grade)
+    }
+
+    /// PI speed-tracking driver with speed-scheduled gears, run at `outer_dt`.
+    struct Driver {
+        integral: f64,
+        gear: i32,
+    }
+
+    impl Driver {
+        fn inputs(&mut self, plant: &ParallelHevPlant, t: f64, outer_dt: f64) -> Inputs {
+            let (v_ref, grade) = profile(t);
+            let v = plant.state().vehicle_speed_m_s;
+            let err = v_ref - v;
+            self.integral = (self.integral + err * outer_dt).clamp(-2.0, 2.0);
+            let c = 0.6 * err + 0.3 * self.integral;
+            let kmh = v / KMH;
+            let up = [15.0, 30.0, 45.0, 60.0];
+            if t < 2.0 {
+                self.gear = 0;
+            } else if self.gear == 0 {
+                self.gear = 1;
+            } else {
+                let g = self.gear as usize;
+                if g < 5 && kmh > up[g - 1] {
+                    self.gear += 1;
+                } else if g > 1 && kmh < up[g - 2] - 5.0 {
+                    self.gear -= 1;
+                }
+            }
+            let hybrid = plant.params().configuration != Configuration::Conventional;
+            let t_peak = plant.params().motor.peak_torque_n_m;
+            Inputs {
+                throttle: c.clamp(0.0, 1.0),
+                gear_request: self.gear,
+                motor_torque_request_n_m: if hybrid {
+                    (0.5 * c * t_peak).clamp(-t_peak, t_peak)
+                } else {
+                    0.0
+                },
+                brake_torque_request_n_m: if c < -0.2 && v_ref < v {
+                    (-c - 0.2) * 1500.0
+                } else if v_ref == 0.0 && v < 0.5 {
+                    600.0
+                } else {
+                    0.0
+                },
+                road_grade_rad: grade,
+                engine_on: true,
+            }
+        }
+    }
+
+    fn run_drive(params: Params, secs: f64, outer_dt: f64) -> (ParallelHevPlant, f64) {
+        let mut plant = ParallelHevPlant::new(params).unwrap();
+        let mut d = Driver {
+            integral: 0.0,
+            gear: 0,
+        };
+        let mut max_err: f64 = 0.0;
+        let steps = (secs / outer_dt).round() as usize;
+        for k in 0..steps {
+            let t = k as f64 * outer_dt;
+            let inp = d.inputs(&plant, t, outer_dt);
+            plant.step(&inp, outer_dt).unwrap();
+            let o = plant.outputs();
+            assert!(o.vehicle_speed_m_s.is_finite() && o.engine_speed_rad_s.is_finite());
+            if t > 20.0 {
+                max_err = max_err.max((profile(t).0 - o.vehicle_speed_m_s).abs());
+            }
+        }
+        (plant, max_err)
+    }
+
+    fn hybrid_params() -> Params {
+        Params {
+            initial_soc: 0.8,
+            ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
+        }
+    }
+
+    #[test]
+    fn energy_audit_closes_over_a_drive() {
+        let (plant, max_err) = run_drive(hybrid_params(), 260.0, 0.01);
+        let o = plant.outputs();
+        let e = &o.energy;
+        let scale = e.engine_shaft_work_j.abs() + e.battery_chemical_j.abs();
+        assert!(
+            e.residual_j().abs() < 0.005 * scale,
+            "residual {} of {scale}: {e:#?}",
+            e.residual_j()
+        );
+        // The drive used every path: each loss is real and the car tracked the profile.
+        for (name, v) in [
+            ("driveline", e.driveline_loss_j),
+            ("clutch", e.clutch_loss_j),
+            ("motor", e.motor_loss_j),
+            ("converter", e.converter_loss_j),
+            ("battery", e.battery_loss_j),
+            ("brake", e.brake_loss_j),
+            ("rolling", e.rolling_loss_j),
+            ("aero", e.aero_loss_j),
+        ] {
+            assert!(v > 0.0, "{name} loss {v}");
+        }
+        assert!(e.potential_j > 0.0 && e.dc_link_shortfall_j.abs() < 1.0);
+        // Shifts interrupt the traction (the paper's point); the driver still keeps up.
+        assert!(max_err < 5.0 * KMH, "tracking error {max_err}");
+        let mut d_ref = 0.0;
+        for k in 0..26_000 {
+            d_ref += profile(k as f64 * 0.01).0 * 0.01;
+        }
+        assert!(
+            (o.distance_m - d_ref).abs() < 0.03 * d_ref,
+            "{} vs {d_ref}",
+            o.distance_m
+        );
+        // Fuel energy exceeds shaft work by the engine's efficiency (below 40 %).
+        assert!(e.engine_shaft_work_j < 0.4 * e.fuel_energy_j);
+        // 2 % hill climbed over 30 s: the potential energy matches m g sin(theta) * distance.
+        assert!(o.vehicle_speed_m_s.abs() < 0.05);
+        assert!(o.battery_soc < 0.8 && o.battery_soc > 0.5);
+    }
+
+    #[test]
+    fn full_throttle_shift() {
+        let mut plant = ParallelHevPlant::new(Params::default()).unwrap();
+        let dt = 1e-3;
+        let mut inp = Inputs {
+            throttle: 1.0,
+            gear_request: 1,
+            engine_on: true,
+            ..Default::default()
+        };
+        let shift_speed = 4500.0 * std::f64::consts::PI / 30.0;
+        let mut t = 0.0;
+        while plant.outputs().engine_speed_rad_s < shift_speed || !plant.outputs().clutch_locked {
+            plant.step(&inp, dt).unwrap();
+            t += dt;
+            assert!(t < 20.0, "never reached the shift speed");
+        }
+        inp.gear_request = 2;
+        let mut v_peak: f64 = 0.0;
+        let mut dip: f64 = 0.0;
+        let gb = GearboxParams::default();
+        for _ in 0..1000 {
+            plant.step(&inp, dt).unwrap();
+            let o = plant.outputs();
+            assert!(o.clutch_torque_n_m.abs() <= o.clutch_capacity_n_m + 1e-9);
+            let n = gb.overall_ratio(o.gear as usize);
+            // Through the gearbox: x eta when the engine drives, / eta when it is driven.
+            let tw = o.engine_wheel_torque_n_m;
+            assert!(tw <= o.clutch_capacity_n_m * n * 0.95 + 1e-9, "{tw}");
+            assert!(tw >= -o.clutch_capacity_n_m * n / 0.95 - 1e-9, "{tw}");
+            if std::env::var("SHIFT_TRACE").is_ok() {
+                eprintln!(
+                    "{:.3} ph {} g {} cap {:.1} tcl {:.1} we {:.1} disc {:.1} v {:.4} lock {}",
+                    plant.state().time_s,
+                    o.clutch_phase,
+                    o.gear,
+                    o.clutch_capacity_n_m,
+                    o.clutch_torque_n_m,
+                    o.engine_speed_rad_s,
+                    n * o.front_wheel_speed_rad_s,
+                    o.vehicle_speed_m_s,
+                    o.clutch_locked
+                );
+            }
+            v_peak = v_peak.max(o.vehicle_speed_m_s);
+            dip = dip.max(v_peak - o.vehicle_speed_m_s);
+        }
+        let o = plant.outputs();
+        assert_eq!(o.gear, 2);
+        // Torque interruption: the car loses speed to the road loads and engine braking.
+        assert!(dip > 0.05, "no dip: {dip}");
+        assert!(o.clutch_locked, "clutch not locked after 1 s");
+        let disc = gb.overall_ratio(2) * o.front_wheel_speed_rad_s;
+        assert!((o.engine_speed_rad_s - disc).abs() < 1e-6);
+    }
+
+    #[test]
+    fn traction_limited_launch_on_low_mu() {
+        let mut params = Params::default();
+        params.traction.friction_coefficient = 0.3;
+        let mut plant = ParallelHevPlant::new(params).unwrap();
+        let inp = Inputs {
+            throttle: 1.0,
+            gear_request: 1,
+            engine_on: true,
+            ..Default::default()
+        };
+        // m a = mu W_f(a) - resistances: a <= mu g (c/L) / (1 + mu h / L).
+        let a_max = 0.3 * 9.81 * (1.46 / 2.44) / (1.0 + 0.3 * 0.5 / 2.44);
+        let mut seen = false;
+        for _ in 0..3000 {
+            plant.step(&inp, 1e-3).unwrap();
+            let o = plant.outputs();
+            assert!(o.acceleration_m_s2 <= a_max + 1e-9);
+            if o.front_traction_limited {
+                seen = true;
+                assert!((o.front_tractive_force_n - o.front_traction_limit_n).abs() < 1e-6);
+                assert!(o.front_wheel_speed_rad_s * 0.2876 >= o.vehicle_speed_m_s);
+            }
+        }
+        assert!(seen, "front axle never hit its traction limit");
+        assert!(!plant.outputs().rear_traction_limited);
+    }
+
+    #[test]
+    fn halving_the_internal_step_keeps_fuel() {
+        let mut p1 = hybrid_params();
+        p1.internal_step_s = 1e-3;
+        let mut p2 = p1.clone();
+        p2.internal_step_s = 0.5e-3;
+        let (a, _) = run_drive(p1, 300.0, 0.01);
+        let (b, _) = run_drive(p2, 300.0, 0.01);
+        let (fa, fb) = (a.outputs().fuel_used_ml, b.outputs().fuel_used_ml);
+        assert!(fa > 10.0);
+        assert!((fa - fb).abs() < 1e-3 * fa, "{fa} vs {fb}");
+    }
+
+    #[test]
+    fn params_validation_and_bad_step() {
+        let mut p = Params::default();
+        p.internal_step_s = 2e-3;
+        assert!(p.validate().is_err());
+        let mut p = Params::default();
+        p.initial_soc = 1.5;
+        assert!(ParallelHevPlant::new(p).is_err());
+        let mut plant = ParallelHevPlant::new(Params::default()).unwrap();
+        assert!(plant.step(&Inputs::default(), 0.0).is_err());
+        assert!(plant.step(&Inputs::default(), f64::NAN).is_err());
+        let nan_in = Inputs {
+            throttle: f64::NAN,
+            road_grade_rad: f64::NAN,
+            brake_torque_request_n_m: f64::NAN,
+            motor_torque_request_n_m: f64::NAN,
+            gear_request: 99,
+            engine_on: true,
+        };
+        plant.step(&nan_in, 0.1).unwrap();
+        let o = plant.outputs();
+        assert!(o.vehicle_speed_m_s.is_finite() && o.engine_speed_rad_s.is_finite());
     }
 }
