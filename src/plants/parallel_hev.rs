@@ -1303,11 +1303,15 @@ mod tests {
 
     #[test]
     fn params_validation_and_bad_step() {
-        let mut p = Params::default();
-        p.internal_step_s = 2e-3;
+        let p = Params {
+            internal_step_s: 2e-3,
+            ..Default::default()
+        };
         assert!(p.validate().is_err());
-        let mut p = Params::default();
-        p.initial_soc = 1.5;
+        let p = Params {
+            initial_soc: 1.5,
+            ..Default::default()
+        };
         assert!(ParallelHevPlant::new(p).is_err());
         let mut plant = ParallelHevPlant::new(Params::default()).unwrap();
         assert!(plant.step(&Inputs::default(), 0.0).is_err());
