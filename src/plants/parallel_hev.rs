@@ -903,6 +903,8 @@ impl ParallelHevPlant {
     fn synchronise(&mut self, gear_old: usize, gear_new: usize) {
         // The clutch is open here; the gearbox input shaft is brought to the new gear's speed
         // by the synchroniser, a plastic coupling with the front axle (or the whole car).
+        // The clutch model has already switched the gear; measure the energy in the old one.
+        self.state.clutch.gear = gear_old;
         let before = self.kinetic_energy_j();
         self.state.clutch_locked = false;
         let gb = &self.params.gearbox;
@@ -1202,6 +1204,16 @@ mod tests {
         // 2 % hill climbed over 30 s: the potential energy matches m g sin(theta) * distance.
         assert!(o.vehicle_speed_m_s.abs() < 0.05);
         assert!(o.battery_soc < 0.8 && o.battery_soc > 0.5);
+    }
+
+    #[test]
+    fn conventional_audit_is_exact() {
+        // Without motors every term is integrated consistently, so the ledger closes to rounding;
+        // a mis-booked lock-up or synchroniser event shows up as tens of joules.
+        let (plant, _) = run_drive(Params::default(), 260.0, 0.01);
+        let e = plant.outputs().energy;
+        assert!(e.residual_j().abs() < 1e-3, "{}", e.residual_j());
+        assert!(e.battery_chemical_j == 0.0 && e.motor_loss_j == 0.0);
     }
 
     #[test]
