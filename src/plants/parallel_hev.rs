@@ -1340,4 +1340,188 @@ mod tests {
         let o = plant.outputs();
         assert!(o.vehicle_speed_m_s.is_finite() && o.engine_speed_rad_s.is_finite());
     }
+
+    #[test]
+    fn electric_launch_matches_hand_calculation() {
+        // Engine off, neutral, two 12 kW in-wheel motors at 150 N m each (below the current
+        // limit, so the loop also covers the drag torque).
+        let params = Params {
+            initial_soc: 0.8,
+            initial_engine_running: false,
+            ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
+        };
+        let mut plant = ParallelHevPlant::new(params).unwrap();
+        let inp = Inputs {
+            motor_torque_request_n_m: 150.0,
+            ..Default::default()
+        };
+        for _ in 0..500 {
+            plant.step(&inp, 1e-3).unwrap();
+        }
+        let o = plant.outputs();
+        // Rolling inertias at the wheels: front 1 + 9.22e-4 * 4.87^2 (neutral), rear 1 + 2 * 0.05.
+        let j = 1.0 + 9.22e-4 * 4.87 * 4.87 + 1.0 + 0.1;
+        let r = 0.2876;
+        let v = o.vehicle_speed_m_s;
+        let resist = 0.01 * (1.0 + v / 44.704) * 1130.0 * 9.81 + 0.5 * 1.225 * 0.33 * 1.8 * v * v;
+        // Shaft torque is the request (drag is compensated by the current loop).
+        let a = (2.0 * 150.0 / r - resist) / (1130.0 + j / (r * r));
+        assert!(
+            (o.acceleration_m_s2 - a).abs() < 1e-3 * a,
+            "{} vs {a}",
+            o.acceleration_m_s2
+        );
+        assert!((o.motor_torque_n_m[0] - 150.0).abs() < 0.05);
+        assert!((o.motor_speed_rad_s[1] - v / r).abs() < 1e-9);
+        assert_eq!(o.fuel_used_ml, 0.0);
+        assert_eq!(o.engine_speed_rad_s, 0.0);
+        assert_eq!(o.clutch_phase, ClutchPhase::Open.code());
+        assert!(o.battery_current_a > 0.0 && o.battery_soc < 0.8);
+        // Battery current: motor electric power through the 97 % converter at the pack voltage.
+        let p_link = 2.0 * o.motor_voltage_v[0] * o.motor_current_a[0];
+        let p_term = o.battery_voltage_v * o.battery_current_a;
+        assert!(
+            (p_term - p_link / 0.97).abs() < 0.01 * p_term,
+            "{p_term} {p_link}"
+        );
+
+        // Regeneration is capped at 20 % of the envelope (200 N m below base speed).
+        let regen = Inputs {
+            motor_torque_request_n_m: -1000.0,
+            ..Default::default()
+        };
+        for _ in 0..300 {
+            plant.step(&regen, 1e-3).unwrap();
+        }
+        let o = plant.outputs();
+        assert!(
+            (o.motor_torque_n_m[0] + 40.0).abs() < 0.1,
+            "{}",
+            o.motor_torque_n_m[0]
+        );
+        assert!(o.battery_current_a < 0.0);
+    }
+
+    #[test]
+    fn differential_motor_runs_at_final_drive_speed() {
+        let params = Params {
+            initial_soc: 0.8,
+            ..Params::new(Configuration::Differential, MotorVariant::Kw5)
+        };
+        let mut plant = ParallelHevPlant::new(params).unwrap();
+        let inp = Inputs {
+            motor_torque_request_n_m: 50.0,
+            engine_on: true,
+            ..Default::default()
+        };
+        for _ in 0..2000 {
+            plant.step(&inp, 1e-3).unwrap();
+        }
+        let o = plant.outputs();
+        assert!((o.motor_speed_rad_s[0] - 4.87 * o.rear_wheel_speed_rad_s).abs() < 1e-9);
+        assert_eq!(o.motor_speed_rad_s[1], 0.0);
+        // 50 N m x 4.87 x 0.95 at the rear wheels.
+        assert!(
+            (o.rear_tractive_force_n > 0.0)
+                && o.rear_tractive_force_n < 50.0 * 4.87 * 0.95 / 0.2876
+        );
+    }
+
+    #[test]
+    fn brakes_hold_on_a_grade_and_release() {
+        let params = Params {
+            initial_engine_running: false,
+            ..Params::default()
+        };
+        let mut plant = ParallelHevPlant::new(params).unwrap();
+        let grade = 0.1f64.atan();
+        // 980 kg on 10 %: 956.6 N downhill = 275 N m at the wheels, less than the 600 N m brake.
+        let held = Inputs {
+            brake_torque_request_n_m: 600.0,
+            road_grade_rad: grade,
+            ..Default::default()
+        };
+        plant.step(&held, 2.0).unwrap();
+        assert_eq!(plant.outputs().vehicle_speed_m_s, 0.0);
+        // 150 N m of brake plus ~96 N of rolling resistance cannot hold it: it rolls back.
+        let weak = Inputs {
+            brake_torque_request_n_m: 150.0,
+            ..held
+        };
+        plant.step(&weak, 1.0).unwrap();
+        let o = plant.outputs();
+        assert!(o.vehicle_speed_m_s < -0.1, "{}", o.vehicle_speed_m_s);
+        assert!(o.energy.brake_loss_j > 0.0 && o.energy.potential_j < 0.0);
+        assert!(o.energy.residual_j().abs() < 1e-6);
+    }
+
+    #[test]
+    fn udds_hybrid_saves_fuel_and_keeps_up() {
+        let text = include_str!("../../data/cycles/udds.csv");
+        let mut cycle = [0.0f64; 1400];
+        let mut len = 0;
+        for line in text.lines().skip(1) {
+            if let Some(v) = line.split(',').nth(1).and_then(|x| x.trim().parse().ok()) {
+                cycle[len] = v;
+                len += 1;
+            }
+        }
+        assert!(len > 1300);
+        let run = |cfg: Configuration| {
+            let mut plant = ParallelHevPlant::new(Params::new(cfg, MotorVariant::Kw12)).unwrap();
+            let dt = 0.01;
+            let (mut integral, mut gear) = (0.0, 1i32);
+            for k in 0..(len - 1) * 100 {
+                let t = k as f64 * dt;
+                let i = t.floor() as usize;
+                let v_ref = cycle[i] + (cycle[i + 1] - cycle[i]) * (t - i as f64);
+                let v = plant.state().vehicle_speed_m_s;
+                let err = v_ref - v;
+                integral = (integral + err * dt).clamp(-2.0, 2.0);
+                let c = 0.6 * err + 0.3 * integral;
+                let up = [15.0, 30.0, 45.0, 60.0];
+                let g = gear as usize;
+                if g < 5 && v / KMH > up[g - 1] {
+                    gear += 1;
+                } else if g > 1 && v / KMH < up[g - 2] - 5.0 {
+                    gear -= 1;
+                }
+                let soc_ok = plant.outputs().battery_soc > 0.4;
+                let tp = plant.params().motor.peak_torque_n_m;
+                let inp = Inputs {
+                    throttle: c.clamp(0.0, 1.0),
+                    gear_request: gear,
+                    motor_torque_request_n_m: if soc_ok || c < 0.0 {
+                        (c * tp).clamp(-tp, tp)
+                    } else {
+                        0.0
+                    },
+                    brake_torque_request_n_m: if c < -0.2 {
+                        (-c - 0.2) * 1500.0
+                    } else if v_ref == 0.0 && v < 0.5 {
+                        600.0
+                    } else {
+                        0.0
+                    },
+                    road_grade_rad: 0.0,
+                    engine_on: true,
+                };
+                plant.step(&inp, dt).unwrap();
+            }
+            plant.outputs()
+        };
+        let conv = run(Configuration::Conventional);
+        let iw = run(Configuration::InWheel);
+        let km_per_l = conv.distance_m / conv.fuel_used_ml;
+        // A 1.0 L car on the urban cycle: the paper finds 11.7 km/l; this map and fuel cut-off
+        // give somewhat better, but it must be a car, not a moped or a truck.
+        assert!((10.0..22.0).contains(&km_per_l), "{km_per_l}");
+        // The paper's findings: the hybrid burns much less fuel and loses less distance to the
+        // shift interruptions (12 km cycle).
+        assert!(iw.fuel_used_ml < 0.8 * conv.fuel_used_ml);
+        assert!(iw.distance_m > conv.distance_m);
+        assert!(conv.distance_m > 11_500.0 && iw.distance_m < 12_100.0);
+        let scale = iw.energy.engine_shaft_work_j + iw.energy.battery_chemical_j.abs();
+        assert!(iw.energy.residual_j().abs() < 1e-4 * scale);
+    }
 }
