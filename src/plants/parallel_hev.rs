@@ -1524,4 +1524,43 @@ mod tests {
         let scale = iw.energy.engine_shaft_work_j + iw.energy.battery_chemical_j.abs();
         assert!(iw.energy.residual_j().abs() < 1e-4 * scale);
     }
+
+    #[test]
+    fn hard_braking_locks_the_front_wheels_and_stops() {
+        let mut plant = ParallelHevPlant::new(Params::default()).unwrap();
+        let mut st = plant.state().clone();
+        st.vehicle_speed_m_s = 20.0;
+        plant.set_state(st);
+        let ke0 = plant.kinetic_energy_j();
+        let inp = Inputs {
+            brake_torque_request_n_m: 5000.0,
+            engine_on: true,
+            ..Default::default()
+        };
+        let (mut front_seen, mut rear_seen) = (false, false);
+        let mut a_min: f64 = 0.0;
+        for _ in 0..5000 {
+            plant.step(&inp, 1e-3).unwrap();
+            let o = plant.outputs();
+            front_seen |= o.front_traction_limited;
+            rear_seen |= o.rear_traction_limited;
+            a_min = a_min.min(o.acceleration_m_s2);
+        }
+        let o = plant.outputs();
+        // Front 3500 N m / r = 12170 N exceeds mu W_f (< 0.9 * 9614 N); the rear's 1500 N m
+        // (5216 N) exceeds mu W_r, which weight transfer cuts to about 0.9 * 2054 N.
+        assert!(front_seen && rear_seen);
+        assert!(!o.front_traction_limited && !o.rear_traction_limited);
+        assert!(o.vehicle_speed_m_s.abs() < 0.02, "{}", o.vehicle_speed_m_s);
+        // Both axles sliding: mu m g from the tyres plus drag and rolling resistance at 20 m/s
+        // (145.5 N and 0.01 (1 + 20 / 44.704) m g) at most.
+        let extra = (145.53 + 0.01 * (1.0 + 20.0 / 44.704) * 980.0 * 9.81) / 980.0;
+        assert!(a_min >= -0.9 * 9.81 - extra - 1e-3, "{a_min}");
+        assert!(a_min < -0.9 * 9.81 + 0.05, "{a_min}");
+        let e = &o.energy;
+        assert!(e.tyre_slip_loss_j > 0.0 && e.brake_loss_j > 0.0);
+        // The ledger starts from the state set above: the kinetic energy went into losses.
+        let spent = e.total_losses_j() + e.kinetic_j - ke0 - e.engine_shaft_work_j;
+        assert!(spent.abs() < 1e-6 * ke0, "{spent}");
+    }
 }
