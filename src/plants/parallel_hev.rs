@@ -12,8 +12,19 @@
 //!
 //! Integration: fixed internal step (<= 1 ms). Forces are evaluated at the start of a sub-step,
 //! speeds advance explicitly, and every power term is integrated with the sub-step's mean speed,
-//! which makes the discrete energy balance exact: the audit residual measures only the motor's
-//! fixed-speed current step and the battery-limit shortfall (both reported).
+//! which makes the discrete energy balance exact. The only residual left is the motors' current
+//! step, which runs at the sub-step's initial shaft speed (about 1e-5 of the energy of a drive);
+//! the conventional car's ledger closes to rounding.
+//!
+//! Modelling choices the paper leaves open:
+//! - Friction brakes (split 70/30) and rolling resistance are friction elements: they oppose the
+//!   motion, never push through zero speed, and hold the car at rest within their capacity.
+//! - The 2 kg m2 wheel inertia is split equally between the axles; the gearbox input inertia is
+//!   neglected in neutral; motor rotor inertias are in `DcMotorParams`.
+//! - The motors feed from a 400 V link held by the boost converter. Their torque requests are
+//!   scaled so the predicted link power fits the battery's power limits; whatever the battery
+//!   still cannot supply is booked as `dc_link_shortfall_j` (a source, normally zero).
+//! - Aerodynamic lift and the drag's pitch moment are ignored in the weight transfer.
 //!
 //! During a gear shift the engine management follows the automated-manual pattern: while the
 //! clutch disengages the throttle is ramped with the clutch capacity, and until the clutch has
@@ -126,6 +137,10 @@ impl Params {
                 "internal_step_s must be in (0, 1e-3], got {}",
                 self.internal_step_s
             ));
+        }
+        // A sliding axle is its own degree of freedom and needs an inertia to integrate.
+        if self.gearbox.wheels_inertia_kg_m2 <= 0.0 {
+            return Err("gearbox wheels_inertia_kg_m2 must be positive in the plant".into());
         }
         if !(self.rev_match_gain_per_rad_s.is_finite() && self.rev_match_gain_per_rad_s >= 0.0) {
             return Err("rev_match_gain_per_rad_s must be non-negative".into());
@@ -346,7 +361,7 @@ impl ParallelHevPlant {
         plant.state.energy.initial_kinetic_j = ke;
         plant.state.energy.stored_electric_j = st;
         plant.state.energy.initial_stored_electric_j = st;
-        plant.refresh_signals();
+        plant.initial_signals();
         Ok(plant)
     }
 
@@ -472,7 +487,7 @@ impl ParallelHevPlant {
         Ok(())
     }
 
-    fn refresh_signals(&mut self) {
+    fn initial_signals(&mut self) {
         let v = self.battery.ocv_pack_v(self.state.battery.soc) - self.state.battery.polarisation_v;
         self.state.last.battery_voltage_v = v;
     }
