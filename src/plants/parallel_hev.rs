@@ -1578,4 +1578,42 @@ mod tests {
         let spent = e.total_losses_j() + e.kinetic_j - ke0 - e.engine_shaft_work_j;
         assert!(spent.abs() < 1e-6 * ke0, "{spent}");
     }
+
+    #[test]
+    fn state_round_trip_resumes_identically() {
+        // Everything mutable lives in `State`: a plant restored from serialized state mid-drive
+        // must continue bit for bit like the original (what fmi2Get/SetFMUstate rely on).
+        let params = hybrid_params();
+        let json = serde_json::to_string(&params).unwrap();
+        let params2: Params = serde_json::from_str(&json).unwrap();
+        params2.validate().unwrap();
+        let mut a = ParallelHevPlant::new(params).unwrap();
+        let mut d = Driver {
+            integral: 0.0,
+            gear: 0,
+        };
+        let mut t = 0.0;
+        while t < 9.0 {
+            let inp = d.inputs(&a, t, 0.01);
+            a.step(&inp, 0.01).unwrap();
+            t += 0.01;
+        }
+        let bytes = bincode::serialize(a.state()).unwrap();
+        let mut b = ParallelHevPlant::new(params2).unwrap();
+        b.set_state(bincode::deserialize(&bytes).unwrap());
+        let mut d2 = Driver {
+            integral: d.integral,
+            gear: d.gear,
+        };
+        let t0 = t;
+        while t < t0 + 5.0 {
+            let ia = d.inputs(&a, t, 0.01);
+            let ib = d2.inputs(&b, t, 0.01);
+            a.step(&ia, 0.01).unwrap();
+            b.step(&ib, 0.01).unwrap();
+            t += 0.01;
+        }
+        assert_eq!(a.state(), b.state());
+        assert!(a.outputs().vehicle_speed_m_s > 5.0);
+    }
 }
