@@ -29,7 +29,8 @@
 //! During a gear shift the engine management follows the automated-manual pattern: while the
 //! clutch disengages the throttle is ramped with the clutch capacity, and until the clutch has
 //! re-locked the throttle is set by a rev-matching controller aiming at the new gear's input
-//! speed. The driver's throttle returns when the clutch locks.
+//! speed. Once locked, the driver's throttle returns, capped so the engine torque stays below the
+//! rising clutch capacity until the re-engagement ramp ends.
 
 use crate::components::battery::{Battery, BatteryParams, BatteryState};
 use crate::components::body::{BodyParams, CONVENTIONAL_MASS_KG, HYBRID_MASS_KG};
@@ -542,14 +543,23 @@ impl ParallelHevPlant {
         };
         if shifting && gear != 0 {
             let full = self.clutch.params.capacity_n_m();
+            let we = self.state.engine.speed_rad_s;
             if cl.phase == ClutchPhase::Disengaging {
                 throttle *= cap / full;
-            } else if !self.state.clutch_locked {
+            } else if self.state.clutch_locked {
+                // Re-engaging with the clutch already locked: keep the engine torque under the
+                // rising capacity so the clutch does not break loose again (lock/slip chatter).
+                let tct = self.engine.map.closed_throttle_torque_n_m(we);
+                let twot = self.engine.map.wot_torque_n_m(we);
+                if twot > tct {
+                    let u_cap = ((0.95 * cap - tct) / (twot - tct)).clamp(0.0, 1.0);
+                    throttle = throttle.min(u_cap);
+                }
+            } else {
                 let target_gear = self.state.clutch.target_gear.max(1);
                 let target = (self.params.gearbox.overall_ratio(target_gear)
                     * self.front_wheel_speed())
                 .max(idle);
-                let we = self.state.engine.speed_rad_s;
                 let tct = self.engine.map.closed_throttle_torque_n_m(we);
                 let twot = self.engine.map.wot_torque_n_m(we);
                 let hold = if twot > tct { -tct / (twot - tct) } else { 0.0 };
