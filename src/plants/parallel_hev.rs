@@ -1261,6 +1261,8 @@ mod tests {
         inp.gear_request = 2;
         let mut v_peak: f64 = 0.0;
         let mut dip: f64 = 0.0;
+        let mut lock_changes = 0;
+        let mut was_locked = plant.outputs().clutch_locked;
         let gb = GearboxParams::default();
         for _ in 0..1000 {
             plant.step(&inp, dt).unwrap();
@@ -1285,6 +1287,10 @@ mod tests {
                     o.clutch_locked
                 );
             }
+            if o.clutch_locked != was_locked {
+                lock_changes += 1;
+                was_locked = o.clutch_locked;
+            }
             v_peak = v_peak.max(o.vehicle_speed_m_s);
             dip = dip.max(v_peak - o.vehicle_speed_m_s);
         }
@@ -1293,6 +1299,8 @@ mod tests {
         // Torque interruption: the car loses speed to the road loads and engine braking.
         assert!(dip > 0.05, "no dip: {dip}");
         assert!(o.clutch_locked, "clutch not locked after 1 s");
+        // One break-away during disengagement, one lock-up during re-engagement: no chatter.
+        assert_eq!(lock_changes, 2);
         let disc = gb.overall_ratio(2) * o.front_wheel_speed_rad_s;
         assert!((o.engine_speed_rad_s - disc).abs() < 1e-6);
     }
