@@ -1,6 +1,7 @@
 //! One file per FMU: maps the variables of its XML to components and wires them.
 
 pub mod driver;
+pub mod parallel_hev;
 pub mod parallel_hev_pms;
 pub mod vehicle_body;
 
@@ -32,6 +33,7 @@ pub static REGISTRY: &[Entry] = &[
     entry::<vehicle_body::VehicleBody>(),
     entry::<driver::Driver>(),
     entry::<parallel_hev_pms::ParallelHevPms>(),
+    entry::<parallel_hev::ParallelHev>(),
 ];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static Entry> {

@@ -4,7 +4,9 @@ use crate::components::dc_motor::DcMotorParams;
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, StepError};
-use crate::plants::parallel_hev::{Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, State};
+use crate::plants::parallel_hev::{
+    Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, State,
+};
 use serde::{Deserialize, Serialize};
 
 /// The plant is built from the parameters at initialization. Its FMU state is the parameter set
@@ -140,17 +142,26 @@ fn inputs(s: &Store, log: &mut dyn Log) -> Inputs {
     }
     let mut gear = s[v::GEAR_REQUEST];
     if !(0..=5).contains(&gear) {
-        log.warn_once("gear_request", &format!("gear_request {gear} clamped to 0..5"));
+        log.warn_once(
+            "gear_request",
+            &format!("gear_request {gear} clamped to 0..5"),
+        );
         gear = gear.clamp(0, 5);
     }
     let mut brake = s[v::BRAKE_TORQUE_REQUEST_N_M];
     if brake < 0.0 {
-        log.warn_once("brake", &format!("brake_torque_request {brake} N.m < 0 clamped to 0"));
+        log.warn_once(
+            "brake",
+            &format!("brake_torque_request {brake} N.m < 0 clamped to 0"),
+        );
         brake = 0.0;
     }
     let mut grade = s[v::ROAD_GRADE_RAD];
     if grade.abs() > 0.5 {
-        log.warn_once("road_grade", &format!("road_grade {grade} rad clamped to +-0.5 rad"));
+        log.warn_once(
+            "road_grade",
+            &format!("road_grade {grade} rad clamped to +-0.5 rad"),
+        );
         grade = grade.clamp(-0.5, 0.5);
     }
     Inputs {
@@ -170,9 +181,18 @@ impl Model for ParallelHev {
 
     fn resource_files() -> Vec<(&'static str, &'static [u8])> {
         vec![
-            ("si_1l_full_load.csv", include_bytes!("../../data/engines/si_1l_full_load.csv")),
-            ("si_1l_bsfc.csv", include_bytes!("../../data/engines/si_1l_bsfc.csv")),
-            ("ENGINE_DATA_README.md", include_bytes!("../../data/engines/README.md")),
+            (
+                "si_1l_full_load.csv",
+                include_bytes!("../../data/engines/si_1l_full_load.csv"),
+            ),
+            (
+                "si_1l_bsfc.csv",
+                include_bytes!("../../data/engines/si_1l_bsfc.csv"),
+            ),
+            (
+                "ENGINE_DATA_README.md",
+                include_bytes!("../../data/engines/README.md"),
+            ),
         ]
     }
 
@@ -201,7 +221,13 @@ impl Model for ParallelHev {
         s[v::INTERNAL_STEP_S]
     }
 
-    fn step(&mut self, s: &mut Store, _t: f64, dt: f64, log: &mut dyn Log) -> Result<(), StepError> {
+    fn step(
+        &mut self,
+        s: &mut Store,
+        _t: f64,
+        dt: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), StepError> {
         let u = inputs(s, log);
         let plant = self
             .plant
@@ -266,8 +292,17 @@ impl Model for ParallelHev {
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
         vec![
-            vec![("configuration", 2.0), ("throttle", 0.3), ("motor_torque_request", 50.0), ("road_grade", 0.01)],
-            vec![("configuration", 1.0), ("motor_variant", 5.0), ("brake_torque_request", 10.0)],
+            vec![
+                ("configuration", 2.0),
+                ("throttle", 0.3),
+                ("motor_torque_request", 50.0),
+                ("road_grade", 0.01),
+            ],
+            vec![
+                ("configuration", 1.0),
+                ("motor_variant", 5.0),
+                ("brake_torque_request", 10.0),
+            ],
         ]
     }
 }

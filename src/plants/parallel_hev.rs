@@ -370,6 +370,12 @@ impl ParallelHevPlant {
         &self.params
     }
 
+    /// Parameters that may change between steps (weather, road surface).
+    pub fn set_tunable(&mut self, air_density_kg_per_m3: f64, road_friction: f64) {
+        self.params.body.air_density_kg_per_m3 = air_density_kg_per_m3;
+        self.params.traction.friction_coefficient = road_friction;
+    }
+
     pub fn state(&self) -> &State {
         &self.state
     }
