@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# The main job end to end on the embedded defaults: build, package every FMU, and run the demo
-# study through fmpy (a VehicleBody coast-down), writing its CSV and plot under out/.
+# The main job end to end on the embedded defaults: build, package every FMU and system, run the
+# demo studies, and write their reports under out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash packaging/build.sh dist
+target="${CARGO_TARGET_DIR:-target}"
 .venv/bin/python scripts/coast_down.py --fmu dist/VehicleBody.fmu --out out/coast_down
-echo "demo: results in out/coast_down/ (coast_down.csv, coast_down.png)"
+"$target/release/hevfmu" study parallel-hev --out out/parallel-hev --dist dist
+echo "demo: VehicleBody coast-down in out/coast_down/ (coast_down.csv, coast_down.png)"
+echo "demo: parallel-HEV Table 2 in out/parallel-hev/ (summary.json, <vehicle>.csv, *_activity.png, soc.png)"

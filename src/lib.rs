@@ -9,4 +9,6 @@ pub mod model;
 pub mod models;
 pub mod packaging;
 pub mod plants;
+pub mod plot;
 pub mod runner;
+pub mod studies;

@@ -30,6 +30,11 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// Reproduce a paper's study (writes DIR/summary.json, CSV traces and PNG plots).
+    Study {
+        #[command(subcommand)]
+        which: StudyKind,
+    },
     /// Pack a system folder (SystemStructure.ssd + .ssv files) and its FMUs into an .ssp.
     PackSsp {
         /// Folder with SystemStructure.ssd.
@@ -69,6 +74,22 @@ enum Command {
         /// Ask the FMUs for debug logging.
         #[arg(long)]
         verbose: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyKind {
+    /// Table 2 of the parallel-HEV paper: five vehicles on UDDS (NBR 6601).
+    ParallelHev {
+        /// Output folder.
+        #[arg(long, default_value = "out/parallel-hev")]
+        out: PathBuf,
+        /// Where the packaged FMUs and dist/systems/*.ssp are.
+        #[arg(long, default_value = "dist")]
+        dist: PathBuf,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -157,6 +178,14 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("wrote {}", out.display());
             Ok(())
         }
+        Command::Study { which } => match which {
+            StudyKind::ParallelHev { out, dist, quiet } => {
+                let r = hevfmu::studies::parallel_hev::run(&out, &dist, !quiet)?;
+                hevfmu::studies::parallel_hev::print_table(&r);
+                println!("results in {}", out.display());
+                Ok(())
+            }
+        },
         Command::Models => {
             for e in hevfmu::models::REGISTRY {
                 let info = (e.info)();
