@@ -1,0 +1,1 @@
+//! Command-line helpers (filled in below).

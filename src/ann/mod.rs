@@ -1,0 +1,15 @@
+//! Training and evaluation of the full-time ANN engine dynamic model (AEDM).
+//!
+//! * [`dataset`]: the cycle/part sample format and its CSV reader/writer.
+//! * [`train`]: Levenberg-Marquardt training as MATLAB's `trainlm`, hidden-neuron sweep, evaluation.
+//! * [`cli`]: path-in, report-out helpers for the command-line front end.
+pub mod cli;
+pub mod dataset;
+pub mod rng;
+pub mod train;
+
+pub use dataset::{read_dataset_csv, write_dataset_csv, Sample, Segment};
+pub use train::{
+    evaluate, mse_and_r, sweep, train, EvalReport, ErrorStats, SweepPoint, TrainOptions,
+    TrainReport,
+};
