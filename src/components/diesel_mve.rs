@@ -421,7 +421,7 @@ impl DieselMve {
         }
         let mut lo = 0.0;
         let mut hi = 1e-3 * w; // 1 g/rad is far beyond any full-load injection
-        for _ in 0..60 {
+        for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
             if self.steady_brake_torque_n_m(w, mid) < target {
                 lo = mid;
@@ -462,9 +462,9 @@ impl DieselMve {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default)]
 pub struct NoiseSpec {
-    /// Absolute torque noise (default 3 N m).
+    /// Absolute torque noise (default 2 N m).
     pub torque_n_m: f64,
-    /// Relative torque noise (default 0.5 %).
+    /// Relative torque noise (default 0.2 %).
     pub torque_rel: f64,
     /// Speed noise while turning (default 0.15 rad/s; a stopped crank reads exactly 0).
     pub speed_rad_s: f64,
@@ -474,7 +474,7 @@ pub struct NoiseSpec {
 
 impl Default for NoiseSpec {
     fn default() -> Self {
-        Self { torque_n_m: 3.0, torque_rel: 0.005, speed_rad_s: 0.15, fuel_rel: 0.005 }
+        Self { torque_n_m: 2.0, torque_rel: 0.002, speed_rad_s: 0.15, fuel_rel: 0.005 }
     }
 }
 
@@ -533,11 +533,17 @@ struct Phase {
     mg1: Mg1,
 }
 
-/// Per-cycle "driver" variation applied to all parts of a cycle.
+/// Per-cycle "driver" variation applied to all parts of a cycle. It skews how often high loads,
+/// speeds and rates occur (exponents on the uniform draws) but keeps the physical envelope the same
+/// for every cycle, as one engine in one bus would.
 struct CycleStyle {
     load: f64,
-    speed: f64,
     rate: f64,
+}
+
+/// Draw in [lo, hi) with density skewed by `gamma` (< 1 favours hi, > 1 favours lo).
+fn skewed(r: &mut SplitMix64, lo: f64, hi: f64, gamma: f64) -> f64 {
+    lo + (hi - lo) * r.uniform().powf(gamma)
 }
 
 fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<Phase> {
@@ -556,8 +562,9 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
     };
     // Parking and EV launch: engine off.
     v.push(Phase { end: PhaseEnd::After(r.range(3.0, 7.0)), ..base });
-    // Cranking by MG1 to the injection-enable speed, no fuel.
-    let inj = e.params.firing_speed_rad_s + r.range(3.0, 10.0);
+    // Cranking by MG1 to the ECU's injection-enable speed (a calibration: 8 rad/s above the
+    // firing limit), no fuel.
+    let inj = e.params.firing_speed_rad_s + 8.0;
     v.push(Phase {
         end: PhaseEnd::SpeedAbove(inj),
         segment: Segment::Start,
@@ -566,56 +573,62 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
         mg1: Mg1::SpeedControl,
         ..base
     });
-    // Combustion onset: start fuel ramps in while MG1 holds the engine below idle, then the
-    // overshoot decays as the governor takes fuel back and the speed reaches idle.
-    let peak = r.range(220.0, 380.0) * style.load.min(1.0);
-    let ramp = r.range(0.35, 0.6);
+    // Combustion onset: the calibrated start fuel ramps in while MG1 holds the engine below idle,
+    // then the torque overshoot decays as the governor takes fuel back and the speed reaches idle.
+    // The start quantity is an ECU calibration, so it varies little from start to start.
+    let peak = 320.0 * r.range(0.93, 1.07);
+    let ramp = r.range(0.4, 0.55);
     let start = Phase {
-        end: PhaseEnd::After(ramp + r.range(0.15, 0.35)),
+        end: PhaseEnd::After(ramp + r.range(0.15, 0.3)),
         segment: Segment::Start,
         torque_n_m: peak,
-        torque_rate: peak / ramp,
-        speed_rad_s: idle * r.range(0.92, 1.02),
-        speed_rate: r.range(15.0, 30.0),
+        torque_rate: (peak + 80.0) / ramp,
+        speed_rad_s: idle * r.range(0.95, 1.0),
+        speed_rate: r.range(18.0, 28.0),
         fuel: true,
         mg1: Mg1::SpeedControl,
         ..base
     };
     v.push(start);
     v.push(Phase {
-        end: PhaseEnd::After(r.range(0.5, 0.9)),
-        torque_n_m: r.range(40.0, 140.0),
-        torque_rate: r.range(500.0, 900.0),
-        speed_rad_s: idle * r.range(1.0, 1.1),
-        speed_rate: r.range(30.0, 60.0),
+        end: PhaseEnd::After(r.range(0.5, 0.8)),
+        torque_n_m: r.range(60.0, 120.0),
+        torque_rate: r.range(500.0, 800.0),
+        speed_rad_s: idle * r.range(1.0, 1.08),
+        speed_rate: r.range(30.0, 50.0),
         ..start
     });
-    // EVT-S: heavy load with large torque changing rates.
-    let ws = (r.range(130.0, 190.0) * style.speed).min(e.params.max_speed_rad_s * 0.95);
-    let wrate = r.range(60.0, 120.0) * style.rate;
-    for _ in 0..2 + r.below(3) {
-        let frac = (r.range(0.65, 0.97) * style.load).min(0.98);
+    // EVT-S: the bus accelerates, so the engine speed sweeps up through its band while the load
+    // alternates between very high and medium with large torque changing rates.
+    let n_s = 8 + r.below(5);
+    let (w_lo, w_hi) = (r.range(95.0, 110.0), r.range(195.0, 208.0));
+    for k in 0..n_s {
+        let ws = w_lo + (w_hi - w_lo) * (k as f64 + r.range(0.7, 1.0)) / n_s as f64;
+        let frac = if k % 2 == 0 { skewed(r, 0.8, 0.98, style.load) } else { skewed(r, 0.45, 0.7, style.load) };
         v.push(Phase {
-            end: PhaseEnd::After(r.range(2.0, 4.0)),
+            end: PhaseEnd::After(r.range(0.7, 1.3)),
             segment: Segment::Normal,
             torque_n_m: frac * e.max_brake_torque_n_m(ws),
-            torque_rate: r.range(800.0, 1800.0) * style.rate,
+            torque_rate: skewed(r, 700.0, 1500.0, style.rate),
             speed_rad_s: ws,
-            speed_rate: wrate,
+            speed_rate: 150.0,
             fuel: true,
             mg1: Mg1::SpeedControl,
             ..base
         });
     }
-    // EVT-E: economic cruise, moderate and steadier load.
-    let we = r.range(85.0, 140.0) * style.speed;
-    for _ in 0..2 + r.below(3) {
-        let frac = r.range(0.15, 0.45) * style.load;
+    // EVT-E: economic cruise; the supervisor walks the speed down the economic band at low and
+    // moderate load.
+    let n_e = 6 + r.below(4);
+    let (w_hi, w_lo) = (r.range(145.0, 160.0), r.range(75.0, 85.0));
+    for k in 0..n_e {
+        let we = w_hi - (w_hi - w_lo) * (k as f64 + r.range(0.7, 1.0)) / n_e as f64;
+        let frac = if k % 2 == 0 { skewed(r, 0.3, 0.5, style.load) } else { skewed(r, 0.08, 0.25, style.load) };
         v.push(Phase {
-            end: PhaseEnd::After(r.range(3.0, 6.0)),
+            end: PhaseEnd::After(r.range(1.5, 3.0)),
             segment: Segment::Normal,
             torque_n_m: frac * e.max_brake_torque_n_m(we),
-            torque_rate: r.range(300.0, 1000.0) * style.rate,
+            torque_rate: skewed(r, 300.0, 1000.0, style.rate),
             speed_rad_s: we,
             speed_rate: r.range(40.0, 80.0),
             fuel: true,
@@ -660,9 +673,8 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
     check_spec(spec)?;
     let mut style_rng = SplitMix64::new(spec.seed ^ (u64::from(cycle)).wrapping_mul(0xD1B5_4A32_D192_ED03));
     let style = CycleStyle {
-        load: style_rng.range(0.9, 1.03),
-        speed: style_rng.range(0.92, 1.05),
-        rate: style_rng.range(0.8, 1.2),
+        load: style_rng.range(0.7, 1.4),
+        rate: style_rng.range(0.7, 1.4),
     };
     let mut r = SplitMix64::new(
         spec.seed ^ (u64::from(cycle) << 32 | u64::from(part)).wrapping_mul(0x9E37_79B9_7F4A_7C15),
@@ -675,9 +687,18 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
     let mut t = 0.0;
     let mut k = 0usize;
     let (mut treq, mut wref, mut integ, mut fuel_scale) = (0.0, 0.0, 0.0, 0.0f64);
+    let ecu_steps = (0.01 / dt).round().max(1.0) as usize;
+    let mut fuel_cmd = 0.0;
     let mut out = Vec::new();
+    let mut fuelled = false;
     for ph in &schedule {
         let t0 = t;
+        if ph.fuel && !fuelled {
+            // First injection: the request starts from the unfuelled (friction) torque so the ECU
+            // ramps the fuel in from zero rather than stepping to the friction-compensating amount.
+            treq = engine.steady_brake_torque_n_m(st.engine_speed_rad_s, 0.0);
+        }
+        fuelled = ph.fuel;
         loop {
             let w = st.engine_speed_rad_s;
             let done = match ph.end {
@@ -697,7 +718,10 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
             treq = rate_limit(treq, ph.torque_n_m, ph.torque_rate, dt);
             wref = rate_limit(wref, ph.speed_rad_s, ph.speed_rate, dt);
             fuel_scale = if ph.fuel { 1.0 } else { (fuel_scale - ph.cut_rate * dt).max(0.0) };
-            let fuel_cmd = engine.fuel_for_brake_torque_kg_s(w, treq);
+            // The ECU recomputes its fuel command at its 10 ms task rate.
+            if k % ecu_steps == 0 {
+                fuel_cmd = engine.fuel_for_brake_torque_kg_s(w, treq);
+            }
             let fuel = if ph.fuel || fuel_scale > 0.0 { fuel_cmd * fuel_scale } else { 0.0 };
             let text = match ph.mg1 {
                 Mg1::SpeedControl => {
