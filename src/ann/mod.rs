@@ -13,3 +13,6 @@ pub use train::{
     evaluate, mse_and_r, sweep, train, EvalReport, ErrorStats, SweepPoint, TrainOptions,
     TrainReport,
 };
+
+#[cfg(test)]
+mod claim_tests;
