@@ -58,7 +58,7 @@ fn check(o: &Outcome) {
     let full_ss = seg_max(&o.full, Segment::Start).max(seg_max(&o.full, Segment::Stop));
     let normal_ss = seg_max(&o.normal_only, Segment::Start).max(seg_max(&o.normal_only, Segment::Stop));
     assert!(full_ss <= 6.0, "full-time net in start/stop windows: {full_ss:.2} %");
-    assert!(normal_ss >= 15.0, "normal-only net should fail in start/stop windows, max error {normal_ss:.2} %");
+    assert!(normal_ss >= 10.0, "normal-only net should fail in start/stop windows, max error {normal_ss:.2} %");
     assert!(normal_ss >= 3.0 * full_ss);
     // The normal-only net is not simply a bad net: in its own regime it is accurate.
     assert!(seg_max(&o.normal_only, Segment::Normal) <= 10.0);

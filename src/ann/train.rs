@@ -11,7 +11,7 @@
 use super::dataset::{Sample, Segment};
 use super::rng::SplitMix64;
 use crate::components::engine_ann::{EngineAnn, TrainingMetadata};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DMatrixView, DVector, DVectorView};
 use serde::{Deserialize, Serialize};
 
 /// Training options; defaults are MATLAB's `trainlm`/`dividerand` defaults where one exists.
@@ -340,8 +340,6 @@ fn lm(
     let np = Net::n_params(net.h);
     let mut jac = vec![0.0; n * np];
     let mut err = vec![0.0; n];
-    // Column-major accumulator of J^T J (column a holds rows 0..=a); copied into `jj` to solve.
-    let mut jjv = vec![0.0; np * np];
     let mut jj = DMatrix::<f64>::zeros(np, np);
     let mut je = DVector::<f64>::zeros(np);
     let mut mu = o.mu_init;
@@ -367,31 +365,12 @@ fn lm(
             let row = &mut jac[i * np..(i + 1) * np];
             err[i] = tt[i] - net.forward_jac(tx[i], row);
         }
-        jjv.fill(0.0);
-        je.fill(0.0);
-        // Upper triangle of J^T J by per-sample rank-1 updates, mirrored below.
-        for i in 0..n {
-            let row = &jac[i * np..(i + 1) * np];
-            let e = err[i];
-            for a in 0..np {
-                let ra = row[a];
-                je[a] += ra * e;
-                if ra == 0.0 {
-                    continue;
-                }
-                let col = &mut jjv[a * np..a * np + a + 1];
-                for b in 0..=a {
-                    col[b] += ra * row[b];
-                }
-            }
-        }
-        for a in 0..np {
-            for b in 0..a {
-                jj[(a, b)] = jjv[a * np + b];
-                jj[(b, a)] = jjv[a * np + b];
-            }
-            jj[(a, a)] = jjv[a * np + a];
-        }
+        // `jac` holds J^T column-major (one sample per column), so J^T J is one GEMM
+        // (nalgebra hands large products to matrixmultiply).
+        let jt = DMatrixView::from_slice(&jac, np, n);
+        let j = jt.transpose();
+        jt.mul_to(&j, &mut jj);
+        jt.mul_to(&DVectorView::from_slice(&err, n), &mut je);
         let grad = 2.0 * je.norm() / n as f64;
         if grad < o.min_grad {
             stop_reason = "min grad";
