@@ -1,1 +1,704 @@
-//! placeholder
+//! Dual-planetary power-split of the 12 t hybrid bus (paper eqs. 1-19).
+//!
+//! Topology: PG1 is the power-split device with the engine on the carrier, MG1 on the sun and the
+//! output on the ring; PG2 is MG2's reducer (ring fixed to the housing, MG2 on the sun, carrier
+//! rigidly tied to PG1's ring), so `w_m = (1 + k2) w_r`; the ring drives the wheels through the final
+//! drive `i0`, `v = w_r R_t / i0`.
+//!
+//! # State and constraint
+//! The system has two degrees of freedom, engine (carrier) speed `w_e` and ring speed `w_r`. MG1's
+//! speed is never integrated: it is derived from eq. (6), `w_g = (1 + k1) w_e - k1 w_r`, so the
+//! kinematic constraint holds to rounding by construction.
+//!
+//! # Sign convention
+//! All three source torques are *motor* torques: positive `T_e`, `T_g`, `T_m` accelerate their
+//! shaft in the positive rotation direction; the mechanical power a source delivers is `T w`. For
+//! MG1 this is the opposite of the sign printed in eq. (3) (`I'_g dw_g/dt = F1 S1 - T_g`) and the
+//! same as eq. (17) (`U1 = -dT_g/dt / (k1 I'_g)`): with the sun equation written
+//! `I'_g dw_g/dt = F1 S1 + T_g`, eliminating the gear force from eqs. (2), (3), (6), (13) gives
+//! exactly eq. (16) with the ERRATA correction and a *negative* MG1 term. MG1 generating while the
+//! engine drives (the usual EVT case, `w_g > 0`) therefore has `T_g < 0`.
+//!
+//! # 2 x 2 equations of motion
+//! With the sun-level gear torque `X = F1 S1` (`F1 R1 = k1 X`):
+//! ```text
+//! [ I'_e + (1+k1)^2 I'_g     -k1 (1+k1) I'_g      ] [dw_e/dt]   [ T_e + (1+k1) T_g            ]
+//! [ -k1 (1+k1) I'_g          I'_o / i0 + k1^2 I'_g ] [dw_r/dt] = [ (1+k2) T_m - k1 T_g - T_f/i0 ]
+//! ```
+//! (the second row is eq. (13) divided by `i0`), a symmetric positive-definite mass matrix whose
+//! quadratic form is the kinetic energy `1/2 (I'_e w_e^2 + I'_g w_g^2 + I'_o/i0 w_r^2)`, and
+//! `I'_o = R_t^2 m / i0 + n_t I_t / i0 + I_r1 i0 + (I_m + I_s2)(1+k2)^2 i0 + I_c2 i0`.
+//!
+//! # EV mode
+//! In EV mode the bus's engine is stopped and MG2 drives alone while MG1 idles (`T_g = 0`). Nothing
+//! in the gear set then pins the carrier: the reaction of MG1's rotor inertia on the sun tries to
+//! drag the carrier. What keeps `w_e = 0` is the dead engine's static friction (breakaway plus
+//! compression of the cylinder near TDC), modelled as a carrier hold: while `w_e = 0` and the
+//! torque needed to hold the carrier stays within `carrier_hold_capacity_n_m`, the carrier is
+//! locked and the system reduces to one DOF (`w_r`), otherwise it slips and the 2-DOF equations
+//! apply. A one-way clutch on the carrier would act the same way for negative holding torques.
+//!
+//! # Resistance (eqs. 10-12)
+//! `T_f = T_fb + m g f_r(v) R_t + F_w(v) R_t` at the wheels, all opposing motion; `f_r(v)` and the
+//! aerodynamic drag force `F_w(v)` are look-up tables (the paper uses tables for both). Signs are
+//! regularised with `tanh(v / 0.05 m/s)` so that resistance vanishes smoothly at standstill instead
+//! of chattering. The brake torque `T_fb` is the mechanical (friction) brake only; regenerative
+//! braking is a negative `T_m`.
+
+use nalgebra::{Matrix2, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Bus parameters. Defaults: the paper's Table 1 where given, otherwise as documented per field.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PowerSplitParams {
+    /// PG1 ring/sun teeth ratio (2.63).
+    pub k1: f64,
+    /// PG2 ring/sun teeth ratio (2.11).
+    pub k2: f64,
+    /// Final drive ratio (4.88).
+    pub final_drive_ratio: f64,
+    /// Gross vehicle mass (12 000 kg).
+    pub mass_kg: f64,
+    /// Wheel radius (0.51 m; Table 1 prints m^2, see ERRATA).
+    pub wheel_radius_m: f64,
+    /// Gravitational acceleration (9.81 m/s2).
+    pub gravity_m_s2: f64,
+    /// Engine inertia `I_e` (1.35 kg m2).
+    pub engine_inertia_kg_m2: f64,
+    /// MG1 rotor inertia `I_g` (0.33 kg m2).
+    pub mg1_inertia_kg_m2: f64,
+    /// MG2 rotor inertia `I_m` (0.33 kg m2).
+    pub mg2_inertia_kg_m2: f64,
+    /// PG1 ring inertia `I_r1` (0.0015 kg m2).
+    pub ring1_inertia_kg_m2: f64,
+    /// PG1 sun inertia `I_s1` (0.0015 kg m2).
+    pub sun1_inertia_kg_m2: f64,
+    /// PG1 carrier inertia `I_c1` (0.0015 kg m2).
+    pub carrier1_inertia_kg_m2: f64,
+    /// PG2 sun inertia `I_s2` (0.0015 kg m2; Table 1 gives one value per member type).
+    pub sun2_inertia_kg_m2: f64,
+    /// PG2 carrier inertia `I_c2` (0.0015 kg m2).
+    pub carrier2_inertia_kg_m2: f64,
+    /// Inertia of one wheel with its tyre `I_t`, not given in the paper. Default 15 kg m2: a
+    /// 275/70 R22.5 city-bus tyre (~65 kg, radius of gyration ~0.42 m, ~11.5 kg m2) on a steel
+    /// 22.5" rim (~40 kg at ~0.27 m, ~3 kg m2).
+    pub tyre_inertia_kg_m2: f64,
+    /// Number of wheels counted in `I'_o` (4, as eq. 16's `4 I_t`; a bus with twin rear tyres has
+    /// 6 tyres on 4 wheel positions, counted here through `tyre_inertia_kg_m2`).
+    pub wheel_count: f64,
+    /// Speeds of the rolling-resistance table (m/s, ascending).
+    pub rolling_table_speed_m_s: Vec<f64>,
+    /// Rolling-resistance coefficient per table speed. Default: Gillespie's radial truck-tyre
+    /// correlation `f_r = C_h (0.0041 + 0.000041 V_mph)` with `C_h = 1.2` (worn city pavement),
+    /// tabulated 0-100 km/h every 10 km/h.
+    pub rolling_table_coefficient: Vec<f64>,
+    /// Speeds of the aerodynamic-drag table (m/s, ascending).
+    pub aero_table_speed_m_s: Vec<f64>,
+    /// Drag force per table speed (N). Default `0.5 rho A C_D v^2` with rho = 1.2 kg/m3 (not given
+    /// in the paper; air at 20 C), A = 9.0 m2, C_D = 0.4 (Table 1), every 1 m/s up to 30 m/s.
+    pub aero_table_force_n: Vec<f64>,
+    /// Holding torque the stopped engine's static friction can give the carrier in EV mode
+    /// (default 250 N m, about twice the 8.5 L diesel's motoring friction near standstill).
+    pub carrier_hold_capacity_n_m: f64,
+}
+
+impl Default for PowerSplitParams {
+    fn default() -> Self {
+        let kmh: Vec<f64> = (0..=10).map(|k| 10.0 * k as f64).collect();
+        let rolling_table_speed_m_s = kmh.iter().map(|v| v / 3.6).collect();
+        let rolling_table_coefficient = kmh.iter().map(|v| 1.2 * (0.0041 + 0.000041 * v / 1.609_344)).collect();
+        let aero_table_speed_m_s: Vec<f64> = (0..=30).map(|v| v as f64).collect();
+        let aero_table_force_n = aero_table_speed_m_s.iter().map(|v| 0.5 * 1.2 * 9.0 * 0.4 * v * v).collect();
+        Self {
+            k1: 2.63,
+            k2: 2.11,
+            final_drive_ratio: 4.88,
+            mass_kg: 12_000.0,
+            wheel_radius_m: 0.51,
+            gravity_m_s2: 9.81,
+            engine_inertia_kg_m2: 1.35,
+            mg1_inertia_kg_m2: 0.33,
+            mg2_inertia_kg_m2: 0.33,
+            ring1_inertia_kg_m2: 0.0015,
+            sun1_inertia_kg_m2: 0.0015,
+            carrier1_inertia_kg_m2: 0.0015,
+            sun2_inertia_kg_m2: 0.0015,
+            carrier2_inertia_kg_m2: 0.0015,
+            tyre_inertia_kg_m2: 15.0,
+            wheel_count: 4.0,
+            rolling_table_speed_m_s,
+            rolling_table_coefficient,
+            aero_table_speed_m_s,
+            aero_table_force_n,
+            carrier_hold_capacity_n_m: 250.0,
+        }
+    }
+}
+
+/// Dynamic state: the two independent speeds.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PowerSplitState {
+    /// Engine = PG1 carrier speed.
+    pub engine_speed_rad_s: f64,
+    /// PG1 ring = PG2 carrier speed.
+    pub ring_speed_rad_s: f64,
+}
+
+/// Torque inputs (motor convention, see module docs).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PowerSplitInputs {
+    /// Engine brake torque on the carrier.
+    pub engine_torque_n_m: f64,
+    /// MG1 torque on PG1's sun.
+    pub mg1_torque_n_m: f64,
+    /// MG2 torque on PG2's sun.
+    pub mg2_torque_n_m: f64,
+    /// Mechanical brake torque at the wheels (>= 0, opposes motion).
+    pub brake_torque_n_m: f64,
+}
+
+/// Time derivatives of the torque inputs, for the analytic jerk.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TorqueRates {
+    /// dT_e/dt.
+    pub engine_n_m_s: f64,
+    /// dT_g/dt.
+    pub mg1_n_m_s: f64,
+    /// dT_m/dt.
+    pub mg2_n_m_s: f64,
+    /// dT_fb/dt.
+    pub brake_n_m_s: f64,
+}
+
+/// Accelerations and the carrier hold reaction.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PowerSplitAccel {
+    /// dw_e/dt.
+    pub engine_rad_s2: f64,
+    /// dw_r/dt.
+    pub ring_rad_s2: f64,
+    /// dw_g/dt from eq. (6).
+    pub mg1_rad_s2: f64,
+    /// Torque the carrier hold applies (0 when not holding).
+    pub carrier_hold_torque_n_m: f64,
+    /// Whether the carrier is held at rest (EV mode).
+    pub carrier_held: bool,
+}
+
+/// Relative torque changing rates, eqs. (17)-(19), in rad/s^3 (contributions to
+/// `[...] d^2 w_r / dt^2`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RelativeTorqueRates {
+    /// U1 (MG1).
+    pub u1: f64,
+    /// U2 (MG2).
+    pub u2: f64,
+    /// U3 (engine).
+    pub u3: f64,
+}
+
+/// The power-split model; construct with [`PowerSplit::new`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PowerSplit {
+    /// Parameters.
+    pub params: PowerSplitParams,
+}
+
+const V_REG_M_S: f64 = 0.05;
+
+fn check_table(name_x: &str, xs: &[f64], name_y: &str, ys: &[f64]) -> Result<(), String> {
+    if xs.len() < 2 || xs.len() != ys.len() {
+        return Err(format!(
+            "power split: `{name_x}` and `{name_y}` need equal lengths >= 2 (got {} and {})",
+            xs.len(),
+            ys.len()
+        ));
+    }
+    for (k, w) in xs.windows(2).enumerate() {
+        if !(w[1] > w[0]) {
+            return Err(format!("power split: `{name_x}` must ascend (entry {})", k + 1));
+        }
+    }
+    if let Some(k) = xs.iter().chain(ys).position(|v| !v.is_finite()) {
+        return Err(format!("power split: non-finite table entry {k} in `{name_x}`/`{name_y}`"));
+    }
+    if xs[0] != 0.0 {
+        return Err(format!("power split: `{name_x}` must start at 0 m/s"));
+    }
+    Ok(())
+}
+
+/// Interpolates an ascending table starting at 0; extrapolates the last segment beyond the end.
+/// Returns (value, slope).
+fn table(xs: &[f64], ys: &[f64], x: f64) -> (f64, f64) {
+    let n = xs.len();
+    let mut i = 0;
+    while i + 2 < n && x > xs[i + 1] {
+        i += 1;
+    }
+    let slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]);
+    (ys[i] + slope * (x - xs[i]), slope)
+}
+
+impl PowerSplit {
+    /// Validates the parameters.
+    pub fn new(params: PowerSplitParams) -> Result<Self, String> {
+        let p = &params;
+        let pos = [
+            ("k1", p.k1),
+            ("k2", p.k2),
+            ("final_drive_ratio", p.final_drive_ratio),
+            ("mass_kg", p.mass_kg),
+            ("wheel_radius_m", p.wheel_radius_m),
+            ("engine_inertia_kg_m2", p.engine_inertia_kg_m2),
+            ("mg1_inertia_kg_m2", p.mg1_inertia_kg_m2),
+            ("mg2_inertia_kg_m2", p.mg2_inertia_kg_m2),
+        ];
+        for (n, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("power split: `{n}` must be > 0, got {v}"));
+            }
+        }
+        let nonneg = [
+            ("gravity_m_s2", p.gravity_m_s2),
+            ("ring1_inertia_kg_m2", p.ring1_inertia_kg_m2),
+            ("sun1_inertia_kg_m2", p.sun1_inertia_kg_m2),
+            ("carrier1_inertia_kg_m2", p.carrier1_inertia_kg_m2),
+            ("sun2_inertia_kg_m2", p.sun2_inertia_kg_m2),
+            ("carrier2_inertia_kg_m2", p.carrier2_inertia_kg_m2),
+            ("tyre_inertia_kg_m2", p.tyre_inertia_kg_m2),
+            ("wheel_count", p.wheel_count),
+            ("carrier_hold_capacity_n_m", p.carrier_hold_capacity_n_m),
+        ];
+        for (n, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("power split: `{n}` must be >= 0, got {v}"));
+            }
+        }
+        check_table("rolling_table_speed_m_s", &p.rolling_table_speed_m_s, "rolling_table_coefficient", &p.rolling_table_coefficient)?;
+        check_table("aero_table_speed_m_s", &p.aero_table_speed_m_s, "aero_table_force_n", &p.aero_table_force_n)?;
+        Ok(Self { params })
+    }
+
+    /// The bus with Table 1 values and documented defaults.
+    pub fn bus_default() -> Self {
+        Self { params: PowerSplitParams::default() }
+    }
+
+    /// `I'_e = I_e + I_c1`.
+    pub fn engine_side_inertia(&self) -> f64 {
+        self.params.engine_inertia_kg_m2 + self.params.carrier1_inertia_kg_m2
+    }
+
+    /// `I'_g = I_g + I_s1`.
+    pub fn mg1_side_inertia(&self) -> f64 {
+        self.params.mg1_inertia_kg_m2 + self.params.sun1_inertia_kg_m2
+    }
+
+    /// `I'_o` (wheel-level torque per ring acceleration, eq. 16).
+    pub fn output_inertia(&self) -> f64 {
+        let p = &self.params;
+        let i0 = p.final_drive_ratio;
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / i0
+            + p.wheel_count * p.tyre_inertia_kg_m2 / i0
+            + p.ring1_inertia_kg_m2 * i0
+            + (p.mg2_inertia_kg_m2 + p.sun2_inertia_kg_m2) * (1.0 + p.k2).powi(2) * i0
+            + p.carrier2_inertia_kg_m2 * i0
+    }
+
+    /// The symmetric 2 x 2 mass matrix for `(w_e, w_r)`.
+    pub fn mass_matrix(&self) -> Matrix2<f64> {
+        let k1 = self.params.k1;
+        let ig = self.mg1_side_inertia();
+        let off = -k1 * (1.0 + k1) * ig;
+        Matrix2::new(
+            self.engine_side_inertia() + (1.0 + k1).powi(2) * ig,
+            off,
+            off,
+            self.output_inertia() / self.params.final_drive_ratio + k1 * k1 * ig,
+        )
+    }
+
+    /// MG1 speed from eq. (6).
+    pub fn mg1_speed_rad_s(&self, s: &PowerSplitState) -> f64 {
+        (1.0 + self.params.k1) * s.engine_speed_rad_s - self.params.k1 * s.ring_speed_rad_s
+    }
+
+    /// MG2 speed, eq. (7) with PG2's carrier on PG1's ring.
+    pub fn mg2_speed_rad_s(&self, s: &PowerSplitState) -> f64 {
+        (1.0 + self.params.k2) * s.ring_speed_rad_s
+    }
+
+    /// Wheel speed.
+    pub fn wheel_speed_rad_s(&self, s: &PowerSplitState) -> f64 {
+        s.ring_speed_rad_s / self.params.final_drive_ratio
+    }
+
+    /// Vehicle speed `v = w_r R_t / i0`.
+    pub fn vehicle_speed_m_s(&self, s: &PowerSplitState) -> f64 {
+        self.wheel_speed_rad_s(s) * self.params.wheel_radius_m
+    }
+
+    /// Ring speed for a vehicle speed.
+    pub fn ring_speed_for_vehicle_speed(&self, v_m_s: f64) -> f64 {
+        v_m_s * self.params.final_drive_ratio / self.params.wheel_radius_m
+    }
+
+    /// Driving-resistance torque at the wheels `T_f` (eq. 10) and its derivative with respect to
+    /// the ring speed (for the jerk).
+    pub fn resistance_torque_n_m(&self, ring_speed_rad_s: f64, brake_torque_n_m: f64) -> (f64, f64) {
+        let p = &self.params;
+        let dv_dwr = p.wheel_radius_m / p.final_drive_ratio;
+        let v = ring_speed_rad_s * dv_dwr;
+        let a = v.abs();
+        let (fr, dfr) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
+        let (fw, dfw) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
+        let sgn = (v / V_REG_M_S).tanh();
+        let dsgn = (1.0 - sgn * sgn) / V_REG_M_S;
+        let mag = brake_torque_n_m.max(0.0) + p.mass_kg * p.gravity_m_s2 * fr * p.wheel_radius_m + fw * p.wheel_radius_m;
+        let dmag_dv = (p.mass_kg * p.gravity_m_s2 * dfr + dfw) * p.wheel_radius_m * v.signum();
+        let tf = sgn * mag;
+        let dtf_dv = dsgn * mag + sgn * dmag_dv;
+        (tf, dtf_dv * dv_dwr)
+    }
+
+    /// Generalised forces of the 2-DOF equations.
+    pub fn generalized_forces(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> Vector2<f64> {
+        let p = &self.params;
+        let (tf, _) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+        Vector2::new(
+            u.engine_torque_n_m + (1.0 + p.k1) * u.mg1_torque_n_m,
+            (1.0 + p.k2) * u.mg2_torque_n_m - p.k1 * u.mg1_torque_n_m - tf / p.final_drive_ratio,
+        )
+    }
+
+    /// Accelerations, with the EV-mode carrier hold when the engine is at rest.
+    pub fn accelerations(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> PowerSplitAccel {
+        let m = self.mass_matrix();
+        let q = self.generalized_forces(s, u);
+        let k1 = self.params.k1;
+        if s.engine_speed_rad_s == 0.0 {
+            // Held carrier: row 2 alone gives the ring; row 1 gives the holding torque.
+            let ar = q[1] / m[(1, 1)];
+            let hold = m[(0, 1)] * ar - q[0];
+            if hold.abs() <= self.params.carrier_hold_capacity_n_m {
+                return PowerSplitAccel {
+                    engine_rad_s2: 0.0,
+                    ring_rad_s2: ar,
+                    mg1_rad_s2: -k1 * ar,
+                    carrier_hold_torque_n_m: hold,
+                    carrier_held: true,
+                };
+            }
+        }
+        // 2x2 solve by Cramer's rule: the matrix is SPD with a large, well-separated diagonal.
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let ae = (q[0] * m[(1, 1)] - m[(0, 1)] * q[1]) / det;
+        let ar = (m[(0, 0)] * q[1] - m[(1, 0)] * q[0]) / det;
+        PowerSplitAccel {
+            engine_rad_s2: ae,
+            ring_rad_s2: ar,
+            mg1_rad_s2: (1.0 + k1) * ae - k1 * ar,
+            carrier_hold_torque_n_m: 0.0,
+            carrier_held: false,
+        }
+    }
+
+    /// Kinetic energy of all rotating and translating masses.
+    pub fn kinetic_energy_j(&self, s: &PowerSplitState) -> f64 {
+        let x = Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
+        0.5 * (x.transpose() * self.mass_matrix() * x)[0]
+    }
+
+    /// Advances the state by `dt_s` with classical RK4, inputs held over the step. Allocation-free.
+    /// The engine speed may not cross zero downwards (the carrier hold catches it).
+    pub fn step(&self, s: &mut PowerSplitState, u: &PowerSplitInputs, dt_s: f64) -> PowerSplitAccel {
+        let f = |x: &PowerSplitState| {
+            let a = self.accelerations(x, u);
+            (a.engine_rad_s2, a.ring_rad_s2)
+        };
+        let add = |x: &PowerSplitState, k: (f64, f64), h: f64| PowerSplitState {
+            engine_speed_rad_s: x.engine_speed_rad_s + h * k.0,
+            ring_speed_rad_s: x.ring_speed_rad_s + h * k.1,
+        };
+        let a0 = self.accelerations(s, u);
+        let k1 = (a0.engine_rad_s2, a0.ring_rad_s2);
+        let k2 = f(&add(s, k1, 0.5 * dt_s));
+        let k3 = f(&add(s, k2, 0.5 * dt_s));
+        let k4 = f(&add(s, k3, dt_s));
+        let held = a0.carrier_held;
+        s.ring_speed_rad_s += dt_s / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        if held {
+            s.engine_speed_rad_s = 0.0;
+        } else {
+            let we = s.engine_speed_rad_s + dt_s / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 { 0.0 } else { we };
+        }
+        a0
+    }
+
+    /// Coefficient of `d^2 w_r/dt^2` on the left of eq. (16) (ERRATA form).
+    pub fn jerk_lhs_coefficient(&self) -> f64 {
+        let (k1, i0) = (self.params.k1, self.params.final_drive_ratio);
+        let (ie, ig, io) = (self.engine_side_inertia(), self.mg1_side_inertia(), self.output_inertia());
+        io / (k1 * k1 * i0 * ig) + (1.0 + 1.0 / k1).powi(2) * io / (i0 * ie) + 1.0
+    }
+
+    /// Relative torque changing rates U1, U2, U3 (eqs. 17-19, motor convention for MG1).
+    pub fn relative_torque_rates(&self, r: &TorqueRates) -> RelativeTorqueRates {
+        let (k1, k2) = (self.params.k1, self.params.k2);
+        let (ie, ig) = (self.engine_side_inertia(), self.mg1_side_inertia());
+        RelativeTorqueRates {
+            u1: -r.mg1_n_m_s / (k1 * ig),
+            u2: (1.0 + k2) * ((1.0 + 1.0 / k1).powi(2) / ie + 1.0 / (k1 * k1 * ig)) * r.mg2_n_m_s,
+            u3: (1.0 + 1.0 / k1) / ie * r.engine_n_m_s,
+        }
+    }
+
+    /// Ring jerk `d^2 w_r/dt^2` from eq. (16) with the ERRATA correction, the total derivative of
+    /// the resistance torque `dT_f/dt = dT_f/dw_r dw_r/dt + (dT_f/dT_fb) dT_fb/dt` evaluated at the
+    /// state. Valid with the carrier free (engine turning); in EV mode with the carrier held, see
+    /// [`PowerSplit::ring_jerk_rad_s3`].
+    pub fn ring_jerk_eq16_rad_s3(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates) -> f64 {
+        let (k1, i0) = (self.params.k1, self.params.final_drive_ratio);
+        let (ie, ig) = (self.engine_side_inertia(), self.mg1_side_inertia());
+        let uu = self.relative_torque_rates(r);
+        let a = self.accelerations(s, u);
+        let dtf = self.resistance_rate(s, u, r, a.ring_rad_s2);
+        let u4 = -((1.0 + 1.0 / k1).powi(2) / (i0 * ie) + 1.0 / (k1 * k1 * i0 * ig)) * dtf;
+        (uu.u1 + uu.u2 + uu.u3 + u4) / self.jerk_lhs_coefficient()
+    }
+
+    fn resistance_rate(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates, ring_acc: f64) -> f64 {
+        let (_, dtf_dwr) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+        let v = self.vehicle_speed_m_s(s);
+        dtf_dwr * ring_acc + (v / V_REG_M_S).tanh() * r.brake_n_m_s
+    }
+
+    /// Ring jerk in either mode: `M^-1 dQ/dt` (free) or `dQ_2/dt / M_22` (carrier held).
+    pub fn ring_jerk_rad_s3(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates) -> f64 {
+        let p = &self.params;
+        let a = self.accelerations(s, u);
+        let dtf = self.resistance_rate(s, u, r, a.ring_rad_s2);
+        let dq = Vector2::new(
+            r.engine_n_m_s + (1.0 + p.k1) * r.mg1_n_m_s,
+            (1.0 + p.k2) * r.mg2_n_m_s - p.k1 * r.mg1_n_m_s - dtf / p.final_drive_ratio,
+        );
+        let m = self.mass_matrix();
+        if a.carrier_held {
+            return dq[1] / m[(1, 1)];
+        }
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        (m[(0, 0)] * dq[1] - m[(1, 0)] * dq[0]) / det
+    }
+
+    /// Vehicle jerk, eq. (15): `j = (d^2 w_r/dt^2) R_t / i0`.
+    pub fn vehicle_jerk_m_s3(&self, ring_jerk_rad_s3: f64) -> f64 {
+        ring_jerk_rad_s3 * self.params.wheel_radius_m / self.params.final_drive_ratio
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lossless() -> PowerSplit {
+        let mut p = PowerSplitParams::default();
+        p.rolling_table_coefficient.iter_mut().for_each(|c| *c = 0.0);
+        p.aero_table_force_n.iter_mut().for_each(|c| *c = 0.0);
+        PowerSplit::new(p).unwrap()
+    }
+
+    /// Smooth, time-varying EVT operation: engine driving, MG1 generating, MG2 assisting.
+    fn evt_inputs(t: f64) -> (PowerSplitInputs, TorqueRates) {
+        let (w, w2) = (1.7, 3.1);
+        let u = PowerSplitInputs {
+            engine_torque_n_m: 600.0 + 200.0 * (w * t).sin(),
+            mg1_torque_n_m: -160.0 - 50.0 * (w2 * t).cos(),
+            mg2_torque_n_m: 300.0 + 250.0 * (0.9 * t).sin(),
+            brake_torque_n_m: 0.0,
+        };
+        let r = TorqueRates {
+            engine_n_m_s: 200.0 * w * (w * t).cos(),
+            mg1_n_m_s: 50.0 * w2 * (w2 * t).sin(),
+            mg2_n_m_s: 250.0 * 0.9 * (0.9 * t).cos(),
+            brake_n_m_s: 0.0,
+        };
+        (u, r)
+    }
+
+    #[test]
+    fn solution_satisfies_the_papers_gear_equations() {
+        // Recover the gear force from eq. (2), then check eqs. (3) and (13) with it: the 2x2 solve
+        // must reproduce the original per-member equations, not just itself.
+        let ps = PowerSplit::bus_default();
+        let p = &ps.params;
+        let s = PowerSplitState { engine_speed_rad_s: 150.0, ring_speed_rad_s: 80.0 };
+        let (u, _) = evt_inputs(0.3);
+        let a = ps.accelerations(&s, &u);
+        let x = (u.engine_torque_n_m - ps.engine_side_inertia() * a.engine_rad_s2) / (1.0 + p.k1);
+        let sun = ps.mg1_side_inertia() * a.mg1_rad_s2 - (x + u.mg1_torque_n_m);
+        let (tf, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
+        let i0 = p.final_drive_ratio;
+        let out = ps.output_inertia() * a.ring_rad_s2 - ((u.mg2_torque_n_m * (1.0 + p.k2) + p.k1 * x) * i0 - tf);
+        assert!(sun.abs() < 1e-9 * x.abs(), "eq. (3) residual {sun}");
+        assert!(out.abs() < 1e-9 * (u.mg2_torque_n_m * i0).abs(), "eq. (13) residual {out}");
+        // Mass matrix is symmetric positive definite.
+        let m = ps.mass_matrix();
+        assert!(m[(0, 0)] > 0.0 && m.determinant() > 0.0 && m[(0, 1)] == m[(1, 0)]);
+    }
+
+    #[test]
+    fn constraint_and_power_balance_over_a_run() {
+        let ps = lossless();
+        let mut s = PowerSplitState { engine_speed_rad_s: 120.0, ring_speed_rad_s: 50.0 };
+        let dt = 1e-3;
+        let mut t = 0.0;
+        let mut worst_rel = 0.0f64;
+        for _ in 0..5000 {
+            let (u, _) = evt_inputs(t);
+            let wg = ps.mg1_speed_rad_s(&s);
+            let c = (1.0 + ps.params.k1) * s.engine_speed_rad_s - wg - ps.params.k1 * s.ring_speed_rad_s;
+            assert!(c.abs() <= 1e-12 * s.engine_speed_rad_s.abs().max(1.0), "constraint (6): {c}");
+            // Instantaneous power balance: source power = load power + dE/dt.
+            let a = ps.accelerations(&s, &u);
+            let p_src = u.engine_torque_n_m * s.engine_speed_rad_s
+                + u.mg1_torque_n_m * wg
+                + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
+            let m = ps.mass_matrix();
+            let x = Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
+            let de_dt = (x.transpose() * m * Vector2::new(a.engine_rad_s2, a.ring_rad_s2))[0];
+            let (tf, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+            let p_load = tf * ps.wheel_speed_rad_s(&s);
+            let rel = (p_src - p_load - de_dt).abs() / p_src.abs().max(1.0);
+            worst_rel = worst_rel.max(rel);
+            ps.step(&mut s, &u, dt);
+            t += dt;
+        }
+        assert!(worst_rel < 1e-6, "power balance {worst_rel}");
+        assert!(s.ring_speed_rad_s > 50.0, "bus accelerated");
+    }
+
+    #[test]
+    fn energy_integral_matches_work_with_losses_off() {
+        // Integrated check of the same balance: work done by the sources over a run equals the
+        // change of kinetic energy (RK4 at 1 ms: relative error well below 1e-6).
+        let ps = lossless();
+        let mut s = PowerSplitState { engine_speed_rad_s: 100.0, ring_speed_rad_s: 30.0 };
+        let u = PowerSplitInputs { engine_torque_n_m: 500.0, mg1_torque_n_m: -120.0, mg2_torque_n_m: 200.0, brake_torque_n_m: 0.0 };
+        let e0 = ps.kinetic_energy_j(&s);
+        let (mut work, dt) = (0.0, 1e-3);
+        for _ in 0..2000 {
+            // Trapezoidal work over the step with RK4 speeds.
+            let p0 = u.engine_torque_n_m * s.engine_speed_rad_s + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s) + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
+            ps.step(&mut s, &u, dt);
+            let p1 = u.engine_torque_n_m * s.engine_speed_rad_s + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s) + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
+            work += 0.5 * (p0 + p1) * dt;
+        }
+        let de = ps.kinetic_energy_j(&s) - e0;
+        assert!((de - work).abs() < 1e-6 * work.abs(), "dE {de} vs work {work}");
+    }
+
+    #[test]
+    fn ev_launch_matches_hand_integration_of_eq13() {
+        // EV launch: engine stopped, MG1 idle, MG2 constant torque. With w_e = 0 and T_g = 0, eq.
+        // (6) gives w_g = -k1 w_r and eq. (3) F1 S1 = I'_g dw_g/dt = -k1 I'_g dw_r/dt, so eq. (13)
+        // becomes (I'_o + i0 k1^2 I'_g) dw_r/dt = i0 (1+k2) T_m - T_f(w_r): integrate that scalar
+        // equation by hand (explicit midpoint, fine step) and compare.
+        let ps = PowerSplit::bus_default();
+        let p = ps.params.clone();
+        let tm = 800.0;
+        let u = PowerSplitInputs { mg2_torque_n_m: tm, ..Default::default() };
+        let mut s = PowerSplitState::default();
+        let (dt, n) = (1e-3, 8000);
+        let mut a_held = true;
+        for _ in 0..n {
+            let a = ps.step(&mut s, &u, dt);
+            a_held &= a.carrier_held;
+        }
+        assert!(a_held, "carrier must stay held in EV mode");
+        assert_eq!(s.engine_speed_rad_s, 0.0);
+        let i0 = p.final_drive_ratio;
+        let lhs = ps.output_inertia() + i0 * p.k1 * p.k1 * ps.mg1_side_inertia();
+        let v_reg = 0.05;
+        let tf = |wr: f64| {
+            let v: f64 = wr * p.wheel_radius_m / i0;
+            let vk = v * 3.6 / 1.609_344;
+            let fr = 1.2 * (0.0041 + 0.000041 * vk);
+            (v / v_reg).tanh() * (p.mass_kg * 9.81 * fr + 0.5 * 1.2 * 9.0 * 0.4 * v * v) * p.wheel_radius_m
+        };
+        let f = |wr: f64| (i0 * (1.0 + p.k2) * tm - tf(wr)) / lhs;
+        let (mut wr, h) = (0.0, 1e-4);
+        for _ in 0..(n * 10) {
+            let mid = wr + 0.5 * h * f(wr);
+            wr += h * f(mid);
+        }
+        assert!((s.ring_speed_rad_s - wr).abs() < 1e-4 * wr, "{} vs {wr}", s.ring_speed_rad_s);
+        // Plausibility: 800 N m x 3.11 x 4.88 / 0.51 m = 23.8 kN on ~12.3 t equivalent mass gives
+        // 1.93 m/s^2 before resistance (~0.1-0.2 m/s^2 here): 8 s -> about 14-15 m/s.
+        let v = ps.vehicle_speed_m_s(&s);
+        assert!(v > 13.5 && v < 15.5, "{v}");
+        // MG1 freewheels backwards at k1 times the ring speed.
+        assert!((ps.mg1_speed_rad_s(&s) + p.k1 * s.ring_speed_rad_s).abs() < 1e-12);
+    }
+
+    #[test]
+    fn carrier_slips_when_hold_capacity_is_exceeded() {
+        let ps = PowerSplit::bus_default();
+        let s = PowerSplitState { engine_speed_rad_s: 0.0, ring_speed_rad_s: 20.0 };
+        // MG1 motoring hard with the engine dead: its reaction on the carrier exceeds the engine's
+        // static friction, so the engine is spun up (this is how MG1 cranks it).
+        let u = PowerSplitInputs { mg1_torque_n_m: 300.0, ..Default::default() };
+        let a = ps.accelerations(&s, &u);
+        assert!(!a.carrier_held && a.engine_rad_s2 > 0.0);
+        let small = PowerSplitInputs { mg1_torque_n_m: 20.0, ..Default::default() };
+        assert!(ps.accelerations(&s, &small).carrier_held);
+    }
+
+    #[test]
+    fn analytic_jerk_matches_numerical_derivative_of_acceleration() {
+        let ps = PowerSplit::bus_default();
+        let mut s = PowerSplitState { engine_speed_rad_s: 140.0, ring_speed_rad_s: 60.0 };
+        let dt = 1e-4;
+        let mut t = 0.0;
+        let mut prev: Option<f64> = None;
+        let mut checked = 0;
+        for k in 0..30000 {
+            let (u, _) = evt_inputs(t);
+            let acc = ps.accelerations(&s, &u).ring_rad_s2;
+            if let Some(ap) = prev {
+                if k % 1000 == 0 {
+                    // Backward difference of the acceleration vs the analytic jerk at the midpoint.
+                    let num = (acc - ap) / dt;
+                    let (um, rm) = evt_inputs(t - 0.5 * dt);
+                    let mid = PowerSplitState {
+                        engine_speed_rad_s: s.engine_speed_rad_s - 0.5 * dt * ps.accelerations(&s, &u).engine_rad_s2,
+                        ring_speed_rad_s: s.ring_speed_rad_s - 0.5 * dt * acc,
+                    };
+                    let eq16 = ps.ring_jerk_eq16_rad_s3(&mid, &um, &rm);
+                    let gen = ps.ring_jerk_rad_s3(&mid, &um, &rm);
+                    assert!((eq16 - gen).abs() <= 1e-9 * gen.abs().max(1.0), "eq16 {eq16} vs M^-1 dQ {gen}");
+                    assert!((num - eq16).abs() <= 1e-3 * eq16.abs().max(1.0), "t {t}: numeric {num} vs eq16 {eq16}");
+                    checked += 1;
+                }
+            }
+            prev = Some(acc);
+            ps.step(&mut s, &u, dt);
+            t += dt;
+        }
+        assert!(checked >= 25);
+        // U2 dominates for an MG2 torque step as in the paper's Table 3 peak a.
+        let uu = ps.relative_torque_rates(&TorqueRates { mg2_n_m_s: 1000.0, engine_n_m_s: 1000.0, mg1_n_m_s: 1000.0, brake_n_m_s: 0.0 });
+        assert!(uu.u2 > uu.u3 && uu.u1 < 0.0);
+    }
+
+    #[test]
+    fn bad_parameters_are_rejected() {
+        let p = PowerSplitParams { k1: -1.0, ..Default::default() };
+        assert!(PowerSplit::new(p).unwrap_err().contains("k1"));
+        let mut p = PowerSplitParams::default();
+        p.aero_table_force_n.pop();
+        assert!(PowerSplit::new(p).unwrap_err().contains("aero_table"));
+    }
+}
