@@ -1,3 +1,3 @@
 //! hevfmu: hybrid-electric vehicle plant and controller models as FMI 2.0 co-simulation FMUs.
-pub mod components;
 pub mod ann;
+pub mod components;

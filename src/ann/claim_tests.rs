@@ -12,10 +12,19 @@ struct Outcome {
 }
 
 fn seg_max(ev: &EvalReport, seg: Segment) -> f64 {
-    ev.per_segment.iter().find(|s| s.0 == seg).map(|s| s.1.max_error_pct.abs()).unwrap_or(0.0)
+    ev.per_segment
+        .iter()
+        .find(|s| s.0 == seg)
+        .map(|s| s.1.max_error_pct.abs())
+        .unwrap_or(0.0)
 }
 
-fn run(hidden: usize, train_parts: u32, held_out: &[(u32, u32)], max_train_samples: usize) -> Outcome {
+fn run(
+    hidden: usize,
+    train_parts: u32,
+    held_out: &[(u32, u32)],
+    max_train_samples: usize,
+) -> Outcome {
     let e = DieselMve::bus_default().unwrap();
     let spec = DatasetSpec::default();
     let mut training = Vec::new();
@@ -24,12 +33,23 @@ fn run(hidden: usize, train_parts: u32, held_out: &[(u32, u32)], max_train_sampl
     }
     let mut test = Vec::new();
     for &(c, p) in held_out {
-        assert!(!(c == 1 && p <= train_parts), "held-out part {c}/{p} is in the training set");
+        assert!(
+            !(c == 1 && p <= train_parts),
+            "held-out part {c}/{p} is in the training set"
+        );
         test.extend(generate_part(&e, &spec, c, p).unwrap());
     }
-    let opts = TrainOptions { max_train_samples, seed: 1, ..Default::default() };
+    let opts = TrainOptions {
+        max_train_samples,
+        seed: 1,
+        ..Default::default()
+    };
     let (full_ann, full_report) = train(&training, hidden, &opts).unwrap();
-    let normal: Vec<Sample> = training.iter().filter(|s| s.segment == Segment::Normal).cloned().collect();
+    let normal: Vec<Sample> = training
+        .iter()
+        .filter(|s| s.segment == Segment::Normal)
+        .cloned()
+        .collect();
     let (normal_ann, _) = train(&normal, hidden, &opts).unwrap();
     let t_ref = e.peak_torque_n_m();
     Outcome {
@@ -51,14 +71,29 @@ fn check(o: &Outcome) {
             ev.per_cycle.iter().map(|c| (c.0, (c.1.max_error_pct * 100.0).round() / 100.0)).collect::<Vec<_>>()
         );
     }
-    assert!(o.full_report.r_train >= 0.999, "R on the training part {}", o.full_report.r_train);
+    assert!(
+        o.full_report.r_train >= 0.999,
+        "R on the training part {}",
+        o.full_report.r_train
+    );
     for (c, s) in &o.full.per_cycle {
-        assert!(s.max_error_pct.abs() <= 6.0, "full-time net, cycle {c}: max error {:.2} %", s.max_error_pct);
+        assert!(
+            s.max_error_pct.abs() <= 6.0,
+            "full-time net, cycle {c}: max error {:.2} %",
+            s.max_error_pct
+        );
     }
     let full_ss = seg_max(&o.full, Segment::Start).max(seg_max(&o.full, Segment::Stop));
-    let normal_ss = seg_max(&o.normal_only, Segment::Start).max(seg_max(&o.normal_only, Segment::Stop));
-    assert!(full_ss <= 6.0, "full-time net in start/stop windows: {full_ss:.2} %");
-    assert!(normal_ss >= 10.0, "normal-only net should fail in start/stop windows, max error {normal_ss:.2} %");
+    let normal_ss =
+        seg_max(&o.normal_only, Segment::Start).max(seg_max(&o.normal_only, Segment::Stop));
+    assert!(
+        full_ss <= 6.0,
+        "full-time net in start/stop windows: {full_ss:.2} %"
+    );
+    assert!(
+        normal_ss >= 10.0,
+        "normal-only net should fail in start/stop windows, max error {normal_ss:.2} %"
+    );
     assert!(normal_ss >= 3.0 * full_ss);
     // The normal-only net is not simply a bad net: in its own regime it is accurate.
     assert!(seg_max(&o.normal_only, Segment::Normal) <= 10.0);

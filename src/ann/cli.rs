@@ -106,7 +106,9 @@ pub fn parse_index_list(text: &str) -> Result<Vec<u32>, String> {
     let mut out = Vec::new();
     for item in text.split(',').map(|s| s.trim()).filter(|s| !s.is_empty()) {
         let num = |s: &str| {
-            s.trim().parse::<u32>().map_err(|_| format!("index list `{text}`: `{s}` is not a non-negative integer"))
+            s.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("index list `{text}`: `{s}` is not a non-negative integer"))
         };
         match item.split_once('-') {
             Some((a, b)) => {
@@ -131,7 +133,10 @@ fn parse_segments(text: &str) -> Result<Vec<Segment>, String> {
     text.split(',')
         .map(|s| s.trim())
         .filter(|s| !s.is_empty())
-        .map(|s| Segment::parse(s).ok_or_else(|| format!("segment `{s}` is not one of start|normal|stop|off")))
+        .map(|s| {
+            Segment::parse(s)
+                .ok_or_else(|| format!("segment `{s}` is not one of start|normal|stop|off"))
+        })
         .collect()
 }
 
@@ -169,7 +174,11 @@ pub fn generate_command(args: &GenerateArgs) -> Result<GenerateReport, String> {
         .iter()
         .map(|s| (*s, data.iter().filter(|x| x.segment == *s).count()))
         .collect();
-    Ok(GenerateReport { path: args.out.display().to_string(), samples: data.len(), per_segment })
+    Ok(GenerateReport {
+        path: args.out.display().to_string(),
+        samples: data.len(),
+        per_segment,
+    })
 }
 
 /// Runs `train`.
@@ -179,7 +188,9 @@ pub fn train_command(args: &TrainArgs) -> Result<TrainCommandReport, String> {
     let segs = parse_segments(&args.segments)?;
     let selected: Vec<Sample> = data
         .iter()
-        .filter(|s| s.cycle == args.train_cycle && parts.contains(&s.part) && segs.contains(&s.segment))
+        .filter(|s| {
+            s.cycle == args.train_cycle && parts.contains(&s.part) && segs.contains(&s.segment)
+        })
         .cloned()
         .collect();
     if selected.is_empty() {
@@ -191,7 +202,11 @@ pub fn train_command(args: &TrainArgs) -> Result<TrainCommandReport, String> {
             args.segments
         ));
     }
-    let opts = TrainOptions { seed: args.seed, max_train_samples: args.max_train_samples, ..Default::default() };
+    let opts = TrainOptions {
+        seed: args.seed,
+        max_train_samples: args.max_train_samples,
+        ..Default::default()
+    };
     let (mut ann, training) = train(&selected, args.hidden, &opts)?;
     ann.training.data = Some(format!(
         "{}: cycle {} parts {}, segments {}",
@@ -202,10 +217,18 @@ pub fn train_command(args: &TrainArgs) -> Result<TrainCommandReport, String> {
     ));
     write_text(&args.out, &ann.to_json_string())?;
     let sweep = match &args.sweep {
-        Some(r) => Some(sweep(&selected, parse_index_list(r)?.into_iter().map(|h| h as usize), &opts)?),
+        Some(r) => Some(sweep(
+            &selected,
+            parse_index_list(r)?.into_iter().map(|h| h as usize),
+            &opts,
+        )?),
         None => None,
     };
-    Ok(TrainCommandReport { model_path: args.out.display().to_string(), training, sweep })
+    Ok(TrainCommandReport {
+        model_path: args.out.display().to_string(),
+        training,
+        sweep,
+    })
 }
 
 /// Runs `evaluate`.
@@ -216,7 +239,10 @@ pub fn evaluate_command(args: &EvaluateArgs) -> Result<EvalReport, String> {
         let (c, p) = ex
             .split_once(':')
             .ok_or_else(|| format!("--exclude `{ex}`: expected CYCLE:PARTS, e.g. 1:1-5"))?;
-        let c: u32 = c.trim().parse().map_err(|_| format!("--exclude `{ex}`: bad cycle `{c}`"))?;
+        let c: u32 = c
+            .trim()
+            .parse()
+            .map_err(|_| format!("--exclude `{ex}`: bad cycle `{c}`"))?;
         let parts = parse_index_list(p)?;
         data.retain(|s| !(s.cycle == c && parts.contains(&s.part)));
     }
@@ -245,7 +271,14 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let data = dir.join("d.csv");
         let model = dir.join("m.json");
-        let g = generate_command(&GenerateArgs { out: data.clone(), seed: 5, cycles: 1, parts: 2, rate_hz: 20.0 }).unwrap();
+        let g = generate_command(&GenerateArgs {
+            out: data.clone(),
+            seed: 5,
+            cycles: 1,
+            parts: 2,
+            rate_hz: 20.0,
+        })
+        .unwrap();
         assert!(g.samples > 1000);
         let t = train_command(&TrainArgs {
             data: data.clone(),
@@ -260,14 +293,24 @@ mod tests {
         })
         .unwrap();
         assert!(t.training.r_train > 0.99, "{:?}", t.training);
-        let ev = evaluate_command(&EvaluateArgs { model: model.clone(), data: data.clone(), reference_torque_n_m: None, exclude: Some("1:1".into()) })
-            .unwrap();
+        let ev = evaluate_command(&EvaluateArgs {
+            model: model.clone(),
+            data: data.clone(),
+            reference_torque_n_m: None,
+            exclude: Some("1:1".into()),
+        })
+        .unwrap();
         assert_eq!(ev.per_cycle.len(), 1);
         assert!(ev.overall.samples > 0 && ev.overall.samples < g.samples);
         let json = serde_json::to_string(&ev).unwrap();
         assert!(json.contains("per_cycle"));
-        let err = evaluate_command(&EvaluateArgs { model: dir.join("missing.json"), data, reference_torque_n_m: None, exclude: None })
-            .unwrap_err();
+        let err = evaluate_command(&EvaluateArgs {
+            model: dir.join("missing.json"),
+            data,
+            reference_torque_n_m: None,
+            exclude: None,
+        })
+        .unwrap_err();
         assert!(err.contains("missing.json"));
         std::fs::remove_dir_all(&dir).ok();
     }

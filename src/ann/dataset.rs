@@ -84,9 +84,9 @@ pub fn read_dataset_csv(text: &str) -> Result<Vec<Sample>, String> {
             Some(p) => idx[k] = p,
             None => {
                 return Err(format!(
-                    "dataset CSV line {}: header lacks column `{name}` (expected `{DATASET_HEADER}`)",
-                    header.0
-                ))
+                "dataset CSV line {}: header lacks column `{name}` (expected `{DATASET_HEADER}`)",
+                header.0
+            ))
             }
         }
     }
@@ -212,9 +212,14 @@ mod tests {
     #[test]
     fn errors_name_line_and_column() {
         let h = DATASET_HEADER;
-        let e = read_dataset_csv(&format!("{h}\n1,1,0,10,0.001,5,normal\n1,1,0.1,abc,0.001,5,normal\n"))
-            .unwrap_err();
-        assert!(e.contains("line 3") && e.contains("column 4") && e.contains("engine_speed_rad_s"), "{e}");
+        let e = read_dataset_csv(&format!(
+            "{h}\n1,1,0,10,0.001,5,normal\n1,1,0.1,abc,0.001,5,normal\n"
+        ))
+        .unwrap_err();
+        assert!(
+            e.contains("line 3") && e.contains("column 4") && e.contains("engine_speed_rad_s"),
+            "{e}"
+        );
         let e = read_dataset_csv(&format!("{h}\n1,1,0,10,0.001,5,idle\n")).unwrap_err();
         assert!(e.contains("line 2") && e.contains("column 7"), "{e}");
         let e = read_dataset_csv(&format!("{h}\n1,1,0,10,0.001\n")).unwrap_err();
@@ -224,7 +229,10 @@ mod tests {
         let e = read_dataset_csv(&format!("{h}\n1,1,0,10,NaN,5,off\n")).unwrap_err();
         assert!(e.contains("column 5"), "{e}");
         let e = read_dataset_csv("cycle,part,time_s\n").unwrap_err();
-        assert!(e.contains("line 1") && e.contains("engine_speed_rad_s"), "{e}");
+        assert!(
+            e.contains("line 1") && e.contains("engine_speed_rad_s"),
+            "{e}"
+        );
         assert!(read_dataset_csv("").is_err());
     }
 }

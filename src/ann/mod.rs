@@ -10,7 +10,7 @@ pub mod train;
 
 pub use dataset::{read_dataset_csv, write_dataset_csv, Sample, Segment};
 pub use train::{
-    evaluate, mse_and_r, sweep, train, EvalReport, ErrorStats, SweepPoint, TrainOptions,
+    evaluate, mse_and_r, sweep, train, ErrorStats, EvalReport, SweepPoint, TrainOptions,
     TrainReport,
 };
 

@@ -137,7 +137,12 @@ pub struct ErrorStats {
 
 impl ErrorStats {
     fn empty() -> Self {
-        Self { samples: 0, max_error_pct: 0.0, max_abs_error_n_m: 0.0, rmse_n_m: 0.0 }
+        Self {
+            samples: 0,
+            max_error_pct: 0.0,
+            max_abs_error_n_m: 0.0,
+            rmse_n_m: 0.0,
+        }
     }
 
     fn add(&mut self, err_n_m: f64, ref_n_m: f64) {
@@ -178,9 +183,15 @@ pub struct EvalReport {
 /// `reference_torque_n_m` (use the engine's peak full-load torque, 1204.6 N m for the shipped 8.5 L
 /// map): relative-to-sample errors explode near zero torque, which an engine crosses at every start
 /// and stop, so a fixed full-scale reference is the meaningful choice.
-pub fn evaluate(ann: &EngineAnn, data: &[Sample], reference_torque_n_m: f64) -> Result<EvalReport, String> {
+pub fn evaluate(
+    ann: &EngineAnn,
+    data: &[Sample],
+    reference_torque_n_m: f64,
+) -> Result<EvalReport, String> {
     if !(reference_torque_n_m.is_finite() && reference_torque_n_m > 0.0) {
-        return Err(format!("evaluate: reference torque must be > 0 N m, got {reference_torque_n_m}"));
+        return Err(format!(
+            "evaluate: reference torque must be > 0 N m, got {reference_torque_n_m}"
+        ));
     }
     if data.is_empty() {
         return Err("evaluate: no samples".into());
@@ -188,7 +199,8 @@ pub fn evaluate(ann: &EngineAnn, data: &[Sample], reference_torque_n_m: f64) -> 
     let mut overall = ErrorStats::empty();
     let mut per_cycle: Vec<(u32, ErrorStats)> = Vec::new();
     let segs = [Segment::Start, Segment::Normal, Segment::Stop, Segment::Off];
-    let mut per_segment: Vec<(Segment, ErrorStats)> = segs.iter().map(|s| (*s, ErrorStats::empty())).collect();
+    let mut per_segment: Vec<(Segment, ErrorStats)> =
+        segs.iter().map(|s| (*s, ErrorStats::empty())).collect();
     for s in data {
         let e = ann.predict(s.engine_speed_rad_s, s.fuel_rate_kg_s) - s.engine_torque_n_m;
         overall.add(e, reference_torque_n_m);
@@ -207,7 +219,14 @@ pub fn evaluate(ann: &EngineAnn, data: &[Sample], reference_torque_n_m: f64) -> 
     per_cycle.iter_mut().for_each(|c| c.1.finish());
     per_segment.iter_mut().for_each(|c| c.1.finish());
     let (mse, r) = mse_and_r(ann, data);
-    Ok(EvalReport { reference_torque_n_m, overall, per_cycle, per_segment, mse, r })
+    Ok(EvalReport {
+        reference_torque_n_m,
+        overall,
+        per_cycle,
+        per_segment,
+        mse,
+        r,
+    })
 }
 
 /// Normalised-output MSE and correlation coefficient R of `ann` on `data`.
@@ -291,7 +310,11 @@ impl Net {
         if xs.is_empty() {
             return f64::NAN;
         }
-        xs.iter().zip(ts).map(|(x, t)| (t - self.forward(*x)).powi(2)).sum::<f64>() / xs.len() as f64
+        xs.iter()
+            .zip(ts)
+            .map(|(x, t)| (t - self.forward(*x)).powi(2))
+            .sum::<f64>()
+            / xs.len() as f64
     }
 
     /// Nguyen-Widrow: hidden weight vectors of norm 0.7 H^(1/n) with random directions and biases
@@ -436,14 +459,25 @@ fn lm(
     if !net.p.iter().all(|v| v.is_finite()) {
         return Err("train: weights became non-finite".into());
     }
-    Ok(LmRun { net, epochs, stop_reason: stop_reason.into(), history, best_val })
+    Ok(LmRun {
+        net,
+        epochs,
+        stop_reason: stop_reason.into(),
+        history,
+        best_val,
+    })
 }
 
 fn check_options(hidden: usize, o: &TrainOptions) -> Result<(), String> {
     if hidden == 0 {
         return Err("train: hidden must be >= 1".into());
     }
-    if !(o.mu_init > 0.0 && o.mu_dec > 0.0 && o.mu_dec < 1.0 && o.mu_inc > 1.0 && o.mu_max > o.mu_init) {
+    if !(o.mu_init > 0.0
+        && o.mu_dec > 0.0
+        && o.mu_dec < 1.0
+        && o.mu_inc > 1.0
+        && o.mu_max > o.mu_init)
+    {
         return Err("train: need mu_init > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu_init".into());
     }
     let f = o.val_fraction + o.test_fraction;
@@ -461,10 +495,17 @@ fn check_options(hidden: usize, o: &TrainOptions) -> Result<(), String> {
 
 /// Trains a 2-`hidden`-1 network on `data` (all segments present are used; filter beforehand to
 /// train e.g. a normal-operation-only network).
-pub fn train(data: &[Sample], hidden: usize, opts: &TrainOptions) -> Result<(EngineAnn, TrainReport), String> {
+pub fn train(
+    data: &[Sample],
+    hidden: usize,
+    opts: &TrainOptions,
+) -> Result<(EngineAnn, TrainReport), String> {
     check_options(hidden, opts)?;
     if data.len() < 20 {
-        return Err(format!("train: need at least 20 samples, got {}", data.len()));
+        return Err(format!(
+            "train: need at least 20 samples, got {}",
+            data.len()
+        ));
     }
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -484,7 +525,10 @@ pub fn train(data: &[Sample], hidden: usize, opts: &TrainOptions) -> Result<(Eng
     let names = ["engine_speed_rad_s", "fuel_rate_kg_s", "engine_torque_n_m"];
     for k in 0..3 {
         if hi[k] <= lo[k] {
-            return Err(format!("train: `{}` is constant in the data; cannot normalise", names[k]));
+            return Err(format!(
+                "train: `{}` is constant in the data; cannot normalise",
+                names[k]
+            ));
         }
     }
     let norm = |v: f64, k: usize| 2.0 * (v - lo[k]) / (hi[k] - lo[k]) - 1.0;
@@ -500,7 +544,10 @@ pub fn train(data: &[Sample], hidden: usize, opts: &TrainOptions) -> Result<(Eng
         ix.iter()
             .map(|&i| {
                 let s = &data[i];
-                ([norm(s.engine_speed_rad_s, 0), norm(s.fuel_rate_kg_s, 1)], norm(s.engine_torque_n_m, 2))
+                (
+                    [norm(s.engine_speed_rad_s, 0), norm(s.fuel_rate_kg_s, 1)],
+                    norm(s.engine_torque_n_m, 2),
+                )
             })
             .unzip()
     };
@@ -509,7 +556,14 @@ pub fn train(data: &[Sample], hidden: usize, opts: &TrainOptions) -> Result<(Eng
     let (sx, st) = pack(test_idx);
     let mut best: Option<LmRun> = None;
     for _ in 0..opts.restarts.max(1) {
-        let run = lm(Net::nguyen_widrow(hidden, &mut rng), &tx, &tt, &vx, &vt, opts)?;
+        let run = lm(
+            Net::nguyen_widrow(hidden, &mut rng),
+            &tx,
+            &tt,
+            &vx,
+            &vt,
+            opts,
+        )?;
         if best.as_ref().is_none_or(|b| run.best_val < b.best_val) {
             best = Some(run);
         }
@@ -520,7 +574,16 @@ pub fn train(data: &[Sample], hidden: usize, opts: &TrainOptions) -> Result<(Eng
     let w1 = (0..h).map(|k| [p[3 * k], p[3 * k + 1]]).collect();
     let b1 = (0..h).map(|k| p[3 * k + 2]).collect();
     let w2 = p[3 * h..4 * h].to_vec();
-    let mut ann = EngineAnn::new([lo[0], lo[1]], [hi[0], hi[1]], lo[2], hi[2], w1, b1, w2, p[4 * h])?;
+    let mut ann = EngineAnn::new(
+        [lo[0], lo[1]],
+        [hi[0], hi[1]],
+        lo[2],
+        hi[2],
+        w1,
+        b1,
+        w2,
+        p[4 * h],
+    )?;
     let eval = |xs: &[[f64; 2]], ts: &[f64]| -> (f64, f64) {
         let y: Vec<f64> = xs.iter().map(|x| run.net.forward(*x)).collect();
         (mse(&y, ts), correlation(&y, ts))
@@ -592,7 +655,9 @@ mod tests {
             .map(|i| {
                 let w = r.range(60.0, 220.0);
                 let f = r.range(0.0, 0.012);
-                let t = 4.0e4 * f * (1.0 - 0.2 * ((w - 140.0) / 80.0).powi(2)) * (150.0 / w).sqrt() - 60.0 - 0.2 * w;
+                let t = 4.0e4 * f * (1.0 - 0.2 * ((w - 140.0) / 80.0).powi(2)) * (150.0 / w).sqrt()
+                    - 60.0
+                    - 0.2 * w;
                 Sample {
                     cycle: 1,
                     part: 1,
@@ -613,24 +678,30 @@ mod tests {
         let x = [0.3, -0.7];
         let mut row = vec![0.0; Net::n_params(4)];
         net.forward_jac(x, &mut row);
-        for k in 0..row.len() {
+        for (k, dk) in row.iter().enumerate() {
             let p0 = net.p[k];
             net.p[k] = p0 + 1e-6;
             let yp = net.forward(x);
             net.p[k] = p0 - 1e-6;
             let ym = net.forward(x);
             net.p[k] = p0;
-            assert!((row[k] - (yp - ym) / 2e-6).abs() < 1e-7, "param {k}");
+            assert!((dk - (yp - ym) / 2e-6).abs() < 1e-7, "param {k}");
         }
     }
 
     #[test]
     fn lm_fits_a_smooth_surface_and_is_deterministic() {
         let data = synthetic(600, 5);
-        let o = TrainOptions { seed: 11, ..Default::default() };
+        let o = TrainOptions {
+            seed: 11,
+            ..Default::default()
+        };
         let (ann, rep) = train(&data, 6, &o).unwrap();
         assert!(rep.r_train > 0.999, "{rep:?}");
-        assert!(rep.mse_history.windows(2).all(|w| w[1] <= w[0]), "LM accepts only improving steps");
+        assert!(
+            rep.mse_history.windows(2).all(|w| w[1] <= w[0]),
+            "LM accepts only improving steps"
+        );
         assert!(rep.mse_history.last().unwrap() < &(rep.mse_history[0] * 1e-2));
         assert_eq!(rep.samples_train + rep.samples_val + rep.samples_test, 600);
         let (ann2, _) = train(&data, 6, &o).unwrap();
@@ -647,7 +718,10 @@ mod tests {
         for s in &mut data {
             s.engine_torque_n_m += 40.0 * r.normal(); // heavy noise invites over-fitting
         }
-        let o = TrainOptions { seed: 2, ..Default::default() };
+        let o = TrainOptions {
+            seed: 2,
+            ..Default::default()
+        };
         let (_, rep) = train(&data, 20, &o).unwrap();
         assert_eq!(rep.stop_reason, "validation stop");
         assert!(rep.epochs < 1000);
@@ -656,20 +730,35 @@ mod tests {
     #[test]
     fn sweep_improves_with_neurons_and_bad_options_are_rejected() {
         let data = synthetic(500, 4);
-        let o = TrainOptions { seed: 3, ..Default::default() };
+        let o = TrainOptions {
+            seed: 3,
+            ..Default::default()
+        };
         let pts = sweep(&data, [1, 6], &o).unwrap();
         assert_eq!(pts.len(), 2);
         assert!(pts[1].mse_train < pts[0].mse_train);
         assert!(train(&data, 0, &o).is_err());
         assert!(train(&data[..5], 3, &o).is_err());
-        let bad = TrainOptions { val_fraction: 0.8, ..o.clone() };
+        let bad = TrainOptions {
+            val_fraction: 0.8,
+            ..o.clone()
+        };
         assert!(train(&data, 3, &bad).unwrap_err().contains("val_fraction"));
     }
 
     #[test]
     fn evaluate_uses_signed_max_relative_to_reference() {
-        let ann = EngineAnn::new([0.0, 0.0], [1.0, 1.0], 0.0, 100.0, vec![[0.0, 0.0]], vec![0.0], vec![0.0], -1.0)
-            .unwrap(); // predicts 0 N m everywhere
+        let ann = EngineAnn::new(
+            [0.0, 0.0],
+            [1.0, 1.0],
+            0.0,
+            100.0,
+            vec![[0.0, 0.0]],
+            vec![0.0],
+            vec![0.0],
+            -1.0,
+        )
+        .unwrap(); // predicts 0 N m everywhere
         let mk = |c, t, seg| Sample {
             cycle: c,
             part: 1,
@@ -679,7 +768,11 @@ mod tests {
             engine_torque_n_m: t,
             segment: seg,
         };
-        let d = [mk(2, 30.0, Segment::Normal), mk(1, -10.0, Segment::Stop), mk(2, -12.0, Segment::Start)];
+        let d = [
+            mk(2, 30.0, Segment::Normal),
+            mk(1, -10.0, Segment::Stop),
+            mk(2, -12.0, Segment::Start),
+        ];
         let ev = evaluate(&ann, &d, 1000.0).unwrap();
         assert_eq!(ev.per_cycle.len(), 2);
         assert_eq!(ev.per_cycle[0].0, 1);

@@ -142,7 +142,12 @@ pub struct DieselMve {
     table: FuelTable,
 }
 
-fn parse_csv_numbers(text: &str, what: &str, ncols: usize, header: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+fn parse_csv_numbers(
+    text: &str,
+    what: &str,
+    ncols: usize,
+    header: &[&str],
+) -> Result<Vec<Vec<f64>>, String> {
     let mut rows = Vec::new();
     let mut seen_header = false;
     for (n, line) in text.lines().enumerate() {
@@ -163,7 +168,10 @@ fn parse_csv_numbers(text: &str, what: &str, ncols: usize, header: &[&str]) -> R
             continue;
         }
         if fields.len() != ncols {
-            return Err(format!("{what} line {line_no}: {} fields, expected {ncols}", fields.len()));
+            return Err(format!(
+                "{what} line {line_no}: {} fields, expected {ncols}",
+                fields.len()
+            ));
         }
         let mut row = Vec::with_capacity(ncols);
         for (c, f) in fields.iter().enumerate() {
@@ -204,7 +212,10 @@ pub fn parse_full_load_csv(text: &str) -> Result<FullLoadCurve, String> {
     }
     for (k, r) in rows.iter().enumerate() {
         if r[1] <= 0.0 {
-            return Err(format!("full-load CSV line {}, column 2 (`max_torque_nm`): must be > 0", k + 2));
+            return Err(format!(
+                "full-load CSV line {}, column 2 (`max_torque_nm`): must be > 0",
+                k + 2
+            ));
         }
     }
     Ok(FullLoadCurve {
@@ -214,11 +225,26 @@ pub fn parse_full_load_csv(text: &str) -> Result<FullLoadCurve, String> {
     })
 }
 
-/// Parses a long-format BSFC grid (`speed_rad_s,torque_nm,bsfc_g_per_kwh`) into
-/// `(speeds, torques, bsfc[speed][torque])`. The grid must be complete and rectangular, grouped by
+/// A rectangular BSFC map.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BsfcGrid {
+    /// Ascending speeds.
+    pub speed_rad_s: Vec<f64>,
+    /// Ascending brake torques.
+    pub torque_n_m: Vec<f64>,
+    /// `bsfc_g_per_kwh[speed][torque]`.
+    pub bsfc_g_per_kwh: Vec<Vec<f64>>,
+}
+
+/// Parses a long-format BSFC grid (`speed_rad_s,torque_nm,bsfc_g_per_kwh`). The grid must be complete and rectangular, grouped by
 /// speed, both axes ascending.
-pub fn parse_bsfc_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>), String> {
-    let rows = parse_csv_numbers(text, "BSFC CSV", 3, &["speed_rad_s", "torque_nm", "bsfc_g_per_kwh"])?;
+pub fn parse_bsfc_csv(text: &str) -> Result<BsfcGrid, String> {
+    let rows = parse_csv_numbers(
+        text,
+        "BSFC CSV",
+        3,
+        &["speed_rad_s", "torque_nm", "bsfc_g_per_kwh"],
+    )?;
     let mut speeds: Vec<f64> = Vec::new();
     let mut torques: Vec<f64> = Vec::new();
     let mut bsfc: Vec<Vec<f64>> = Vec::new();
@@ -230,7 +256,9 @@ pub fn parse_bsfc_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>),
         if speeds.last() != Some(&r[0]) {
             if let Some(&last) = speeds.last() {
                 if r[0] <= last {
-                    return Err(format!("BSFC CSV line {line}, column 1 (`speed_rad_s`): speeds must ascend"));
+                    return Err(format!(
+                        "BSFC CSV line {line}, column 1 (`speed_rad_s`): speeds must ascend"
+                    ));
                 }
             }
             speeds.push(r[0]);
@@ -241,7 +269,9 @@ pub fn parse_bsfc_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>),
         if row == 0 {
             if let Some(&last) = torques.last() {
                 if r[1] <= last {
-                    return Err(format!("BSFC CSV line {line}, column 2 (`torque_nm`): torques must ascend"));
+                    return Err(format!(
+                        "BSFC CSV line {line}, column 2 (`torque_nm`): torques must ascend"
+                    ));
                 }
             }
             torques.push(r[1]);
@@ -266,7 +296,11 @@ pub fn parse_bsfc_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>),
     if speeds.len() < 2 || torques.len() < 2 {
         return Err("BSFC CSV: need at least 2 speeds and 2 torques".into());
     }
-    Ok((speeds, torques, bsfc))
+    Ok(BsfcGrid {
+        speed_rad_s: speeds,
+        torque_n_m: torques,
+        bsfc_g_per_kwh: bsfc,
+    })
 }
 
 /// Linear interpolation in an ascending table, held constant outside.
@@ -299,7 +333,11 @@ fn interp_extrap_up(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 
 impl DieselMve {
     /// Builds the model from map CSV texts.
-    pub fn from_csv_strs(params: DieselMveParams, bsfc_csv: &str, full_load_csv: &str) -> Result<Self, String> {
+    pub fn from_csv_strs(
+        params: DieselMveParams,
+        bsfc_csv: &str,
+        full_load_csv: &str,
+    ) -> Result<Self, String> {
         let p = &params;
         let checks = [
             ("displacement_m3", p.displacement_m3),
@@ -308,7 +346,10 @@ impl DieselMve {
             ("idle_speed_rad_s", p.idle_speed_rad_s),
             ("firing_speed_rad_s", p.firing_speed_rad_s),
             ("lower_heating_value_j_kg", p.lower_heating_value_j_kg),
-            ("friction_smoothing_speed_rad_s", p.friction_smoothing_speed_rad_s),
+            (
+                "friction_smoothing_speed_rad_s",
+                p.friction_smoothing_speed_rad_s,
+            ),
         ];
         for (name, v) in checks {
             if !(v.is_finite() && v > 0.0) {
@@ -319,14 +360,24 @@ impl DieselMve {
             return Err("diesel MVE: `cylinders` must be >= 1".into());
         }
         if !(p.max_speed_rad_s > p.idle_speed_rad_s && p.idle_speed_rad_s > p.firing_speed_rad_s) {
-            return Err("diesel MVE: need firing_speed_rad_s < idle_speed_rad_s < max_speed_rad_s".into());
+            return Err(
+                "diesel MVE: need firing_speed_rad_s < idle_speed_rad_s < max_speed_rad_s".into(),
+            );
         }
         let full_load = parse_full_load_csv(full_load_csv)?;
-        let (speeds, torques, bsfc) = parse_bsfc_csv(bsfc_csv)?;
+        let BsfcGrid {
+            speed_rad_s: speeds,
+            torque_n_m: torques,
+            bsfc_g_per_kwh: bsfc,
+        } = parse_bsfc_csv(bsfc_csv)?;
         let mut me = Self {
             params,
             full_load,
-            table: FuelTable { speed_rad_s: speeds.clone(), q_kg_rad: Vec::new(), ti_n_m: Vec::new() },
+            table: FuelTable {
+                speed_rad_s: speeds.clone(),
+                q_kg_rad: Vec::new(),
+                ti_n_m: Vec::new(),
+            },
         };
         for (i, &w) in speeds.iter().enumerate() {
             let tfr = me.friction_torque_n_m(w);
@@ -352,7 +403,11 @@ impl DieselMve {
 
     /// The 8.5 L bus diesel with default parameters and the shipped map.
     pub fn bus_default() -> Result<Self, String> {
-        Self::from_csv_strs(DieselMveParams::default(), CI_8P5L_BSFC_CSV, CI_8P5L_FULL_LOAD_CSV)
+        Self::from_csv_strs(
+            DieselMveParams::default(),
+            CI_8P5L_BSFC_CSV,
+            CI_8P5L_FULL_LOAD_CSV,
+        )
     }
 
     /// Friction (incl. pumping) torque, >= 0, acting against rotation.
@@ -361,7 +416,9 @@ impl DieselMve {
         let w = engine_speed_rad_s.max(0.0);
         let krpm = w * 30.0 / PI / 1000.0;
         let piston_speed = p.stroke_m * w / PI;
-        let fmep = p.fmep_const_pa + p.fmep_per_krpm_pa * krpm + p.fmep_per_piston_speed_sq_pa * piston_speed * piston_speed;
+        let fmep = p.fmep_const_pa
+            + p.fmep_per_krpm_pa * krpm
+            + p.fmep_per_piston_speed_sq_pa * piston_speed * piston_speed;
         fmep * p.displacement_m3 / (4.0 * PI) * (w / p.friction_smoothing_speed_rad_s).tanh()
     }
 
@@ -372,7 +429,8 @@ impl DieselMve {
         }
         let q = fuel_rate_kg_s / engine_speed_rad_s;
         let s = &self.table.speed_rad_s;
-        let row_val = |i: usize| interp_extrap_up(&self.table.q_kg_rad[i], &self.table.ti_n_m[i], q);
+        let row_val =
+            |i: usize| interp_extrap_up(&self.table.q_kg_rad[i], &self.table.ti_n_m[i], q);
         let n = s.len();
         if engine_speed_rad_s <= s[0] {
             return row_val(0);
@@ -390,17 +448,26 @@ impl DieselMve {
 
     /// Steady-state brake torque for a speed and fuel rate.
     pub fn steady_brake_torque_n_m(&self, engine_speed_rad_s: f64, fuel_rate_kg_s: f64) -> f64 {
-        self.steady_indicated_torque_n_m(engine_speed_rad_s, fuel_rate_kg_s) - self.friction_torque_n_m(engine_speed_rad_s)
+        self.steady_indicated_torque_n_m(engine_speed_rad_s, fuel_rate_kg_s)
+            - self.friction_torque_n_m(engine_speed_rad_s)
     }
 
     /// Full-load brake torque (held constant outside the curve's speed range).
     pub fn max_brake_torque_n_m(&self, engine_speed_rad_s: f64) -> f64 {
-        interp_clamped(&self.full_load.speed_rad_s, &self.full_load.max_torque_n_m, engine_speed_rad_s)
+        interp_clamped(
+            &self.full_load.speed_rad_s,
+            &self.full_load.max_torque_n_m,
+            engine_speed_rad_s,
+        )
     }
 
     /// Peak of the full-load curve (the reference for percentage errors).
     pub fn peak_torque_n_m(&self) -> f64 {
-        self.full_load.max_torque_n_m.iter().cloned().fold(f64::MIN, f64::max)
+        self.full_load
+            .max_torque_n_m
+            .iter()
+            .cloned()
+            .fold(f64::MIN, f64::max)
     }
 
     /// The full-load curve.
@@ -410,7 +477,11 @@ impl DieselMve {
 
     /// ECU calibration: fuel rate giving `brake_torque_n_m` in steady state at this speed, limited to
     /// [0, full load]. Zero below firing speed. Bisection on the monotone map; no allocation.
-    pub fn fuel_for_brake_torque_kg_s(&self, engine_speed_rad_s: f64, brake_torque_n_m: f64) -> f64 {
+    pub fn fuel_for_brake_torque_kg_s(
+        &self,
+        engine_speed_rad_s: f64,
+        brake_torque_n_m: f64,
+    ) -> f64 {
         let w = engine_speed_rad_s;
         if w < self.params.firing_speed_rad_s {
             return 0.0;
@@ -446,7 +517,13 @@ impl DieselMve {
     /// Advances the state by `dt_s` with the given fuel rate and external (carrier) torque, positive
     /// in the direction of rotation (cranking). Returns the brake torque at the start of the step.
     /// Allocation-free.
-    pub fn step(&self, state: &mut DieselMveState, fuel_rate_kg_s: f64, external_torque_n_m: f64, dt_s: f64) -> f64 {
+    pub fn step(
+        &self,
+        state: &mut DieselMveState,
+        fuel_rate_kg_s: f64,
+        external_torque_n_m: f64,
+        dt_s: f64,
+    ) -> f64 {
         let w = state.engine_speed_rad_s;
         let tb = self.brake_torque_n_m(state);
         let ti_ss = self.steady_indicated_torque_n_m(w, fuel_rate_kg_s.max(0.0));
@@ -474,7 +551,12 @@ pub struct NoiseSpec {
 
 impl Default for NoiseSpec {
     fn default() -> Self {
-        Self { torque_n_m: 2.0, torque_rel: 0.002, speed_rad_s: 0.15, fuel_rel: 0.005 }
+        Self {
+            torque_n_m: 2.0,
+            torque_rel: 0.002,
+            speed_rad_s: 0.15,
+            fuel_rel: 0.005,
+        }
     }
 }
 
@@ -498,7 +580,14 @@ pub struct DatasetSpec {
 
 impl Default for DatasetSpec {
     fn default() -> Self {
-        Self { cycles: 6, parts_per_cycle: 10, sample_rate_hz: 50.0, internal_step_s: 1e-3, seed: 2024, noise: NoiseSpec::default() }
+        Self {
+            cycles: 6,
+            parts_per_cycle: 10,
+            sample_rate_hz: 50.0,
+            internal_step_s: 1e-3,
+            seed: 2024,
+            noise: NoiseSpec::default(),
+        }
     }
 }
 
@@ -561,7 +650,10 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
         mg1: Mg1::Torque(0.0),
     };
     // Parking and EV launch: engine off.
-    v.push(Phase { end: PhaseEnd::After(r.range(3.0, 7.0)), ..base });
+    v.push(Phase {
+        end: PhaseEnd::After(r.range(3.0, 7.0)),
+        ..base
+    });
     // Cranking by MG1 to the ECU's injection-enable speed (a calibration: 8 rad/s above the
     // firing limit), no fuel.
     let inj = e.params.firing_speed_rad_s + 8.0;
@@ -604,7 +696,11 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
     let (w_lo, w_hi) = (r.range(95.0, 110.0), r.range(195.0, 208.0));
     for k in 0..n_s {
         let ws = w_lo + (w_hi - w_lo) * (k as f64 + r.range(0.7, 1.0)) / n_s as f64;
-        let frac = if k % 2 == 0 { skewed(r, 0.8, 0.98, style.load) } else { skewed(r, 0.45, 0.7, style.load) };
+        let frac = if k % 2 == 0 {
+            skewed(r, 0.8, 0.98, style.load)
+        } else {
+            skewed(r, 0.45, 0.7, style.load)
+        };
         v.push(Phase {
             end: PhaseEnd::After(r.range(0.7, 1.3)),
             segment: Segment::Normal,
@@ -623,7 +719,11 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
     let (w_hi, w_lo) = (r.range(145.0, 160.0), r.range(75.0, 85.0));
     for k in 0..n_e {
         let we = w_hi - (w_hi - w_lo) * (k as f64 + r.range(0.7, 1.0)) / n_e as f64;
-        let frac = if k % 2 == 0 { skewed(r, 0.3, 0.5, style.load) } else { skewed(r, 0.08, 0.25, style.load) };
+        let frac = if k % 2 == 0 {
+            skewed(r, 0.3, 0.5, style.load)
+        } else {
+            skewed(r, 0.08, 0.25, style.load)
+        };
         v.push(Phase {
             end: PhaseEnd::After(r.range(1.5, 3.0)),
             segment: Segment::Normal,
@@ -649,7 +749,11 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
         ..base
     });
     // Stop: fuel cut (short ramp), MG1 free or braking, friction decays the speed.
-    let brake = if r.uniform() < 0.5 { 0.0 } else { -r.range(50.0, 250.0) };
+    let brake = if r.uniform() < 0.5 {
+        0.0
+    } else {
+        -r.range(50.0, 250.0)
+    };
     v.push(Phase {
         end: PhaseEnd::SpeedBelow(0.05),
         segment: Segment::Stop,
@@ -659,7 +763,10 @@ fn part_schedule(e: &DieselMve, r: &mut SplitMix64, style: &CycleStyle) -> Vec<P
         ..base
     });
     // Regenerative braking and parking: engine off.
-    v.push(Phase { end: PhaseEnd::After(r.range(5.0, 9.0)), ..base });
+    v.push(Phase {
+        end: PhaseEnd::After(r.range(5.0, 9.0)),
+        ..base
+    });
     v
 }
 
@@ -669,9 +776,15 @@ fn rate_limit(x: f64, target: f64, rate: f64, dt: f64) -> f64 {
 }
 
 /// Simulates one part. Deterministic in (spec.seed, cycle, part).
-pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u32) -> Result<Vec<Sample>, String> {
+pub fn generate_part(
+    engine: &DieselMve,
+    spec: &DatasetSpec,
+    cycle: u32,
+    part: u32,
+) -> Result<Vec<Sample>, String> {
     check_spec(spec)?;
-    let mut style_rng = SplitMix64::new(spec.seed ^ (u64::from(cycle)).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    let mut style_rng =
+        SplitMix64::new(spec.seed ^ (u64::from(cycle)).wrapping_mul(0xD1B5_4A32_D192_ED03));
     let style = CycleStyle {
         load: style_rng.range(0.7, 1.4),
         rate: style_rng.range(0.7, 1.4),
@@ -717,16 +830,25 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
             let wref_prev = wref;
             treq = rate_limit(treq, ph.torque_n_m, ph.torque_rate, dt);
             wref = rate_limit(wref, ph.speed_rad_s, ph.speed_rate, dt);
-            fuel_scale = if ph.fuel { 1.0 } else { (fuel_scale - ph.cut_rate * dt).max(0.0) };
+            fuel_scale = if ph.fuel {
+                1.0
+            } else {
+                (fuel_scale - ph.cut_rate * dt).max(0.0)
+            };
             // The ECU recomputes its fuel command at its 10 ms task rate.
-            if k % ecu_steps == 0 {
+            if k.is_multiple_of(ecu_steps) {
                 fuel_cmd = engine.fuel_for_brake_torque_kg_s(w, treq);
             }
-            let fuel = if ph.fuel || fuel_scale > 0.0 { fuel_cmd * fuel_scale } else { 0.0 };
+            let fuel = if ph.fuel || fuel_scale > 0.0 {
+                fuel_cmd * fuel_scale
+            } else {
+                0.0
+            };
             let text = match ph.mg1 {
                 Mg1::SpeedControl => {
                     let e = wref - w;
-                    let ff = -treq * fuel_scale + engine.params.inertia_kg_m2 * (wref - wref_prev) / dt;
+                    let ff =
+                        -treq * fuel_scale + engine.params.inertia_kg_m2 * (wref - wref_prev) / dt;
                     let u = ff + kp * e + ki * integ;
                     if u.abs() < mg1_max {
                         integ += e * dt;
@@ -742,11 +864,19 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
                     }
                 }
             };
-            if k % steps_per_sample == 0 {
+            if k.is_multiple_of(steps_per_sample) {
                 let tb = engine.brake_torque_n_m(&st);
                 let n = &spec.noise;
-                let wm = if w > 0.5 { (w + n.speed_rad_s * r.normal()).max(0.0) } else { 0.0 };
-                let fm = if fuel > 0.0 { (fuel * (1.0 + n.fuel_rel * r.normal())).max(0.0) } else { 0.0 };
+                let wm = if w > 0.5 {
+                    (w + n.speed_rad_s * r.normal()).max(0.0)
+                } else {
+                    0.0
+                };
+                let fm = if fuel > 0.0 {
+                    (fuel * (1.0 + n.fuel_rel * r.normal())).max(0.0)
+                } else {
+                    0.0
+                };
                 let tm = tb + (n.torque_n_m + n.torque_rel * tb.abs()) * r.normal();
                 out.push(Sample {
                     cycle,
@@ -768,10 +898,16 @@ pub fn generate_part(engine: &DieselMve, spec: &DatasetSpec, cycle: u32, part: u
 
 fn check_spec(spec: &DatasetSpec) -> Result<(), String> {
     if !(10.0..=100.0).contains(&spec.sample_rate_hz) {
-        return Err(format!("dataset: `sample_rate_hz` must be within 10-100 Hz, got {}", spec.sample_rate_hz));
+        return Err(format!(
+            "dataset: `sample_rate_hz` must be within 10-100 Hz, got {}",
+            spec.sample_rate_hz
+        ));
     }
     if !(spec.internal_step_s > 0.0 && spec.internal_step_s <= 2e-3) {
-        return Err(format!("dataset: `internal_step_s` must be in (0, 2 ms], got {}", spec.internal_step_s));
+        return Err(format!(
+            "dataset: `internal_step_s` must be in (0, 2 ms], got {}",
+            spec.internal_step_s
+        ));
     }
     if spec.cycles == 0 || spec.parts_per_cycle == 0 {
         return Err("dataset: `cycles` and `parts_per_cycle` must be >= 1".into());
@@ -815,8 +951,14 @@ mod tests {
         assert!((e.steady_brake_torque_n_m(150.0, f) - 500.0).abs() < 1e-6);
         // Same fuel rate at half the speed is twice the fuel per cycle: more torque.
         let f = 0.004;
-        assert!(e.steady_indicated_torque_n_m(45.0, f) > 1.4 * e.steady_indicated_torque_n_m(68.07, f));
-        assert_eq!(e.steady_indicated_torque_n_m(30.0, f), 0.0, "no combustion below firing speed");
+        assert!(
+            e.steady_indicated_torque_n_m(45.0, f) > 1.4 * e.steady_indicated_torque_n_m(68.07, f)
+        );
+        assert_eq!(
+            e.steady_indicated_torque_n_m(30.0, f),
+            0.0,
+            "no combustion below firing speed"
+        );
         assert!((e.peak_torque_n_m() - 1204.62).abs() < 1e-9);
     }
 
@@ -841,7 +983,10 @@ mod tests {
             e.step(&mut s, 0.005, 400.0, dt);
             assert_eq!(s.indicated_torque_n_m, 0.0);
         }
-        assert!(e.brake_torque_n_m(&s) < -40.0, "a cranked engine absorbs friction torque");
+        assert!(
+            e.brake_torque_n_m(&s) < -40.0,
+            "a cranked engine absorbs friction torque"
+        );
         // Hold at 100 rad/s and step the fuel: torque rises with the combustion lag.
         s.engine_speed_rad_s = 100.0;
         let fuel = e.fuel_for_brake_torque_kg_s(100.0, 600.0);
@@ -854,9 +999,15 @@ mod tests {
         }
         let ti_ss = e.steady_indicated_torque_n_m(100.0, fuel);
         let frac = s.indicated_torque_n_m / ti_ss;
-        assert!((frac - (1.0 - (-1.0f64).exp())).abs() < 0.03, "one time constant -> 63 %, got {frac}");
+        assert!(
+            (frac - (1.0 - (-1.0f64).exp())).abs() < 0.03,
+            "one time constant -> 63 %, got {frac}"
+        );
         // Fuel cut at idle: speed decays to rest by friction alone within a few seconds.
-        s = DieselMveState { engine_speed_rad_s: e.params.idle_speed_rad_s, indicated_torque_n_m: 0.0 };
+        s = DieselMveState {
+            engine_speed_rad_s: e.params.idle_speed_rad_s,
+            indicated_torque_n_m: 0.0,
+        };
         let mut t = 0.0;
         while s.engine_speed_rad_s > 0.1 && t < 10.0 {
             e.step(&mut s, 0.0, 0.0, dt);
@@ -874,7 +1025,11 @@ mod tests {
         assert!(e.contains("line 3") && e.contains("column 3"), "{e}");
         let e = parse_full_load_csv("speed_rad_s,max_torque_nm\n").unwrap_err();
         assert!(e.contains("line 1"), "{e}");
-        let missing: String = CI_8P5L_BSFC_CSV.lines().take(30).collect::<Vec<_>>().join("\n");
+        let missing: String = CI_8P5L_BSFC_CSV
+            .lines()
+            .take(30)
+            .collect::<Vec<_>>()
+            .join("\n");
         assert!(parse_bsfc_csv(&missing).is_err());
     }
 
@@ -893,21 +1048,53 @@ mod tests {
             }
             v
         });
-        assert_eq!(seq, [Segment::Off, Segment::Start, Segment::Normal, Segment::Stop, Segment::Off]);
+        assert_eq!(
+            seq,
+            [
+                Segment::Off,
+                Segment::Start,
+                Segment::Normal,
+                Segment::Stop,
+                Segment::Off
+            ]
+        );
         let dt = a[1].time_s - a[0].time_s;
         assert!((dt - 0.02).abs() < 1e-9);
         let start: Vec<&Sample> = a.iter().filter(|s| s.segment == Segment::Start).collect();
         // Cranking: fuel-free samples with negative torque.
-        assert!(start.iter().any(|s| s.fuel_rate_kg_s == 0.0 && s.engine_speed_rad_s > 10.0 && s.engine_torque_n_m < -30.0));
+        assert!(start.iter().any(|s| s.fuel_rate_kg_s == 0.0
+            && s.engine_speed_rad_s > 10.0
+            && s.engine_torque_n_m < -30.0));
         // Start fuelling below idle.
-        assert!(start.iter().any(|s| s.engine_speed_rad_s < 60.0 && s.engine_torque_n_m > 150.0));
+        assert!(start
+            .iter()
+            .any(|s| s.engine_speed_rad_s < 60.0 && s.engine_torque_n_m > 150.0));
         // Heavy load in normal operation.
-        let tmax = a.iter().map(|s| s.engine_torque_n_m).fold(f64::MIN, f64::max);
+        let tmax = a
+            .iter()
+            .map(|s| s.engine_torque_n_m)
+            .fold(f64::MIN, f64::max);
         assert!(tmax > 0.6 * 1204.0, "{tmax}");
         // Normal operation never runs below idle.
-        let wmin = a.iter().filter(|s| s.segment == Segment::Normal).map(|s| s.engine_speed_rad_s).fold(f64::MAX, f64::min);
+        let wmin = a
+            .iter()
+            .filter(|s| s.segment == Segment::Normal)
+            .map(|s| s.engine_speed_rad_s)
+            .fold(f64::MAX, f64::min);
         assert!(wmin > 0.9 * e.params.idle_speed_rad_s, "{wmin}");
-        assert!(a.iter().filter(|s| s.segment == Segment::Off).all(|s| s.engine_speed_rad_s == 0.0 && s.fuel_rate_kg_s == 0.0));
-        assert!(generate_part(&e, &DatasetSpec { sample_rate_hz: 1000.0, ..spec }, 1, 1).is_err());
+        assert!(a
+            .iter()
+            .filter(|s| s.segment == Segment::Off)
+            .all(|s| s.engine_speed_rad_s == 0.0 && s.fuel_rate_kg_s == 0.0));
+        assert!(generate_part(
+            &e,
+            &DatasetSpec {
+                sample_rate_hz: 1000.0,
+                ..spec
+            },
+            1,
+            1
+        )
+        .is_err());
     }
 }

@@ -94,7 +94,9 @@ fn check_finite(name: &str, v: f64) -> Result<(), String> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(format!("engine ANN: field `{name}` must be a finite number, got {v}"))
+        Err(format!(
+            "engine ANN: field `{name}` must be a finite number, got {v}"
+        ))
     }
 }
 
@@ -179,7 +181,9 @@ impl EngineAnn {
                 f.schema
             ));
         }
-        if f.inputs.len() != 2 || f.inputs[0] != ENGINE_ANN_INPUTS[0] || f.inputs[1] != ENGINE_ANN_INPUTS[1]
+        if f.inputs.len() != 2
+            || f.inputs[0] != ENGINE_ANN_INPUTS[0]
+            || f.inputs[1] != ENGINE_ANN_INPUTS[1]
         {
             return Err(format!(
                 "engine ANN: field `inputs` is {:?}, expected {:?}",
@@ -214,7 +218,14 @@ impl EngineAnn {
             w1.push([row[0], row[1]]);
         }
         let mut ann = Self::new(
-            input_min, input_max, f.output_min, f.output_max, w1, f.b1, f.w2, f.b2,
+            input_min,
+            input_max,
+            f.output_min,
+            f.output_max,
+            w1,
+            f.b1,
+            f.w2,
+            f.b2,
         )?;
         ann.training = f.training;
         Ok(ann)
@@ -353,7 +364,10 @@ mod tests {
             (doc_with("input_min", "[0.0]"), "input_min"),
             (doc_with("input_max", "[0.0, 0.01]"), "input_min[0]"),
             (doc_with("output_max", "-200.0"), "output_min"),
-            (doc_with("inputs", "[\"fuel_rate_kg_s\", \"engine_speed_rad_s\"]"), "inputs"),
+            (
+                doc_with("inputs", "[\"fuel_rate_kg_s\", \"engine_speed_rad_s\"]"),
+                "inputs",
+            ),
             (doc_with("output", "\"torque\""), "output"),
         ];
         for (doc, field) in cases {
@@ -365,7 +379,16 @@ mod tests {
         let err = EngineAnn::from_json_str(&v.to_string()).unwrap_err();
         assert!(err.contains("w1"), "{err}");
         assert!(EngineAnn::from_json_str("{not json").is_err());
-        let nan = EngineAnn::new([0.0, 0.0], [1.0, 1.0], 0.0, 1.0, vec![[f64::NAN, 0.0]], vec![0.0], vec![0.0], 0.0);
+        let nan = EngineAnn::new(
+            [0.0, 0.0],
+            [1.0, 1.0],
+            0.0,
+            1.0,
+            vec![[f64::NAN, 0.0]],
+            vec![0.0],
+            vec![0.0],
+            0.0,
+        );
         assert!(nan.unwrap_err().contains("w1[0][0]"));
     }
 }

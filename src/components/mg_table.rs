@@ -84,12 +84,21 @@ pub fn envelope_params(
     losses: LossModel,
 ) -> MgTableParams {
     let n = 41;
-    let speeds: Vec<f64> = (0..n).map(|k| max_speed_rad_s * k as f64 / (n - 1) as f64).collect();
-    let tmax: Vec<f64> = speeds.iter().map(|&w| peak_torque_n_m.min(max_power_w / w.max(1e-9))).collect();
+    let speeds: Vec<f64> = (0..n)
+        .map(|k| max_speed_rad_s * k as f64 / (n - 1) as f64)
+        .collect();
+    let tmax: Vec<f64> = speeds
+        .iter()
+        .map(|&w| peak_torque_n_m.min(max_power_w / w.max(1e-9)))
+        .collect();
     let tmin = tmax.iter().map(|t| -t).collect();
     let ne = 21;
-    let es: Vec<f64> = (0..ne).map(|k| max_speed_rad_s * k as f64 / (ne - 1) as f64).collect();
-    let et: Vec<f64> = (0..ne).map(|k| peak_torque_n_m * k as f64 / (ne - 1) as f64).collect();
+    let es: Vec<f64> = (0..ne)
+        .map(|k| max_speed_rad_s * k as f64 / (ne - 1) as f64)
+        .collect();
+    let et: Vec<f64> = (0..ne)
+        .map(|k| peak_torque_n_m * k as f64 / (ne - 1) as f64)
+        .collect();
     let eff = es
         .iter()
         .map(|&w| {
@@ -178,8 +187,11 @@ fn check_axis(name: &str, xs: &[f64]) -> Result<(), String> {
         return Err(format!("MG table: `{name}` must start at 0"));
     }
     for (k, w) in xs.windows(2).enumerate() {
-        if !(w[1] > w[0]) || !w[1].is_finite() {
-            return Err(format!("MG table: `{name}` must ascend and be finite (entry {})", k + 1));
+        if w[1] <= w[0] || !w[1].is_finite() {
+            return Err(format!(
+                "MG table: `{name}` must ascend and be finite (entry {})",
+                k + 1
+            ));
         }
     }
     Ok(())
@@ -189,13 +201,20 @@ impl MgTable {
     /// Validates tables (shapes, monotone axes, signs, efficiencies in [0, 1]).
     pub fn new(params: MgTableParams) -> Result<Self, String> {
         let p = &params;
-        for (n, v) in [("max_power_w", p.max_power_w), ("max_speed_rad_s", p.max_speed_rad_s), ("inertia_kg_m2", p.inertia_kg_m2)] {
+        for (n, v) in [
+            ("max_power_w", p.max_power_w),
+            ("max_speed_rad_s", p.max_speed_rad_s),
+            ("inertia_kg_m2", p.inertia_kg_m2),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("MG table `{}`: `{n}` must be > 0, got {v}", p.name));
             }
         }
         if !(p.min_efficiency > 0.0 && p.min_efficiency <= 1.0) {
-            return Err(format!("MG table `{}`: `min_efficiency` must be in (0, 1]", p.name));
+            return Err(format!(
+                "MG table `{}`: `min_efficiency` must be in (0, 1]",
+                p.name
+            ));
         }
         check_axis("envelope_speed_rad_s", &p.envelope_speed_rad_s)?;
         check_axis("efficiency_speed_rad_s", &p.efficiency_speed_rad_s)?;
@@ -207,21 +226,47 @@ impl MgTable {
                 p.name
             ));
         }
-        if let Some(k) = p.max_torque_n_m.iter().position(|t| !(t.is_finite() && *t >= 0.0)) {
-            return Err(format!("MG table `{}`: `max_torque_n_m[{k}]` must be finite and >= 0", p.name));
+        if let Some(k) = p
+            .max_torque_n_m
+            .iter()
+            .position(|t| !(t.is_finite() && *t >= 0.0))
+        {
+            return Err(format!(
+                "MG table `{}`: `max_torque_n_m[{k}]` must be finite and >= 0",
+                p.name
+            ));
         }
-        if let Some(k) = p.min_torque_n_m.iter().position(|t| !(t.is_finite() && *t <= 0.0)) {
-            return Err(format!("MG table `{}`: `min_torque_n_m[{k}]` must be finite and <= 0", p.name));
+        if let Some(k) = p
+            .min_torque_n_m
+            .iter()
+            .position(|t| !(t.is_finite() && *t <= 0.0))
+        {
+            return Err(format!(
+                "MG table `{}`: `min_torque_n_m[{k}]` must be finite and <= 0",
+                p.name
+            ));
         }
         if p.efficiency.len() != p.efficiency_speed_rad_s.len() {
-            return Err(format!("MG table `{}`: `efficiency` needs one row per efficiency speed", p.name));
+            return Err(format!(
+                "MG table `{}`: `efficiency` needs one row per efficiency speed",
+                p.name
+            ));
         }
         for (i, row) in p.efficiency.iter().enumerate() {
             if row.len() != p.efficiency_torque_n_m.len() {
-                return Err(format!("MG table `{}`: `efficiency[{i}]` needs one entry per efficiency torque", p.name));
+                return Err(format!(
+                    "MG table `{}`: `efficiency[{i}]` needs one entry per efficiency torque",
+                    p.name
+                ));
             }
-            if let Some(j) = row.iter().position(|e| !(e.is_finite() && (0.0..=1.0).contains(e))) {
-                return Err(format!("MG table `{}`: `efficiency[{i}][{j}]` must be in [0, 1]", p.name));
+            if let Some(j) = row
+                .iter()
+                .position(|e| !(e.is_finite() && (0.0..=1.0).contains(e)))
+            {
+                return Err(format!(
+                    "MG table `{}`: `efficiency[{i}][{j}]` must be in [0, 1]",
+                    p.name
+                ));
             }
         }
         Ok(Self { params })
@@ -229,14 +274,28 @@ impl MgTable {
 
     /// MG1 of the bus (see module docs).
     pub fn bus_mg1() -> Self {
-        let losses = LossModel { copper_w_per_n_m2: 0.03, iron_w_per_rad_s_1p5: 0.3, windage_w_per_rad_s3: 3e-6, constant_w: 300.0 };
-        Self { params: envelope_params("MG1", 400.0, 100e3, 800.0, losses) }
+        let losses = LossModel {
+            copper_w_per_n_m2: 0.03,
+            iron_w_per_rad_s_1p5: 0.3,
+            windage_w_per_rad_s3: 3e-6,
+            constant_w: 300.0,
+        };
+        Self {
+            params: envelope_params("MG1", 400.0, 100e3, 800.0, losses),
+        }
     }
 
     /// MG2 of the bus (see module docs).
     pub fn bus_mg2() -> Self {
-        let losses = LossModel { copper_w_per_n_m2: 0.012, iron_w_per_rad_s_1p5: 0.6, windage_w_per_rad_s3: 5e-6, constant_w: 500.0 };
-        Self { params: envelope_params("MG2", 1000.0, 170e3, 700.0, losses) }
+        let losses = LossModel {
+            copper_w_per_n_m2: 0.012,
+            iron_w_per_rad_s_1p5: 0.6,
+            windage_w_per_rad_s3: 5e-6,
+            constant_w: 500.0,
+        };
+        Self {
+            params: envelope_params("MG2", 1000.0, 170e3, 700.0, losses),
+        }
     }
 
     /// Motoring torque limit at a speed (either direction of rotation).
@@ -261,7 +320,11 @@ impl MgTable {
 
     /// Torque for a load signal (clamped to [-1, 1]; NaN counts as 0).
     pub fn torque_n_m(&self, speed_rad_s: f64, load: f64) -> f64 {
-        let u = if load.is_nan() { 0.0 } else { load.clamp(-1.0, 1.0) };
+        let u = if load.is_nan() {
+            0.0
+        } else {
+            load.clamp(-1.0, 1.0)
+        };
         if u >= 0.0 {
             u * self.max_torque_n_m(speed_rad_s)
         } else {
@@ -275,7 +338,8 @@ impl MgTable {
         let (i, fi) = locate(&p.efficiency_speed_rad_s, speed_rad_s.abs());
         let (j, fj) = locate(&p.efficiency_torque_n_m, torque_n_m.abs());
         let e = &p.efficiency;
-        let v = (1.0 - fi) * ((1.0 - fj) * e[i][j] + fj * e[i][j + 1]) + fi * ((1.0 - fj) * e[i + 1][j] + fj * e[i + 1][j + 1]);
+        let v = (1.0 - fi) * ((1.0 - fj) * e[i][j] + fj * e[i][j + 1])
+            + fi * ((1.0 - fj) * e[i + 1][j] + fj * e[i + 1][j + 1]);
         v.max(p.min_efficiency)
     }
 
@@ -310,10 +374,17 @@ mod tests {
 
     #[test]
     fn envelopes_respect_torque_and_power_ratings() {
-        for (mg, tpk, pmax) in [(MgTable::bus_mg1(), 400.0, 100e3), (MgTable::bus_mg2(), 1000.0, 170e3)] {
+        for (mg, tpk, pmax) in [
+            (MgTable::bus_mg1(), 400.0, 100e3),
+            (MgTable::bus_mg2(), 1000.0, 170e3),
+        ] {
             assert_eq!(mg.torque_n_m(10.0, 1.0), tpk);
             assert_eq!(mg.torque_n_m(10.0, -1.0), -tpk);
-            assert_eq!(mg.torque_n_m(-10.0, 0.5), 0.5 * tpk, "envelope is symmetric in speed");
+            assert_eq!(
+                mg.torque_n_m(-10.0, 0.5),
+                0.5 * tpk,
+                "envelope is symmetric in speed"
+            );
             let mut w = 1.0;
             while w < mg.params.max_speed_rad_s {
                 assert!(mg.max_torque_n_m(w) * w <= pmax * (1.0 + 1e-12));
@@ -324,7 +395,11 @@ mod tests {
             let wb = 1.5 * pmax / tpk;
             assert!((mg.max_torque_n_m(wb) * wb - pmax).abs() < 1e-6 * pmax);
             assert_eq!(mg.torque_n_m(mg.params.max_speed_rad_s * 1.01, 1.0), 0.0);
-            assert_eq!(mg.torque_n_m(100.0, 7.0), mg.torque_n_m(100.0, 1.0), "load is clamped");
+            assert_eq!(
+                mg.torque_n_m(100.0, 7.0),
+                mg.torque_n_m(100.0, 1.0),
+                "load is clamped"
+            );
             assert_eq!(mg.torque_n_m(100.0, f64::NAN), 0.0);
         }
     }
@@ -336,10 +411,17 @@ mod tests {
         assert!(m.mechanical_power_w > 0.0 && m.electrical_power_w > m.mechanical_power_w);
         assert!((m.electrical_power_w - m.mechanical_power_w / m.efficiency).abs() < 1e-9);
         let g = mg.operate(300.0, -0.6);
-        assert!(g.electrical_power_w < 0.0 && g.electrical_power_w.abs() < g.mechanical_power_w.abs());
+        assert!(
+            g.electrical_power_w < 0.0 && g.electrical_power_w.abs() < g.mechanical_power_w.abs()
+        );
         assert!((g.electrical_power_w - g.mechanical_power_w * g.efficiency).abs() < 1e-9);
         // The table reproduces the loss model at a grid point: w = 350, T = 500 (grid of 21 x 21).
-        let l = LossModel { copper_w_per_n_m2: 0.012, iron_w_per_rad_s_1p5: 0.6, windage_w_per_rad_s3: 5e-6, constant_w: 500.0 };
+        let l = LossModel {
+            copper_w_per_n_m2: 0.012,
+            iron_w_per_rad_s_1p5: 0.6,
+            windage_w_per_rad_s3: 5e-6,
+            constant_w: 500.0,
+        };
         let p = 350.0 * 500.0;
         assert!((mg.efficiency(350.0, 500.0) - p / (p + l.loss_w(350.0, 500.0))).abs() < 1e-12);
         // Plausible peak efficiency of a traction machine.
@@ -361,7 +443,9 @@ mod tests {
         assert!(MgTable::new(p).unwrap_err().contains("efficiency[2]"));
         let mut p = MgTable::bus_mg1().params;
         p.envelope_speed_rad_s.swap(1, 2);
-        assert!(MgTable::new(p).unwrap_err().contains("envelope_speed_rad_s"));
+        assert!(MgTable::new(p)
+            .unwrap_err()
+            .contains("envelope_speed_rad_s"));
         assert!(MgTable::new(MgTable::bus_mg2().params).is_ok());
     }
 }

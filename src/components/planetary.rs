@@ -107,9 +107,15 @@ impl Default for PowerSplitParams {
     fn default() -> Self {
         let kmh: Vec<f64> = (0..=10).map(|k| 10.0 * k as f64).collect();
         let rolling_table_speed_m_s = kmh.iter().map(|v| v / 3.6).collect();
-        let rolling_table_coefficient = kmh.iter().map(|v| 1.2 * (0.0041 + 0.000041 * v / 1.609_344)).collect();
+        let rolling_table_coefficient = kmh
+            .iter()
+            .map(|v| 1.2 * (0.0041 + 0.000041 * v / 1.609_344))
+            .collect();
         let aero_table_speed_m_s: Vec<f64> = (0..=30).map(|v| v as f64).collect();
-        let aero_table_force_n = aero_table_speed_m_s.iter().map(|v| 0.5 * 1.2 * 9.0 * 0.4 * v * v).collect();
+        let aero_table_force_n = aero_table_speed_m_s
+            .iter()
+            .map(|v| 0.5 * 1.2 * 9.0 * 0.4 * v * v)
+            .collect();
         Self {
             k1: 2.63,
             k2: 2.11,
@@ -216,12 +222,17 @@ fn check_table(name_x: &str, xs: &[f64], name_y: &str, ys: &[f64]) -> Result<(),
         ));
     }
     for (k, w) in xs.windows(2).enumerate() {
-        if !(w[1] > w[0]) {
-            return Err(format!("power split: `{name_x}` must ascend (entry {})", k + 1));
+        if w[1] <= w[0] || w[1].is_nan() {
+            return Err(format!(
+                "power split: `{name_x}` must ascend (entry {})",
+                k + 1
+            ));
         }
     }
     if let Some(k) = xs.iter().chain(ys).position(|v| !v.is_finite()) {
-        return Err(format!("power split: non-finite table entry {k} in `{name_x}`/`{name_y}`"));
+        return Err(format!(
+            "power split: non-finite table entry {k} in `{name_x}`/`{name_y}`"
+        ));
     }
     if xs[0] != 0.0 {
         return Err(format!("power split: `{name_x}` must start at 0 m/s"));
@@ -276,14 +287,26 @@ impl PowerSplit {
                 return Err(format!("power split: `{n}` must be >= 0, got {v}"));
             }
         }
-        check_table("rolling_table_speed_m_s", &p.rolling_table_speed_m_s, "rolling_table_coefficient", &p.rolling_table_coefficient)?;
-        check_table("aero_table_speed_m_s", &p.aero_table_speed_m_s, "aero_table_force_n", &p.aero_table_force_n)?;
+        check_table(
+            "rolling_table_speed_m_s",
+            &p.rolling_table_speed_m_s,
+            "rolling_table_coefficient",
+            &p.rolling_table_coefficient,
+        )?;
+        check_table(
+            "aero_table_speed_m_s",
+            &p.aero_table_speed_m_s,
+            "aero_table_force_n",
+            &p.aero_table_force_n,
+        )?;
         Ok(Self { params })
     }
 
     /// The bus with Table 1 values and documented defaults.
     pub fn bus_default() -> Self {
-        Self { params: PowerSplitParams::default() }
+        Self {
+            params: PowerSplitParams::default(),
+        }
     }
 
     /// `I'_e = I_e + I_c1`.
@@ -347,7 +370,11 @@ impl PowerSplit {
 
     /// Driving-resistance torque at the wheels `T_f` (eq. 10) and its derivative with respect to
     /// the ring speed (for the jerk).
-    pub fn resistance_torque_n_m(&self, ring_speed_rad_s: f64, brake_torque_n_m: f64) -> (f64, f64) {
+    pub fn resistance_torque_n_m(
+        &self,
+        ring_speed_rad_s: f64,
+        brake_torque_n_m: f64,
+    ) -> (f64, f64) {
         let p = &self.params;
         let dv_dwr = p.wheel_radius_m / p.final_drive_ratio;
         let v = ring_speed_rad_s * dv_dwr;
@@ -356,7 +383,9 @@ impl PowerSplit {
         let (fw, dfw) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
         let sgn = (v / V_REG_M_S).tanh();
         let dsgn = (1.0 - sgn * sgn) / V_REG_M_S;
-        let mag = brake_torque_n_m.max(0.0) + p.mass_kg * p.gravity_m_s2 * fr * p.wheel_radius_m + fw * p.wheel_radius_m;
+        let mag = brake_torque_n_m.max(0.0)
+            + p.mass_kg * p.gravity_m_s2 * fr * p.wheel_radius_m
+            + fw * p.wheel_radius_m;
         let dmag_dv = (p.mass_kg * p.gravity_m_s2 * dfr + dfw) * p.wheel_radius_m * v.signum();
         let tf = sgn * mag;
         let dtf_dv = dsgn * mag + sgn * dmag_dv;
@@ -413,7 +442,12 @@ impl PowerSplit {
 
     /// Advances the state by `dt_s` with classical RK4, inputs held over the step. Allocation-free.
     /// The engine speed may not cross zero downwards (the carrier hold catches it).
-    pub fn step(&self, s: &mut PowerSplitState, u: &PowerSplitInputs, dt_s: f64) -> PowerSplitAccel {
+    pub fn step(
+        &self,
+        s: &mut PowerSplitState,
+        u: &PowerSplitInputs,
+        dt_s: f64,
+    ) -> PowerSplitAccel {
         let f = |x: &PowerSplitState| {
             let a = self.accelerations(x, u);
             (a.engine_rad_s2, a.ring_rad_s2)
@@ -433,7 +467,11 @@ impl PowerSplit {
             s.engine_speed_rad_s = 0.0;
         } else {
             let we = s.engine_speed_rad_s + dt_s / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 { 0.0 } else { we };
+            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 {
+                0.0
+            } else {
+                we
+            };
         }
         a0
     }
@@ -441,7 +479,11 @@ impl PowerSplit {
     /// Coefficient of `d^2 w_r/dt^2` on the left of eq. (16) (ERRATA form).
     pub fn jerk_lhs_coefficient(&self) -> f64 {
         let (k1, i0) = (self.params.k1, self.params.final_drive_ratio);
-        let (ie, ig, io) = (self.engine_side_inertia(), self.mg1_side_inertia(), self.output_inertia());
+        let (ie, ig, io) = (
+            self.engine_side_inertia(),
+            self.mg1_side_inertia(),
+            self.output_inertia(),
+        );
         io / (k1 * k1 * i0 * ig) + (1.0 + 1.0 / k1).powi(2) * io / (i0 * ie) + 1.0
     }
 
@@ -460,7 +502,12 @@ impl PowerSplit {
     /// the resistance torque `dT_f/dt = dT_f/dw_r dw_r/dt + (dT_f/dT_fb) dT_fb/dt` evaluated at the
     /// state. Valid with the carrier free (engine turning); in EV mode with the carrier held, see
     /// [`PowerSplit::ring_jerk_rad_s3`].
-    pub fn ring_jerk_eq16_rad_s3(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates) -> f64 {
+    pub fn ring_jerk_eq16_rad_s3(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+    ) -> f64 {
         let (k1, i0) = (self.params.k1, self.params.final_drive_ratio);
         let (ie, ig) = (self.engine_side_inertia(), self.mg1_side_inertia());
         let uu = self.relative_torque_rates(r);
@@ -470,14 +517,25 @@ impl PowerSplit {
         (uu.u1 + uu.u2 + uu.u3 + u4) / self.jerk_lhs_coefficient()
     }
 
-    fn resistance_rate(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates, ring_acc: f64) -> f64 {
+    fn resistance_rate(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+        ring_acc: f64,
+    ) -> f64 {
         let (_, dtf_dwr) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
         let v = self.vehicle_speed_m_s(s);
         dtf_dwr * ring_acc + (v / V_REG_M_S).tanh() * r.brake_n_m_s
     }
 
     /// Ring jerk in either mode: `M^-1 dQ/dt` (free) or `dQ_2/dt / M_22` (carrier held).
-    pub fn ring_jerk_rad_s3(&self, s: &PowerSplitState, u: &PowerSplitInputs, r: &TorqueRates) -> f64 {
+    pub fn ring_jerk_rad_s3(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+    ) -> f64 {
         let p = &self.params;
         let a = self.accelerations(s, u);
         let dtf = self.resistance_rate(s, u, r, a.ring_rad_s2);
@@ -505,7 +563,9 @@ mod tests {
 
     fn lossless() -> PowerSplit {
         let mut p = PowerSplitParams::default();
-        p.rolling_table_coefficient.iter_mut().for_each(|c| *c = 0.0);
+        p.rolling_table_coefficient
+            .iter_mut()
+            .for_each(|c| *c = 0.0);
         p.aero_table_force_n.iter_mut().for_each(|c| *c = 0.0);
         PowerSplit::new(p).unwrap()
     }
@@ -534,16 +594,23 @@ mod tests {
         // must reproduce the original per-member equations, not just itself.
         let ps = PowerSplit::bus_default();
         let p = &ps.params;
-        let s = PowerSplitState { engine_speed_rad_s: 150.0, ring_speed_rad_s: 80.0 };
+        let s = PowerSplitState {
+            engine_speed_rad_s: 150.0,
+            ring_speed_rad_s: 80.0,
+        };
         let (u, _) = evt_inputs(0.3);
         let a = ps.accelerations(&s, &u);
         let x = (u.engine_torque_n_m - ps.engine_side_inertia() * a.engine_rad_s2) / (1.0 + p.k1);
         let sun = ps.mg1_side_inertia() * a.mg1_rad_s2 - (x + u.mg1_torque_n_m);
         let (tf, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
         let i0 = p.final_drive_ratio;
-        let out = ps.output_inertia() * a.ring_rad_s2 - ((u.mg2_torque_n_m * (1.0 + p.k2) + p.k1 * x) * i0 - tf);
+        let out = ps.output_inertia() * a.ring_rad_s2
+            - ((u.mg2_torque_n_m * (1.0 + p.k2) + p.k1 * x) * i0 - tf);
         assert!(sun.abs() < 1e-9 * x.abs(), "eq. (3) residual {sun}");
-        assert!(out.abs() < 1e-9 * (u.mg2_torque_n_m * i0).abs(), "eq. (13) residual {out}");
+        assert!(
+            out.abs() < 1e-9 * (u.mg2_torque_n_m * i0).abs(),
+            "eq. (13) residual {out}"
+        );
         // Mass matrix is symmetric positive definite.
         let m = ps.mass_matrix();
         assert!(m[(0, 0)] > 0.0 && m.determinant() > 0.0 && m[(0, 1)] == m[(1, 0)]);
@@ -552,15 +619,23 @@ mod tests {
     #[test]
     fn constraint_and_power_balance_over_a_run() {
         let ps = lossless();
-        let mut s = PowerSplitState { engine_speed_rad_s: 120.0, ring_speed_rad_s: 50.0 };
+        let mut s = PowerSplitState {
+            engine_speed_rad_s: 120.0,
+            ring_speed_rad_s: 50.0,
+        };
         let dt = 1e-3;
         let mut t = 0.0;
         let mut worst_rel = 0.0f64;
         for _ in 0..5000 {
             let (u, _) = evt_inputs(t);
             let wg = ps.mg1_speed_rad_s(&s);
-            let c = (1.0 + ps.params.k1) * s.engine_speed_rad_s - wg - ps.params.k1 * s.ring_speed_rad_s;
-            assert!(c.abs() <= 1e-12 * s.engine_speed_rad_s.abs().max(1.0), "constraint (6): {c}");
+            let c = (1.0 + ps.params.k1) * s.engine_speed_rad_s
+                - wg
+                - ps.params.k1 * s.ring_speed_rad_s;
+            assert!(
+                c.abs() <= 1e-12 * s.engine_speed_rad_s.abs().max(1.0),
+                "constraint (6): {c}"
+            );
             // Instantaneous power balance: source power = load power + dE/dt.
             let a = ps.accelerations(&s, &u);
             let p_src = u.engine_torque_n_m * s.engine_speed_rad_s
@@ -585,19 +660,34 @@ mod tests {
         // Integrated check of the same balance: work done by the sources over a run equals the
         // change of kinetic energy (RK4 at 1 ms: relative error well below 1e-6).
         let ps = lossless();
-        let mut s = PowerSplitState { engine_speed_rad_s: 100.0, ring_speed_rad_s: 30.0 };
-        let u = PowerSplitInputs { engine_torque_n_m: 500.0, mg1_torque_n_m: -120.0, mg2_torque_n_m: 200.0, brake_torque_n_m: 0.0 };
+        let mut s = PowerSplitState {
+            engine_speed_rad_s: 100.0,
+            ring_speed_rad_s: 30.0,
+        };
+        let u = PowerSplitInputs {
+            engine_torque_n_m: 500.0,
+            mg1_torque_n_m: -120.0,
+            mg2_torque_n_m: 200.0,
+            brake_torque_n_m: 0.0,
+        };
         let e0 = ps.kinetic_energy_j(&s);
         let (mut work, dt) = (0.0, 1e-3);
         for _ in 0..2000 {
             // Trapezoidal work over the step with RK4 speeds.
-            let p0 = u.engine_torque_n_m * s.engine_speed_rad_s + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s) + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
+            let p0 = u.engine_torque_n_m * s.engine_speed_rad_s
+                + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s)
+                + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
             ps.step(&mut s, &u, dt);
-            let p1 = u.engine_torque_n_m * s.engine_speed_rad_s + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s) + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
+            let p1 = u.engine_torque_n_m * s.engine_speed_rad_s
+                + u.mg1_torque_n_m * ps.mg1_speed_rad_s(&s)
+                + u.mg2_torque_n_m * ps.mg2_speed_rad_s(&s);
             work += 0.5 * (p0 + p1) * dt;
         }
         let de = ps.kinetic_energy_j(&s) - e0;
-        assert!((de - work).abs() < 1e-6 * work.abs(), "dE {de} vs work {work}");
+        assert!(
+            (de - work).abs() < 1e-6 * work.abs(),
+            "dE {de} vs work {work}"
+        );
     }
 
     #[test]
@@ -609,7 +699,10 @@ mod tests {
         let ps = PowerSplit::bus_default();
         let p = ps.params.clone();
         let tm = 800.0;
-        let u = PowerSplitInputs { mg2_torque_n_m: tm, ..Default::default() };
+        let u = PowerSplitInputs {
+            mg2_torque_n_m: tm,
+            ..Default::default()
+        };
         let mut s = PowerSplitState::default();
         let (dt, n) = (1e-3, 8000);
         let mut a_held = true;
@@ -626,7 +719,9 @@ mod tests {
             let v: f64 = wr * p.wheel_radius_m / i0;
             let vk = v * 3.6 / 1.609_344;
             let fr = 1.2 * (0.0041 + 0.000041 * vk);
-            (v / v_reg).tanh() * (p.mass_kg * 9.81 * fr + 0.5 * 1.2 * 9.0 * 0.4 * v * v) * p.wheel_radius_m
+            (v / v_reg).tanh()
+                * (p.mass_kg * 9.81 * fr + 0.5 * 1.2 * 9.0 * 0.4 * v * v)
+                * p.wheel_radius_m
         };
         let f = |wr: f64| (i0 * (1.0 + p.k2) * tm - tf(wr)) / lhs;
         let (mut wr, h) = (0.0, 1e-4);
@@ -634,7 +729,11 @@ mod tests {
             let mid = wr + 0.5 * h * f(wr);
             wr += h * f(mid);
         }
-        assert!((s.ring_speed_rad_s - wr).abs() < 1e-4 * wr, "{} vs {wr}", s.ring_speed_rad_s);
+        assert!(
+            (s.ring_speed_rad_s - wr).abs() < 1e-4 * wr,
+            "{} vs {wr}",
+            s.ring_speed_rad_s
+        );
         // Plausibility: 800 N m x 3.11 x 4.88 / 0.51 m = 23.8 kN on ~12.3 t equivalent mass gives
         // 1.93 m/s^2 before resistance (~0.1-0.2 m/s^2 here): 8 s -> about 14-15 m/s.
         let v = ps.vehicle_speed_m_s(&s);
@@ -646,20 +745,32 @@ mod tests {
     #[test]
     fn carrier_slips_when_hold_capacity_is_exceeded() {
         let ps = PowerSplit::bus_default();
-        let s = PowerSplitState { engine_speed_rad_s: 0.0, ring_speed_rad_s: 20.0 };
+        let s = PowerSplitState {
+            engine_speed_rad_s: 0.0,
+            ring_speed_rad_s: 20.0,
+        };
         // MG1 motoring hard with the engine dead: its reaction on the carrier exceeds the engine's
         // static friction, so the engine is spun up (this is how MG1 cranks it).
-        let u = PowerSplitInputs { mg1_torque_n_m: 300.0, ..Default::default() };
+        let u = PowerSplitInputs {
+            mg1_torque_n_m: 300.0,
+            ..Default::default()
+        };
         let a = ps.accelerations(&s, &u);
         assert!(!a.carrier_held && a.engine_rad_s2 > 0.0);
-        let small = PowerSplitInputs { mg1_torque_n_m: 20.0, ..Default::default() };
+        let small = PowerSplitInputs {
+            mg1_torque_n_m: 20.0,
+            ..Default::default()
+        };
         assert!(ps.accelerations(&s, &small).carrier_held);
     }
 
     #[test]
     fn analytic_jerk_matches_numerical_derivative_of_acceleration() {
         let ps = PowerSplit::bus_default();
-        let mut s = PowerSplitState { engine_speed_rad_s: 140.0, ring_speed_rad_s: 60.0 };
+        let mut s = PowerSplitState {
+            engine_speed_rad_s: 140.0,
+            ring_speed_rad_s: 60.0,
+        };
         let dt = 1e-4;
         let mut t = 0.0;
         let mut prev: Option<f64> = None;
@@ -673,13 +784,20 @@ mod tests {
                     let num = (acc - ap) / dt;
                     let (um, rm) = evt_inputs(t - 0.5 * dt);
                     let mid = PowerSplitState {
-                        engine_speed_rad_s: s.engine_speed_rad_s - 0.5 * dt * ps.accelerations(&s, &u).engine_rad_s2,
+                        engine_speed_rad_s: s.engine_speed_rad_s
+                            - 0.5 * dt * ps.accelerations(&s, &u).engine_rad_s2,
                         ring_speed_rad_s: s.ring_speed_rad_s - 0.5 * dt * acc,
                     };
                     let eq16 = ps.ring_jerk_eq16_rad_s3(&mid, &um, &rm);
                     let gen = ps.ring_jerk_rad_s3(&mid, &um, &rm);
-                    assert!((eq16 - gen).abs() <= 1e-9 * gen.abs().max(1.0), "eq16 {eq16} vs M^-1 dQ {gen}");
-                    assert!((num - eq16).abs() <= 1e-3 * eq16.abs().max(1.0), "t {t}: numeric {num} vs eq16 {eq16}");
+                    assert!(
+                        (eq16 - gen).abs() <= 1e-9 * gen.abs().max(1.0),
+                        "eq16 {eq16} vs M^-1 dQ {gen}"
+                    );
+                    assert!(
+                        (num - eq16).abs() <= 1e-3 * eq16.abs().max(1.0),
+                        "t {t}: numeric {num} vs eq16 {eq16}"
+                    );
                     checked += 1;
                 }
             }
@@ -689,13 +807,21 @@ mod tests {
         }
         assert!(checked >= 25);
         // U2 dominates for an MG2 torque step as in the paper's Table 3 peak a.
-        let uu = ps.relative_torque_rates(&TorqueRates { mg2_n_m_s: 1000.0, engine_n_m_s: 1000.0, mg1_n_m_s: 1000.0, brake_n_m_s: 0.0 });
+        let uu = ps.relative_torque_rates(&TorqueRates {
+            mg2_n_m_s: 1000.0,
+            engine_n_m_s: 1000.0,
+            mg1_n_m_s: 1000.0,
+            brake_n_m_s: 0.0,
+        });
         assert!(uu.u2 > uu.u3 && uu.u1 < 0.0);
     }
 
     #[test]
     fn bad_parameters_are_rejected() {
-        let p = PowerSplitParams { k1: -1.0, ..Default::default() };
+        let p = PowerSplitParams {
+            k1: -1.0,
+            ..Default::default()
+        };
         assert!(PowerSplit::new(p).unwrap_err().contains("k1"));
         let mut p = PowerSplitParams::default();
         p.aero_table_force_n.pop();
