@@ -18,7 +18,11 @@ fn main() -> Result<(), String> {
     let gen_s = t0.elapsed().as_secs_f64();
     let is_train = |s: &Sample| s.cycle == 1 && s.part <= 5;
     let training: Vec<Sample> = data.iter().filter(|s| is_train(s)).cloned().collect();
-    let normal: Vec<Sample> = training.iter().filter(|s| s.segment == Segment::Normal).cloned().collect();
+    let normal: Vec<Sample> = training
+        .iter()
+        .filter(|s| s.segment == Segment::Normal)
+        .cloned()
+        .collect();
     let held: Vec<Sample> = data.iter().filter(|s| !is_train(s)).cloned().collect();
     let opts = TrainOptions::default();
     let t_ref = engine.peak_torque_n_m();
@@ -31,8 +35,16 @@ fn main() -> Result<(), String> {
     let normal_ev = evaluate(&normal_ann, &held, t_ref)?;
     // The paper trains on Cycle 1 Part 1 alone; on these synthetic parts that is too little
     // coverage for a large net (the operating points are 1-D trajectories), report it anyway.
-    let part1: Vec<Sample> = data.iter().filter(|s| s.cycle == 1 && s.part == 1).cloned().collect();
-    let not_part1: Vec<Sample> = data.iter().filter(|s| !(s.cycle == 1 && s.part == 1)).cloned().collect();
+    let part1: Vec<Sample> = data
+        .iter()
+        .filter(|s| s.cycle == 1 && s.part == 1)
+        .cloned()
+        .collect();
+    let not_part1: Vec<Sample> = data
+        .iter()
+        .filter(|s| !(s.cycle == 1 && s.part == 1))
+        .cloned()
+        .collect();
     let mut single_part = Vec::new();
     for h in [10, 35] {
         let (ann, rep) = train(&part1, h, &opts)?;
@@ -46,12 +58,18 @@ fn main() -> Result<(), String> {
         }));
     }
     let t2 = Instant::now();
-    let fig7 = sweep(&training, [1, 2, 3, 5, 8, 10, 15, 20, 25, 30, 35, 40], &opts)?;
+    let fig7 = sweep(
+        &training,
+        [1, 2, 3, 5, 8, 10, 15, 20, 25, 30, 35, 40],
+        &opts,
+    )?;
     let sweep_s = t2.elapsed().as_secs_f64();
 
     if let Some(dir) = &out_dir {
         std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-        let w = |name: &str, text: String| std::fs::write(dir.join(name), text).map_err(|e| e.to_string());
+        let w = |name: &str, text: String| {
+            std::fs::write(dir.join(name), text).map_err(|e| e.to_string())
+        };
         w("bus_engine_dataset.csv", write_dataset_csv(&data))?;
         w("aedm_full_time_35.json", full.to_json_string())?;
         w("aedm_normal_only_35.json", normal_ann.to_json_string())?;
@@ -71,6 +89,9 @@ fn main() -> Result<(), String> {
         "sweep": fig7,
         "single_part_training": single_part,
     });
-    println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+    );
     Ok(())
 }

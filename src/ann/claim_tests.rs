@@ -21,20 +21,20 @@ fn seg_max(ev: &EvalReport, seg: Segment) -> f64 {
 
 fn run(
     hidden: usize,
-    train_parts: u32,
+    train_parts: &[u32],
     held_out: &[(u32, u32)],
     max_train_samples: usize,
 ) -> Outcome {
     let e = DieselMve::bus_default().unwrap();
     let spec = DatasetSpec::default();
     let mut training = Vec::new();
-    for p in 1..=train_parts {
+    for &p in train_parts {
         training.extend(generate_part(&e, &spec, 1, p).unwrap());
     }
     let mut test = Vec::new();
     for &(c, p) in held_out {
         assert!(
-            !(c == 1 && p <= train_parts),
+            !(c == 1 && train_parts.contains(&p)),
             "held-out part {c}/{p} is in the training set"
         );
         test.extend(generate_part(&e, &spec, c, p).unwrap());
@@ -95,28 +95,59 @@ fn check(o: &Outcome) {
         "normal-only net should fail in start/stop windows, max error {normal_ss:.2} %"
     );
     assert!(normal_ss >= 3.0 * full_ss);
-    // The normal-only net is not simply a bad net: in its own regime it is accurate.
-    assert!(seg_max(&o.normal_only, Segment::Normal) <= 10.0);
+    // The normal-only net is not simply a bad net: in its own regime its RMS error is close to
+    // the full-time net's, while in the start/stop windows it is many times larger.
+    let rmse = |ev: &EvalReport, seg: Segment| {
+        ev.per_segment
+            .iter()
+            .find(|s| s.0 == seg)
+            .map(|s| s.1.rmse_n_m)
+            .unwrap_or(0.0)
+    };
+    let n_normal = rmse(&o.normal_only, Segment::Normal);
+    eprintln!(
+        "RMSE N m: normal-only normal {n_normal:.1}, start {:.1}, stop {:.1}; full-time normal {:.1}, start {:.1}, stop {:.1}",
+        rmse(&o.normal_only, Segment::Start),
+        rmse(&o.normal_only, Segment::Stop),
+        rmse(&o.full, Segment::Normal),
+        rmse(&o.full, Segment::Start),
+        rmse(&o.full, Segment::Stop)
+    );
+    assert!(n_normal <= 2.0 * rmse(&o.full, Segment::Normal));
+    for seg in [Segment::Start, Segment::Stop] {
+        assert!(rmse(&o.normal_only, seg) >= 4.0 * n_normal.max(rmse(&o.full, seg)));
+    }
 }
 
-#[test]
-fn full_time_model_captures_start_stop_that_normal_only_model_misses() {
-    // Small but real: 10 neurons, 1500 training samples, three held-out parts from three cycles.
-    let o = run(10, 5, &[(1, 7), (2, 3), (5, 9)], 1500);
-    check(&o);
-}
-
-#[test]
-#[ignore = "full size (35 neurons, all 55 held-out parts); ~10 s in release"]
-fn full_time_model_full_size() {
+fn all_parts_except(train_parts: &[u32]) -> Vec<(u32, u32)> {
     let mut held = Vec::new();
     for c in 1..=6 {
         for p in 1..=10 {
-            if !(c == 1 && p <= 5) {
+            if !(c == 1 && train_parts.contains(&p)) {
                 held.push((c, p));
             }
         }
     }
-    let o = run(35, 5, &held, 3000);
+    held
+}
+
+#[test]
+fn full_time_model_captures_start_stop_that_normal_only_model_misses() {
+    // The paper's setting, small but real: trained on Cycle 1 Part 1 only, 10 neurons, evaluated
+    // on four held-out parts from four cycles.
+    let o = run(10, &[1], &[(1, 7), (2, 3), (4, 5), (6, 9)], 3000);
     check(&o);
+}
+
+#[test]
+#[ignore = "full size: all 59 held-out parts; ~3 s in release"]
+fn full_time_model_full_size_part1() {
+    check(&run(10, &[1], &all_parts_except(&[1]), 3000));
+}
+
+#[test]
+#[ignore = "the paper's 35 neurons, trained on Cycle 1 Parts 1-5, 55 held-out parts; ~3 s in release"]
+fn full_time_model_full_size_35_neurons() {
+    let parts = [1, 2, 3, 4, 5];
+    check(&run(35, &parts, &all_parts_except(&parts), 3000));
 }
