@@ -694,6 +694,7 @@ mod tests {
         let data = synthetic(600, 5);
         let o = TrainOptions {
             seed: 11,
+            max_epochs: 150,
             ..Default::default()
         };
         let (ann, rep) = train(&data, 6, &o).unwrap();
@@ -732,6 +733,7 @@ mod tests {
         let data = synthetic(500, 4);
         let o = TrainOptions {
             seed: 3,
+            max_epochs: 150,
             ..Default::default()
         };
         let pts = sweep(&data, [1, 6], &o).unwrap();

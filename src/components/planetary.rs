@@ -36,7 +36,11 @@
 //! compression of the cylinder near TDC), modelled as a carrier hold: while `w_e = 0` and the
 //! torque needed to hold the carrier stays within `carrier_hold_capacity_n_m`, the carrier is
 //! locked and the system reduces to one DOF (`w_r`), otherwise it slips and the 2-DOF equations
-//! apply. A one-way clutch on the carrier would act the same way for negative holding torques.
+//! apply. In the plain EV launch (`T_g = 0`) the needed hold torque is *negative*: the gear set drags
+//! the carrier forwards with `k1 (1+k1) I'_g dw_r/dt` (about 57 N m at 1.9 m/s2), so a one-way
+//! clutch, which only resists reverse rotation, would not help there; it matters when MG1 adds
+//! traction with `T_g < 0`, which pushes the carrier backwards. The same hold model covers both.
+//! Holding by MG1 alone is impossible: with `w_e = 0` MG1's torque is exactly what loads the carrier.
 //!
 //! # Resistance (eqs. 10-12)
 //! `T_f = T_fb + m g f_r(v) R_t + F_w(v) R_t` at the wheels, all opposing motion; `f_r(v)` and the
@@ -402,6 +406,28 @@ impl PowerSplit {
         )
     }
 
+    /// Free-carrier accelerations `(dw_e/dt, dw_r/dt)` for given source torques and wheel-level
+    /// resistance torque `T_f` (the bare 2x2 solve of the module docs).
+    pub fn solve_accelerations(
+        &self,
+        engine_torque_n_m: f64,
+        mg1_torque_n_m: f64,
+        mg2_torque_n_m: f64,
+        resistance_torque_n_m: f64,
+    ) -> (f64, f64) {
+        let p = &self.params;
+        let m = self.mass_matrix();
+        let q0 = engine_torque_n_m + (1.0 + p.k1) * mg1_torque_n_m;
+        let q1 = (1.0 + p.k2) * mg2_torque_n_m
+            - p.k1 * mg1_torque_n_m
+            - resistance_torque_n_m / p.final_drive_ratio;
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        (
+            (q0 * m[(1, 1)] - m[(0, 1)] * q1) / det,
+            (m[(0, 0)] * q1 - m[(1, 0)] * q0) / det,
+        )
+    }
+
     /// Accelerations, with the EV-mode carrier hold when the engine is at rest.
     pub fn accelerations(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> PowerSplitAccel {
         let m = self.mass_matrix();
@@ -600,6 +626,10 @@ mod tests {
         };
         let (u, _) = evt_inputs(0.3);
         let a = ps.accelerations(&s, &u);
+        let (tf0, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+        let (ae, ar) =
+            ps.solve_accelerations(u.engine_torque_n_m, u.mg1_torque_n_m, u.mg2_torque_n_m, tf0);
+        assert_eq!((ae, ar), (a.engine_rad_s2, a.ring_rad_s2));
         let x = (u.engine_torque_n_m - ps.engine_side_inertia() * a.engine_rad_s2) / (1.0 + p.k1);
         let sun = ps.mg1_side_inertia() * a.mg1_rad_s2 - (x + u.mg1_torque_n_m);
         let (tf, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
@@ -711,6 +741,11 @@ mod tests {
             a_held &= a.carrier_held;
         }
         assert!(a_held, "carrier must stay held in EV mode");
+        let hold = ps.accelerations(&s, &u).carrier_hold_torque_n_m;
+        assert!(
+            hold < 0.0,
+            "the gear set drags the carrier forwards, the hold pulls back: {hold}"
+        );
         assert_eq!(s.engine_speed_rad_s, 0.0);
         let i0 = p.final_drive_ratio;
         let lhs = ps.output_inertia() + i0 * p.k1 * p.k1 * ps.mg1_side_inertia();
