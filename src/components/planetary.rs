@@ -407,7 +407,8 @@ impl PowerSplit {
     }
 
     /// Free-carrier accelerations `(dw_e/dt, dw_r/dt)` for given source torques and wheel-level
-    /// resistance torque `T_f` (the bare 2x2 solve of the module docs).
+    /// resistance torque `T_f` (the bare 2x2 solve of the module docs, by Cramer's rule: the
+    /// matrix is SPD with a well-separated diagonal).
     pub fn solve_accelerations(
         &self,
         engine_torque_n_m: f64,
@@ -447,10 +448,9 @@ impl PowerSplit {
                 };
             }
         }
-        // 2x2 solve by Cramer's rule: the matrix is SPD with a large, well-separated diagonal.
-        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-        let ae = (q[0] * m[(1, 1)] - m[(0, 1)] * q[1]) / det;
-        let ar = (m[(0, 0)] * q[1] - m[(1, 0)] * q[0]) / det;
+        let (tf, _) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+        let (ae, ar) =
+            self.solve_accelerations(u.engine_torque_n_m, u.mg1_torque_n_m, u.mg2_torque_n_m, tf);
         PowerSplitAccel {
             engine_rad_s2: ae,
             ring_rad_s2: ar,
