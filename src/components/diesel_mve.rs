@@ -1069,6 +1069,23 @@ mod tests {
         assert!(start
             .iter()
             .any(|s| s.engine_speed_rad_s < 60.0 && s.engine_torque_n_m > 150.0));
+        // Torque overshoot after onset: the start peak is well above the torque the start window
+        // settles to.
+        let peak = start
+            .iter()
+            .map(|s| s.engine_torque_n_m)
+            .fold(f64::MIN, f64::max);
+        let settled = start.last().unwrap().engine_torque_n_m;
+        assert!(peak > settled + 100.0, "peak {peak} settled {settled}");
+        // Stop window: fuel cut, negative (friction) torque while the engine runs down.
+        let stop: Vec<&Sample> = a.iter().filter(|s| s.segment == Segment::Stop).collect();
+        assert!(stop
+            .iter()
+            .filter(|s| s.engine_speed_rad_s > 5.0)
+            .all(|s| s.engine_torque_n_m < 30.0));
+        assert!(stop
+            .iter()
+            .any(|s| s.fuel_rate_kg_s == 0.0 && s.engine_torque_n_m < -30.0));
         // Heavy load in normal operation.
         let tmax = a
             .iter()
