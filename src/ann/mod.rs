@@ -1,7 +1,7 @@
 //! Training and evaluation of the full-time ANN engine dynamic model (AEDM).
 //!
 //! * [`dataset`]: the cycle/part sample format and its CSV reader/writer.
-//! * [`train`]: Levenberg-Marquardt training as MATLAB's `trainlm`, hidden-neuron sweep, evaluation.
+//! * [`mod@train`]: Levenberg-Marquardt training as MATLAB's `trainlm`, hidden-neuron sweep, evaluation.
 //! * [`cli`]: path-in, report-out helpers for the command-line front end.
 pub mod cli;
 pub mod dataset;
