@@ -881,7 +881,8 @@ pub fn generate_part(
                 out.push(Sample {
                     cycle,
                     part,
-                    time_s: t,
+                    // From the step count, so the column has no accumulated rounding.
+                    time_s: k as f64 * dt,
                     engine_speed_rad_s: wm,
                     fuel_rate_kg_s: fm,
                     engine_torque_n_m: tm,
