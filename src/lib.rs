@@ -2,7 +2,9 @@
 //!
 //! Layout: `components/` pure physics; `plants/` pure-Rust plants composing components;
 //! `models/` one file per FMU wiring variables to components; `fmi2/` the only FFI code;
-//! `packaging` writes `.fmu` archives; `runner/` hosts FMUs and co-simulates SSP systems.
+//! `packaging` writes `.fmu` archives; `runner/` hosts FMUs and co-simulates SSP systems;
+//! `ann/` trains the data-driven engine model; `studies/` reproduces the papers' results.
+pub mod ann;
 pub mod components;
 pub mod fmi2;
 pub mod model;
