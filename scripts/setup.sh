@@ -22,7 +22,7 @@ if ! have_libclang; then
   apt_install libclang-dev
 fi
 
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, pytest, numpy, matplotlib" 2>/dev/null; then
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, pytest, numpy, matplotlib, pythonfmu" 2>/dev/null; then
   echo "setup: creating the Python venv .venv with fmpy"
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt

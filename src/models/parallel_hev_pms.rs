@@ -91,7 +91,7 @@ pub struct Inputs {
     pub gear: i32,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Decision {
     pub throttle: f64,
     pub gear_request: usize,
@@ -342,6 +342,9 @@ pub struct ParallelHevPms {
     map: EngineMap,
     state: PmsState,
     last_mode: Option<Mode>,
+    /// The decision of the last sample: a sampled controller holds its outputs between samples
+    /// (no direct feedthrough when the host sets new inputs).
+    held: Option<Decision>,
 }
 
 impl ParallelHevPms {
@@ -370,6 +373,7 @@ impl Model for ParallelHevPms {
                 battery_disabled: false,
             },
             last_mode: None,
+            held: None,
         })
     }
 
@@ -381,6 +385,7 @@ impl Model for ParallelHevPms {
             battery_disabled: u.soc <= p.soc_min,
         };
         self.last_mode = None;
+        self.held = Some(self.decide(s)?);
         self.update_outputs(s, log);
         Ok(())
     }
@@ -415,12 +420,13 @@ impl Model for ParallelHevPms {
             log.event(&format!("t = {t} s: mode {}", d.mode.name()));
             self.last_mode = Some(d.mode);
         }
-        self.state = d.state;
+        self.state = d.state.clone();
+        self.held = Some(d);
         Ok(())
     }
 
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
-        let Ok(d) = self.decide(s) else {
+        let Some(d) = self.held.clone() else {
             return;
         };
         s[v::THROTTLE] = d.throttle;

@@ -182,6 +182,7 @@ pub struct Fmu {
     c: fmi2Component,
     // Kept alive while `c` lives; dropped last.
     _lib: libloading::Library,
+    initialized: bool,
     terminated: bool,
 }
 
@@ -223,9 +224,7 @@ impl Fmu {
             .join("binaries")
             .join("linux64")
             .join(format!("{}.so", md.model_identifier));
-        // SAFETY: loading an FMU runs its initialisers; that is what hosting an FMU means.
-        let lib = unsafe { libloading::Library::new(&lib_path) }
-            .map_err(|e| format!("cannot load {}: {e}", lib_path.display()))?;
+        let lib = load_library(&lib_path)?;
         macro_rules! sym {
             ($n:literal) => {
                 *unsafe { lib.get($n) }.map_err(|e| {
@@ -291,6 +290,7 @@ impl Fmu {
             api,
             c,
             _lib: lib,
+            initialized: false,
             terminated: false,
         })
     }
@@ -312,7 +312,9 @@ impl Fmu {
         }
     }
     pub fn exit_init(&mut self) -> Result<(), CallError> {
-        unsafe { check("fmi2ExitInitializationMode", (self.api.exit_init)(self.c)) }
+        unsafe { check("fmi2ExitInitializationMode", (self.api.exit_init)(self.c))? };
+        self.initialized = true;
+        Ok(())
     }
     #[inline]
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
@@ -390,7 +392,7 @@ impl Fmu {
 impl Drop for Fmu {
     fn drop(&mut self) {
         unsafe {
-            if !self.terminated {
+            if self.initialized && !self.terminated {
                 (self.api.terminate)(self.c);
             }
             (self.api.free_instance)(self.c);
@@ -409,6 +411,60 @@ extern "C" {
     fn libc_calloc(n: usize, size: usize) -> *mut std::ffi::c_void;
     #[link_name = "free"]
     fn libc_free(p: *mut std::ffi::c_void);
+}
+
+/// Load an FMU binary. FMUs made by pythonfmu expect the host process to provide libpython's
+/// symbols; when the binary asks for them, load the Python 3 shared library globally and retry.
+fn load_library(path: &Path) -> Result<libloading::Library, String> {
+    // SAFETY: loading an FMU runs its initialisers; that is what hosting an FMU means.
+    match unsafe { libloading::Library::new(path) } {
+        Ok(l) => Ok(l),
+        Err(e)
+            if e.to_string().contains("undefined symbol: _Py")
+                || e.to_string().contains("undefined symbol: Py") =>
+        {
+            let py = find_libpython().ok_or_else(|| {
+                format!(
+                    "cannot load {}: it needs libpython (an FMU made with pythonfmu?) and no Python 3 shared library was found; set HEVFMU_LIBPYTHON",
+                    path.display()
+                )
+            })?;
+            // SAFETY: as above; RTLD_GLOBAL makes libpython's symbols visible to the FMU.
+            let lib = unsafe {
+                libloading::os::unix::Library::open(
+                    Some(&py),
+                    libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_GLOBAL,
+                )
+            }
+            .map_err(|e| {
+                format!(
+                    "cannot load {} (needed by {}): {e}",
+                    py.display(),
+                    path.display()
+                )
+            })?;
+            // Stays loaded for the life of the process, as the Python interpreter must.
+            std::mem::forget(lib);
+            unsafe { libloading::Library::new(path) }
+                .map_err(|e| format!("cannot load {}: {e}", path.display()))
+        }
+        Err(e) => Err(format!("cannot load {}: {e}", path.display())),
+    }
+}
+
+fn find_libpython() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("HEVFMU_LIBPYTHON") {
+        return Some(PathBuf::from(p));
+    }
+    let out = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import sysconfig,os;print(os.path.join(sysconfig.get_config_var('LIBDIR') or '', sysconfig.get_config_var('LDLIBRARY') or ''))",
+        ])
+        .output()
+        .ok()?;
+    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    p.is_file().then_some(p)
 }
 
 pub fn path_to_uri(path: &Path) -> String {

@@ -1,0 +1,181 @@
+"""The co-simulation runner (`hevfmu simulate`) on FMUs it did not build (pythonfmu), against
+fmpy.ssp.simulate_ssp in Jacobi mode, on the shipped systems, and on broken input."""
+
+from __future__ import annotations
+
+import subprocess
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmu_tools import DIST, REPO, target_dir
+
+EXE = target_dir() / "release" / "hevfmu"
+
+GAIN_PY = textwrap.dedent('''
+    from pythonfmu import Fmi2Causality, Fmi2Slave, Real
+
+    class Gain(Fmi2Slave):
+        author = "hevfmu tests"
+        description = "y = k u"
+
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            self.k = 2.0
+            self.u = 0.0
+            self.y = 0.0
+            self.register_variable(Real("k", causality=Fmi2Causality.parameter, variability="tunable"))
+            self.register_variable(Real("u", causality=Fmi2Causality.input))
+            self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+        def do_step(self, current_time, step_size):
+            self.y = self.k * self.u
+            return True
+''')
+
+SSD = '''<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="mixed">
+  <ssd:System name="mixed">
+    <ssd:ParameterBindings><ssd:ParameterBinding source="resources/parameters.ssv"/></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="body" source="resources/VehicleBody.fmu" type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="{target}" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="gain" source="resources/Gain.fmu" type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="body" startConnector="speed" endElement="gain" endConnector="u"/>
+      <ssd:Connection startElement="gain" startConnector="y" endElement="body" endConnector="{target}"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="20"/>
+</ssd:SystemStructureDescription>
+'''
+
+SSV = '''<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="p">
+  <ssv:Parameters>
+    <ssv:Parameter name="body.initial_speed"><ssv:Real value="20"/></ssv:Parameter>
+    <ssv:Parameter name="gain.k"><ssv:Real value="{k}"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+'''
+
+
+@pytest.fixture(scope="module")
+def gain_fmu(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("pythonfmu")
+    (d / "Gain.py").write_text(GAIN_PY)
+    subprocess.run([str(Path(__import__("sys").executable).parent / "pythonfmu"), "build", "-f", "Gain.py", "-d", str(d)],
+                   cwd=d, check=True, capture_output=True)
+    return d / "Gain.fmu"
+
+
+def make_ssp(path: Path, gain: Path, target="brake_torque", k=30.0) -> Path:
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("SystemStructure.ssd", SSD.format(target=target))
+        z.writestr("resources/parameters.ssv", SSV.format(k=k))
+        z.write(DIST / "VehicleBody.fmu", "resources/VehicleBody.fmu")
+        z.write(gain, "resources/Gain.fmu")
+    return path
+
+
+def run(*args, check=True):
+    return subprocess.run([str(EXE), "simulate", *map(str, args), "--quiet"], cwd=REPO, capture_output=True,
+                          text=True, check=check)
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    header = path.read_text().splitlines()[0].split(",")
+    raw = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: raw[:, i] for i, name in enumerate(header)}
+
+
+def fmpy_ssp(ssp: Path, stop: float, step: float):
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv
+    ps = read_ssv(str(ssp), resource="resources/parameters.ssv")
+    return simulate_ssp(str(ssp), stop_time=stop, step_size=step, parameter_set=ps)
+
+
+def assert_same(ours: dict, theirs, columns):
+    # fmpy labels each row with the time at the start of the step that produced it.
+    # fmpy accumulates t += h and may take one step more; compare the common part.
+    n = min(len(theirs), len(ours["time"]) - 1)
+    assert n > 10
+    for c in columns:
+        a = ours[c][1:n + 1]
+        b = np.asarray(theirs[c][:n], dtype=float)
+        # Relative to the magnitude, with values below 1 compared absolutely.
+        rel = np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0))
+        assert rel < 1e-9, (c, rel)
+
+
+def test_runner_hosts_a_pythonfmu_fmu_and_matches_fmpy_in_jacobi_mode(tmp_path, gain_fmu):
+    ssp = make_ssp(tmp_path / "mixed.ssp", gain_fmu)
+    out = tmp_path / "r.csv"
+    run(ssp, "-o", out, "--jacobi", "--step", "0.1")
+    ours = read_csv(out)
+    assert ours["time"][-1] == pytest.approx(20.0)
+    theirs = fmpy_ssp(ssp, 20.0, 0.1)
+    assert_same(ours, theirs, ["body.speed", "gain.y"])
+    # The brake (y = k v) slows the car: the loop really is closed.
+    assert ours["body.speed"][-1] < 5.0
+    # Gauss-Seidel differs from Jacobi but stays close.
+    run(ssp, "-o", tmp_path / "gs.csv", "--step", "0.1")
+    gs = read_csv(tmp_path / "gs.csv")
+    assert not np.array_equal(gs["body.speed"], ours["body.speed"])
+    assert abs(gs["body.speed"][-1] - ours["body.speed"][-1]) < 0.5
+
+
+def test_shipped_hybrid_system_matches_fmpy_in_jacobi_mode(tmp_path):
+    ssp = DIST / "systems" / "hev12_iw.ssp"
+    out = tmp_path / "hev.csv"
+    run(ssp, "-o", out, "--jacobi", "--stop", "60")
+    ours = read_csv(out)
+    theirs = fmpy_ssp(ssp, 60.0, 0.01)
+    cols = [c for c in ours if c != "time" and c in theirs.dtype.names]
+    assert "plant.vehicle_speed" in cols and "pms.throttle" in cols
+    assert_same(ours, theirs, cols)
+    assert ours["plant.vehicle_speed"].max() > 5.0, "the driver follows the cycle"
+
+
+def test_failure_half_way_keeps_results_and_names_fmu_time_and_status(tmp_path, gain_fmu):
+    # y = k v fed to the drive torque with an absurd gain overflows to inf: the body refuses it.
+    ssp = make_ssp(tmp_path / "bad.ssp", gain_fmu, target="drive_torque", k=1e308)
+    out = tmp_path / "bad.csv"
+    r = run(ssp, "-o", out, "--step", "0.1", check=False)
+    assert r.returncode != 0
+    assert "body" in r.stderr and "t = " in r.stderr and "fmi2Error" in r.stderr, r.stderr
+    rows = out.read_text().splitlines()
+    assert rows[0].startswith("time,") and len(rows) >= 2, "what was computed is kept"
+
+
+def test_broken_and_hostile_archives_give_clear_errors(tmp_path):
+    junk = tmp_path / "junk.ssp"
+    junk.write_bytes(b"PK\x03\x04 not really a zip")
+    r = run(junk, "-o", tmp_path / "x.csv", check=False)
+    assert r.returncode != 0 and "junk.ssp" in r.stderr and "zip" in r.stderr
+    evil = tmp_path / "evil.ssp"
+    with zipfile.ZipFile(evil, "w") as z:
+        z.writestr("SystemStructure.ssd", "<x/>")
+        z.writestr("../../escaped.txt", "boom")
+    r = run(evil, "-o", tmp_path / "y.csv", check=False)
+    assert r.returncode != 0 and "escape" in r.stderr
+    assert not (tmp_path.parent / "escaped.txt").exists()
+    nossd = tmp_path / "nossd.ssp"
+    with zipfile.ZipFile(nossd, "w") as z:
+        z.writestr("readme.txt", "no system here")
+    r = run(nossd, "-o", tmp_path / "z.csv", check=False)
+    assert r.returncode != 0 and "SystemStructure.ssd" in r.stderr
