@@ -5,6 +5,7 @@
 //! `packaging` writes `.fmu` archives; `runner/` hosts FMUs and co-simulates SSP systems;
 //! `ann/` trains the data-driven engine model; `studies/` reproduces the papers' results.
 pub mod ann;
+pub mod bench;
 pub mod components;
 pub mod fmi2;
 pub mod model;

@@ -30,6 +30,22 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// Closed-loop UDDS of hev12_iw: runner wall time, real-time factor, runner share, and the
+    /// same system through an fmpy-scripted master, measured in one run.
+    Bench {
+        /// The system to run.
+        #[arg(long, default_value = "dist/systems/hev12_iw.ssp")]
+        system: PathBuf,
+        /// Python with fmpy for the comparison master.
+        #[arg(long, default_value = ".venv/bin/python")]
+        python: PathBuf,
+        /// Skip the fmpy master.
+        #[arg(long)]
+        no_fmpy: bool,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Reproduce a paper's study (writes DIR/summary.json, CSV traces and PNG plots).
     Study {
         #[command(subcommand)]
@@ -164,6 +180,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 record: output,
                 progress: !quiet,
                 logging_on: verbose,
+                profile: false,
             };
             simulate(system, out, opts)
         }
@@ -186,6 +203,35 @@ fn run(cli: Cli) -> Result<(), String> {
                 Ok(())
             }
         },
+        Command::Bench {
+            system,
+            python,
+            no_fmpy,
+            json,
+        } => {
+            if !no_fmpy {
+                eprintln!("bench: running the fmpy-scripted master too; this takes a minute");
+            }
+            let r = hevfmu::bench::run(&system, (!no_fmpy).then_some(python.as_path()), 1e-3)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
+                );
+            } else {
+                println!(
+                    "wall {:.3} s, real-time factor {:.0}, {:.0} ns per internal plant step, runner share {:.1} %",
+                    r.wall_s,
+                    r.realtime_factor,
+                    r.ns_per_internal_step,
+                    100.0 * r.runner_share
+                );
+                if let (Some(f), Some(x)) = (r.fmpy_wall_s, r.speedup_vs_fmpy) {
+                    println!("fmpy master {f:.2} s: {x:.1}x slower");
+                }
+            }
+            Ok(())
+        }
         Command::Models => {
             for e in hevfmu::models::REGISTRY {
                 let info = (e.info)();

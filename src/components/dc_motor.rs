@@ -12,7 +12,7 @@
 //! cancels the armature pole `r_a / L_a`, leaving a first-order loop of bandwidth `wc`, and the EMF
 //! feed-forward keeps the speed from appearing as a disturbance. `V_t` is limited to +-V_dc (a
 //! four-quadrant chopper on the DC link); the integrator stops while the limit is active.
-//! The armature ODE is integrated exactly over sub-steps of at most 0.1 ms with `V_t` held, so
+//! The armature ODE is integrated exactly over sub-steps of at most 0.25 ms with `V_t` held, so
 //! the electric energy `V_t int(I)` and the copper loss `(V_t - E) int(I) - delta(L I^2 / 2)` close
 //! the circuit's energy balance exactly.
 //!
@@ -251,7 +251,8 @@ impl DcMotor {
         let kp = l * p.current_bandwidth_rad_s;
         let ki = r * p.current_bandwidth_rad_s;
         let tau = l / r;
-        let n = (dt_s / 1e-4).ceil().clamp(1.0, 1e6) as usize;
+        // Sub-steps of 0.25 ms keep wc h below 0.08 for the 50 Hz current loop.
+        let n = (dt_s / 2.5e-4).ceil().clamp(1.0, 1e6) as usize;
         let h = dt_s / n as f64;
         let decay = (-h / tau).exp();
         let (mut e_el, mut e_cu, mut charge) = (0.0, 0.0, 0.0);

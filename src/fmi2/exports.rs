@@ -31,7 +31,29 @@ fn registry_contains(reg: &Mutex<Option<HashSet<usize>>>, p: usize) -> bool {
 }
 fn registry_remove(reg: &Mutex<Option<HashSet<usize>>>, p: usize) -> bool {
     let mut g = reg.lock().unwrap_or_else(|e| e.into_inner());
+    // Any free invalidates every thread's cached "last live instance".
+    INSTANCE_GENERATION.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
     g.as_mut().map(|s| s.remove(&p)).unwrap_or(false)
+}
+
+/// Bumped on every free, so a thread may remember the last instance it found live without
+/// taking the registry lock on every call (a host calls the same instance many times per step).
+static INSTANCE_GENERATION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+thread_local! {
+    static LAST_LIVE: std::cell::Cell<(usize, u64)> = const { std::cell::Cell::new((0, u64::MAX)) };
+}
+
+fn instance_is_live(p: usize) -> bool {
+    let generation = INSTANCE_GENERATION.load(std::sync::atomic::Ordering::SeqCst);
+    if LAST_LIVE.with(|c| c.get()) == (p, generation) {
+        return true;
+    }
+    let live = registry_contains(&LIVE_INSTANCES, p);
+    if live {
+        LAST_LIVE.with(|c| c.set((p, generation)));
+    }
+    live
 }
 
 fn to_fmi(s: Status) -> fmi2Status {
@@ -61,7 +83,7 @@ fn with_instance(
     allowed: u32,
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi2Status {
-    if c.is_null() || !registry_contains(&LIVE_INSTANCES, c as usize) {
+    if c.is_null() || !instance_is_live(c as usize) {
         eprintln!("hevfmu: {fname} called with an unknown or freed instance pointer {c:p}");
         return fmi2Status_fmi2Error;
     }
@@ -330,44 +352,50 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     with_instance(c, "fmi2Reset", mask::RESET, |inst| inst.reset())
 }
 
-macro_rules! getter {
-    ($name:ident, $t:ty, $method:ident, $conv:expr, $inner:ty) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $t,
-        ) -> fmi2Status {
-            with_instance(c, stringify!($name), mask::GET, |inst| {
-                let Some(vrs) = slice(vr, nvr) else {
-                    return null_arg(inst, stringify!($name), "vr");
-                };
-                let Some(out) = slice_mut(value, nvr) else {
-                    return null_arg(inst, stringify!($name), "value");
-                };
-                let mut tmp: Vec<$inner> = vec![Default::default(); nvr];
-                let s = inst.$method(vrs, &mut tmp);
-                if s == Status::Ok {
-                    for (o, x) in out.iter_mut().zip(tmp) {
-                        *o = $conv(x);
-                    }
-                }
-                s
-            })
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetReal", mask::GET, |inst| {
+        match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(v), Some(out)) => inst.get_real(v, out),
+            _ => null_arg(inst, "fmi2GetReal", "vr or value"),
         }
-    };
+    })
 }
 
-getter!(fmi2GetReal, fmi2Real, get_real, |x: f64| x, f64);
-getter!(fmi2GetInteger, fmi2Integer, get_integer, |x: i32| x, i32);
-getter!(
-    fmi2GetBoolean,
-    fmi2Boolean,
-    get_boolean,
-    |x: bool| x as fmi2Boolean,
-    bool
-);
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetInteger", mask::GET, |inst| {
+        match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(v), Some(out)) => inst.get_integer(v, out),
+            _ => null_arg(inst, "fmi2GetInteger", "vr or value"),
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    with_instance(c, "fmi2GetBoolean", mask::GET, |inst| {
+        match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(v), Some(out)) => inst.get_boolean(v, out),
+            _ => null_arg(inst, "fmi2GetBoolean", "vr or value"),
+        }
+    })
+}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetString(
@@ -438,10 +466,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 ) -> fmi2Status {
     with_instance(c, "fmi2SetBoolean", mask::SET, |inst| {
         match (slice(vr, nvr), slice(value, nvr)) {
-            (Some(v), Some(x)) => {
-                let b: Vec<bool> = x.iter().map(|&b| b != 0).collect();
-                inst.set_boolean(v, &b)
-            }
+            (Some(v), Some(x)) => inst.set_boolean(v, x),
             _ => null_arg(inst, "fmi2SetBoolean", "vr or value"),
         }
     })

@@ -437,7 +437,7 @@ impl Instance {
         Status::Ok
     }
 
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         const F: &str = "fmi2SetBoolean";
         for (&vr, &x) in vrs.iter().zip(values) {
             let v = match self.lookup(F, vr, Kind::Boolean) {
@@ -447,7 +447,7 @@ impl Instance {
             if let Err(s) = self.check_settable(F, v) {
                 return s;
             }
-            self.slave.store_mut().boolean[v.slot] = x;
+            self.slave.store_mut().boolean[v.slot] = x != 0;
         }
         self.dirty = true;
         Status::Ok
@@ -502,7 +502,7 @@ impl Instance {
         Status::Ok
     }
 
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         const F: &str = "fmi2GetBoolean";
         let s = self.ensure_initialized_values(F);
         if s != Status::Ok {
@@ -510,7 +510,7 @@ impl Instance {
         }
         for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
             match self.lookup(F, vr, Kind::Boolean) {
-                Ok(v) => *o = self.slave.store().boolean[v.slot],
+                Ok(v) => *o = self.slave.store().boolean[v.slot] as i32,
                 Err(s) => return s,
             }
         }

@@ -234,9 +234,9 @@ impl Model for ParallelHev {
             .as_mut()
             .ok_or_else(|| StepError::Error("the plant is not initialized".into()))?;
         plant.set_tunable(s[v::AIR_DENSITY_KG_M3], s[v::ROAD_FRICTION]);
-        let gear_before = plant.outputs().gear;
+        let gear_before = plant.gear();
         plant.step(&u, dt).map_err(StepError::Discard)?;
-        let gear_after = plant.outputs().gear;
+        let gear_after = plant.gear();
         if gear_after != gear_before {
             log.event(&format!("gear {gear_before} -> {gear_after}"));
         }

@@ -405,7 +405,7 @@ impl ParallelHevPlant {
         }
     }
 
-    fn gear(&self) -> usize {
+    pub fn gear(&self) -> usize {
         self.state.clutch.gear
     }
 
@@ -595,12 +595,20 @@ impl ParallelHevPlant {
             };
             let t_req = self.battery_limited_request(req, wm, nm, h);
             let v_dc = self.params.battery.dc_link_voltage_v;
-            for (k, out) in motor_out.iter_mut().enumerate().take(nm) {
-                *out = self
-                    .motor
-                    .step(&mut self.state.motors[k], t_req, wm, v_dc, h);
-                link_power += out.electric_power_w;
-                motor_loss += out.losses_w;
+            // The in-wheel machines get the same command at the same speed: when their states
+            // are equal too, the second one's step is the first one's, bit for bit.
+            let twins = nm == 2 && self.state.motors[0] == self.state.motors[1];
+            for k in 0..nm {
+                if k == 1 && twins {
+                    self.state.motors[1] = self.state.motors[0].clone();
+                    motor_out[1] = motor_out[0];
+                } else {
+                    motor_out[k] = self
+                        .motor
+                        .step(&mut self.state.motors[k], t_req, wm, v_dc, h);
+                }
+                link_power += motor_out[k].electric_power_w;
+                motor_loss += motor_out[k].losses_w;
             }
             let tm_total: f64 = motor_out.iter().take(nm).map(|o| o.torque_n_m).sum();
             rear_src = match self.params.configuration {

@@ -2,6 +2,7 @@
 //! step, Gauss-Seidel (in connection order) or Jacobi.
 
 use super::archive::{extract, Limits, TempDir};
+use super::exchange::{Exchange, LinkSpec};
 use super::fmu::{status_name, CallError, Fmu, VarType};
 use super::ssd::{parse_ssd, reader_for_dir, SystemDecl, Value};
 use std::io::Write;
@@ -24,6 +25,8 @@ pub struct Options {
     /// Extra variables to record besides the connected outputs (`component.variable`).
     pub record: Vec<String>,
     pub progress: bool,
+    /// Measure the time spent inside the FMUs' fmi2DoStep (for `hevfmu bench`).
+    pub profile: bool,
     pub logging_on: bool,
 }
 
@@ -37,6 +40,7 @@ impl Default for Options {
             overrides: Vec::new(),
             record: Vec::new(),
             progress: true,
+            profile: false,
             logging_on: false,
         }
     }
@@ -392,28 +396,39 @@ impl System {
         } else {
             None
         };
-        let mut values = vec![0.0f64; self.links.len()];
-        let mut ints = vec![0i32; self.links.len()];
-        let mut row = String::with_capacity(64 * (self.columns.len() + 1));
+        let specs: Vec<LinkSpec> = self
+            .links
+            .iter()
+            .map(|l| LinkSpec {
+                from: l.from,
+                from_vr: l.from_vr,
+                to: l.to,
+                to_vr: l.to_vr,
+                ty: l.ty,
+            })
+            .collect();
+        let cols: Vec<(usize, u32, VarType)> =
+            self.columns.iter().map(|c| (c.0, c.1, c.2)).collect();
+        let mut x = Exchange::new(self.fmus.len(), &specs, &cols);
+        let mut row = String::with_capacity(24 * (self.columns.len() + 1));
         let mut stats = RunStats::default();
-        match opts.algorithm {
-            // Initial exchange: inputs see the outputs of initialization.
-            Algorithm::GaussSeidel => {
-                for k in 0..self.links.len() {
-                    self.transfer(k, &mut values, &mut ints)
-                        .map_err(|m| e(m(start)))?;
-                }
-            }
-            // As fmpy.ssp.simulate_ssp: connected inputs start from zero and see the outputs of
-            // step k-1 during step k.
-            Algorithm::Jacobi => {
-                for k in 0..self.links.len() {
-                    self.write_link(k, &values, &ints)
-                        .map_err(|m| e(m(start)))?;
-                }
+        let exchange_err =
+            |fmus: &[Fmu], i: usize, t: f64, err: CallError| call_err(&fmus[i], t, err);
+        if opts.algorithm == Algorithm::GaussSeidel {
+            // Initial exchange: inputs see the outputs of initialization. (Jacobi, as
+            // fmpy.ssp.simulate_ssp: connected inputs start from zero.)
+            for i in 0..self.fmus.len() {
+                x.read_from(&self.fmus, i)
+                    .map_err(|err| e(exchange_err(&self.fmus, i, start, err)))?;
             }
         }
-        self.write_row(start, &mut row, out).map_err(e)?;
+        x.record(&self.fmus).map_err(|err| {
+            e(format!(
+                "recording at t = {start} s: {}",
+                status_name(err.status)
+            ))
+        })?;
+        write_row(start, &x.row, &mut row, out).map_err(e)?;
         let mut last_written = start;
         for step in 0..n_steps {
             let t = start + step as f64 * h;
@@ -426,37 +441,50 @@ impl System {
                 Algorithm::GaussSeidel => {
                     for oi in 0..self.order.len() {
                         let i = self.order[oi];
-                        let f = &mut self.fmus[i];
-                        if let Err(err) = f.do_step(t, hh) {
-                            return Err(fail(call_err(f, t, err)));
+                        x.write_to(&mut self.fmus, i)
+                            .map_err(|err| fail(exchange_err(&self.fmus, i, t, err)))?;
+                        let t0 = opts.profile.then(std::time::Instant::now);
+                        let r = self.fmus[i].do_step(t, hh);
+                        if let Some(t0) = t0 {
+                            stats.fmu_step_ns += t0.elapsed().as_nanos() as u64;
                         }
-                        for k in 0..self.links.len() {
-                            if self.links[k].from == i {
-                                self.transfer(k, &mut values, &mut ints)
-                                    .map_err(|m| fail(m(t)))?;
-                            }
+                        if let Err(err) = r {
+                            return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
+                        x.read_from(&self.fmus, i)
+                            .map_err(|err| fail(exchange_err(&self.fmus, i, t, err)))?;
                     }
                 }
                 Algorithm::Jacobi => {
+                    for j in 0..self.fmus.len() {
+                        x.write_to(&mut self.fmus, j)
+                            .map_err(|err| fail(exchange_err(&self.fmus, j, t, err)))?;
+                    }
                     for i in 0..self.fmus.len() {
-                        let f = &mut self.fmus[i];
-                        if let Err(err) = f.do_step(t, hh) {
-                            return Err(fail(call_err(f, t, err)));
+                        let t0 = opts.profile.then(std::time::Instant::now);
+                        let r = self.fmus[i].do_step(t, hh);
+                        if let Some(t0) = t0 {
+                            stats.fmu_step_ns += t0.elapsed().as_nanos() as u64;
+                        }
+                        if let Err(err) = r {
+                            return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
                     }
-                    for k in 0..self.links.len() {
-                        self.read_link(k, &mut values, &mut ints)
-                            .map_err(|m| fail(m(t)))?;
-                    }
-                    for k in 0..self.links.len() {
-                        self.write_link(k, &values, &ints).map_err(|m| fail(m(t)))?;
+                    for i in 0..self.fmus.len() {
+                        x.read_from(&self.fmus, i)
+                            .map_err(|err| fail(exchange_err(&self.fmus, i, t, err)))?;
                     }
                 }
             }
             stats.steps += 1;
             let t_next = t + hh;
-            self.write_row(t_next, &mut row, out).map_err(fail)?;
+            x.record(&self.fmus).map_err(|err| {
+                fail(format!(
+                    "recording at t = {t_next} s: {}",
+                    status_name(err.status)
+                ))
+            })?;
+            write_row(t_next, &x.row, &mut row, out).map_err(fail)?;
             last_written = t_next;
             if let Some(b) = &bar {
                 if step % 256 == 0 {
@@ -475,96 +503,33 @@ impl System {
         stats.stop_time = last_written;
         Ok(stats)
     }
+}
 
-    fn read_link(
-        &mut self,
-        k: usize,
-        values: &mut [f64],
-        ints: &mut [i32],
-    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
-        let l = &self.links[k];
-        let f = &self.fmus[l.from];
-        let r = match l.ty {
-            VarType::Real => f.get_real(&[l.from_vr], &mut values[k..k + 1]),
-            VarType::Integer => f.get_integer(&[l.from_vr], &mut ints[k..k + 1]),
-            VarType::Boolean => f.get_boolean(&[l.from_vr], &mut ints[k..k + 1]),
-            VarType::String => Ok(()),
-        };
-        r.map_err(|err| {
-            let msg = format!(
-                "FMU '{}' returned {} from {}",
-                f.name,
-                status_name(err.status),
-                err.function
-            );
-            Box::new(move |t: f64| format!("{msg} at t = {t} s")) as Box<dyn Fn(f64) -> String>
-        })
+fn write_row(t: f64, values: &[f64], row: &mut String, out: &mut dyn Write) -> Result<(), String> {
+    // ryu: shortest round-trip formatting, several times faster than core::fmt for floats.
+    let mut buf = ryu::Buffer::new();
+    row.clear();
+    row.push_str(fmt_num(&mut buf, t));
+    for &v in values {
+        row.push(',');
+        row.push_str(fmt_num(&mut buf, v));
     }
+    row.push('\n');
+    out.write_all(row.as_bytes())
+        .map_err(|e| format!("cannot write results: {e}"))
+}
 
-    fn write_link(
-        &mut self,
-        k: usize,
-        values: &[f64],
-        ints: &[i32],
-    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
-        let l = self.links[k].clone();
-        let f = &mut self.fmus[l.to];
-        let r = match l.ty {
-            VarType::Real => f.set_real(&[l.to_vr], &values[k..k + 1]),
-            VarType::Integer => f.set_integer(&[l.to_vr], &ints[k..k + 1]),
-            VarType::Boolean => f.set_boolean(&[l.to_vr], &ints[k..k + 1]),
-            VarType::String => Ok(()),
-        };
-        r.map_err(|err| {
-            let msg = format!(
-                "FMU '{}' returned {} from {}",
-                f.name,
-                status_name(err.status),
-                err.function
-            );
-            Box::new(move |t: f64| format!("{msg} at t = {t} s")) as Box<dyn Fn(f64) -> String>
-        })
-    }
-
-    fn transfer(
-        &mut self,
-        k: usize,
-        values: &mut [f64],
-        ints: &mut [i32],
-    ) -> Result<(), Box<dyn Fn(f64) -> String>> {
-        self.read_link(k, values, ints)?;
-        self.write_link(k, values, ints)
-    }
-
-    fn write_row(&self, t: f64, row: &mut String, out: &mut dyn Write) -> Result<(), String> {
-        use std::fmt::Write as _;
-        row.clear();
-        let _ = write!(row, "{t}");
-        for (i, vr, ty, name) in &self.columns {
-            let f = &self.fmus[*i];
-            match ty {
-                VarType::Real => {
-                    let mut x = [0.0];
-                    f.get_real(&[*vr], &mut x)
-                        .map_err(|e| format!("reading {name}: {}", status_name(e.status)))?;
-                    let _ = write!(row, ",{}", x[0]);
-                }
-                VarType::Integer | VarType::Boolean => {
-                    let mut x = [0];
-                    let r = if *ty == VarType::Integer {
-                        f.get_integer(&[*vr], &mut x)
-                    } else {
-                        f.get_boolean(&[*vr], &mut x)
-                    };
-                    r.map_err(|e| format!("reading {name}: {}", status_name(e.status)))?;
-                    let _ = write!(row, ",{}", x[0]);
-                }
-                VarType::String => {}
-            }
-        }
-        row.push('\n');
-        out.write_all(row.as_bytes())
-            .map_err(|e| format!("cannot write results: {e}"))
+/// Integers print without a fraction; other finite values in shortest round-trip form.
+fn fmt_num(buf: &mut ryu::Buffer, v: f64) -> &str {
+    if v.is_finite() {
+        let s = buf.format_finite(v);
+        s.strip_suffix(".0").unwrap_or(s)
+    } else if v.is_nan() {
+        "NaN"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
     }
 }
 
@@ -579,5 +544,7 @@ fn var_name(f: &Fmu, vr: u32) -> String {
 #[derive(Clone, Debug, Default)]
 pub struct RunStats {
     pub steps: u64,
+    /// Time inside fmi2DoStep over the run (only with `Options::profile`).
+    pub fmu_step_ns: u64,
     pub stop_time: f64,
 }

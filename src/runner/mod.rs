@@ -2,6 +2,7 @@
 //! master algorithm and results.
 
 pub mod archive;
+pub mod exchange;
 pub mod fmu;
 pub mod master;
 pub mod ssd;

@@ -1,0 +1,195 @@
+//! Batched data exchange between FMUs: every connection's source value lives in one slot; reads
+//! and writes are grouped per FMU and type so each exchange is one fmi2Get/Set call per FMU and
+//! type, not one per connection (the FFI calls, not the copying, are what costs).
+
+use super::fmu::{CallError, Fmu, VarType};
+
+/// One batched call: value references of one FMU and type, and the slot of each value.
+#[derive(Clone, Debug, Default)]
+struct Batch {
+    vrs: Vec<u32>,
+    slots: Vec<usize>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Plan {
+    real: Batch,
+    int: Batch,
+    boolean: Batch,
+}
+
+pub struct Exchange {
+    reals: Vec<f64>,
+    ints: Vec<i32>,
+    /// Per FMU: the outputs it feeds (read after it steps).
+    reads: Vec<Plan>,
+    /// Per FMU: its connected inputs (written before it steps).
+    writes: Vec<Plan>,
+    /// Per FMU: recorded variables, and where each goes in the row.
+    records: Vec<Plan>,
+    /// Recorded row (reals and integers alike as f64), in column order.
+    pub row: Vec<f64>,
+    scratch_f: Vec<f64>,
+    scratch_i: Vec<i32>,
+}
+
+/// A source (fmu, vr, type) and a target (fmu, vr).
+pub struct LinkSpec {
+    pub from: usize,
+    pub from_vr: u32,
+    pub to: usize,
+    pub to_vr: u32,
+    pub ty: VarType,
+}
+
+impl Exchange {
+    pub fn new(n_fmus: usize, links: &[LinkSpec], columns: &[(usize, u32, VarType)]) -> Exchange {
+        let mut sources: Vec<(usize, u32, VarType)> = Vec::new();
+        let mut reads = vec![Plan::default(); n_fmus];
+        let mut writes = vec![Plan::default(); n_fmus];
+        let mut n_real = 0;
+        let mut n_int = 0;
+        let mut source_slot = Vec::new();
+        for l in links {
+            let key = (l.from, l.from_vr, l.ty);
+            let slot = match sources.iter().position(|s| *s == key) {
+                Some(k) => source_slot[k],
+                None => {
+                    let slot = if l.ty == VarType::Real {
+                        n_real += 1;
+                        n_real - 1
+                    } else {
+                        n_int += 1;
+                        n_int - 1
+                    };
+                    sources.push(key);
+                    source_slot.push(slot);
+                    let b = batch_of(&mut reads[l.from], l.ty);
+                    b.vrs.push(l.from_vr);
+                    b.slots.push(slot);
+                    slot
+                }
+            };
+            let b = batch_of(&mut writes[l.to], l.ty);
+            b.vrs.push(l.to_vr);
+            b.slots.push(slot);
+        }
+        let mut records = vec![Plan::default(); n_fmus];
+        for (col, &(i, vr, ty)) in columns.iter().enumerate() {
+            let b = batch_of(&mut records[i], ty);
+            b.vrs.push(vr);
+            b.slots.push(col);
+        }
+        let widest = reads
+            .iter()
+            .chain(&writes)
+            .chain(&records)
+            .flat_map(|p| [p.real.vrs.len(), p.int.vrs.len(), p.boolean.vrs.len()])
+            .max()
+            .unwrap_or(0);
+        Exchange {
+            reals: vec![0.0; n_real],
+            ints: vec![0; n_int],
+            reads,
+            writes,
+            records,
+            row: vec![0.0; columns.len()],
+            scratch_f: vec![0.0; widest],
+            scratch_i: vec![0; widest],
+        }
+    }
+
+    /// Read the outputs of FMU `i` that feed connections.
+    pub fn read_from(&mut self, fmus: &[Fmu], i: usize) -> Result<(), CallError> {
+        let p = &self.reads[i];
+        let f = &fmus[i];
+        if !p.real.vrs.is_empty() {
+            let buf = &mut self.scratch_f[..p.real.vrs.len()];
+            f.get_real(&p.real.vrs, buf)?;
+            for (k, &s) in p.real.slots.iter().enumerate() {
+                self.reals[s] = buf[k];
+            }
+        }
+        for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
+            if b.vrs.is_empty() {
+                continue;
+            }
+            let buf = &mut self.scratch_i[..b.vrs.len()];
+            if boolean {
+                f.get_boolean(&b.vrs, buf)?;
+            } else {
+                f.get_integer(&b.vrs, buf)?;
+            }
+            for (k, &s) in b.slots.iter().enumerate() {
+                self.ints[s] = buf[k];
+            }
+        }
+        Ok(())
+    }
+
+    /// Write the connected inputs of FMU `j` from the latest source values.
+    pub fn write_to(&mut self, fmus: &mut [Fmu], j: usize) -> Result<(), CallError> {
+        let p = &self.writes[j];
+        let f = &mut fmus[j];
+        if !p.real.vrs.is_empty() {
+            let buf = &mut self.scratch_f[..p.real.vrs.len()];
+            for (k, &s) in p.real.slots.iter().enumerate() {
+                buf[k] = self.reals[s];
+            }
+            f.set_real(&p.real.vrs, buf)?;
+        }
+        for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
+            if b.vrs.is_empty() {
+                continue;
+            }
+            let buf = &mut self.scratch_i[..b.vrs.len()];
+            for (k, &s) in b.slots.iter().enumerate() {
+                buf[k] = self.ints[s];
+            }
+            if boolean {
+                f.set_boolean(&b.vrs, buf)?;
+            } else {
+                f.set_integer(&b.vrs, buf)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Read every recorded variable into `row`.
+    pub fn record(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
+        for (i, p) in self.records.iter().enumerate() {
+            let f = &fmus[i];
+            if !p.real.vrs.is_empty() {
+                let buf = &mut self.scratch_f[..p.real.vrs.len()];
+                f.get_real(&p.real.vrs, buf)?;
+                for (k, &c) in p.real.slots.iter().enumerate() {
+                    self.row[c] = buf[k];
+                }
+            }
+            for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
+                if b.vrs.is_empty() {
+                    continue;
+                }
+                let buf = &mut self.scratch_i[..b.vrs.len()];
+                if boolean {
+                    f.get_boolean(&b.vrs, buf)?;
+                } else {
+                    f.get_integer(&b.vrs, buf)?;
+                }
+                for (k, &c) in b.slots.iter().enumerate() {
+                    self.row[c] = buf[k] as f64;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn batch_of(p: &mut Plan, ty: VarType) -> &mut Batch {
+    match ty {
+        VarType::Real => &mut p.real,
+        VarType::Integer => &mut p.int,
+        // Strings are never connected or recorded (refused when the system is loaded).
+        VarType::Boolean | VarType::String => &mut p.boolean,
+    }
+}
