@@ -30,6 +30,11 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// Engine ANN of the power-split bus: generate data, train, evaluate.
+    Engine {
+        #[command(subcommand)]
+        which: hevfmu::ann::engine_cmd::EngineCommand,
+    },
     /// Reproduce a paper's study (writes DIR/summary.json, CSV traces and PNG plots).
     Study {
         #[command(subcommand)]
@@ -186,6 +191,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 Ok(())
             }
         },
+        Command::Engine { which } => hevfmu::ann::engine_cmd::run(&which),
         Command::Models => {
             for e in hevfmu::models::REGISTRY {
                 let info = (e.info)();

@@ -3,8 +3,10 @@
 //! * [`dataset`]: the cycle/part sample format and its CSV reader/writer.
 //! * [`mod@train`]: Levenberg-Marquardt training as MATLAB's `trainlm`, hidden-neuron sweep, evaluation.
 //! * [`cli`]: path-in, report-out helpers for the command-line front end.
+//! * [`engine_cmd`]: `hevfmu engine generate|train|evaluate` with the shipped defaults.
 pub mod cli;
 pub mod dataset;
+pub mod engine_cmd;
 pub mod rng;
 pub mod train;
 

@@ -1,0 +1,805 @@
+//! Power-split hybrid city bus (12 t): dual planetary (PG1 power split, PG2 MG2 reducer) with the
+//! full-time ANN engine model, look-up-table MG1/MG2, a 600 V lithium-ion pack, friction brakes
+//! driven by the brake cylinder pressure, and a traction-limit check. Free of FMI types.
+//!
+//! # Composition
+//! * Mechanics: [`PowerSplit`] (2 DOF: engine = PG1 carrier speed, ring speed; MG1 speed from
+//!   eq. 6, MG2 speed `(1 + k2) w_r`; EV carrier hold when the engine is at rest). Torques are
+//!   motor torques; MG1 generating while the engine drives has `T_g < 0` (see the planetary
+//!   module).
+//! * Engine: `T_e = ANN(w_e, m_f)`, the 2-H-1 network of `engine_ann.rs` evaluated on the engine
+//!   speed and the *delivered* fuel rate. The ECU injects nothing below
+//!   `min_injection_speed_rad_s` (43 rad/s: the diesel's firing limit 35 rad/s plus the 8 rad/s
+//!   injection-enable margin of the data generator), so a stopped engine cannot start itself: it
+//!   has to be cranked by MG1 against the carrier hold, as in the data the network was trained on.
+//! * MG1/MG2: [`MgTable`] (torque = load x envelope at the present speed, efficiency map). Their
+//!   DC power is drawn from the battery through the DC/DC converter.
+//! * Battery: [`Battery`] sized for the bus: 162 NMC cells in series (600 V nominal at 3.70 V per
+//!   cell, 486-680 V), 40 Ah (24 kWh), 1.0 mOhm + 0.5 mOhm per cell (pack 0.16 + 0.08 Ohm), 400 A
+//!   discharge / 300 A charge (10C / 7.5C; 240 kW / 180 kW at nominal voltage, covering MG2's
+//!   170 kW plus MG1), converter 98 %. The pack does not reduce the MG torques when it reaches its
+//!   limits: it delivers what it can, flags `battery_limited`, and the plant books the difference
+//!   as `electrical_shortfall_j`.
+//! * Brake: `T_fb = brake_gain x p_brake`, all wheels together. Default gain 0.06 N m/Pa: 8 bar of
+//!   brake-cylinder pressure gives 48 kN m, i.e. 94 kN at 0.51 m, 0.8 g on 12 t (a city bus's
+//!   full-pressure deceleration); pressure clamped to 0..1 MPa.
+//! * Road grade: the slope force `m g sin(theta)` acts at the wheels; it enters the planetary as
+//!   the equivalent MG2-shaft torque `-m g sin(theta) R_t / (i0 (1 + k2))` (exact, the shafts are
+//!   rigidly geared), so the rolling resistance keeps `m g` (cos theta ~ 1 below 0.3 rad).
+//! * Traction: the tyre force needed for the present acceleration,
+//!   `F = m a + F_roll + F_aero + m g sin(theta)`, is split to the driven rear axle (minus the front
+//!   brake share) and compared with `mu W` of each axle from [`TractionParams::axle_loads_n`]
+//!   (weight transfer included). The result is the flag `traction_limited` only: there is no
+//!   wheel-slip dynamics.
+//!
+//! # Integration and jerk
+//! Fixed internal step (<= 1 ms). At the start of a step the source torques are evaluated at the
+//! state with the present inputs and held over the step (zero-order hold), the mechanics advance by
+//! RK4, the battery by its exact step for the mean electrical power. At the end of the step the
+//! outputs are evaluated at the new state with the same inputs, and both jerks are finite
+//! differences over that internal step of what was reported before the step:
+//! * `jerk` (analytic, eq. 16 with the ERRATA correction): source-torque rates
+//!   `dT/dt = (T_now - T_prev) / dt`, resistance rate from its speed derivative; in EV mode (carrier
+//!   held) the one-DOF form `dQ_2/dt / M_22`.
+//! * `jerk_numeric`: `(a_now - a_prev) / dt`.
+//!
+//! They agree to O(dt) wherever the inputs are continuous; an input step produces a one-step spike
+//! of height `delta / dt` in both, and a carrier hold/release switches the form of eq. 16, so the two
+//! differ in that single step. U1-U3 (eqs. 17-19) are the contributions of MG1, MG2 and the
+//! engine to the right side of eq. 16 in rad/s^3 (ring angular jerk times the left coefficient).
+//!
+//! # Bookkeeping
+//! Fuel used (ml) = integral of the delivered fuel rate / diesel density (850 kg/m3); energy
+//! integrals (J) of engine, MG1, MG2 shaft work, MG electrical energy, battery chemical energy,
+//! brake and driving-resistance dissipation, kinetic and potential energy, and the mechanical
+//! residual `sources - (dE_kin + dE_pot + dissipated)`.
+//!
+//! The step does not allocate.
+
+use crate::components::battery::{Battery, BatteryOutput, BatteryParams, BatteryState};
+use crate::components::engine_ann::EngineAnn;
+use crate::components::mg_table::{MgOutput, MgTable, MgTableParams};
+use crate::components::planetary::{
+    PowerSplit, PowerSplitInputs, PowerSplitParams, PowerSplitState, RelativeTorqueRates,
+    TorqueRates,
+};
+use crate::components::traction::TractionParams;
+use serde::{Deserialize, Serialize};
+
+/// Bus pack (see module docs).
+pub fn bus_battery_params() -> BatteryParams {
+    BatteryParams {
+        capacity_ah: 40.0,
+        cells_in_series: 162.0,
+        r0_cell_ohm: 1.0e-3,
+        r1_cell_ohm: 0.5e-3,
+        c1_cell_f: 40_000.0,
+        max_discharge_current_a: 400.0,
+        max_charge_current_a: 300.0,
+        converter_efficiency: 0.98,
+        dc_link_voltage_v: 650.0,
+        ..BatteryParams::default()
+    }
+}
+
+/// City-bus axle geometry for the traction check: 5.9 m wheelbase, laden CG 3.5 m behind the
+/// front axle (about 40/60 front/rear static load, typical of a rear-engined 12 m bus), CG height
+/// 1.0 m, dry asphalt mu = 0.8.
+pub fn bus_traction_params() -> TractionParams {
+    TractionParams {
+        wheelbase_m: 5.9,
+        cg_to_front_axle_m: 3.5,
+        cg_to_rear_axle_m: 2.4,
+        cg_height_m: 1.0,
+        friction_coefficient: 0.8,
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Params {
+    pub split: PowerSplitParams,
+    pub mg1: MgTableParams,
+    pub mg2: MgTableParams,
+    pub battery: BatteryParams,
+    pub traction: TractionParams,
+    /// Wheel brake torque (all wheels) per brake cylinder pressure, N m/Pa.
+    pub brake_gain_n_m_per_pa: f64,
+    /// Share of the friction brake force at the front axle.
+    pub brake_front_share: f64,
+    /// Diesel density for the fuel volume (850 kg/m3).
+    pub fuel_density_kg_m3: f64,
+    /// Diesel lower heating value (43 MJ/kg, as the engine map's provenance).
+    pub fuel_lhv_j_kg: f64,
+    /// No injection below this engine speed.
+    pub min_injection_speed_rad_s: f64,
+    pub initial_soc: f64,
+    pub initial_engine_speed_rad_s: f64,
+    pub initial_vehicle_speed_m_s: f64,
+    /// Fixed internal step, at most 1 ms.
+    pub internal_step_s: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            split: PowerSplitParams::default(),
+            mg1: MgTable::bus_mg1().params,
+            mg2: MgTable::bus_mg2().params,
+            battery: bus_battery_params(),
+            traction: bus_traction_params(),
+            brake_gain_n_m_per_pa: 0.06,
+            brake_front_share: 0.5,
+            fuel_density_kg_m3: 850.0,
+            fuel_lhv_j_kg: 43.0e6,
+            min_injection_speed_rad_s: 43.0,
+            initial_soc: 0.6,
+            initial_engine_speed_rad_s: 0.0,
+            initial_vehicle_speed_m_s: 0.0,
+            internal_step_s: 1e-3,
+        }
+    }
+}
+
+/// Inputs (already clamped by the caller).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Fuel mass flow commanded to the injectors.
+    pub fuel_rate_command_kg_s: f64,
+    /// MG1 load signal in [-1, 1] (motor convention, positive accelerates the sun forwards).
+    pub mg1_load: f64,
+    /// MG2 load signal in [-1, 1].
+    pub mg2_load: f64,
+    /// Brake cylinder pressure (>= 0).
+    pub brake_pressure_pa: f64,
+    /// Road slope, positive uphill.
+    pub road_grade_rad: f64,
+}
+
+/// Energy integrals since the start (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Energy {
+    pub fuel_j: f64,
+    pub engine_work_j: f64,
+    pub mg1_work_j: f64,
+    pub mg2_work_j: f64,
+    /// DC energy drawn by both machines (negative: generated).
+    pub mg_electrical_j: f64,
+    pub battery_chemical_j: f64,
+    pub battery_terminal_j: f64,
+    /// DC energy the pack could not supply or absorb (its limits).
+    pub electrical_shortfall_j: f64,
+    pub brake_j: f64,
+    pub resistance_j: f64,
+    pub kinetic_j: f64,
+    pub potential_j: f64,
+    /// Work done on the slope.
+    pub grade_work_j: f64,
+    /// Source work minus (change of kinetic energy + slope work + dissipation).
+    pub mechanical_residual_j: f64,
+}
+
+/// Dynamic state (what an FMU state must carry besides the parameters).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub split: PowerSplitState,
+    pub battery: BatteryState,
+    pub time_s: f64,
+    pub distance_m: f64,
+    pub fuel_used_kg: f64,
+    pub energy: Energy,
+    pub initial_kinetic_j: f64,
+    /// Outputs of the last evaluation (the "previous" values of the finite differences).
+    pub out: Outputs,
+    pub battery_out: BatteryReport,
+    /// Whether `out` holds an evaluation (false before the first).
+    pub evaluated: bool,
+}
+
+/// Battery part of the outputs (step averages of the last step).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BatteryReport {
+    pub current_a: f64,
+    pub voltage_v: f64,
+    pub limited: bool,
+}
+
+/// Outputs at the present state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub engine_speed_rad_s: f64,
+    pub mg1_speed_rad_s: f64,
+    pub mg2_speed_rad_s: f64,
+    pub ring_speed_rad_s: f64,
+    pub engine_torque_n_m: f64,
+    pub mg1_torque_n_m: f64,
+    pub mg2_torque_n_m: f64,
+    pub brake_torque_n_m: f64,
+    /// Equivalent MG2-shaft torque of the road slope (see module docs).
+    pub grade_torque_mg2_n_m: f64,
+    pub vehicle_speed_m_s: f64,
+    pub acceleration_m_s2: f64,
+    pub ring_acceleration_rad_s2: f64,
+    pub jerk_m_s3: f64,
+    pub jerk_numeric_m_s3: f64,
+    pub u: RelativeTorqueRates,
+    pub fuel_rate_kg_s: f64,
+    pub mg1_electrical_w: f64,
+    pub mg2_electrical_w: f64,
+    pub carrier_held: bool,
+    pub carrier_hold_torque_n_m: f64,
+    pub traction_limited: bool,
+    pub rear_axle_force_n: f64,
+    pub rear_axle_limit_n: f64,
+}
+
+/// Source torques and related values at one state and input.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sources {
+    fuel_kg_s: f64,
+    engine_n_m: f64,
+    mg1: MgOutput,
+    mg2: MgOutput,
+    brake_n_m: f64,
+    grade_mg2_n_m: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct PowerSplitBusPlant {
+    params: Params,
+    split: PowerSplit,
+    mg1: MgTable,
+    mg2: MgTable,
+    battery: Battery,
+    ann: EngineAnn,
+    state: State,
+}
+
+fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("`{name}` must be > 0, got {v}"))
+    }
+}
+
+impl PowerSplitBusPlant {
+    /// Validates the parameters and sets the initial state.
+    pub fn new(params: Params, ann: EngineAnn) -> Result<Self, String> {
+        let p = &params;
+        positive("brake_gain", p.brake_gain_n_m_per_pa)?;
+        positive("fuel_density", p.fuel_density_kg_m3)?;
+        positive("fuel_lhv", p.fuel_lhv_j_kg)?;
+        if !(p.internal_step_s > 0.0 && p.internal_step_s <= 1e-3) {
+            return Err(format!(
+                "`internal_step` must be in (0, 1 ms], got {} s",
+                p.internal_step_s
+            ));
+        }
+        if !(0.0..=1.0).contains(&p.initial_soc) {
+            return Err(format!(
+                "`initial_soc` must be in 0..1, got {}",
+                p.initial_soc
+            ));
+        }
+        if !(0.0..=1.0).contains(&p.brake_front_share) {
+            return Err(format!(
+                "`brake_front_share` must be in 0..1, got {}",
+                p.brake_front_share
+            ));
+        }
+        if !(p.min_injection_speed_rad_s.is_finite() && p.min_injection_speed_rad_s >= 0.0) {
+            return Err("`min_injection_speed` must be >= 0".into());
+        }
+        if !(p.initial_engine_speed_rad_s.is_finite() && p.initial_engine_speed_rad_s >= 0.0) {
+            return Err("`initial_engine_speed` must be >= 0".into());
+        }
+        if !p.initial_vehicle_speed_m_s.is_finite() {
+            return Err("`initial_vehicle_speed` must be finite".into());
+        }
+        p.traction.validate()?;
+        let split = PowerSplit::new(p.split.clone())?;
+        let mg1 = MgTable::new(p.mg1.clone())?;
+        let mg2 = MgTable::new(p.mg2.clone())?;
+        let battery = Battery::new(p.battery.clone())?;
+        let st = PowerSplitState {
+            engine_speed_rad_s: p.initial_engine_speed_rad_s,
+            ring_speed_rad_s: split.ring_speed_for_vehicle_speed(p.initial_vehicle_speed_m_s),
+        };
+        let ke = split.kinetic_energy_j(&st);
+        let state = State {
+            split: st,
+            battery: BatteryState {
+                soc: p.initial_soc,
+                polarisation_v: 0.0,
+            },
+            initial_kinetic_j: ke,
+            energy: Energy {
+                kinetic_j: ke,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut plant = Self {
+            params,
+            split,
+            mg1,
+            mg2,
+            battery,
+            ann,
+            state,
+        };
+        plant.state.battery_out.voltage_v = plant.battery.ocv_pack_v(plant.state.battery.soc);
+        Ok(plant)
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    pub fn ann(&self) -> &EngineAnn {
+        &self.ann
+    }
+    pub fn split(&self) -> &PowerSplit {
+        &self.split
+    }
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+    pub fn outputs(&self) -> &Outputs {
+        &self.state.out
+    }
+    pub fn soc(&self) -> f64 {
+        self.state.battery.soc
+    }
+    pub fn fuel_used_ml(&self) -> f64 {
+        self.state.fuel_used_kg / self.params.fuel_density_kg_m3 * 1e6
+    }
+
+    fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
+        let p = &self.params;
+        let we = s.engine_speed_rad_s;
+        let fuel = if we >= p.min_injection_speed_rad_s {
+            u.fuel_rate_command_kg_s.max(0.0)
+        } else {
+            0.0
+        };
+        let mg1 = self.mg1.operate(self.split.mg1_speed_rad_s(s), u.mg1_load);
+        let mg2 = self.mg2.operate(self.split.mg2_speed_rad_s(s), u.mg2_load);
+        let sp = &p.split;
+        let grade_wheel =
+            sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
+        Sources {
+            fuel_kg_s: fuel,
+            engine_n_m: self.ann.predict(we, fuel),
+            mg1,
+            mg2,
+            brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
+            grade_mg2_n_m: -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2)),
+        }
+    }
+
+    fn split_inputs(src: &Sources) -> PowerSplitInputs {
+        PowerSplitInputs {
+            engine_torque_n_m: src.engine_n_m,
+            mg1_torque_n_m: src.mg1.torque_n_m,
+            mg2_torque_n_m: src.mg2.torque_n_m + src.grade_mg2_n_m,
+            brake_torque_n_m: src.brake_n_m,
+        }
+    }
+
+    /// Evaluates the outputs at the present state for inputs `u`, differencing against the last
+    /// evaluation over `dt_s` (no differences when `dt_s` is 0 or nothing was evaluated yet).
+    fn evaluate(&mut self, u: &Inputs, dt_s: f64) {
+        let s = self.state.split;
+        let src = self.sources(&s, u);
+        let pin = Self::split_inputs(&src);
+        let ps = &self.split;
+        let acc = ps.accelerations(&s, &pin);
+        let sp = &self.params.split;
+        let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio;
+        let a_v = acc.ring_rad_s2 * r_over_i0;
+        let prev = self.state.out;
+        let have_prev = self.state.evaluated && dt_s > 0.0;
+        let rate = |now: f64, before: f64| {
+            if have_prev {
+                (now - before) / dt_s
+            } else {
+                0.0
+            }
+        };
+        let real = TorqueRates {
+            engine_n_m_s: rate(src.engine_n_m, prev.engine_torque_n_m),
+            mg1_n_m_s: rate(src.mg1.torque_n_m, prev.mg1_torque_n_m),
+            mg2_n_m_s: rate(src.mg2.torque_n_m, prev.mg2_torque_n_m),
+            brake_n_m_s: rate(src.brake_n_m, prev.brake_torque_n_m),
+        };
+        let effective = TorqueRates {
+            mg2_n_m_s: rate(
+                src.mg2.torque_n_m + src.grade_mg2_n_m,
+                prev.mg2_torque_n_m + prev.grade_torque_mg2_n_m,
+            ),
+            ..real
+        };
+        let (jerk, jerk_num) = if have_prev {
+            let ring_jerk = if acc.carrier_held {
+                ps.ring_jerk_rad_s3(&s, &pin, &effective)
+            } else {
+                ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)
+            };
+            (
+                ps.vehicle_jerk_m_s3(ring_jerk),
+                (a_v - prev.acceleration_m_s2) / dt_s,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        // Traction check.
+        let v = ps.vehicle_speed_m_s(&s);
+        let (tf_nobrake, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
+        let grade_force = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin();
+        let tyre_force = sp.mass_kg * a_v + tf_nobrake / sp.wheel_radius_m + grade_force;
+        let brake_force = (v / 0.05).tanh() * src.brake_n_m / sp.wheel_radius_m;
+        let front = -brake_force * self.params.brake_front_share;
+        let rear = tyre_force - front;
+        let tr = &self.params.traction;
+        let (wf, wr) = tr.axle_loads_n(sp.mass_kg, sp.gravity_m_s2, u.road_grade_rad, a_v);
+        let mu = tr.friction_coefficient;
+        let (lim_f, lim_r) = (mu * wf.max(0.0), mu * wr.max(0.0));
+        self.state.out = Outputs {
+            engine_speed_rad_s: s.engine_speed_rad_s,
+            mg1_speed_rad_s: ps.mg1_speed_rad_s(&s),
+            mg2_speed_rad_s: ps.mg2_speed_rad_s(&s),
+            ring_speed_rad_s: s.ring_speed_rad_s,
+            engine_torque_n_m: src.engine_n_m,
+            mg1_torque_n_m: src.mg1.torque_n_m,
+            mg2_torque_n_m: src.mg2.torque_n_m,
+            brake_torque_n_m: src.brake_n_m,
+            grade_torque_mg2_n_m: src.grade_mg2_n_m,
+            vehicle_speed_m_s: v,
+            acceleration_m_s2: a_v,
+            ring_acceleration_rad_s2: acc.ring_rad_s2,
+            jerk_m_s3: jerk,
+            jerk_numeric_m_s3: jerk_num,
+            u: ps.relative_torque_rates(&real),
+            fuel_rate_kg_s: src.fuel_kg_s,
+            mg1_electrical_w: src.mg1.electrical_power_w,
+            mg2_electrical_w: src.mg2.electrical_power_w,
+            carrier_held: acc.carrier_held,
+            carrier_hold_torque_n_m: acc.carrier_hold_torque_n_m,
+            traction_limited: rear.abs() > lim_r || front.abs() > lim_f,
+            rear_axle_force_n: rear,
+            rear_axle_limit_n: lim_r,
+        };
+        self.state.evaluated = true;
+    }
+
+    /// Outputs for the present state and inputs without advancing time (initialization, and after
+    /// an input change at a communication point). Keeps the finite-difference history.
+    pub fn refresh(&mut self, u: &Inputs) {
+        if !self.state.evaluated {
+            self.evaluate(u, 0.0);
+        }
+    }
+
+    /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held.
+    pub fn step(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
+        if !(dt_s > 0.0 && dt_s <= self.params.internal_step_s * (1.0 + 1e-9)) {
+            return Err(format!(
+                "step {dt_s} s outside (0, internal_step = {} s]",
+                self.params.internal_step_s
+            ));
+        }
+        if !self.state.evaluated {
+            self.evaluate(u, 0.0);
+        }
+        let s0 = self.state.split;
+        let src = self.sources(&s0, u);
+        let pin = Self::split_inputs(&src);
+        let ps = &self.split;
+        let sp = &self.params.split;
+        // Electrical side: mean DC power of the step (torques held, speeds trapezoidal).
+        let mut s1 = s0;
+        ps.step(&mut s1, &pin, dt_s);
+        if !(s1.engine_speed_rad_s.is_finite() && s1.ring_speed_rad_s.is_finite()) {
+            return Err("non-finite speed".into());
+        }
+        let w_g = 0.5 * (ps.mg1_speed_rad_s(&s0) + ps.mg1_speed_rad_s(&s1));
+        let w_m = 0.5 * (ps.mg2_speed_rad_s(&s0) + ps.mg2_speed_rad_s(&s1));
+        let w_e = 0.5 * (s0.engine_speed_rad_s + s1.engine_speed_rad_s);
+        let p_mg1 = self.mg1.electrical_power_w(w_g, src.mg1.torque_n_m);
+        let p_mg2 = self.mg2.electrical_power_w(w_m, src.mg2.torque_n_m);
+        let p_link = p_mg1 + p_mg2;
+        let p_term = self.battery.terminal_power_for_link_w(p_link);
+        let bo: BatteryOutput = self
+            .battery
+            .step_power(&mut self.state.battery, p_term, dt_s);
+        // Mechanical bookkeeping (trapezoidal in the speeds; torques held).
+        let wheel = |s: &PowerSplitState| ps.wheel_speed_rad_s(s);
+        let (tf0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, 0.0);
+        let (tf1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, 0.0);
+        let (tb0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, src.brake_n_m);
+        let (tb1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, src.brake_n_m);
+        let (ww0, ww1) = (wheel(&s0), wheel(&s1));
+        let v0 = ps.vehicle_speed_m_s(&s0);
+        let v1 = ps.vehicle_speed_m_s(&s1);
+        let dx = 0.5 * (v0 + v1) * dt_s;
+        let e = &mut self.state.energy;
+        e.fuel_j += src.fuel_kg_s * dt_s * self.params.fuel_lhv_j_kg;
+        e.engine_work_j += src.engine_n_m * w_e * dt_s;
+        e.mg1_work_j += src.mg1.torque_n_m * w_g * dt_s;
+        e.mg2_work_j += src.mg2.torque_n_m * w_m * dt_s;
+        e.mg_electrical_j += p_link * dt_s;
+        e.battery_chemical_j += bo.chemical_power_w * dt_s;
+        e.battery_terminal_j += bo.terminal_power_w * dt_s;
+        e.electrical_shortfall_j +=
+            (p_link - self.battery.link_power_for_terminal_w(bo.terminal_power_w)) * dt_s;
+        e.resistance_j += 0.5 * (tf0 * ww0 + tf1 * ww1) * dt_s;
+        e.brake_j += 0.5 * ((tb0 - tf0) * ww0 + (tb1 - tf1) * ww1) * dt_s;
+        e.grade_work_j += -src.grade_mg2_n_m * w_m * dt_s;
+        e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
+        e.kinetic_j = ps.kinetic_energy_j(&s1);
+        e.mechanical_residual_j = e.engine_work_j + e.mg1_work_j + e.mg2_work_j
+            - (e.kinetic_j - self.state.initial_kinetic_j)
+            - e.grade_work_j
+            - e.resistance_j
+            - e.brake_j;
+        self.state.split = s1;
+        self.state.distance_m += dx;
+        self.state.fuel_used_kg += src.fuel_kg_s * dt_s;
+        self.state.time_s += dt_s;
+        self.state.battery_out = BatteryReport {
+            current_a: bo.current_a,
+            voltage_v: bo.terminal_voltage_v,
+            limited: bo.limited,
+        };
+        self.evaluate(u, dt_s);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ann::engine_cmd::SHIPPED_ENGINE_ANN;
+
+    fn ann() -> EngineAnn {
+        EngineAnn::from_json_str(SHIPPED_ENGINE_ANN).unwrap()
+    }
+
+    fn lossless_params() -> Params {
+        let mut p = Params::default();
+        p.split
+            .rolling_table_coefficient
+            .iter_mut()
+            .for_each(|c| *c = 0.0);
+        p.split.aero_table_force_n.iter_mut().for_each(|c| *c = 0.0);
+        for mg in [&mut p.mg1, &mut p.mg2] {
+            mg.efficiency
+                .iter_mut()
+                .for_each(|row| row.iter_mut().for_each(|e| *e = 1.0));
+            mg.min_efficiency = 1.0;
+        }
+        p.battery.converter_efficiency = 1.0;
+        p
+    }
+
+    /// Smooth EVT drive: engine fuelled, MG1 generating, MG2 assisting, slowly varying.
+    fn evt(t: f64) -> Inputs {
+        Inputs {
+            fuel_rate_command_kg_s: 0.006 + 0.002 * (1.3 * t).sin(),
+            mg1_load: -0.4 - 0.1 * (2.1 * t).cos(),
+            mg2_load: 0.3 + 0.2 * (0.7 * t).sin(),
+            brake_pressure_pa: 0.0,
+            road_grade_rad: 0.0,
+        }
+    }
+
+    fn running(p: Params) -> PowerSplitBusPlant {
+        let p = Params {
+            initial_engine_speed_rad_s: 120.0,
+            initial_vehicle_speed_m_s: 5.0,
+            ..p
+        };
+        PowerSplitBusPlant::new(p, ann()).unwrap()
+    }
+
+    #[test]
+    fn kinematic_constraint_holds_at_every_step() {
+        let mut b = running(Params::default());
+        let k1 = b.params().split.k1;
+        for k in 0..3000 {
+            let t = k as f64 * 1e-3;
+            b.step(&evt(t), 1e-3).unwrap();
+            let o = b.outputs();
+            let c = (1.0 + k1) * o.engine_speed_rad_s - o.mg1_speed_rad_s - k1 * o.ring_speed_rad_s;
+            let scale = o.engine_speed_rad_s.abs() + o.ring_speed_rad_s.abs();
+            assert!(c.abs() <= 8.0 * f64::EPSILON * scale * (1.0 + k1), "{c}");
+            let c2 = o.mg2_speed_rad_s - (1.0 + b.params().split.k2) * o.ring_speed_rad_s;
+            assert!(c2.abs() <= 4.0 * f64::EPSILON * o.mg2_speed_rad_s.abs());
+        }
+    }
+
+    #[test]
+    fn power_balance_with_losses_off() {
+        // Engine shaft power + DC power delivered to the machines = rate of change of the kinetic
+        // energy, at every step (no resistance, MG efficiency 1, converter 1).
+        let mut b = running(lossless_params());
+        let mut worst = 0.0f64;
+        for k in 0..3000 {
+            let u = evt(k as f64 * 1e-3);
+            b.step(&u, 1e-3).unwrap();
+            let o = *b.outputs();
+            let ps = b.split();
+            let s = b.state().split;
+            let m = ps.mass_matrix();
+            let pin = PowerSplitInputs {
+                engine_torque_n_m: o.engine_torque_n_m,
+                mg1_torque_n_m: o.mg1_torque_n_m,
+                mg2_torque_n_m: o.mg2_torque_n_m,
+                brake_torque_n_m: 0.0,
+            };
+            let a = ps.accelerations(&s, &pin);
+            let x = nalgebra::Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
+            let de = (x.transpose() * m * nalgebra::Vector2::new(a.engine_rad_s2, a.ring_rad_s2))[0];
+            let p_in = o.engine_torque_n_m * o.engine_speed_rad_s
+                + o.mg1_electrical_w
+                + o.mg2_electrical_w;
+            let scale = (o.engine_torque_n_m * o.engine_speed_rad_s).abs()
+                + o.mg1_electrical_w.abs()
+                + o.mg2_electrical_w.abs();
+            worst = worst.max((p_in - de).abs() / scale);
+        }
+        assert!(worst < 1e-6, "power balance {worst}");
+        // Integrated ledger: source work = kinetic energy change (residual of the quadrature only).
+        let e = b.state().energy;
+        let work = e.engine_work_j + e.mg1_work_j + e.mg2_work_j;
+        assert!(
+            e.mechanical_residual_j.abs() < 1e-6 * work.abs().max(e.kinetic_j),
+            "{e:?}"
+        );
+        assert!((e.mg_electrical_j - e.mg1_work_j - e.mg2_work_j).abs() < 1e-6 * e.kinetic_j);
+    }
+
+    #[test]
+    fn ev_launch_matches_hand_integration_of_eq13() {
+        // Engine stopped, MG1 idle, MG2 at half load. With w_e = 0, T_g = 0, eq. (13) reduces to
+        // (I'_o + i0 k1^2 I'_g) dw_r/dt = i0 (1 + k2) T_m(w_m) - T_f(w_r).
+        let mut b = PowerSplitBusPlant::new(Params::default(), ann()).unwrap();
+        let u = Inputs {
+            mg2_load: 0.5,
+            ..Default::default()
+        };
+        let n = 6000;
+        for _ in 0..n {
+            b.step(&u, 1e-3).unwrap();
+            assert!(b.outputs().carrier_held);
+            assert_eq!(b.outputs().engine_speed_rad_s, 0.0);
+            assert_eq!(b.outputs().fuel_rate_kg_s, 0.0);
+        }
+        let p = b.params().split.clone();
+        let ps = b.split();
+        let mg2 = MgTable::bus_mg2();
+        let i0 = p.final_drive_ratio;
+        let lhs = ps.output_inertia() + i0 * p.k1 * p.k1 * ps.mg1_side_inertia();
+        let f = |wr: f64| {
+            let tm = mg2.torque_n_m((1.0 + p.k2) * wr, 0.5);
+            (i0 * (1.0 + p.k2) * tm - ps.resistance_torque_n_m(wr, 0.0).0) / lhs
+        };
+        let (mut wr, h) = (0.0, 1e-4);
+        for _ in 0..(n * 10) {
+            let mid = wr + 0.5 * h * f(wr);
+            wr += h * f(mid);
+        }
+        let got = b.outputs().ring_speed_rad_s;
+        assert!((got - wr).abs() < 1e-3 * wr, "{got} vs {wr}");
+        // 500 N m on MG2: ~0.95 m/s2 before resistance; 6 s -> about 5.4 m/s.
+        let v = b.outputs().vehicle_speed_m_s;
+        assert!(v > 4.8 && v < 6.0, "{v}");
+        assert!(b.soc() < 0.6 && b.state().battery_out.current_a > 0.0);
+    }
+
+    #[test]
+    fn ann_inside_the_plant_equals_predict() {
+        let mut b = running(Params::default());
+        let net = ann();
+        for k in 0..500 {
+            b.step(&evt(k as f64 * 1e-3), 1e-3).unwrap();
+            let o = b.outputs();
+            assert!(o.fuel_rate_kg_s > 0.0);
+            assert_eq!(
+                o.engine_torque_n_m,
+                net.predict(o.engine_speed_rad_s, o.fuel_rate_kg_s)
+            );
+        }
+    }
+
+    #[test]
+    fn analytic_and_numeric_jerk_agree_on_smooth_inputs() {
+        let mut b = running(Params::default());
+        let mut checked = 0;
+        let mut worst = 0.0f64;
+        for k in 0..4000 {
+            b.step(&evt(k as f64 * 1e-3), 1e-3).unwrap();
+            let o = b.outputs();
+            if k > 2 {
+                assert!(!o.carrier_held);
+                let err = (o.jerk_m_s3 - o.jerk_numeric_m_s3).abs();
+                worst = worst.max(err / o.jerk_numeric_m_s3.abs().max(0.05));
+                checked += 1;
+            }
+        }
+        assert!(checked > 3000);
+        assert!(worst < 2e-2, "worst relative jerk mismatch {worst}");
+        // A step of the MG2 load is a one-step spike of the same size in both.
+        let u0 = evt(4.0);
+        let u1 = Inputs {
+            mg2_load: u0.mg2_load + 0.2,
+            ..u0
+        };
+        b.step(&u1, 1e-3).unwrap();
+        let o = b.outputs();
+        assert!(o.jerk_m_s3 > 10.0, "{}", o.jerk_m_s3);
+        assert!((o.jerk_m_s3 - o.jerk_numeric_m_s3).abs() < 1e-2 * o.jerk_m_s3);
+        assert!(o.u.u2 > 0.0);
+    }
+
+    #[test]
+    fn brake_grade_fuel_and_traction() {
+        // Braking from 10 m/s on the level at 3 bar: deceleration ~ 0.06*3e5/0.51/12.3 t.
+        let p = Params {
+            initial_vehicle_speed_m_s: 10.0,
+            ..Params::default()
+        };
+        let mut b = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let u = Inputs {
+            brake_pressure_pa: 3e5,
+            ..Default::default()
+        };
+        b.step(&u, 1e-3).unwrap();
+        let a = b.outputs().acceleration_m_s2;
+        assert!(a < -2.5 && a > -3.2, "{a}");
+        assert!(!b.outputs().traction_limited);
+        for _ in 0..5000 {
+            b.step(&u, 1e-3).unwrap();
+        }
+        assert!(b.outputs().vehicle_speed_m_s.abs() < 0.1);
+        assert!(b.state().energy.brake_j > 0.5 * 12000.0 * 100.0 * 0.9);
+        // Full pressure at 10 m/s asks more than the tyres can give.
+        let p = Params {
+            initial_vehicle_speed_m_s: 10.0,
+            ..Params::default()
+        };
+        let mut hard = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let full = Inputs {
+            brake_pressure_pa: 1e6,
+            ..Default::default()
+        };
+        hard.step(&full, 1e-3).unwrap();
+        assert!(hard.outputs().traction_limited);
+        // Uphill at rest with no brake the bus rolls back.
+        let mut b = PowerSplitBusPlant::new(Params::default(), ann()).unwrap();
+        let hill = Inputs {
+            road_grade_rad: 0.05,
+            ..Default::default()
+        };
+        for _ in 0..1000 {
+            b.step(&hill, 1e-3).unwrap();
+        }
+        assert!(b.outputs().vehicle_speed_m_s < -0.3);
+        assert!(b.state().energy.potential_j < 0.0);
+        // Fuel: 0.006 kg/s for 1 s is 7.06 ml.
+        let mut b = running(Params::default());
+        let f = Inputs {
+            fuel_rate_command_kg_s: 0.006,
+            mg1_load: -0.3,
+            ..Default::default()
+        };
+        for _ in 0..1000 {
+            b.step(&f, 1e-3).unwrap();
+        }
+        assert!((b.fuel_used_ml() - 0.006 / 850.0 * 1e6).abs() < 1e-6);
+        assert!(b.state().energy.mechanical_residual_j.abs() < 1e-3 * b.state().energy.engine_work_j);
+    }
+}
