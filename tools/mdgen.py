@@ -7,7 +7,7 @@ UNITS = {
     "kg/m3": dict(kg=1, m=-3), "s/m": dict(s=1, m=-1), "m/s2": dict(m=1, s=-2), "s": dict(s=1),
     "m/s": dict(m=1, s=-1), "N.m": dict(kg=1, m=2, s=-2), "rad": dict(rad=1),
     "m/s3": dict(m=1, s=-3), "N": dict(kg=1, m=1, s=-2), "J": dict(kg=1, m=2, s=-2),
-    "W": dict(kg=1, m=2, s=-3), "rad/s": dict(rad=1, s=-1), "rad/s2": dict(rad=1, s=-2),
+    "W": dict(kg=1, m=2, s=-3), "rad/s": dict(rad=1, s=-1), "rad/s2": dict(rad=1, s=-2), "rad/s3": dict(rad=1, s=-3),
     "A": dict(A=1), "V": dict(kg=1, m=2, s=-3, A=-1), "Ohm": dict(kg=1, m=2, s=-3, A=-2),
     "H": dict(kg=1, m=2, s=-2, A=-2), "F": dict(kg=-1, m=-2, s=4, A=2), "A.s": dict(s=1, A=1),
     "kg/s": dict(kg=1, s=-1), "ml": dict(m=3, factor=1e-6), "kg/l": dict(kg=1, m=-3, factor=1000),

@@ -1,0 +1,326 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="PowerSplitBus" guid="@GUID@"
+  description="Power-split hybrid city bus (12 t): dual planetary (engine on PG1 carrier, MG1 on the sun, MG2 through PG2), full-time ANN diesel model, MG1/MG2 look-up tables, 600 V Li-ion pack, friction brakes, traction check; jerk by eq. 16 and numerically"
+  generationTool="hevfmu" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="PowerSplitBus" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"
+    canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="A"><BaseUnit A="1"/></Unit>
+    <Unit name="A.h"><BaseUnit s="1" A="1" factor="3600"/></Unit>
+    <Unit name="F"><BaseUnit kg="-1" m="-2" s="4" A="2"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/Pa"><BaseUnit m="3"/></Unit>
+    <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
+    <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
+    <Unit name="kg/s"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="m/s3"><BaseUnit m="1" s="-3"/></Unit>
+    <Unit name="m2"><BaseUnit m="2"/></Unit>
+    <Unit name="ml"><BaseUnit m="3" factor="1e-06"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
+    <Unit name="rad/s3"><BaseUnit rad="1" s="-3"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
+    <Category name="logStatusWarning" description="Warnings: clamped inputs"/>
+    <Category name="logStatusError" description="Errors: illegal calls, bad values"/>
+    <Category name="logAll" description="Everything, including debug detail"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="mass" valueReference="1" description="Gross vehicle mass m (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="1000" max="40000" start="12000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheel_radius" valueReference="2" description="Wheel radius R_t (Table 1 prints m2; it is m)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.2" max="1.0" start="0.51"/>
+    </ScalarVariable>
+    <ScalarVariable name="drag_coefficient" valueReference="3" description="Aerodynamic drag coefficient C_D (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="2" start="0.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="frontal_area" valueReference="4" description="Frontal area A (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.5" max="20" start="9.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="air_density" valueReference="5" description="Air density (not in the paper; 20 C)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg/m3" min="0" max="2" start="1.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_coefficient_scale" valueReference="6" description="C_h of the rolling-resistance table f_r = C_h (0.0041 + 0.000041 V_mph) (Gillespie, truck radials)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="5" start="1.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="final_drive_ratio" valueReference="7" description="Final drive ratio i0 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="20" start="4.88"/>
+    </ScalarVariable>
+    <ScalarVariable name="k1" valueReference="8" description="PG1 ring/sun teeth ratio k1 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1.2" max="5" start="2.63"/>
+    </ScalarVariable>
+    <ScalarVariable name="k2" valueReference="9" description="PG2 ring/sun teeth ratio k2 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1.2" max="5" start="2.11"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_inertia" valueReference="10" description="Engine inertia I_e (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.01" max="20" start="1.35"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg1_inertia" valueReference="11" description="MG1 rotor inertia I_g (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.001" max="10" start="0.33"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg2_inertia" valueReference="12" description="MG2 rotor inertia I_m (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.001" max="10" start="0.33"/>
+    </ScalarVariable>
+    <ScalarVariable name="ring1_inertia" valueReference="13" description="PG1 ring inertia I_r1 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="sun1_inertia" valueReference="14" description="PG1 sun inertia I_s1 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="carrier1_inertia" valueReference="15" description="PG1 carrier inertia I_c1 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="sun2_inertia" valueReference="16" description="PG2 sun inertia I_s2 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="carrier2_inertia" valueReference="17" description="PG2 carrier inertia I_c2 (Table 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="1" start="0.0015"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_inertia" valueReference="18" description="Inertia of one wheel with tyre I_t (not in the paper: 275/70 R22.5 on a steel rim)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="100" start="15.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="carrier_hold_capacity" valueReference="19" description="Static friction of the stopped engine holding the carrier in EV mode" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="5000" start="250.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_gain" valueReference="20" description="Wheel brake torque (all wheels) per brake cylinder pressure: 8 bar gives 48 kN.m, 0.8 g on 12 t" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/Pa" min="0.0001" max="1" start="0.06"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_front_share" valueReference="21" description="Front-axle share of the friction brake force (traction check)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="road_friction" valueReference="22" description="Tyre-road friction coefficient mu of the traction check" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.05" max="1.5" start="0.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="max_fuel_rate" valueReference="23" description="Upper clamp of fuel_rate_command (205 kW x 200 g/kWh = 0.0114 kg/s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg/s" min="0.001" max="0.05" start="0.012"/>
+    </ScalarVariable>
+    <ScalarVariable name="min_injection_speed" valueReference="24" description="The ECU injects no fuel below this engine speed (firing limit 35 rad/s + 8 rad/s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" max="100" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_capacity" valueReference="25" description="Battery capacity (bus pack, 24 kWh)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A.h" min="1" max="1000" start="40.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_cells_in_series" valueReference="26" description="NMC cells in series (600 V nominal at 3.70 V per cell)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="400" start="162.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_r0_cell" valueReference="27" description="Ohmic resistance per cell" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="1e-06" max="1" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_r1_cell" valueReference="28" description="Polarisation resistance per cell (RC pair)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="1e-06" max="1" start="0.0005"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_c1_cell" valueReference="29" description="Polarisation capacitance per cell (RC pair)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="F" min="1" max="10000000.0" start="40000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_max_discharge_current" valueReference="30" description="Discharge current limit" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A" min="1" max="5000" start="400.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_max_charge_current" valueReference="31" description="Charge current limit" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A" min="1" max="5000" start="300.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="converter_efficiency" valueReference="32" description="DC/DC converter efficiency between pack and MG inverters" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.5" max="1" start="0.98"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_soc" valueReference="33" description="State of charge at the start" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_engine_speed" valueReference="34" description="Engine speed at the start" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" max="250" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_vehicle_speed" valueReference="35" description="Vehicle speed at the start" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="-5" max="30" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="internal_step" valueReference="36" description="Fixed internal integration step (at most 1 ms)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="1e-05" max="0.001" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_ann_file" valueReference="37" description="Engine ANN JSON (schema hevfmu.engine_ann/1); empty: the shipped resources/engine_ann.json" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_rate_command" valueReference="38" description="Fuel mass flow command to the injectors" causality="input" variability="continuous">
+      <Real unit="kg/s" min="0" max="0.05" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg1_load" valueReference="39" description="MG1 load signal -1..1 (motor convention: positive drives the sun forwards)" causality="input" variability="continuous">
+      <Real unit="1" min="-1" max="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg2_load" valueReference="40" description="MG2 load signal -1..1 (positive drives the bus forwards)" causality="input" variability="continuous">
+      <Real unit="1" min="-1" max="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_pressure" valueReference="41" description="Brake cylinder pressure" causality="input" variability="continuous">
+      <Real unit="Pa" min="0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="road_grade" valueReference="42" description="Road slope angle, positive uphill" causality="input" variability="continuous">
+      <Real unit="rad" min="-0.3" max="0.3" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_speed" valueReference="43" description="Engine speed = PG1 carrier speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg1_speed" valueReference="44" description="MG1 speed = PG1 sun speed, eq. 6" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg2_speed" valueReference="45" description="MG2 speed = (1 + k2) ring speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="ring_speed" valueReference="46" description="PG1 ring speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque" valueReference="47" description="Engine brake torque from the ANN" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg1_torque" valueReference="48" description="MG1 torque (motor convention; negative while generating at positive speed)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="mg2_torque" valueReference="49" description="MG2 torque (motor convention)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="vehicle_speed" valueReference="50" description="Vehicle speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="acceleration" valueReference="51" description="Vehicle acceleration" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="jerk_numeric" valueReference="53" description="Vehicle jerk by differencing the acceleration over the internal step" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="distance" valueReference="54" description="Distance travelled" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="u1" valueReference="55" description="U1, eq. 17: MG1 contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="u2" valueReference="56" description="U2, eq. 18: MG2 contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="u3" valueReference="57" description="U3, eq. 19: engine contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s3"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_current" valueReference="58" description="Battery current (positive discharges)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_voltage" valueReference="59" description="Battery terminal voltage" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_soc" valueReference="60" description="Battery state of charge" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_rate" valueReference="61" description="Fuel mass flow delivered" causality="output" variability="continuous" initial="calculated">
+      <Real unit="kg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_used" valueReference="62" description="Fuel volume used since the start (850 kg/m3)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="ml"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_torque" valueReference="63" description="Friction brake torque capacity at the wheels (gain x pressure)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="carrier_held" valueReference="64" description="EV mode: the stopped engine holds the carrier" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="traction_limited" valueReference="65" description="An axle's tyre force exceeds mu times its load (check only)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_limited" valueReference="66" description="The pack could not deliver the machines' power" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="fuel_energy" valueReference="67" description="Fuel energy used (43 MJ/kg)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_work" valueReference="68" description="Engine shaft work" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_chemical_energy" valueReference="69" description="Chemical energy drawn from the battery" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="brake_energy" valueReference="70" description="Energy dissipated by the friction brakes" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="kinetic_energy" valueReference="71" description="Kinetic energy of bus and drivetrain" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
