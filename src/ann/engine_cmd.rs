@@ -191,7 +191,12 @@ fn plot_fit(ann: &EngineAnn, held: &[Sample], path: &Path) -> Result<(), String>
         .collect();
     let predicted = part
         .iter()
-        .map(|s| (s.time_s, ann.predict(s.engine_speed_rad_s, s.fuel_rate_kg_s)))
+        .map(|s| {
+            (
+                s.time_s,
+                ann.predict(s.engine_speed_rad_s, s.fuel_rate_kg_s),
+            )
+        })
         .collect();
     let title = format!("Engine torque, held-out cycle {c} part {p}");
     png(

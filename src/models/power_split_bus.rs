@@ -46,7 +46,8 @@ impl<'de> Deserialize<'de> for PowerSplitBus {
         let plant = match (saved.params, saved.ann, saved.state) {
             (Some(p), Some(a), Some(st)) => {
                 let ann = EngineAnn::from_json_str(&a).map_err(serde::de::Error::custom)?;
-                let mut plant = PowerSplitBusPlant::new(p, ann).map_err(serde::de::Error::custom)?;
+                let mut plant =
+                    PowerSplitBusPlant::new(p, ann).map_err(serde::de::Error::custom)?;
                 plant.set_state(st);
                 Some(plant)
             }
@@ -116,14 +117,7 @@ fn params(s: &Store) -> Params {
     p
 }
 
-fn clamp_input(
-    log: &mut dyn Log,
-    key: &'static str,
-    x: f64,
-    lo: f64,
-    hi: f64,
-    unit: &str,
-) -> f64 {
+fn clamp_input(log: &mut dyn Log, key: &'static str, x: f64, lo: f64, hi: f64, unit: &str) -> f64 {
     if x.is_nan() {
         log.warn_once(key, &format!("{key} is NaN; using 0"));
         return 0.0_f64.clamp(lo, hi);
@@ -330,9 +324,21 @@ mod tests {
             .unwrap()
             .to_json_string();
         let cases = [
-            ("schema.json", good.replace("hevfmu.engine_ann/1", "other/1"), "schema"),
-            ("shape.json", good.replacen("\"b2\"", "\"b2_missing\"", 1), "b2"),
-            ("nan.json", good.replacen("\"b2\": ", "\"b2\": NaN, \"b2_old\": ", 1), "JSON"),
+            (
+                "schema.json",
+                good.replace("hevfmu.engine_ann/1", "other/1"),
+                "schema",
+            ),
+            (
+                "shape.json",
+                good.replacen("\"b2\"", "\"b2_missing\"", 1),
+                "b2",
+            ),
+            (
+                "nan.json",
+                good.replacen("\"b2\": ", "\"b2\": NaN, \"b2_old\": ", 1),
+                "JSON",
+            ),
             ("missing.json", String::new(), "cannot read"),
         ];
         for (name, text, what) in cases {

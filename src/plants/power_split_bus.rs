@@ -368,8 +368,7 @@ impl PowerSplitBusPlant {
         let mg1 = self.mg1.operate(self.split.mg1_speed_rad_s(s), u.mg1_load);
         let mg2 = self.mg2.operate(self.split.mg2_speed_rad_s(s), u.mg2_load);
         let sp = &p.split;
-        let grade_wheel =
-            sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
+        let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
         Sources {
             fuel_kg_s: fuel,
             engine_n_m: self.ann.predict(we, fuel),
@@ -642,7 +641,8 @@ mod tests {
             };
             let a = ps.accelerations(&s, &pin);
             let x = nalgebra::Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
-            let de = (x.transpose() * m * nalgebra::Vector2::new(a.engine_rad_s2, a.ring_rad_s2))[0];
+            let de =
+                (x.transpose() * m * nalgebra::Vector2::new(a.engine_rad_s2, a.ring_rad_s2))[0];
             let p_in = o.engine_torque_n_m * o.engine_speed_rad_s
                 + o.mg1_electrical_w
                 + o.mg2_electrical_w;
@@ -651,6 +651,7 @@ mod tests {
                 + o.mg2_electrical_w.abs();
             worst = worst.max((p_in - de).abs() / scale);
         }
+        eprintln!("power balance: worst relative {worst}");
         assert!(worst < 1e-6, "power balance {worst}");
         // Integrated ledger: source work = kinetic energy change (residual of the quadrature only).
         let e = b.state().energy;
@@ -693,10 +694,12 @@ mod tests {
             wr += h * f(mid);
         }
         let got = b.outputs().ring_speed_rad_s;
-        assert!((got - wr).abs() < 1e-3 * wr, "{got} vs {wr}");
-        // 500 N m on MG2: ~0.95 m/s2 before resistance; 6 s -> about 5.4 m/s.
+        assert!((got - wr).abs() < 1e-4 * wr, "{got} vs {wr}");
+        // 500 N m on MG2: 500 x 3.11 x 4.88 / 0.51 = 14.9 kN on ~12.4 t equivalent mass, about
+        // 1.2 m/s2 before ~0.1 m/s2 of resistance; 6 s -> about 6.6 m/s.
         let v = b.outputs().vehicle_speed_m_s;
-        assert!(v > 4.8 && v < 6.0, "{v}");
+        assert!(v > 6.0 && v < 7.2, "{v}");
+        eprintln!("EV launch: {got} rad/s vs hand {wr} rad/s, v = {v} m/s");
         assert!(b.soc() < 0.6 && b.state().battery_out.current_a > 0.0);
     }
 
@@ -731,7 +734,8 @@ mod tests {
             }
         }
         assert!(checked > 3000);
-        assert!(worst < 2e-2, "worst relative jerk mismatch {worst}");
+        eprintln!("jerk: worst relative mismatch {worst}");
+        assert!(worst < 1e-2, "worst relative jerk mismatch {worst}");
         // A step of the MG2 load is a one-step spike of the same size in both.
         let u0 = evt(4.0);
         let u1 = Inputs {
@@ -800,6 +804,8 @@ mod tests {
             b.step(&f, 1e-3).unwrap();
         }
         assert!((b.fuel_used_ml() - 0.006 / 850.0 * 1e6).abs() < 1e-6);
-        assert!(b.state().energy.mechanical_residual_j.abs() < 1e-3 * b.state().energy.engine_work_j);
+        assert!(
+            b.state().energy.mechanical_residual_j.abs() < 1e-3 * b.state().energy.engine_work_j
+        );
     }
 }
