@@ -193,10 +193,10 @@
     <ScalarVariable name="acceleration" valueReference="51" description="Vehicle acceleration" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s3"/>
     </ScalarVariable>
-    <ScalarVariable name="jerk_numeric" valueReference="53" description="Vehicle jerk by differencing the acceleration over the internal step" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="jerk_numeric" valueReference="53" description="Vehicle jerk by differencing the acceleration over the internal steps, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s3"/>
     </ScalarVariable>
     <ScalarVariable name="distance" valueReference="54" description="Distance travelled" causality="output" variability="continuous" initial="calculated">

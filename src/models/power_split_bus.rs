@@ -256,7 +256,10 @@ impl Model for PowerSplitBus {
     }
 
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
-        let Some(plant) = &self.plant else { return };
+        let Some(plant) = &mut self.plant else {
+            return;
+        };
+        let (jerk, jerk_numeric) = plant.take_interval_jerk();
         let o = *plant.outputs();
         let st = plant.state();
         s[v::ENGINE_SPEED_RAD_S] = o.engine_speed_rad_s;
@@ -268,8 +271,8 @@ impl Model for PowerSplitBus {
         s[v::MG2_TORQUE_N_M] = o.mg2_torque_n_m;
         s[v::VEHICLE_SPEED_M_S] = o.vehicle_speed_m_s;
         s[v::ACCELERATION_M_S2] = o.acceleration_m_s2;
-        s[v::JERK_M_S3] = o.jerk_m_s3;
-        s[v::JERK_NUMERIC_M_S3] = o.jerk_numeric_m_s3;
+        s[v::JERK_M_S3] = jerk;
+        s[v::JERK_NUMERIC_M_S3] = jerk_numeric;
         s[v::DISTANCE_M] = st.distance_m;
         s[v::U1_RAD_S3] = o.u.u1;
         s[v::U2_RAD_S3] = o.u.u2;

@@ -43,6 +43,8 @@
 //!   held) the one-DOF form `dQ_2/dt / M_22`.
 //! * `jerk_numeric`: `(a_now - a_prev) / dt`.
 //!
+//! [`PowerSplitBusPlant::take_interval_jerk`] averages both over a communication step (the FMU
+//! reports these means, so an input change at a communication point shows as `delta / h` there).
 //! They agree to O(dt) wherever the inputs are continuous; an input step produces a one-step spike
 //! of height `delta / dt` in both, and a carrier hold/release switches the form of eq. 16, so the two
 //! differ in that single step. U1-U3 (eqs. 17-19) are the contributions of MG1, MG2 and the
@@ -193,6 +195,11 @@ pub struct State {
     pub battery_out: BatteryReport,
     /// Whether `out` holds an evaluation (false before the first).
     pub evaluated: bool,
+    /// Time integrals of (jerk, jerk_numeric) and the time since the last
+    /// [`PowerSplitBusPlant::take_interval_jerk`].
+    pub jerk_integral: (f64, f64, f64),
+    /// Means returned by the last `take_interval_jerk` with a non-empty interval.
+    pub interval_jerk: (f64, f64),
 }
 
 /// Battery part of the outputs (step averages of the last step).
@@ -482,6 +489,17 @@ impl PowerSplitBusPlant {
         }
     }
 
+    /// Mean (jerk, jerk_numeric) over the steps since the previous call (m/s3): the numeric one is
+    /// exactly `(a_now - a_then) / interval`. With no step in between, the previous means.
+    pub fn take_interval_jerk(&mut self) -> (f64, f64) {
+        let (j, jn, t) = self.state.jerk_integral;
+        if t > 0.0 {
+            self.state.interval_jerk = (j / t, jn / t);
+            self.state.jerk_integral = (0.0, 0.0, 0.0);
+        }
+        self.state.interval_jerk
+    }
+
     /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held.
     pub fn step(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
         if !(dt_s > 0.0 && dt_s <= self.params.internal_step_s * (1.0 + 1e-9)) {
@@ -554,6 +572,11 @@ impl PowerSplitBusPlant {
             limited: bo.limited,
         };
         self.evaluate(u, dt_s);
+        let o = &self.state.out;
+        let ji = &mut self.state.jerk_integral;
+        ji.0 += o.jerk_m_s3 * dt_s;
+        ji.1 += o.jerk_numeric_m_s3 * dt_s;
+        ji.2 += dt_s;
         Ok(())
     }
 }
@@ -747,6 +770,20 @@ mod tests {
         assert!(o.jerk_m_s3 > 10.0, "{}", o.jerk_m_s3);
         assert!((o.jerk_m_s3 - o.jerk_numeric_m_s3).abs() < 1e-2 * o.jerk_m_s3);
         assert!(o.u.u2 > 0.0);
+        // Interval means: the numeric one telescopes to the change of acceleration.
+        let a0 = b.outputs().acceleration_m_s2;
+        b.take_interval_jerk();
+        for _ in 0..10 {
+            b.step(&u0, 1e-3).unwrap();
+        }
+        let (j, jn) = b.take_interval_jerk();
+        let da = (b.outputs().acceleration_m_s2 - a0) / 0.01;
+        assert!((jn - da).abs() < 1e-9 * da.abs().max(1.0), "{jn} vs {da}");
+        assert!(
+            jn < -10.0 && (j - jn).abs() < 1e-2 * jn.abs(),
+            "{j} vs {jn}"
+        );
+        assert_eq!(b.take_interval_jerk(), (j, jn));
     }
 
     #[test]
