@@ -313,6 +313,9 @@ pub fn train_engine(args: &EngineTrainArgs) -> Result<EngineReport, String> {
     ann.training.data = Some(format!(
         "{data_name}: cycle {TRAIN_CYCLE} parts {TRAIN_PARTS}, segments start,normal,stop,off"
     ));
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
     std::fs::write(&args.out, ann.to_json_string())
         .map_err(|e| format!("{}: {e}", args.out.display()))?;
     training_rep.mse_history.clear();
