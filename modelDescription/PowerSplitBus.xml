@@ -202,13 +202,13 @@
     <ScalarVariable name="distance" valueReference="54" description="Distance travelled" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="u1" valueReference="55" description="U1, eq. 17: MG1 contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u1" valueReference="55" description="U1, eq. 17: MG1 contribution to the right side of eq. 16 (mean over the communication step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s3"/>
     </ScalarVariable>
-    <ScalarVariable name="u2" valueReference="56" description="U2, eq. 18: MG2 contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u2" valueReference="56" description="U2, eq. 18: MG2 contribution to the right side of eq. 16 (mean over the communication step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s3"/>
     </ScalarVariable>
-    <ScalarVariable name="u3" valueReference="57" description="U3, eq. 19: engine contribution to the right side of eq. 16" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u3" valueReference="57" description="U3, eq. 19: engine contribution to the right side of eq. 16 (mean over the communication step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s3"/>
     </ScalarVariable>
     <ScalarVariable name="battery_current" valueReference="58" description="Battery current (positive discharges)" causality="output" variability="continuous" initial="calculated">

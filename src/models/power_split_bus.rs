@@ -259,7 +259,7 @@ impl Model for PowerSplitBus {
         let Some(plant) = &mut self.plant else {
             return;
         };
-        let (jerk, jerk_numeric) = plant.take_interval_jerk();
+        let means = plant.take_interval_means();
         let o = *plant.outputs();
         let st = plant.state();
         s[v::ENGINE_SPEED_RAD_S] = o.engine_speed_rad_s;
@@ -271,12 +271,12 @@ impl Model for PowerSplitBus {
         s[v::MG2_TORQUE_N_M] = o.mg2_torque_n_m;
         s[v::VEHICLE_SPEED_M_S] = o.vehicle_speed_m_s;
         s[v::ACCELERATION_M_S2] = o.acceleration_m_s2;
-        s[v::JERK_M_S3] = jerk;
-        s[v::JERK_NUMERIC_M_S3] = jerk_numeric;
+        s[v::JERK_M_S3] = means.jerk_m_s3;
+        s[v::JERK_NUMERIC_M_S3] = means.jerk_numeric_m_s3;
         s[v::DISTANCE_M] = st.distance_m;
-        s[v::U1_RAD_S3] = o.u.u1;
-        s[v::U2_RAD_S3] = o.u.u2;
-        s[v::U3_RAD_S3] = o.u.u3;
+        s[v::U1_RAD_S3] = means.u.u1;
+        s[v::U2_RAD_S3] = means.u.u2;
+        s[v::U3_RAD_S3] = means.u.u3;
         s[v::BATTERY_CURRENT_A] = st.battery_out.current_a;
         s[v::BATTERY_VOLTAGE_V] = st.battery_out.voltage_v;
         s[v::BATTERY_SOC] = plant.soc();

@@ -43,8 +43,9 @@
 //!   held) the one-DOF form `dQ_2/dt / M_22`.
 //! * `jerk_numeric`: `(a_now - a_prev) / dt`.
 //!
-//! [`PowerSplitBusPlant::take_interval_jerk`] averages both over a communication step (the FMU
-//! reports these means, so an input change at a communication point shows as `delta / h` there).
+//! [`PowerSplitBusPlant::take_interval_means`] averages both jerks and U1-U3 over a communication
+//! step (the FMU reports these means, so an input change at a communication point shows as
+//! `delta / h` there instead of falling between samples).
 //! They agree to O(dt) wherever the inputs are continuous; an input step produces a one-step spike
 //! of height `delta / dt` in both, and a carrier hold/release switches the form of eq. 16, so the two
 //! differ in that single step. U1-U3 (eqs. 17-19) are the contributions of MG1, MG2 and the
@@ -195,11 +196,19 @@ pub struct State {
     pub battery_out: BatteryReport,
     /// Whether `out` holds an evaluation (false before the first).
     pub evaluated: bool,
-    /// Time integrals of (jerk, jerk_numeric) and the time since the last
-    /// [`PowerSplitBusPlant::take_interval_jerk`].
-    pub jerk_integral: (f64, f64, f64),
-    /// Means returned by the last `take_interval_jerk` with a non-empty interval.
-    pub interval_jerk: (f64, f64),
+    /// Time integrals of jerk, jerk_numeric, U1, U2, U3 and the time since the last
+    /// [`PowerSplitBusPlant::take_interval_means`].
+    pub interval_sums: [f64; 6],
+    /// Means returned by the last `take_interval_means` with a non-empty interval.
+    pub interval_means: IntervalMeans,
+}
+
+/// Means over a communication interval (see [`PowerSplitBusPlant::take_interval_means`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IntervalMeans {
+    pub jerk_m_s3: f64,
+    pub jerk_numeric_m_s3: f64,
+    pub u: RelativeTorqueRates,
 }
 
 /// Battery part of the outputs (step averages of the last step).
@@ -489,15 +498,26 @@ impl PowerSplitBusPlant {
         }
     }
 
-    /// Mean (jerk, jerk_numeric) over the steps since the previous call (m/s3): the numeric one is
-    /// exactly `(a_now - a_then) / interval`. With no step in between, the previous means.
-    pub fn take_interval_jerk(&mut self) -> (f64, f64) {
-        let (j, jn, t) = self.state.jerk_integral;
+    /// Means of jerk, jerk_numeric (m/s3) and U1-U3 (rad/s3) over the steps since the previous
+    /// call: the numeric jerk is exactly `(a_now - a_then) / interval`, the U's are the source
+    /// torque changes over the interval scaled as eqs. 17-19. With no step in between, the
+    /// previous means.
+    pub fn take_interval_means(&mut self) -> IntervalMeans {
+        let m = self.state.interval_sums;
+        let t = m[5];
         if t > 0.0 {
-            self.state.interval_jerk = (j / t, jn / t);
-            self.state.jerk_integral = (0.0, 0.0, 0.0);
+            self.state.interval_means = IntervalMeans {
+                jerk_m_s3: m[0] / t,
+                jerk_numeric_m_s3: m[1] / t,
+                u: RelativeTorqueRates {
+                    u1: m[2] / t,
+                    u2: m[3] / t,
+                    u3: m[4] / t,
+                },
+            };
+            self.state.interval_sums = [0.0; 6];
         }
-        self.state.interval_jerk
+        self.state.interval_means
     }
 
     /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held.
@@ -573,10 +593,17 @@ impl PowerSplitBusPlant {
         };
         self.evaluate(u, dt_s);
         let o = &self.state.out;
-        let ji = &mut self.state.jerk_integral;
-        ji.0 += o.jerk_m_s3 * dt_s;
-        ji.1 += o.jerk_numeric_m_s3 * dt_s;
-        ji.2 += dt_s;
+        let values = [
+            o.jerk_m_s3,
+            o.jerk_numeric_m_s3,
+            o.u.u1,
+            o.u.u2,
+            o.u.u3,
+            1.0,
+        ];
+        for (sum, x) in self.state.interval_sums.iter_mut().zip(values) {
+            *sum += x * dt_s;
+        }
         Ok(())
     }
 }
@@ -772,18 +799,20 @@ mod tests {
         assert!(o.u.u2 > 0.0);
         // Interval means: the numeric one telescopes to the change of acceleration.
         let a0 = b.outputs().acceleration_m_s2;
-        b.take_interval_jerk();
+        b.take_interval_means();
         for _ in 0..10 {
             b.step(&u0, 1e-3).unwrap();
         }
-        let (j, jn) = b.take_interval_jerk();
+        let m = b.take_interval_means();
+        let (j, jn) = (m.jerk_m_s3, m.jerk_numeric_m_s3);
+        assert!(m.u.u2 < 0.0);
         let da = (b.outputs().acceleration_m_s2 - a0) / 0.01;
         assert!((jn - da).abs() < 1e-9 * da.abs().max(1.0), "{jn} vs {da}");
         assert!(
             jn < -10.0 && (j - jn).abs() < 1e-2 * jn.abs(),
             "{j} vs {jn}"
         );
-        assert_eq!(b.take_interval_jerk(), (j, jn));
+        assert_eq!(b.take_interval_means(), m);
     }
 
     #[test]
