@@ -46,6 +46,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Engine ANN of the power-split bus: generate data, train, evaluate.
+    Engine {
+        #[command(subcommand)]
+        which: hevfmu::ann::engine_cmd::EngineCommand,
+    },
     /// Reproduce a paper's study (writes DIR/summary.json, CSV traces and PNG plots).
     Study {
         #[command(subcommand)]
@@ -232,6 +237,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        Command::Engine { which } => hevfmu::ann::engine_cmd::run(&which),
         Command::Models => {
             for e in hevfmu::models::REGISTRY {
                 let info = (e.info)();
