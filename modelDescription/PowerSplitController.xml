@@ -120,7 +120,7 @@
     <ScalarVariable name="jerk_threshold" valueReference="30" description="TCRL is activated when the measured jerk magnitude (or, with tcrl_predictive, the jerk bound of the requested torque changes) exceeds this" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s3" min="0" max="1000" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tcrl_target_jerk" valueReference="31" description="Jerk the rate-limit corridors are sized for: the relative torque changing rate budget is sum |U_i| <= target i0 LHS / R_t" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tcrl_target_jerk" valueReference="31" description="Jerk the rate-limit corridors are sized for: the relative torque changing rate budget is sum |U_i| = tcrl_target_jerk i0 LHS / R_t" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s3" min="0.01" max="1000" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="tcrl_hold_time" valueReference="32" description="TCRL stays active this long after the last activation" causality="parameter" variability="fixed" initial="exact">

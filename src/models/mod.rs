@@ -3,6 +3,7 @@
 pub mod driver;
 pub mod parallel_hev;
 pub mod parallel_hev_pms;
+pub mod power_split_controller;
 pub mod vehicle_body;
 
 use crate::fmi2::instance::{new_slave, SlaveOps};
@@ -34,6 +35,7 @@ pub static REGISTRY: &[Entry] = &[
     entry::<driver::Driver>(),
     entry::<parallel_hev_pms::ParallelHevPms>(),
     entry::<parallel_hev::ParallelHev>(),
+    entry::<power_split_controller::PowerSplitController>(),
 ];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static Entry> {
