@@ -622,14 +622,10 @@ impl Controller<'_> {
         }
 
         let fuel = match mode {
-            Mode::EngineStart => {
-                if we >= p.start_fuel_speed_rad_s {
-                    self.engine
-                        .fuel_for_brake_torque_kg_s(we, cmd.engine.max(0.0))
-                } else {
-                    0.0
-                }
-            }
+            Mode::EngineStart if we >= p.start_fuel_speed_rad_s => self
+                .engine
+                .fuel_for_brake_torque_kg_s(we, cmd.engine.max(0.0)),
+            Mode::EngineStart => 0.0,
             Mode::EvtS | Mode::EvtE => self.engine.fuel_for_brake_torque_kg_s(we, cmd.engine),
             _ if cmd.engine > 0.0 => self.engine.fuel_for_brake_torque_kg_s(we, cmd.engine),
             _ => 0.0,

@@ -454,7 +454,7 @@ fn scripted_inputs(k: usize) -> Inputs {
     let we = (60.0 * t).min(140.0);
     let d = if k < 150 { 9500.0 } else { -6000.0 };
     let mut u = inputs(d, v, we, 0.6);
-    u.jerk_m_s3 = if k % 37 == 0 { 6.0 } else { 1.0 };
+    u.jerk_m_s3 = if k.is_multiple_of(37) { 6.0 } else { 1.0 };
     u
 }
 
@@ -523,7 +523,8 @@ fn samples_are_held_between_sample_instants() {
 #[test]
 fn bad_parameters_are_refused() {
     let mut log = NullLog::default();
-    let cases: [(&str, fn(&mut Store)); 5] = [
+    type Edit = fn(&mut Store);
+    let cases: [(&str, Edit); 5] = [
         ("soc_engine_on", |s| s[v::SOC_ENGINE_ON] = 0.5),
         ("evte_wheel_torque", |s| {
             s[v::EVTE_WHEEL_TORQUE_N_M] = 9500.0
