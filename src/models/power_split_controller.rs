@@ -34,6 +34,9 @@
 //!   `SoC >= soc_engine_off`) or the bus stopped: fuel cut, MG1 pulls the engine down, MG2 serves
 //!   the demand; at `engine_speed <= engine_stopped_speed` on to EV/stop/start.
 //!
+//! Standing (modes 0 and 6) the brakes also hold against what the machines still apply at the
+//! wheels.
+//!
 //! The original strategy switches the requested torques in one sample at every transition, which
 //! is what produces the jerk peaks of the paper's Table 3.
 //!
@@ -608,6 +611,12 @@ impl Controller<'_> {
         } else {
             req
         };
+
+        // Standing: the brakes also hold against what the machines still apply at the wheels
+        // (a regenerative torque being ramped out by TCRL would otherwise reverse the bus).
+        if standing && matches!(mode, Mode::Stop | Mode::EngineStop) {
+            brake_n_m += (i0 * ((1.0 + k2) * cmd.mg2 - k1 * cmd.mg1)).abs();
+        }
 
         // Speed loop integrator: conditional integration against the realized carrier torque.
         if let Some((e, tau)) = loop_out {

@@ -542,3 +542,107 @@ fn bad_parameters_are_refused() {
         assert!(e.contains(name), "{name}: {e}");
     }
 }
+
+/// Closed loop with a plant assembled from the bus components (power split, MG tables, the
+/// mean-value diesel's combustion lag), a scripted wheel torque demand (EV launch, EVT-S,
+/// EVT-E, braking to a stop) and the jerk measured by differencing the acceleration per sample.
+/// Returns (time, speed, jerk, mode) per controller sample.
+fn closed_loop(tcrl: bool) -> Vec<(f64, f64, f64, i32)> {
+    use crate::components::diesel_mve::DieselMveState;
+    use crate::components::planetary::{PowerSplitInputs, PowerSplitState};
+    let split = PowerSplit::bus_default();
+    let mut m = fresh();
+    let (engine, mg1, mg2) = (m.engine.clone(), m.mg1.clone(), m.mg2.clone());
+    let mut s = store();
+    s[v::TCRL_ENABLED] = tcrl;
+    let mut log = NullLog::default();
+    let mut x = PowerSplitState::default();
+    let mut est = DieselMveState::default();
+    let demand = |t: f64, v: f64| match t {
+        t if t < 1.0 => 0.0,
+        t if t < 6.0 => 4000.0,
+        t if t < 12.0 => 12000.0,
+        t if t < 16.0 => 6000.0,
+        _ if v > STOP_SPEED_M_S => -9000.0,
+        _ => 0.0,
+    };
+    let measure = |x: &PowerSplitState, t: f64, jerk: f64, s: &mut Store| {
+        let v = split.vehicle_speed_m_s(x);
+        s[v::WHEEL_TORQUE_DEMAND_N_M] = demand(t, v);
+        s[v::VEHICLE_SPEED_M_S] = v;
+        s[v::ENGINE_SPEED_RAD_S] = x.engine_speed_rad_s;
+        s[v::MG1_SPEED_RAD_S] = split.mg1_speed_rad_s(x);
+        s[v::MG2_SPEED_RAD_S] = split.mg2_speed_rad_s(x);
+        s[v::BATTERY_SOC] = 0.6;
+        s[v::JERK_M_S3] = jerk;
+    };
+    measure(&x, 0.0, 0.0, &mut s);
+    m.initialize(&mut s, &mut log).unwrap();
+    let h = 0.001;
+    let (mut a_prev, mut jerk) = (0.0, 0.0);
+    let mut trace = Vec::new();
+    for k in 0..3200 {
+        let t = k as f64 * 0.01;
+        let mut acc = 0.0;
+        for _ in 0..10 {
+            est.engine_speed_rad_s = x.engine_speed_rad_s;
+            let u = PowerSplitInputs {
+                engine_torque_n_m: engine.brake_torque_n_m(&est),
+                mg1_torque_n_m: mg1.torque_n_m(split.mg1_speed_rad_s(&x), s[v::MG1_LOAD]),
+                mg2_torque_n_m: mg2.torque_n_m(split.mg2_speed_rad_s(&x), s[v::MG2_LOAD]),
+                brake_torque_n_m: 0.05 * s[v::BRAKE_PRESSURE_PA],
+            };
+            engine.step(&mut est, s[v::FUEL_RATE_COMMAND_KG_S], 0.0, h);
+            acc = split.step(&mut x, &u, h).ring_rad_s2 * RT / I0;
+        }
+        if k > 0 {
+            jerk = (acc - a_prev) / 0.01;
+        }
+        a_prev = acc;
+        let t1 = t + 0.01;
+        measure(&x, t1, jerk, &mut s);
+        m.step(&mut s, t, 0.01, &mut log).unwrap();
+        m.update_outputs(&mut s, &mut log);
+        trace.push((t1, split.vehicle_speed_m_s(&x), jerk, s[v::MODE]));
+    }
+    trace
+}
+
+#[test]
+fn closed_loop_tcrl_cuts_the_jerk_peaks_without_changing_the_speed() {
+    let orig = closed_loop(false);
+    let tcrl = closed_loop(true);
+    let peak = |tr: &[(f64, f64, f64, i32)]| tr.iter().map(|r| r.2.abs()).fold(0.0, f64::max);
+    let (p0, p1) = (peak(&orig), peak(&tcrl));
+    let dv = orig
+        .iter()
+        .zip(&tcrl)
+        .map(|(a, b)| (a.1 - b.1).abs())
+        .fold(0.0, f64::max);
+    let vmax = orig.iter().map(|r| r.1).fold(0.0, f64::max);
+    let mut modes: Vec<i32> = orig.iter().map(|r| r.3).collect();
+    modes.dedup();
+    eprintln!("peak jerk original {p0:.2} m/s3, TCRL {p1:.2} m/s3; max speed difference {dv:.3} m/s of {vmax:.2}; modes {modes:?}");
+    let n_peaks = |tr: &[(f64, f64, f64, i32)]| tr.iter().filter(|r| r.2.abs() > 5.0).count();
+    eprintln!(
+        "samples above 5 m/s3: original {}, TCRL {}",
+        n_peaks(&orig),
+        n_peaks(&tcrl)
+    );
+    let window = |tr: &[(f64, f64, f64, i32)], a: f64, b: f64| {
+        tr.iter()
+            .filter(|r| r.0 > a && r.0 < b)
+            .map(|r| r.2.abs())
+            .fold(0.0, f64::max)
+    };
+    // The original strategy's EV launch step: far above 5 m/s3; with TCRL within it.
+    assert!(window(&orig, 0.5, 1.5) > 5.0);
+    assert!(window(&tcrl, 0.5, 1.5) < 5.0);
+    // Engine start and EVT-S entry, EVT-S -> EVT-E: reduced at least threefold.
+    assert!(window(&tcrl, 5.5, 9.0) < window(&orig, 5.5, 9.0) / 3.0);
+    assert!(window(&tcrl, 11.5, 12.5) < 5.0 && window(&orig, 11.5, 12.5) > 5.0);
+    assert!(p0 > 5.0 && p1 < p0 / 3.0);
+    // Open-loop demand: the ramps' delays accumulate (no driver closes the speed loop), yet the
+    // speed traces stay within 10 % of the top speed.
+    assert!(dv < 0.1 * vmax, "{dv}");
+}
