@@ -4,6 +4,7 @@ pub mod driver;
 pub mod parallel_hev;
 pub mod parallel_hev_pms;
 pub mod power_split_bus;
+pub mod power_split_controller;
 pub mod vehicle_body;
 
 use crate::fmi2::instance::{new_slave, SlaveOps};
@@ -36,6 +37,7 @@ pub static REGISTRY: &[Entry] = &[
     entry::<parallel_hev_pms::ParallelHevPms>(),
     entry::<parallel_hev::ParallelHev>(),
     entry::<power_split_bus::PowerSplitBus>(),
+    entry::<power_split_controller::PowerSplitController>(),
 ];
 
 pub fn find_by_guid(guid: &str) -> Option<&'static Entry> {
