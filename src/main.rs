@@ -78,6 +78,128 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Compare a model with measurements: metrics, J2951, failing windows (DIR/compare.json,
+    /// DIR/report.html).
+    Compare(CompareArgs),
+}
+
+/// Arguments of `hevfmu compare`.
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The model: a lone FMU (.fmu or an unpacked folder).
+    #[arg(long, conflicts_with = "system", required_unless_present = "system")]
+    fmu: Option<PathBuf>,
+    /// The model: an SSP system (.ssp or .ssd).
+    #[arg(long)]
+    system: Option<PathBuf>,
+    /// Measurement CSV: time, then columns named after the model's variables.
+    #[arg(long)]
+    measurements: PathBuf,
+    /// Set a parameter: name=value (component.variable=value for a system; repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Communication step [s] (default: the measurement's time base).
+    #[arg(long)]
+    step: Option<f64>,
+    /// Output folder for compare.json, report.html and simulated.csv.
+    #[arg(long)]
+    out: PathBuf,
+    /// Failing-window threshold in noise standard deviations.
+    #[arg(long, default_value_t = 3.0)]
+    k: f64,
+    /// Shortest failing window [s].
+    #[arg(long, default_value_t = 1.0)]
+    min_duration: f64,
+    /// Road-load coefficients F0,F1,F2 [N, N s/m, N s2/m2] for J2951 (default: from the plant).
+    #[arg(long, value_name = "F0,F1,F2")]
+    road_load: Option<String>,
+    /// Test mass for J2951 [kg] (with --road-load).
+    #[arg(long)]
+    test_mass: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn compare(a: CompareArgs) -> Result<(), String> {
+    use hevfmu::analysis::compare::{self, CompareOptions, ModelSource};
+    let _ = log::set_boxed_logger(Box::new(hevfmu::runner::fmu::StderrLogger { verbose: false }));
+    log::set_max_level(log::LevelFilter::Warn);
+    let model = match (a.fmu, a.system) {
+        (Some(f), None) => ModelSource::Fmu(f),
+        (None, Some(s)) => ModelSource::System(s),
+        _ => return Err("give exactly one of --fmu and --system".into()),
+    };
+    let mut sets = Vec::new();
+    for s in a.set {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--set {s}: expected name=value"))?;
+        sets.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    let road_load = match a.road_load {
+        None => None,
+        Some(text) => {
+            let c: Vec<f64> = text
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("--road-load {text}: expected three numbers F0,F1,F2"))?;
+            if c.len() != 3 {
+                return Err(format!("--road-load {text}: expected three numbers F0,F1,F2"));
+            }
+            let mass = a
+                .test_mass
+                .ok_or("--road-load needs --test-mass (kg) for the inertia term")?;
+            Some(hevfmu::analysis::metrics::RoadLoad {
+                f0_n: c[0],
+                f1_n_s_m: c[1],
+                f2_n_s2_m2: c[2],
+                mass_kg: mass,
+                inertia_factor: 1.015,
+            })
+        }
+    };
+    let opts = CompareOptions {
+        model,
+        measurements: a.measurements,
+        sets,
+        step: a.step,
+        progress: !a.quiet,
+        windows: hevfmu::analysis::windows::WindowOptions {
+            k: a.k,
+            min_duration_s: a.min_duration,
+            ..Default::default()
+        },
+        road_load,
+    };
+    let out = compare::compare(&opts)?;
+    compare::write_outputs(&out, &a.out)?;
+    for w in &out.report.warnings {
+        eprintln!("hevfmu: warning: {w}");
+    }
+    println!(
+        "{:<32} {:>10} {:>8} {:>10} {:>8} {:>7}",
+        "signal", "RMSE", "NRMSE", "bias", "R2", "windows"
+    );
+    for s in &out.report.signals {
+        let m = &s.metrics;
+        println!(
+            "{:<32} {:>10.4} {:>7.2}% {:>10.4} {:>8.4} {:>7}",
+            s.name,
+            m.rmse,
+            100.0 * m.nrmse.unwrap_or(f64::NAN),
+            m.bias,
+            m.r2.unwrap_or(f64::NAN),
+            s.windows.len()
+        );
+    }
+    println!(
+        "results in {}/compare.json and {}/report.html",
+        a.out.display(),
+        a.out.display()
+    );
+    Ok(())
 }
 
 #[derive(Subcommand)]
@@ -130,6 +252,7 @@ fn simulate(
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Compare(a) => compare(a),
         Command::Simulate {
             system,
             out,

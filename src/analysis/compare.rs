@@ -1,0 +1,734 @@
+//! `hevfmu compare`: run the model with the measured inputs replayed, compare its outputs with the
+//! measured ones, find the failing windows, write `compare.json`, `report.html` and the simulated
+//! traces (`simulated.csv`).
+
+use super::measurements::{self, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S};
+use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
+use super::windows::{annotate, detect, Traces, Window, WindowOptions};
+use crate::runner::archive::{extract, Limits, TempDir};
+use crate::runner::fmu::{status_name, Fmu, VarType};
+use crate::runner::master::{Options, System};
+use crate::runner::ssd::Value;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug)]
+pub enum ModelSource {
+    /// A lone FMU: a `.fmu` archive or an unpacked folder.
+    Fmu(PathBuf),
+    /// An SSP system (`.ssp`, or a bare `.ssd`).
+    System(PathBuf),
+}
+
+#[derive(Clone, Debug)]
+pub struct CompareOptions {
+    pub model: ModelSource,
+    pub measurements: PathBuf,
+    /// `name=value` parameter sets (`component.variable` for a system).
+    pub sets: Vec<(String, String)>,
+    /// Communication step [s]; default: the measurement's time base (for a system, its median
+    /// sample interval).
+    pub step: Option<f64>,
+    pub progress: bool,
+    pub windows: WindowOptions,
+    /// Road-load coefficients for J2951; default: from the plant's parameters.
+    pub road_load: Option<RoadLoad>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SignalResult {
+    pub name: String,
+    pub unit: Option<String>,
+    pub metrics: SignalMetrics,
+    pub noise_sigma: f64,
+    pub threshold: f64,
+    pub windows: Vec<Window>,
+    /// SAE J2951 figures (speed signals only): measured = target, simulated = driven.
+    pub j2951: Option<J2951>,
+}
+
+/// Error of an accumulated quantity (fuel used, an energy) over the record.
+#[derive(Clone, Debug, Serialize)]
+pub struct TotalError {
+    pub signal: String,
+    pub unit: Option<String>,
+    /// Change over the record (last minus first valid sample).
+    pub measured: f64,
+    pub simulated: f64,
+    /// (simulated - measured) / |measured| in percent.
+    pub error_percent: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CompareReport {
+    pub model: String,
+    pub model_kind: &'static str,
+    pub measurements: String,
+    pub samples: usize,
+    pub start_s: f64,
+    pub stop_s: f64,
+    pub step_s: Option<f64>,
+    pub inputs: Vec<String>,
+    pub parameters: Vec<(String, String)>,
+    pub road_load: Option<RoadLoad>,
+    pub window_options: WindowOptions,
+    pub signals: Vec<SignalResult>,
+    pub totals: Vec<TotalError>,
+    pub warnings: Vec<String>,
+}
+
+/// Everything compare computed: the report plus the traces for plots.
+pub struct Outcome {
+    pub report: CompareReport,
+    /// Measurement time base.
+    pub time: Vec<f64>,
+    /// (name, measured, simulated at the measurement times) per compared signal.
+    pub signals: Vec<(String, Vec<f64>, Vec<f64>)>,
+    /// The simulation on its own grid.
+    pub sim: SimTraces,
+}
+
+/// Simulated traces on the simulation's communication grid.
+#[derive(Clone, Debug, Default)]
+pub struct SimTraces {
+    pub time: Vec<f64>,
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+impl SimTraces {
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|c| c.0 == name)
+            .map(|c| c.1.as_slice())
+    }
+
+    /// Linear interpolation of column `name` onto `t` (NaN outside the simulated span).
+    pub fn at_times(&self, name: &str, t: &[f64]) -> Option<Vec<f64>> {
+        let x = self.column(name)?;
+        let ts = &self.time;
+        Some(
+            t.iter()
+                .map(|&tk| {
+                    let k = ts.partition_point(|&s| s < tk - 1e-9);
+                    if k >= ts.len() {
+                        return f64::NAN;
+                    }
+                    if (ts[k] - tk).abs() <= 1e-9 || k == 0 {
+                        return if (ts[k] - tk).abs() <= 1e-9 {
+                            x[k]
+                        } else {
+                            f64::NAN
+                        };
+                    }
+                    let w = (tk - ts[k - 1]) / (ts[k] - ts[k - 1]);
+                    x[k - 1] + w * (x[k] - x[k - 1])
+                })
+                .collect(),
+        )
+    }
+
+    pub fn write_csv(&self, path: &Path) -> Result<(), String> {
+        use std::fmt::Write as _;
+        let mut s = String::from("time");
+        for (n, _) in &self.columns {
+            s.push(',');
+            s.push_str(n);
+        }
+        s.push('\n');
+        for (k, t) in self.time.iter().enumerate() {
+            let _ = write!(s, "{t}");
+            for (_, v) in &self.columns {
+                let _ = write!(s, ",{}", v[k]);
+            }
+            s.push('\n');
+        }
+        std::fs::write(path, s).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    }
+}
+
+/// The variable names whose traces annotate the failing windows.
+pub const ANNOTATION_VARIABLES: &[&str] = &[
+    "gear",
+    "engine_on",
+    "engine_speed",
+    "motor_torque",
+    "motor1_torque",
+    "motor2_torque",
+    "front_traction_limited",
+    "rear_traction_limited",
+    "battery_soc",
+    "speed",
+    "vehicle_speed",
+];
+
+fn classify_var(v: Option<&crate::runner::fmu::VarDesc>) -> VarClass {
+    let Some(v) = v else {
+        return VarClass::Unknown;
+    };
+    if v.ty == VarType::String {
+        return VarClass::Other("a String variable".into());
+    }
+    match v.causality.as_str() {
+        "input" => VarClass::Input,
+        "output" | "local" => VarClass::Output,
+        "parameter" | "calculatedParameter" => VarClass::Other("a parameter (use --set)".into()),
+        other => VarClass::Other(format!("of causality {other}")),
+    }
+}
+
+fn parse_value(name: &str, text: &str, ty: VarType) -> Result<Value, String> {
+    let bad = || format!("--set {name}={text}: not a valid {ty:?}");
+    Ok(match ty {
+        VarType::Real => Value::Real(text.parse().map_err(|_| bad())?),
+        VarType::Integer => Value::Integer(text.parse().map_err(|_| bad())?),
+        VarType::Boolean => Value::Boolean(match text {
+            "true" | "1" => true,
+            "false" | "0" => false,
+            _ => return Err(bad()),
+        }),
+        VarType::String => Value::String(text.to_string()),
+    })
+}
+
+fn value_f64(v: &Value) -> Option<f64> {
+    match v {
+        Value::Real(x) => Some(*x),
+        Value::Integer(x) => Some(*x as f64),
+        Value::Boolean(b) => Some(*b as i32 as f64),
+        Value::String(_) => None,
+    }
+}
+
+/// Road load from a parameter lookup (the plant's names: mass, rolling_f0, rolling_f1,
+/// gravity, air_density, drag_area or drag_coefficient x frontal_area).
+fn road_load_from(p: &dyn Fn(&str) -> Option<f64>) -> Option<RoadLoad> {
+    let mass = p("mass")?;
+    let f0 = p("rolling_f0")?;
+    let f1 = p("rolling_f1").unwrap_or(0.0);
+    let g = p("gravity").unwrap_or(9.80665);
+    let rho = p("air_density").unwrap_or(1.2);
+    let cda = p("drag_area").or_else(|| Some(p("drag_coefficient")? * p("frontal_area")?))?;
+    Some(RoadLoad::from_plant(mass, f0, f1, g, rho, cda))
+}
+
+fn median_dt(t: &[f64]) -> f64 {
+    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    d.sort_by(|a, b| a.total_cmp(b));
+    d[d.len() / 2]
+}
+
+fn progress_bar(n: u64, msg: &str, on: bool) -> Option<indicatif::ProgressBar> {
+    on.then(|| {
+        let b = indicatif::ProgressBar::new(n);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% ({eta})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b.set_message(msg.to_string());
+        b
+    })
+}
+
+/// A lone FMU loaded from a `.fmu` (unpacked into a temporary folder kept alive) or a folder.
+pub struct LoadedFmu {
+    pub fmu: Fmu,
+    _dir: Option<TempDir>,
+}
+
+pub fn load_fmu(path: &Path) -> Result<LoadedFmu, String> {
+    if path.is_dir() {
+        return Ok(LoadedFmu {
+            fmu: Fmu::load(path, "model", false)?,
+            _dir: None,
+        });
+    }
+    if !path.exists() {
+        return Err(format!("{}: no such FMU", path.display()));
+    }
+    let d = TempDir::new("compare-fmu")?;
+    extract(path, &d.path, Limits::default())?;
+    Ok(LoadedFmu {
+        fmu: Fmu::load(&d.path, "model", false)?,
+        _dir: Some(d),
+    })
+}
+
+/// Classify measurement columns against a lone FMU.
+pub fn fmu_classifier(fmu: &Fmu) -> impl Fn(&str) -> VarClass + '_ {
+    move |n: &str| classify_var(fmu.md.var(n))
+}
+
+/// Run a lone FMU with the measured inputs replayed: parameters from `sets` (set in
+/// initialization mode), inputs set before every step (see [`Replay`]), every output, local and
+/// input recorded at every communication point. The grid is the measurement's time base, or
+/// `t0, t0 + step, ...` up to its last time.
+pub fn simulate_fmu(
+    fmu: &mut Fmu,
+    m: &Measurements,
+    sets: &[(String, String)],
+    step: Option<f64>,
+    progress: bool,
+) -> Result<SimTraces, String> {
+    let t0 = m.time[0];
+    let tn = *m.time.last().unwrap();
+    let grid: Vec<f64> = match step {
+        None => m.time.clone(),
+        Some(h) => {
+            if !(h > 0.0 && h.is_finite()) {
+                return Err(format!("--step {h}: must be a positive number of seconds"));
+            }
+            let n = ((tn - t0) / h - 1e-9).ceil() as usize;
+            (0..=n).map(|k| (t0 + k as f64 * h).min(tn)).collect()
+        }
+    };
+    let name = fmu.md.model_name.clone();
+    let call = |e: crate::runner::fmu::CallError, t: f64| {
+        format!(
+            "FMU {name} returned {} from {} at t = {t} s",
+            status_name(e.status),
+            e.function
+        )
+    };
+    fmu.setup_and_enter_init(t0, Some(tn))
+        .map_err(|e| call(e, t0))?;
+    for (k, text) in sets {
+        let v = fmu
+            .md
+            .var(k)
+            .ok_or_else(|| format!("--set {k}: the FMU {name} has no variable '{k}'"))?
+            .clone();
+        let value = parse_value(k, text, v.ty)?;
+        let r = match value {
+            Value::Real(x) => fmu.set_real(&[v.vr], &[x]),
+            Value::Integer(x) => fmu.set_integer(&[v.vr], &[x as i32]),
+            Value::Boolean(b) => fmu.set_boolean(&[v.vr], &[b as i32]),
+            Value::String(s) => fmu.set_string(v.vr, &s),
+        };
+        r.map_err(|e| format!("--set {k}={text}: {}", status_name(e.status)))?;
+    }
+    // Inputs: (type, vr, replay).
+    let inputs: Vec<(VarType, u32, Replay)> = m
+        .inputs()
+        .filter_map(|c| {
+            let v = fmu.md.var(&c.name)?;
+            Some((v.ty, v.vr, Replay::new(&m.time, &c.values)))
+        })
+        .collect();
+    let set_inputs = |fmu: &mut Fmu, t: f64| -> Result<(), String> {
+        for (ty, vr, rep) in &inputs {
+            let Some((x, _)) = rep.at(t) else { continue };
+            let r = match ty {
+                VarType::Real => fmu.set_real(&[*vr], &[x]),
+                VarType::Integer => fmu.set_integer(&[*vr], &[x.round() as i32]),
+                VarType::Boolean => fmu.set_boolean(&[*vr], &[(x > 0.5) as i32]),
+                VarType::String => Ok(()),
+            };
+            r.map_err(|e| call(e, t))?;
+        }
+        Ok(())
+    };
+    set_inputs(fmu, t0)?;
+    fmu.exit_init().map_err(|e| call(e, t0))?;
+    let rec: Vec<(String, VarType, u32)> = fmu
+        .md
+        .variables
+        .iter()
+        .filter(|v| {
+            v.ty != VarType::String && matches!(v.causality.as_str(), "output" | "local" | "input")
+        })
+        .map(|v| (v.name.clone(), v.ty, v.vr))
+        .collect();
+    let mut out = SimTraces {
+        time: Vec::with_capacity(grid.len()),
+        columns: rec
+            .iter()
+            .map(|r| (r.0.clone(), Vec::with_capacity(grid.len())))
+            .collect(),
+    };
+    let record = |fmu: &Fmu, t: f64, out: &mut SimTraces| -> Result<(), String> {
+        out.time.push(t);
+        for (k, (_, ty, vr)) in rec.iter().enumerate() {
+            let x = match ty {
+                VarType::Real => {
+                    let mut x = [0.0];
+                    fmu.get_real(&[*vr], &mut x).map_err(|e| call(e, t))?;
+                    x[0]
+                }
+                VarType::Integer => {
+                    let mut x = [0];
+                    fmu.get_integer(&[*vr], &mut x).map_err(|e| call(e, t))?;
+                    x[0] as f64
+                }
+                _ => {
+                    let mut x = [0];
+                    fmu.get_boolean(&[*vr], &mut x).map_err(|e| call(e, t))?;
+                    (x[0] != 0) as i32 as f64
+                }
+            };
+            out.columns[k].1.push(x);
+        }
+        Ok(())
+    };
+    record(fmu, t0, &mut out)?;
+    let bar = progress_bar(grid.len() as u64, &name, progress && grid.len() > 2000);
+    for k in 0..grid.len() - 1 {
+        let (t, h) = (grid[k], grid[k + 1] - grid[k]);
+        set_inputs(fmu, t)?;
+        fmu.do_step(t, h).map_err(|e| call(e, t))?;
+        record(fmu, grid[k + 1], &mut out)?;
+        if let Some(b) = &bar {
+            if k % 256 == 0 {
+                b.set_position(k as u64);
+            }
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let _ = fmu.terminate();
+    Ok(out)
+}
+
+/// Parse a results CSV written by [`System::run`].
+fn parse_results(text: &str) -> Result<SimTraces, String> {
+    let mut lines = text.lines();
+    let header = lines.next().ok_or("the system wrote no results")?;
+    let names: Vec<&str> = header.split(',').collect();
+    let mut out = SimTraces {
+        time: Vec::new(),
+        columns: names[1..].iter().map(|n| (n.to_string(), Vec::new())).collect(),
+    };
+    for line in lines {
+        for (c, cell) in line.split(',').enumerate() {
+            let x: f64 = cell
+                .parse()
+                .map_err(|_| format!("system results: '{cell}' is not a number"))?;
+            if c == 0 {
+                out.time.push(x);
+            } else if c <= out.columns.len() {
+                out.columns[c - 1].1.push(x);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn input_gap_warnings(m: &Measurements) -> Vec<String> {
+    let mut w = Vec::new();
+    for c in m.inputs() {
+        let valid: Vec<usize> = (0..c.values.len())
+            .filter(|&i| c.values[i].is_finite())
+            .collect();
+        let gaps: Vec<(f64, f64)> = valid
+            .windows(2)
+            .filter(|p| p[1] > p[0] + 1 && m.time[p[1]] - m.time[p[0]] > MAX_INTERPOLATION_GAP_S)
+            .map(|p| (m.time[p[0]], m.time[p[1]]))
+            .collect();
+        if let Some(&(a, b)) = gaps.first() {
+            w.push(format!(
+                "input '{}': {} gap{} longer than {MAX_INTERPOLATION_GAP_S} s (first {a} s .. {b} s), \
+                 held at the last valid value rather than interpolated",
+                c.name,
+                gaps.len(),
+                if gaps.len() > 1 { "s" } else { "" }
+            ));
+        }
+    }
+    w
+}
+
+/// Whether a compared variable is a vehicle speed (J2951 applies).
+pub fn is_speed(name: &str) -> bool {
+    matches!(
+        name.rsplit('.').next().unwrap_or(name),
+        "speed" | "vehicle_speed"
+    )
+}
+
+/// Whether a compared variable accumulates fuel or energy (the total error in % applies).
+pub fn is_total(name: &str) -> bool {
+    let v = name.rsplit('.').next().unwrap_or(name);
+    v == "fuel_used" || v.contains("energy") || v.ends_with("_work")
+}
+
+/// Run the comparison.
+pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
+    let mut warnings = Vec::new();
+    let (m, sim, units, road_load, model_name, kind) = match &o.model {
+        ModelSource::Fmu(path) => {
+            let mut lf = load_fmu(path)?;
+            let m = measurements::read(&o.measurements, &fmu_classifier(&lf.fmu))?;
+            warnings.extend(m.warnings.iter().cloned());
+            warnings.extend(input_gap_warnings(&m));
+            let units: HashMap<String, String> = lf
+                .fmu
+                .md
+                .variables
+                .iter()
+                .filter_map(|v| Some((v.name.clone(), v.unit.clone()?)))
+                .collect();
+            let md = lf.fmu.md.clone();
+            let param = |n: &str| -> Option<f64> {
+                if let Some((_, t)) = o.sets.iter().find(|(k, _)| k == n) {
+                    return t.parse().ok();
+                }
+                md.var(n)?.start.as_ref()?.parse().ok()
+            };
+            let rl = o.road_load.or_else(|| road_load_from(&param));
+            let sim = simulate_fmu(&mut lf.fmu, &m, &o.sets, o.step, o.progress)?;
+            (m, sim, units, rl, md.model_name.clone(), "fmu")
+        }
+        ModelSource::System(path) => {
+            let load_opts = Options {
+                progress: o.progress,
+                overrides: o.sets.clone(),
+                ..Options::default()
+            };
+            let sys = System::load(path, &load_opts)?;
+            let connected: Vec<String> = sys
+                .decl
+                .connections
+                .iter()
+                .map(|c| format!("{}.{}", c.end_element, c.end_connector))
+                .collect();
+            let classify = |n: &str| -> VarClass {
+                let Some((comp, var)) = n.split_once('.') else {
+                    return VarClass::Unknown;
+                };
+                let Some(f) = sys.fmus.iter().find(|f| f.name == comp) else {
+                    return VarClass::Unknown;
+                };
+                match classify_var(f.md.var(var)) {
+                    VarClass::Input if connected.iter().any(|c| c == n) => {
+                        VarClass::Other("an input connected inside the system".into())
+                    }
+                    c => c,
+                }
+            };
+            let m = measurements::read(&o.measurements, &classify)?;
+            warnings.extend(m.warnings.iter().cloned());
+            let skipped: Vec<&str> = m.inputs().map(|c| c.name.as_str()).collect();
+            if !skipped.is_empty() {
+                warnings.push(format!(
+                    "inputs of a system are not replayed (the system's own connections drive it); \
+                     skipped: {}",
+                    skipped.join(", ")
+                ));
+            }
+            let mut units = HashMap::new();
+            for f in &sys.fmus {
+                for v in &f.md.variables {
+                    if let Some(u) = &v.unit {
+                        units.insert(format!("{}.{}", f.name, v.name), u.clone());
+                    }
+                }
+            }
+            // Parameters as the run will see them: start, system set, component set, --set.
+            let mut record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
+            let mut rl = o.road_load;
+            for (i, f) in sys.fmus.iter().enumerate() {
+                for a in ANNOTATION_VARIABLES {
+                    let n = format!("{}.{a}", f.name);
+                    if f.md.var(a).is_some_and(|v| v.ty != VarType::String)
+                        && !record.contains(&n)
+                    {
+                        record.push(n);
+                    }
+                }
+                if rl.is_none() {
+                    let comp = &sys.decl.components[i];
+                    let param = |n: &str| -> Option<f64> {
+                        let full = format!("{}.{n}", f.name);
+                        if let Some((_, t)) = o.sets.iter().find(|(k, _)| *k == full) {
+                            return t.parse().ok();
+                        }
+                        if let Some(p) = comp.parameters.iter().rev().find(|p| p.name == n) {
+                            return value_f64(&p.value);
+                        }
+                        if let Some(p) = sys.decl.parameters.iter().rev().find(|p| p.name == full) {
+                            return value_f64(&p.value);
+                        }
+                        f.md.var(n)?.start.as_ref()?.parse().ok()
+                    };
+                    rl = road_load_from(&param);
+                }
+            }
+            let name = sys.decl.name.clone();
+            drop(sys);
+            let h = o.step.unwrap_or_else(|| median_dt(&m.time));
+            let run_opts = Options {
+                start_time: Some(m.time[0]),
+                stop_time: Some(*m.time.last().unwrap()),
+                step_size: h,
+                overrides: o.sets.clone(),
+                record,
+                progress: o.progress,
+                ..Options::default()
+            };
+            let mut sys = System::load(path, &run_opts)?;
+            let mut buf = Vec::new();
+            sys.run(&run_opts, &mut buf).map_err(|e| e.message)?;
+            let text = String::from_utf8(buf).map_err(|_| "system results are not UTF-8")?;
+            (m, parse_results(&text)?, units, rl, name, "system")
+        }
+    };
+    let t = m.time.clone();
+    let mut signals = Vec::new();
+    let mut traces = Vec::new();
+    let mut totals = Vec::new();
+    let ann_cols: Vec<(String, Vec<f64>)> = sim.columns.clone();
+    let tr = Traces {
+        time: &sim.time,
+        columns: &ann_cols,
+    };
+    for c in m.compared() {
+        let Some(s) = sim.at_times(&c.name, &t) else {
+            warnings.push(format!(
+                "'{}' was not recorded by the simulation; not compared",
+                c.name
+            ));
+            continue;
+        };
+        let metrics = signal_metrics(&t, &c.values, &s);
+        let r: Vec<f64> = s.iter().zip(&c.values).map(|(a, b)| a - b).collect();
+        let mut det = detect(&t, &r, metrics.measured_range, &o.windows);
+        for w in det.windows.iter_mut() {
+            annotate(w, &tr, o.windows.lead_s);
+        }
+        let j = if is_speed(&c.name) {
+            match &road_load {
+                Some(rl) => j2951(&t, &c.values, &s, rl),
+                None => {
+                    warnings.push(format!(
+                        "{}: no road-load coefficients (the model has no mass/rolling_f0/drag \
+                         parameters); J2951 figures skipped",
+                        c.name
+                    ));
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        if is_total(&c.name) {
+            let idx: Vec<usize> = (0..t.len())
+                .filter(|&i| c.values[i].is_finite() && s[i].is_finite())
+                .collect();
+            if let (Some(&a), Some(&b)) = (idx.first(), idx.last()) {
+                let dm = c.values[b] - c.values[a];
+                let ds = s[b] - s[a];
+                totals.push(TotalError {
+                    signal: c.name.clone(),
+                    unit: units.get(&c.name).cloned(),
+                    measured: dm,
+                    simulated: ds,
+                    error_percent: (dm.abs() > 1e-12).then(|| (ds - dm) / dm.abs() * 100.0),
+                });
+            }
+        }
+        signals.push(SignalResult {
+            name: c.name.clone(),
+            unit: units.get(&c.name).cloned(),
+            metrics,
+            noise_sigma: det.noise_sigma,
+            threshold: det.threshold,
+            windows: det.windows,
+            j2951: j,
+        });
+        traces.push((c.name.clone(), c.values.clone(), s));
+    }
+    if signals.is_empty() {
+        warnings.push(format!(
+            "{}: no column names an output of the model; nothing was compared",
+            m.file
+        ));
+    }
+    let report = CompareReport {
+        model: model_name,
+        model_kind: kind,
+        measurements: m.file.clone(),
+        samples: t.len(),
+        start_s: t[0],
+        stop_s: *t.last().unwrap(),
+        step_s: o.step,
+        inputs: m
+            .columns
+            .iter()
+            .filter(|c| c.role == Role::Input)
+            .map(|c| c.name.clone())
+            .collect(),
+        parameters: o.sets.clone(),
+        road_load,
+        window_options: o.windows,
+        signals,
+        totals,
+        warnings,
+    };
+    Ok(Outcome {
+        report,
+        time: t,
+        signals: traces,
+        sim,
+    })
+}
+
+/// Write `DIR/compare.json`, `DIR/report.html` and `DIR/simulated.csv`.
+pub fn write_outputs(out: &Outcome, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let json = serde_json::to_string_pretty(&out.report).map_err(|e| e.to_string())?;
+    let p = dir.join("compare.json");
+    std::fs::write(&p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    let p = dir.join("report.html");
+    std::fs::write(&p, crate::report::compare_html(out))
+        .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    out.sim.write_csv(&dir.join("simulated.csv"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speed_and_total_names() {
+        assert!(is_speed("speed") && is_speed("hev.vehicle_speed"));
+        assert!(!is_speed("engine_speed") && !is_speed("hev.front_wheel_speed"));
+        assert!(is_total("fuel_used") && is_total("hev.kinetic_energy") && is_total("drive_work"));
+        assert!(!is_total("speed"));
+    }
+
+    #[test]
+    fn sim_traces_interpolate_onto_measurement_times() {
+        let s = SimTraces {
+            time: vec![0.0, 1.0, 2.0],
+            columns: vec![("x".into(), vec![0.0, 10.0, 20.0])],
+        };
+        let v = s.at_times("x", &[0.0, 0.5, 2.0, 3.0]).unwrap();
+        assert_eq!(&v[..3], &[0.0, 5.0, 20.0]);
+        assert!(v[3].is_nan());
+        assert!(s.at_times("y", &[0.0]).is_none());
+    }
+
+    #[test]
+    fn road_load_from_either_drag_parametrisation() {
+        let a = road_load_from(&|n| match n {
+            "mass" => Some(1000.0),
+            "rolling_f0" => Some(0.01),
+            "drag_area" => Some(0.6),
+            _ => None,
+        })
+        .unwrap();
+        let b = road_load_from(&|n| match n {
+            "mass" => Some(1000.0),
+            "rolling_f0" => Some(0.01),
+            "drag_coefficient" => Some(0.3),
+            "frontal_area" => Some(2.0),
+            _ => None,
+        })
+        .unwrap();
+        assert!((a.f2_n_s2_m2 - b.f2_n_s2_m2).abs() < 1e-12);
+        assert!((a.f2_n_s2_m2 - 0.36).abs() < 1e-12);
+        assert!(road_load_from(&|_| None).is_none());
+    }
+}

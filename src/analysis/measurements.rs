@@ -1,0 +1,363 @@
+//! Measurement files: fmpy-style CSV (`time` first, then one column per FMU variable, named as in
+//! the modelDescription, or `component.variable` for a system), values in SI units.
+//!
+//! * Empty cells and `NaN` are gaps: excluded from metrics and never interpolated across more than
+//!   [`MAX_INTERPOLATION_GAP_S`].
+//! * A non-monotonic time, a bad number or a short (or long) row is an error naming the file, the
+//!   line (1-based, the header is line 1) and the column (1-based, with its name).
+//! * Columns are classified by the caller (`classify`): inputs are replayed, outputs compared;
+//!   unknown columns and columns that are neither are dropped with a warning naming them.
+
+use std::path::Path;
+
+/// Input samples further apart than this (because of gaps in between) are held, not interpolated.
+pub const MAX_INTERPOLATION_GAP_S: f64 = 1.0;
+
+/// What a column names, as the model sees it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum VarClass {
+    /// Not a variable of the model.
+    Unknown,
+    /// An input (causality input): replayed.
+    Input,
+    /// An output or a calculated local: compared.
+    Output,
+    /// Anything else (a parameter, ...): ignored; the text says what it is.
+    Other(String),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    Input,
+    Compared,
+}
+
+#[derive(Clone, Debug)]
+pub struct Column {
+    pub name: String,
+    pub role: Role,
+    /// One value per time sample; NaN marks a gap.
+    pub values: Vec<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Measurements {
+    pub file: String,
+    pub time: Vec<f64>,
+    pub columns: Vec<Column>,
+    pub warnings: Vec<String>,
+}
+
+impl Measurements {
+    pub fn inputs(&self) -> impl Iterator<Item = &Column> {
+        self.columns.iter().filter(|c| c.role == Role::Input)
+    }
+    pub fn compared(&self) -> impl Iterator<Item = &Column> {
+        self.columns.iter().filter(|c| c.role == Role::Compared)
+    }
+    pub fn column(&self, name: &str) -> Option<&Column> {
+        self.columns.iter().find(|c| c.name == name)
+    }
+}
+
+/// Read `path`; see [`parse`].
+pub fn read(path: &Path, classify: &dyn Fn(&str) -> VarClass) -> Result<Measurements, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    parse(&text, &path.display().to_string(), classify)
+}
+
+fn unquote(s: &str) -> &str {
+    let s = s.trim();
+    s.strip_prefix('"')
+        .and_then(|x| x.strip_suffix('"'))
+        .unwrap_or(s)
+        .trim()
+}
+
+/// Parse CSV `text` (from `file`, for messages).
+pub fn parse(
+    text: &str,
+    file: &str,
+    classify: &dyn Fn(&str) -> VarClass,
+) -> Result<Measurements, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
+    let (_, header) = lines
+        .by_ref()
+        .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
+        .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
+    let names: Vec<String> = header.split(',').map(|s| unquote(s).to_string()).collect();
+    if !names[0].eq_ignore_ascii_case("time") {
+        return Err(format!(
+            "{file}: line 1, column 1: the first column must be 'time', found '{}'",
+            names[0]
+        ));
+    }
+    for (i, n) in names.iter().enumerate().skip(1) {
+        if n.is_empty() {
+            return Err(format!("{file}: line 1, column {}: empty column name", i + 1));
+        }
+        if let Some(j) = names[..i].iter().position(|m| m == n) {
+            return Err(format!(
+                "{file}: line 1, column {}: '{n}' repeats column {}",
+                i + 1,
+                j + 1
+            ));
+        }
+    }
+    // Which columns to keep, and their roles.
+    let mut warnings = Vec::new();
+    let mut keep: Vec<Option<Role>> = vec![None];
+    let mut unknown = Vec::new();
+    for n in &names[1..] {
+        keep.push(match classify(n) {
+            VarClass::Input => Some(Role::Input),
+            VarClass::Output => Some(Role::Compared),
+            VarClass::Unknown => {
+                unknown.push(n.clone());
+                None
+            }
+            VarClass::Other(what) => {
+                warnings.push(format!(
+                    "{file}: column '{n}' is {what}, neither an input nor an output; ignored"
+                ));
+                None
+            }
+        });
+    }
+    if !unknown.is_empty() {
+        warnings.insert(
+            0,
+            format!(
+                "{file}: unknown column{} (not a variable of the model), ignored: {}",
+                if unknown.len() > 1 { "s" } else { "" },
+                unknown.join(", ")
+            ),
+        );
+    }
+    let mut time = Vec::new();
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for (line_no, line) in lines {
+        if line.trim().is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        if cells.len() < names.len() {
+            return Err(format!(
+                "{file}: line {line_no}, column {} ({}): short row, {} of {} cells",
+                cells.len() + 1,
+                names[cells.len()],
+                cells.len(),
+                names.len()
+            ));
+        }
+        if cells.len() > names.len() {
+            return Err(format!(
+                "{file}: line {line_no}, column {}: long row, {} cells for {} columns",
+                names.len() + 1,
+                cells.len(),
+                names.len()
+            ));
+        }
+        for (c, cell) in cells.iter().enumerate() {
+            let s = unquote(cell);
+            let x = if s.is_empty() || s.eq_ignore_ascii_case("nan") {
+                f64::NAN
+            } else {
+                match s.parse::<f64>() {
+                    Ok(x) if x.is_finite() => x,
+                    _ => {
+                        return Err(format!(
+                            "{file}: line {line_no}, column {} ({}): '{s}' is not a number",
+                            c + 1,
+                            names[c]
+                        ))
+                    }
+                }
+            };
+            if c == 0 {
+                if x.is_nan() {
+                    return Err(format!(
+                        "{file}: line {line_no}, column 1 (time): the time is missing"
+                    ));
+                }
+                if let Some(&prev) = time.last() {
+                    if x <= prev {
+                        return Err(format!(
+                            "{file}: line {line_no}, column 1 (time): time {x} s does not increase \
+                             (previous row: {prev} s)"
+                        ));
+                    }
+                }
+                time.push(x);
+            } else if keep[c].is_some() {
+                data[c].push(x);
+            }
+        }
+    }
+    if time.len() < 2 {
+        return Err(format!("{file}: fewer than two data rows"));
+    }
+    let mut columns = Vec::new();
+    for (c, role) in keep.iter().enumerate() {
+        if let Some(role) = role {
+            columns.push(Column {
+                name: names[c].clone(),
+                role: *role,
+                values: std::mem::take(&mut data[c]),
+            });
+        }
+    }
+    for col in &columns {
+        let gaps = col.values.iter().filter(|x| x.is_nan()).count();
+        if gaps == col.values.len() {
+            warnings.push(format!("{file}: column '{}' has no values", col.name));
+        }
+    }
+    Ok(Measurements {
+        file: file.to_string(),
+        time,
+        columns,
+        warnings,
+    })
+}
+
+/// A measured signal replayed as an input: piecewise linear between valid samples, held (last
+/// valid value, or the first one before it) where the valid neighbours are separated by a gap
+/// longer than [`MAX_INTERPOLATION_GAP_S`].
+pub struct Replay<'a> {
+    time: &'a [f64],
+    values: &'a [f64],
+    /// Indices of the valid samples.
+    valid: Vec<usize>,
+}
+
+impl<'a> Replay<'a> {
+    pub fn new(time: &'a [f64], values: &'a [f64]) -> Replay<'a> {
+        let valid = (0..values.len()).filter(|&i| values[i].is_finite()).collect();
+        Replay {
+            time,
+            values,
+            valid,
+        }
+    }
+
+    /// Value at `t` and whether it is held across a gap (None: no valid sample at all).
+    pub fn at(&self, t: f64) -> Option<(f64, bool)> {
+        let v = &self.valid;
+        if v.is_empty() {
+            return None;
+        }
+        // First valid sample with time > t.
+        let k = v.partition_point(|&i| self.time[i] <= t);
+        if k == 0 {
+            return Some((self.values[v[0]], false));
+        }
+        let a = v[k - 1];
+        if k == v.len() {
+            return Some((self.values[a], false));
+        }
+        let b = v[k];
+        let (ta, tb) = (self.time[a], self.time[b]);
+        let contiguous = b == a + 1;
+        if !contiguous && tb - ta > MAX_INTERPOLATION_GAP_S {
+            return Some((self.values[a], true));
+        }
+        let w = if tb > ta { (t - ta) / (tb - ta) } else { 0.0 };
+        Some((self.values[a] + w * (self.values[b] - self.values[a]), false))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn classify(n: &str) -> VarClass {
+        match n {
+            "drive_torque" | "brake_torque" => VarClass::Input,
+            "speed" | "distance" => VarClass::Output,
+            "mass" => VarClass::Other("a parameter".into()),
+            _ => VarClass::Unknown,
+        }
+    }
+
+    fn p(text: &str) -> Result<Measurements, String> {
+        parse(text, "m.csv", &classify)
+    }
+
+    #[test]
+    fn reads_columns_roles_and_gaps() {
+        let m = p("time,drive_torque,speed,foo,mass,bar\n0,1,0,9,1,1\n0.1,2,,9,1,1\n0.2,3,NaN,9,1,1\n")
+            .unwrap();
+        assert_eq!(m.time, vec![0.0, 0.1, 0.2]);
+        assert_eq!(m.columns.len(), 2);
+        assert_eq!(m.columns[0].role, Role::Input);
+        assert_eq!(m.columns[1].role, Role::Compared);
+        assert!(m.columns[1].values[1].is_nan() && m.columns[1].values[2].is_nan());
+        assert!(m.warnings[0].contains("foo, bar"), "{:?}", m.warnings);
+        assert!(m.warnings.iter().any(|w| w.contains("'mass' is a parameter")));
+    }
+
+    #[test]
+    fn quoted_header_and_crlf() {
+        let m = p("\"time\",\"speed\"\r\n0,1\r\n1,2\r\n").unwrap();
+        assert_eq!(m.column("speed").unwrap().values, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn non_monotonic_time_names_line_and_column() {
+        let e = p("time,speed\n0,1\n1,2\n1,3\n").unwrap_err();
+        assert!(e.contains("m.csv: line 4, column 1 (time)"), "{e}");
+        assert!(e.contains("does not increase"), "{e}");
+    }
+
+    #[test]
+    fn bad_number_names_line_and_column() {
+        let e = p("time,drive_torque,speed\n0,1,2\n1,x1,2\n").unwrap_err();
+        assert!(e.contains("m.csv: line 3, column 2 (drive_torque)"), "{e}");
+        assert!(e.contains("'x1' is not a number"), "{e}");
+        let e = p("time,speed\n0,inf\n1,2\n").unwrap_err();
+        assert!(e.contains("line 2, column 2 (speed)"), "{e}");
+    }
+
+    #[test]
+    fn short_and_long_rows_name_line_and_column() {
+        let e = p("time,drive_torque,speed\n0,1,2\n1,2\n").unwrap_err();
+        assert!(e.contains("m.csv: line 3, column 3 (speed): short row"), "{e}");
+        let e = p("time,speed\n0,1\n1,2,3\n").unwrap_err();
+        assert!(e.contains("m.csv: line 3, column 3: long row"), "{e}");
+    }
+
+    #[test]
+    fn missing_time_and_header_errors() {
+        let e = p("time,speed\n0,1\n,2\n").unwrap_err();
+        assert!(e.contains("line 3, column 1 (time)"), "{e}");
+        let e = p("t,speed\n0,1\n").unwrap_err();
+        assert!(e.contains("line 1, column 1"), "{e}");
+        let e = p("time,speed,speed\n0,1,1\n1,1,1\n").unwrap_err();
+        assert!(e.contains("line 1, column 3"), "{e}");
+    }
+
+    #[test]
+    fn replay_interpolates_and_holds_across_long_gaps() {
+        let t = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0];
+        let x = [0.0, 1.0, f64::NAN, f64::NAN, f64::NAN, 5.0, 6.0];
+        let r = Replay::new(&t, &x);
+        assert_eq!(r.at(0.25), Some((0.5, false)));
+        // 0.5 .. 2.5 is a 2 s gap: held at the last valid value.
+        assert_eq!(r.at(1.7), Some((1.0, true)));
+        assert_eq!(r.at(2.75), Some((5.5, false)));
+        assert_eq!(r.at(-1.0), Some((0.0, false)));
+        assert_eq!(r.at(9.0), Some((6.0, false)));
+        // A short gap (0.5 .. 1.5 is 1 s) is interpolated.
+        let y = [0.0, 1.0, f64::NAN, 3.0, 4.0, 5.0, 6.0];
+        let r = Replay::new(&t, &y);
+        assert_eq!(r.at(1.0), Some((2.0, false)));
+        let none = [f64::NAN; 7];
+        assert_eq!(Replay::new(&t, &none).at(1.0), None);
+    }
+}

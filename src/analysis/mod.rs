@@ -1,0 +1,7 @@
+//! Model against measurements: reading measurement files, error metrics, the windows where the
+//! model fails, and the `compare` workflow tying them to a simulation.
+
+pub mod compare;
+pub mod measurements;
+pub mod metrics;
+pub mod windows;
