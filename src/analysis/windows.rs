@@ -9,7 +9,8 @@
 //! 3. Samples are flagged where the smoothed |residual| exceeds the threshold
 //!    `max(k sigma, rel_floor * measured range)` (the floor keeps noise-free data from flagging
 //!    rounding errors); runs of flagged samples closer than `merge_gap_s` are merged and windows
-//!    shorter than `min_duration_s` dropped.
+//!    shorter than `min_duration_s` dropped. Each window is trimmed to its first and last sample
+//!    whose own |residual| exceeds the threshold (the moving average would widen it).
 //! 4. Each window is annotated from the simulated traces where they exist: the operating mode and
 //!    the events in the window (and `lead_s` before it, since a cause precedes its effect).
 
@@ -142,8 +143,16 @@ pub fn detect(t: &[f64], r: &[f64], scale: f64, o: &WindowOptions) -> Detection 
             }
         }
     }
+    // The moving average spreads a run by up to half a span each side: trim each run to its
+    // first and last sample whose own |residual| is beyond the threshold.
+    let beyond = |i: usize| r[i].is_finite() && r[i].abs() > threshold;
     let windows = runs
         .into_iter()
+        .filter_map(|(a, b)| {
+            let a2 = (a..=b).find(|&i| beyond(i))?;
+            let b2 = (a..=b).rev().find(|&i| beyond(i))?;
+            Some((a2, b2))
+        })
         .filter(|&(a, b)| t[b] - t[a] >= o.min_duration_s)
         .map(|(a, b)| {
             let vals: Vec<f64> = r[a..=b].iter().copied().filter(|x| x.is_finite()).collect();
@@ -428,7 +437,8 @@ mod tests {
         }
         let d = detect(&t, &r, 1.0, &WindowOptions::default());
         assert_eq!(d.windows.len(), 1, "{:?}", d.windows);
-        assert!(d.windows[0].t0 < 10.0 && d.windows[0].t1 > 19.5);
+        let w = &d.windows[0];
+        assert!((w.t0 - 10.0).abs() < 0.15 && (w.t1 - 19.9).abs() < 0.15, "{w:?}");
     }
 
     #[test]
