@@ -1,0 +1,182 @@
+//! `compare` end to end on the VehicleBody FMU: a measurement made with 10 % more mass is flagged
+//! (speed NRMSE well above zero, a failing window), one made with the nominal model is not.
+
+use hevfmu::analysis::compare::{
+    compare, load_fmu, simulate_fmu, write_outputs, CompareOptions, ModelSource,
+};
+use hevfmu::analysis::measurements::{Column, Measurements, Role};
+use std::path::{Path, PathBuf};
+
+/// VehicleBody unpacked (as `Fmu::load` takes it) around the cdylib of this very build, so it
+/// matches the code under test and no 50 MB debug archive is zipped and unzipped; else
+/// dist/VehicleBody.fmu.
+fn vehicle_body_fmu(dir: &Path) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
+    if lib.exists() {
+        let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
+        let root = dir.join("VehicleBody");
+        for (name, bytes) in hevfmu::packaging::fmu_files(entry, b"") {
+            let p = root.join(&name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            if name.starts_with("binaries/") {
+                std::fs::copy(&lib, &p).unwrap();
+            } else {
+                std::fs::write(&p, bytes).unwrap();
+            }
+        }
+        return root;
+    }
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
+    assert!(
+        p.exists(),
+        "neither {} nor {} exists",
+        lib.display(),
+        p.display()
+    );
+    p
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hevfmu-compare-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Accelerate, cruise, brake, accelerate again: 60 s at 10 Hz.
+fn inputs() -> Measurements {
+    let time: Vec<f64> = (0..=600).map(|i| i as f64 * 0.1).collect();
+    let drive = time
+        .iter()
+        .map(|&t| match t {
+            t if t < 20.0 => 900.0,
+            t if t < 40.0 => 250.0,
+            t if t < 48.0 => 0.0,
+            _ => 700.0,
+        })
+        .collect();
+    let brake = time
+        .iter()
+        .map(|&t| if (40.0..48.0).contains(&t) { 800.0 } else { 0.0 })
+        .collect();
+    Measurements {
+        file: "inputs".into(),
+        time,
+        columns: vec![
+            Column {
+                name: "drive_torque".into(),
+                role: Role::Input,
+                values: drive,
+            },
+            Column {
+                name: "brake_torque".into(),
+                role: Role::Input,
+                values: brake,
+            },
+        ],
+        warnings: vec![],
+    }
+}
+
+/// A measurement CSV from a run of `fmu` with `sets`; one gap in the speed, one unknown column.
+fn measurement_csv(fmu: &Path, sets: &[(String, String)], path: &Path) {
+    let m = inputs();
+    let mut lf = load_fmu(fmu).unwrap();
+    let sim = simulate_fmu(&mut lf.fmu, &m, sets, None, false).unwrap();
+    let speed = sim.column("speed").unwrap();
+    let distance = sim.column("distance").unwrap();
+    let mut s = String::from("time,drive_torque,brake_torque,speed,distance,gps_altitude\n");
+    for k in 0..m.time.len() {
+        let v = if (30.0..30.35).contains(&m.time[k]) {
+            String::new()
+        } else {
+            speed[k].to_string()
+        };
+        s.push_str(&format!(
+            "{},{},{},{v},{},100\n",
+            m.time[k], m.columns[0].values[k], m.columns[1].values[k], distance[k]
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn options(fmu: &Path, csv: &Path) -> CompareOptions {
+    CompareOptions {
+        model: ModelSource::Fmu(fmu.to_path_buf()),
+        measurements: csv.to_path_buf(),
+        sets: vec![],
+        step: None,
+        progress: false,
+        windows: Default::default(),
+        road_load: None,
+    }
+}
+
+#[test]
+fn heavier_vehicle_is_flagged_nominal_is_not() {
+    let dir = tmp("mass");
+    let fmu = vehicle_body_fmu(&dir);
+    let heavy = dir.join("heavy.csv");
+    measurement_csv(&fmu, &[("mass".into(), (1130.0 * 1.1).to_string())], &heavy);
+    let nominal = dir.join("nominal.csv");
+    measurement_csv(&fmu, &[], &nominal);
+
+    let out = compare(&options(&fmu, &heavy)).unwrap();
+    let r = &out.report;
+    assert!(
+        r.warnings.iter().any(|w| w.contains("gps_altitude")),
+        "{:?}",
+        r.warnings
+    );
+    assert_eq!(r.inputs, vec!["drive_torque", "brake_torque"]);
+    let speed = r.signals.iter().find(|s| s.name == "speed").unwrap();
+    let nrmse = speed.metrics.nrmse.unwrap();
+    assert!(nrmse > 0.01, "speed NRMSE {nrmse}");
+    // The model is lighter: it is faster than the measurement.
+    assert!(speed.metrics.bias > 0.0);
+    assert!(speed.metrics.n < 601, "the gap is excluded");
+    assert!(!speed.windows.is_empty(), "no failing window on speed");
+    let j = speed.j2951.as_ref().expect("J2951 for the speed");
+    assert!(j.dr_percent.unwrap() > 1.0, "{j:?}");
+    assert!(r.totals.is_empty() || r.totals.iter().all(|t| t.error_percent.is_some()));
+    write_outputs(&out, &dir.join("heavy")).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("heavy/compare.json")).unwrap())
+            .unwrap();
+    assert!(!json["signals"][0]["windows"].as_array().unwrap().is_empty() || json["signals"].as_array().unwrap().len() > 1);
+    let html = std::fs::read_to_string(dir.join("heavy/report.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("J2951"));
+    assert!(!html.contains("src=\"http"), "the report must be self-contained");
+
+    let out = compare(&options(&fmu, &nominal)).unwrap();
+    for s in &out.report.signals {
+        assert!(s.metrics.rmse < 1e-9, "{}: RMSE {}", s.name, s.metrics.rmse);
+        assert!(s.windows.is_empty(), "{}: {:?}", s.name, s.windows);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_names_file_line_and_column() {
+    let dir = tmp("cli");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("bad.csv");
+    std::fs::write(&csv, "time,drive_torque,speed\n0,1,0\n0.1,abc,0\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hevfmu"))
+        .args(["compare", "--quiet", "--fmu"])
+        .arg(&fmu)
+        .arg("--measurements")
+        .arg(&csv)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.csv: line 3, column 2 (drive_torque): 'abc' is not a number"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
