@@ -123,7 +123,9 @@ struct CompareArgs {
 
 fn compare(a: CompareArgs) -> Result<(), String> {
     use hevfmu::analysis::compare::{self, CompareOptions, ModelSource};
-    let _ = log::set_boxed_logger(Box::new(hevfmu::runner::fmu::StderrLogger { verbose: false }));
+    let _ = log::set_boxed_logger(Box::new(hevfmu::runner::fmu::StderrLogger {
+        verbose: false,
+    }));
     log::set_max_level(log::LevelFilter::Warn);
     let model = match (a.fmu, a.system) {
         (Some(f), None) => ModelSource::Fmu(f),
@@ -146,7 +148,9 @@ fn compare(a: CompareArgs) -> Result<(), String> {
                 .collect::<Result<_, _>>()
                 .map_err(|_| format!("--road-load {text}: expected three numbers F0,F1,F2"))?;
             if c.len() != 3 {
-                return Err(format!("--road-load {text}: expected three numbers F0,F1,F2"));
+                return Err(format!(
+                    "--road-load {text}: expected three numbers F0,F1,F2"
+                ));
             }
             let mass = a
                 .test_mass

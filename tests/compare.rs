@@ -58,7 +58,13 @@ fn inputs() -> Measurements {
         .collect();
     let brake = time
         .iter()
-        .map(|&t| if (40.0..48.0).contains(&t) { 800.0 } else { 0.0 })
+        .map(|&t| {
+            if (40.0..48.0).contains(&t) {
+                800.0
+            } else {
+                0.0
+            }
+        })
         .collect();
     Measurements {
         file: "inputs".into(),
@@ -144,10 +150,16 @@ fn heavier_vehicle_is_flagged_nominal_is_not() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("heavy/compare.json")).unwrap())
             .unwrap();
-    assert!(!json["signals"][0]["windows"].as_array().unwrap().is_empty() || json["signals"].as_array().unwrap().len() > 1);
+    assert!(
+        !json["signals"][0]["windows"].as_array().unwrap().is_empty()
+            || json["signals"].as_array().unwrap().len() > 1
+    );
     let html = std::fs::read_to_string(dir.join("heavy/report.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("J2951"));
-    assert!(!html.contains("src=\"http"), "the report must be self-contained");
+    assert!(
+        !html.contains("src=\"http"),
+        "the report must be self-contained"
+    );
 
     let out = compare(&options(&fmu, &nominal)).unwrap();
     for s in &out.report.signals {

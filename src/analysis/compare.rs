@@ -223,8 +223,10 @@ fn progress_bar(n: u64, msg: &str, on: bool) -> Option<indicatif::ProgressBar> {
     on.then(|| {
         let b = indicatif::ProgressBar::new(n);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% ({eta})")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:40}] {percent}% ({eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         b.set_message(msg.to_string());
         b
@@ -398,7 +400,10 @@ fn parse_results(text: &str) -> Result<SimTraces, String> {
     let names: Vec<&str> = header.split(',').collect();
     let mut out = SimTraces {
         time: Vec::new(),
-        columns: names[1..].iter().map(|n| (n.to_string(), Vec::new())).collect(),
+        columns: names[1..]
+            .iter()
+            .map(|n| (n.to_string(), Vec::new()))
+            .collect(),
     };
     for line in lines {
         for (c, cell) in line.split(',').enumerate() {
@@ -450,7 +455,9 @@ pub fn is_speed(name: &str) -> bool {
 /// Whether a compared variable accumulates fuel or energy (the total error in % applies).
 pub fn is_total(name: &str) -> bool {
     let v = name.rsplit('.').next().unwrap_or(name);
-    v == "fuel_used" || v.contains("energy") || v.ends_with("_work")
+    // Stored energies (kinetic, potential) and balance residuals are not accumulated.
+    let state = matches!(v, "kinetic_energy" | "potential_energy" | "energy_residual");
+    v == "fuel_used" || v.ends_with("_work") || (v.contains("energy") && !state)
 }
 
 /// Run the comparison.
@@ -531,8 +538,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             for (i, f) in sys.fmus.iter().enumerate() {
                 for a in ANNOTATION_VARIABLES {
                     let n = format!("{}.{a}", f.name);
-                    if f.md.var(a).is_some_and(|v| v.ty != VarType::String)
-                        && !record.contains(&n)
+                    if f.md.var(a).is_some_and(|v| v.ty != VarType::String) && !record.contains(&n)
                     {
                         record.push(n);
                     }
@@ -694,8 +700,10 @@ mod tests {
     fn speed_and_total_names() {
         assert!(is_speed("speed") && is_speed("hev.vehicle_speed"));
         assert!(!is_speed("engine_speed") && !is_speed("hev.front_wheel_speed"));
-        assert!(is_total("fuel_used") && is_total("hev.kinetic_energy") && is_total("drive_work"));
-        assert!(!is_total("speed"));
+        assert!(is_total("fuel_used") && is_total("hev.fuel_energy") && is_total("drive_work"));
+        assert!(
+            !is_total("speed") && !is_total("kinetic_energy") && !is_total("hev.potential_energy")
+        );
     }
 
     #[test]

@@ -99,7 +99,10 @@ pub fn parse(
     }
     for (i, n) in names.iter().enumerate().skip(1) {
         if n.is_empty() {
-            return Err(format!("{file}: line 1, column {}: empty column name", i + 1));
+            return Err(format!(
+                "{file}: line 1, column {}: empty column name",
+                i + 1
+            ));
         }
         if let Some(j) = names[..i].iter().position(|m| m == n) {
             return Err(format!(
@@ -238,7 +241,9 @@ pub struct Replay<'a> {
 
 impl<'a> Replay<'a> {
     pub fn new(time: &'a [f64], values: &'a [f64]) -> Replay<'a> {
-        let valid = (0..values.len()).filter(|&i| values[i].is_finite()).collect();
+        let valid = (0..values.len())
+            .filter(|&i| values[i].is_finite())
+            .collect();
         Replay {
             time,
             values,
@@ -268,7 +273,10 @@ impl<'a> Replay<'a> {
             return Some((self.values[a], true));
         }
         let w = if tb > ta { (t - ta) / (tb - ta) } else { 0.0 };
-        Some((self.values[a] + w * (self.values[b] - self.values[a]), false))
+        Some((
+            self.values[a] + w * (self.values[b] - self.values[a]),
+            false,
+        ))
     }
 }
 
@@ -291,15 +299,20 @@ mod tests {
 
     #[test]
     fn reads_columns_roles_and_gaps() {
-        let m = p("time,drive_torque,speed,foo,mass,bar\n0,1,0,9,1,1\n0.1,2,,9,1,1\n0.2,3,NaN,9,1,1\n")
-            .unwrap();
+        let m = p(
+            "time,drive_torque,speed,foo,mass,bar\n0,1,0,9,1,1\n0.1,2,,9,1,1\n0.2,3,NaN,9,1,1\n",
+        )
+        .unwrap();
         assert_eq!(m.time, vec![0.0, 0.1, 0.2]);
         assert_eq!(m.columns.len(), 2);
         assert_eq!(m.columns[0].role, Role::Input);
         assert_eq!(m.columns[1].role, Role::Compared);
         assert!(m.columns[1].values[1].is_nan() && m.columns[1].values[2].is_nan());
         assert!(m.warnings[0].contains("foo, bar"), "{:?}", m.warnings);
-        assert!(m.warnings.iter().any(|w| w.contains("'mass' is a parameter")));
+        assert!(m
+            .warnings
+            .iter()
+            .any(|w| w.contains("'mass' is a parameter")));
     }
 
     #[test]
@@ -327,7 +340,10 @@ mod tests {
     #[test]
     fn short_and_long_rows_name_line_and_column() {
         let e = p("time,drive_torque,speed\n0,1,2\n1,2\n").unwrap_err();
-        assert!(e.contains("m.csv: line 3, column 3 (speed): short row"), "{e}");
+        assert!(
+            e.contains("m.csv: line 3, column 3 (speed): short row"),
+            "{e}"
+        );
         let e = p("time,speed\n0,1\n1,2,3\n").unwrap_err();
         assert!(e.contains("m.csv: line 3, column 3: long row"), "{e}");
     }

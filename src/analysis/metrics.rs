@@ -101,7 +101,11 @@ fn resample(t: &[f64], x: &[f64], t0: f64, dt: f64, n: usize) -> Vec<f64> {
             j += 1;
         }
         if j + 1 >= t.len() {
-            out.push(if (tk - t[j]).abs() < 1e-9 { x[j] } else { f64::NAN });
+            out.push(if (tk - t[j]).abs() < 1e-9 {
+                x[j]
+            } else {
+                f64::NAN
+            });
             continue;
         }
         let w = ((tk - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
@@ -118,7 +122,7 @@ pub fn lag_by_xcorr(t: &[f64], meas: &[f64], sim: &[f64], max_lag_s: f64) -> Opt
     let dt0 = median(t.windows(2).map(|w| w[1] - w[0]).collect())?;
     let dur = t[t.len() - 1] - t[0];
     let max_lag = max_lag_s.min(dur / 4.0);
-    if !(dt0 > 0.0) || max_lag < dt0 {
+    if dt0.is_nan() || dt0 <= 0.0 || max_lag < dt0 {
         return None;
     }
     // At most ~200 lags each way: coarser grid for long lags, refined by the parabola.
@@ -386,7 +390,11 @@ mod tests {
         let j = j2951(&t, &target, &driven, &rl()).unwrap();
         assert!(close(j.cycle_energy_target_j, ce_t, 1e-9), "{j:?}");
         assert!(close(j.cycle_energy_driven_j, ce_d, 1e-9));
-        assert!(close(j.er_percent.unwrap(), (ce_d - ce_t) / ce_t * 100.0, 1e-9));
+        assert!(close(
+            j.er_percent.unwrap(),
+            (ce_d - ce_t) / ce_t * 100.0,
+            1e-9
+        ));
         assert!(close(j.distance_target_m, 4.0, 1e-12));
         assert!(close(j.distance_driven_m, 5.0, 1e-12));
         assert!(close(j.dr_percent.unwrap(), 25.0, 1e-9));

@@ -259,7 +259,13 @@ pub fn annotate(w: &mut Window, tr: &Traces, lead_s: f64) {
     if let Some(e) = engine_on {
         transitions(e, "engine_start", "engine_stop", 0.5, false);
     } else if let Some(e) = tr.get("engine_speed") {
-        transitions(e, "engine_start", "engine_stop", ENGINE_RUNNING_RAD_S, false);
+        transitions(
+            e,
+            "engine_start",
+            "engine_stop",
+            ENGINE_RUNNING_RAD_S,
+            false,
+        );
     }
     let mut modes: Vec<String> = Vec::new();
     let speed = tr.get("vehicle_speed").or_else(|| tr.get("speed"));
@@ -303,7 +309,8 @@ pub fn annotate(w: &mut Window, tr: &Traces, lead_s: f64) {
             });
         }
     }
-    let motors = tr.all(&|n| n.starts_with("motor") && n.ends_with("_torque") && !n.contains("request"));
+    let motors =
+        tr.all(&|n| n.starts_with("motor") && n.ends_with("_torque") && !n.contains("request"));
     if !motors.is_empty() {
         let vals: Vec<bool> = (in_w0..hi)
             .map(|i| motors.iter().any(|m| m[i] < REGEN_TORQUE_N_M))
@@ -351,8 +358,7 @@ pub fn annotate(w: &mut Window, tr: &Traces, lead_s: f64) {
             modes.push("low SoC".to_string());
         }
     }
-    a.events
-        .sort_by(|x, y| x.time_s.total_cmp(&y.time_s));
+    a.events.sort_by(|x, y| x.time_s.total_cmp(&y.time_s));
     a.mode = modes
         .into_iter()
         .filter(|m| !m.is_empty())
@@ -367,7 +373,9 @@ mod tests {
 
     /// Deterministic Gaussian noise (Box-Muller over a small LCG).
     fn noise(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
-        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut s = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let mut u = || {
             s = s
                 .wrapping_mul(6364136223846793005)
@@ -410,7 +418,10 @@ mod tests {
         let d = detect(&t, &r, 10.0, &WindowOptions::default());
         assert_eq!(d.windows.len(), 1, "{:?}", d.windows);
         let w = &d.windows[0];
-        assert!((w.t0 - 120.0).abs() < 1.0 && (w.t1 - 140.0).abs() < 1.0, "{w:?}");
+        assert!(
+            (w.t0 - 120.0).abs() < 1.0 && (w.t1 - 140.0).abs() < 1.0,
+            "{w:?}"
+        );
         assert!(w.mean_residual > 0.8);
     }
 
@@ -430,7 +441,9 @@ mod tests {
         let mut r = vec![0.0; 2000];
         for (i, x) in r.iter_mut().enumerate() {
             let tt = t[i];
-            if (10.0..15.0).contains(&tt) || (16.0..20.0).contains(&tt) || (50.0..50.3).contains(&tt)
+            if (10.0..15.0).contains(&tt)
+                || (16.0..20.0).contains(&tt)
+                || (50.0..50.3).contains(&tt)
             {
                 *x = 1.0;
             }
@@ -438,18 +451,30 @@ mod tests {
         let d = detect(&t, &r, 1.0, &WindowOptions::default());
         assert_eq!(d.windows.len(), 1, "{:?}", d.windows);
         let w = &d.windows[0];
-        assert!((w.t0 - 10.0).abs() < 0.15 && (w.t1 - 19.9).abs() < 0.15, "{w:?}");
+        assert!(
+            (w.t0 - 10.0).abs() < 0.15 && (w.t1 - 19.9).abs() < 0.15,
+            "{w:?}"
+        );
     }
 
     #[test]
     fn annotations_from_traces() {
         let t = times(200, 0.1);
-        let gear: Vec<f64> = t.iter().map(|&x| if x < 10.0 { 2.0 } else { 3.0 }).collect();
+        let gear: Vec<f64> = t
+            .iter()
+            .map(|&x| if x < 10.0 { 2.0 } else { 3.0 })
+            .collect();
         let eng: Vec<f64> = t.iter().map(|&x| if x < 5.0 { 0.0 } else { 1.0 }).collect();
         let speed: Vec<f64> = t.iter().map(|&x| 2.0 * x).collect();
-        let mt: Vec<f64> = t.iter().map(|&x| if x > 15.0 { -20.0 } else { 10.0 }).collect();
+        let mt: Vec<f64> = t
+            .iter()
+            .map(|&x| if x > 15.0 { -20.0 } else { 10.0 })
+            .collect();
         let soc = vec![0.4; 200];
-        let lim: Vec<f64> = t.iter().map(|&x| if x > 18.0 { 1.0 } else { 0.0 }).collect();
+        let lim: Vec<f64> = t
+            .iter()
+            .map(|&x| if x > 18.0 { 1.0 } else { 0.0 })
+            .collect();
         let cols = vec![
             ("hev.gear".to_string(), gear),
             ("hev.engine_on".to_string(), eng),
@@ -471,15 +496,29 @@ mod tests {
             annotation: Annotation::default(),
         };
         annotate(&mut w, &tr, 1.0);
-        let kinds: Vec<&str> = w.annotation.events.iter().map(|e| e.kind.as_str()).collect();
+        let kinds: Vec<&str> = w
+            .annotation
+            .events
+            .iter()
+            .map(|e| e.kind.as_str())
+            .collect();
         assert!(kinds.contains(&"gear_shift"), "{kinds:?}");
         assert!(kinds.contains(&"engine_start"), "{kinds:?}");
         assert!(kinds.contains(&"regenerative_braking"), "{kinds:?}");
         assert!(kinds.contains(&"traction_limited"), "{kinds:?}");
         assert!(kinds.contains(&"low_soc"), "{kinds:?}");
-        let shift = w.annotation.events.iter().find(|e| e.kind == "gear_shift").unwrap();
+        let shift = w
+            .annotation
+            .events
+            .iter()
+            .find(|e| e.kind == "gear_shift")
+            .unwrap();
         assert!((shift.time_s - 10.0).abs() < 0.11 && shift.detail == "2 -> 3");
-        assert!(w.annotation.mode.contains("accelerating"), "{}", w.annotation.mode);
+        assert!(
+            w.annotation.mode.contains("accelerating"),
+            "{}",
+            w.annotation.mode
+        );
         assert!(w.annotation.mode.contains("engine on"));
         assert!(w.annotation.mode.contains("gear 3"));
         assert!(w.annotation.mode.contains("low SoC"));
@@ -488,7 +527,10 @@ mod tests {
     #[test]
     fn engine_speed_crossing_without_engine_on() {
         let t = times(100, 0.1);
-        let we: Vec<f64> = t.iter().map(|&x| if x < 5.0 { 80.0 } else { 0.0 }).collect();
+        let we: Vec<f64> = t
+            .iter()
+            .map(|&x| if x < 5.0 { 80.0 } else { 0.0 })
+            .collect();
         let cols = vec![("engine_speed".to_string(), we)];
         let tr = Traces {
             time: &t,

@@ -32,8 +32,7 @@ fn opt(x: Option<f64>) -> String {
 }
 
 fn pct(x: Option<f64>) -> String {
-    x.map(|v| format!("{v:.2} %"))
-        .unwrap_or_else(|| "-".into())
+    x.map(|v| format!("{v:.2} %")).unwrap_or_else(|| "-".into())
 }
 
 /// The compare report.
@@ -52,7 +51,11 @@ pub fn compare_html(o: &Outcome) -> String {
          parameters set: {}.</p>",
         escape(&r.model),
         escape(&r.measurements),
-        if r.model_kind == "fmu" { "FMU" } else { "System" },
+        if r.model_kind == "fmu" {
+            "FMU"
+        } else {
+            "System"
+        },
         escape(&r.model),
         r.samples,
         num(r.start_s),
@@ -78,9 +81,11 @@ pub fn compare_html(o: &Outcome) -> String {
         let _ = write!(h, "<div class=\"warn\">warning: {}</div>", escape(w));
     }
     // Summary table.
-    h.push_str("<h2>Metrics per signal</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
+    h.push_str(
+        "<h2>Metrics per signal</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
         <th>n</th><th>RMSE</th><th>NRMSE</th><th>max error</th><th>at [s]</th><th>bias</th>\
-        <th>R&sup2;</th><th>lag [s]</th><th>noise &sigma;</th><th>failing windows</th></tr>");
+        <th>R&sup2;</th><th>lag [s]</th><th>noise &sigma;</th><th>failing windows</th></tr>",
+    );
     for s in &r.signals {
         let m = &s.metrics;
         let nw = s.windows.len();
@@ -111,8 +116,10 @@ pub fn compare_html(o: &Outcome) -> String {
         NRMSE = RMSE / range of the measurement. Lag &gt; 0: the measurement is delayed behind the \
         model. Noise &sigma;: MAD of the residual's first differences &times; 1.4826 / &radic;2.</p>");
     if !r.totals.is_empty() {
-        h.push_str("<h2>Fuel and energy</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
-            <th>measured change</th><th>simulated change</th><th>error</th></tr>");
+        h.push_str(
+            "<h2>Fuel and energy</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
+            <th>measured change</th><th>simulated change</th><th>error</th></tr>",
+        );
         for t in &r.totals {
             let _ = write!(
                 h,
@@ -132,10 +139,12 @@ pub fn compare_html(o: &Outcome) -> String {
         .filter_map(|s| Some((&s.name, s.j2951.as_ref()?)))
         .collect();
     if !j.is_empty() {
-        h.push_str("<h2>SAE J2951 drive quality</h2><table><tr><th class=\"l\">signal</th>\
+        h.push_str(
+            "<h2>SAE J2951 drive quality</h2><table><tr><th class=\"l\">signal</th>\
             <th>ER</th><th>DR</th><th>EER</th><th>IWR</th><th>ASCR</th><th>RMSSE [km/h]</th>\
             <th>cycle energy meas. [J]</th><th>sim. [J]</th><th>distance meas. [m]</th>\
-            <th>sim. [m]</th></tr>");
+            <th>sim. [m]</th></tr>",
+        );
         for (n, f) in &j {
             let _ = write!(
                 h,
@@ -172,11 +181,15 @@ pub fn compare_html(o: &Outcome) -> String {
     h.push_str("<h2>Failing windows</h2>");
     let any = r.signals.iter().any(|s| !s.windows.is_empty());
     if !any {
-        h.push_str("<p class=\"ok\">No window where the residual exceeds what the noise explains.</p>");
+        h.push_str(
+            "<p class=\"ok\">No window where the residual exceeds what the noise explains.</p>",
+        );
     } else {
-        h.push_str("<table><tr><th class=\"l\">signal</th><th>from [s]</th><th>to [s]</th>\
+        h.push_str(
+            "<table><tr><th class=\"l\">signal</th><th>from [s]</th><th>to [s]</th>\
             <th>peak |residual|</th><th>mean residual</th><th class=\"l\">mode</th>\
-            <th class=\"l\">events</th></tr>");
+            <th class=\"l\">events</th></tr>",
+        );
         for s in &r.signals {
             for w in &s.windows {
                 let mut ev: Vec<String> = Vec::new();
@@ -195,7 +208,8 @@ pub fn compare_html(o: &Outcome) -> String {
                 if w.annotation.events.len() > 8 {
                     ev.push(format!("&hellip; {} more", w.annotation.events.len() - 8));
                 }
-                let _ = write!(
+                let _ =
+                    write!(
                     h,
                     "<tr><td class=\"l\">{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td>\
                      <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
