@@ -6,7 +6,7 @@ use super::measurements::{self, Measurements, Replay, Role, VarClass, MAX_INTERP
 use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
 use super::windows::{annotate, detect, Traces, Window, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
-use crate::runner::fmu::{status_name, Fmu, VarType};
+use crate::runner::fmu::{parse_model_description, status_name, Fmu, ModelDescription, VarType};
 use crate::runner::master::{Options, System};
 use crate::runner::ssd::Value;
 use serde::Serialize;
@@ -460,6 +460,60 @@ pub fn is_total(name: &str) -> bool {
     v == "fuel_used" || v.ends_with("_work") || (v.contains("energy") && !state)
 }
 
+/// A system's declaration and its components' model descriptions, read without instantiating
+/// anything (to classify measurement columns before the run).
+pub fn system_descriptions(
+    path: &Path,
+) -> Result<
+    (
+        crate::runner::ssd::SystemDecl,
+        Vec<(String, ModelDescription)>,
+    ),
+    String,
+> {
+    let is_ssd = path.extension().is_some_and(|e| e == "ssd");
+    let mut _dir = None;
+    let root: PathBuf = if is_ssd {
+        path.parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."))
+    } else {
+        let d = TempDir::new("compare-ssp")?;
+        extract(path, &d.path, Limits::default())?;
+        let p = d.path.clone();
+        _dir = Some(d);
+        p
+    };
+    let ssd = if is_ssd {
+        path.to_path_buf()
+    } else {
+        root.join("SystemStructure.ssd")
+    };
+    let text = std::fs::read_to_string(&ssd)
+        .map_err(|e| format!("cannot read {} ({e})", ssd.display()))?;
+    let read = crate::runner::ssd::reader_for_dir(&root);
+    let decl = crate::runner::ssd::parse_ssd(&text, &path.display().to_string(), &read)?;
+    let mut mds = Vec::new();
+    for c in &decl.components {
+        let rel = crate::runner::archive::safe_relative(&c.source)
+            .ok_or_else(|| format!("component {}: bad source {}", c.name, c.source))?;
+        let fmu = root.join(rel);
+        let file = std::fs::File::open(&fmu)
+            .map_err(|e| format!("component {}: cannot open {}: {e}", c.name, fmu.display()))?;
+        let mut zip = zip::ZipArchive::new(file)
+            .map_err(|e| format!("{}: not a zip archive: {e}", fmu.display()))?;
+        let mut entry = zip
+            .by_name("modelDescription.xml")
+            .map_err(|e| format!("{}: no modelDescription.xml: {e}", fmu.display()))?;
+        let mut xml = String::new();
+        std::io::Read::read_to_string(&mut entry, &mut xml)
+            .map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let label = format!("{}!modelDescription.xml", fmu.display());
+        mds.push((c.name.clone(), parse_model_description(&xml, &label)?));
+    }
+    Ok((decl, mds))
+}
+
 /// Run the comparison.
 pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let mut warnings = Vec::new();
@@ -488,14 +542,8 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             (m, sim, units, rl, md.model_name.clone(), "fmu")
         }
         ModelSource::System(path) => {
-            let load_opts = Options {
-                progress: o.progress,
-                overrides: o.sets.clone(),
-                ..Options::default()
-            };
-            let sys = System::load(path, &load_opts)?;
-            let connected: Vec<String> = sys
-                .decl
+            let (decl, mds) = system_descriptions(path)?;
+            let connected: Vec<String> = decl
                 .connections
                 .iter()
                 .map(|c| format!("{}.{}", c.end_element, c.end_connector))
@@ -504,10 +552,10 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 let Some((comp, var)) = n.split_once('.') else {
                     return VarClass::Unknown;
                 };
-                let Some(f) = sys.fmus.iter().find(|f| f.name == comp) else {
+                let Some((_, md)) = mds.iter().find(|f| f.0 == comp) else {
                     return VarClass::Unknown;
                 };
-                match classify_var(f.md.var(var)) {
+                match classify_var(md.var(var)) {
                     VarClass::Input if connected.iter().any(|c| c == n) => {
                         VarClass::Other("an input connected inside the system".into())
                     }
@@ -525,44 +573,42 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 ));
             }
             let mut units = HashMap::new();
-            for f in &sys.fmus {
-                for v in &f.md.variables {
+            for (fname, md) in &mds {
+                for v in &md.variables {
                     if let Some(u) = &v.unit {
-                        units.insert(format!("{}.{}", f.name, v.name), u.clone());
+                        units.insert(format!("{fname}.{}", v.name), u.clone());
                     }
                 }
             }
             // Parameters as the run will see them: start, system set, component set, --set.
             let mut record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
             let mut rl = o.road_load;
-            for (i, f) in sys.fmus.iter().enumerate() {
+            for (i, (fname, md)) in mds.iter().enumerate() {
                 for a in ANNOTATION_VARIABLES {
-                    let n = format!("{}.{a}", f.name);
-                    if f.md.var(a).is_some_and(|v| v.ty != VarType::String) && !record.contains(&n)
-                    {
+                    let n = format!("{fname}.{a}");
+                    if md.var(a).is_some_and(|v| v.ty != VarType::String) && !record.contains(&n) {
                         record.push(n);
                     }
                 }
                 if rl.is_none() {
-                    let comp = &sys.decl.components[i];
+                    let comp = &decl.components[i];
                     let param = |n: &str| -> Option<f64> {
-                        let full = format!("{}.{n}", f.name);
+                        let full = format!("{fname}.{n}");
                         if let Some((_, t)) = o.sets.iter().find(|(k, _)| *k == full) {
                             return t.parse().ok();
                         }
                         if let Some(p) = comp.parameters.iter().rev().find(|p| p.name == n) {
                             return value_f64(&p.value);
                         }
-                        if let Some(p) = sys.decl.parameters.iter().rev().find(|p| p.name == full) {
+                        if let Some(p) = decl.parameters.iter().rev().find(|p| p.name == full) {
                             return value_f64(&p.value);
                         }
-                        f.md.var(n)?.start.as_ref()?.parse().ok()
+                        md.var(n)?.start.as_ref()?.parse().ok()
                     };
                     rl = road_load_from(&param);
                 }
             }
-            let name = sys.decl.name.clone();
-            drop(sys);
+            let name = decl.name.clone();
             let h = o.step.unwrap_or_else(|| median_dt(&m.time));
             let run_opts = Options {
                 start_time: Some(m.time[0]),

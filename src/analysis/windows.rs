@@ -158,8 +158,8 @@ pub fn detect(t: &[f64], r: &[f64], scale: f64, o: &WindowOptions) -> Detection 
             let vals: Vec<f64> = r[a..=b].iter().copied().filter(|x| x.is_finite()).collect();
             let n = vals.len().max(1) as f64;
             Window {
-                t0: t[a],
-                t1: t[b],
+                t0: (t[a] * 1e6).round() / 1e6,
+                t1: (t[b] * 1e6).round() / 1e6,
                 peak_abs_residual: vals.iter().fold(0.0, |m, x| m.max(x.abs())),
                 mean_residual: vals.iter().sum::<f64>() / n,
                 rms_residual: (vals.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),

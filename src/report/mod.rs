@@ -13,7 +13,7 @@ h3{font-size:15px}table{border-collapse:collapse;margin:8px 0;font-size:13px}\
 td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f0f0f0}\
 td.l,th.l{text-align:left}.warn{background:#fff4d6;border:1px solid #e0c060;padding:6px 10px;\
 margin:4px 0;font-size:13px}.bad{color:#b00;font-weight:bold}.ok{color:#080}\
-.note{font-size:12px;color:#555}svg{display:block;margin:6px 0}";
+.note{font-size:12px;color:#555}details{margin:6px 0}summary{cursor:pointer;padding:3px 0}svg{display:block;margin:6px 0}";
 
 fn num(x: f64) -> String {
     if !x.is_finite() {
@@ -185,48 +185,54 @@ pub fn compare_html(o: &Outcome) -> String {
             "<p class=\"ok\">No window where the residual exceeds what the noise explains.</p>",
         );
     } else {
-        h.push_str(
-            "<table><tr><th class=\"l\">signal</th><th>from [s]</th><th>to [s]</th>\
-            <th>peak |residual|</th><th>mean residual</th><th class=\"l\">mode</th>\
-            <th class=\"l\">events</th></tr>",
-        );
-        for s in &r.signals {
+        let total: usize = r.signals.iter().map(|s| s.windows.len()).sum();
+        for s in r.signals.iter().filter(|s| !s.windows.is_empty()) {
+            let _ = write!(
+                h,
+                "<details{}><summary><b>{}</b>: {} window{}, {:.1} s in all</summary>",
+                if total <= 12 { " open" } else { "" },
+                escape(&s.name),
+                s.windows.len(),
+                if s.windows.len() > 1 { "s" } else { "" },
+                s.windows.iter().map(|w| w.t1 - w.t0).sum::<f64>()
+            );
+            h.push_str(
+                "<table><tr><th>from [s]</th><th>to [s]</th><th>peak |residual|</th>\
+                 <th>mean residual</th><th class=\"l\">mode</th><th class=\"l\">events</th></tr>",
+            );
             for w in &s.windows {
                 let mut ev: Vec<String> = Vec::new();
                 for e in w.annotation.events.iter().take(8) {
-                    ev.push(format!(
-                        "{} at {:.1} s{}",
-                        e.kind,
-                        e.time_s,
-                        if e.detail.is_empty() {
-                            String::new()
-                        } else {
-                            format!(" ({})", e.detail)
-                        }
-                    ));
+                    let detail = if e.detail.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", e.detail)
+                    };
+                    ev.push(escape(&format!("{} at {:.1} s{detail}", e.kind, e.time_s)));
                 }
                 if w.annotation.events.len() > 8 {
                     ev.push(format!("&hellip; {} more", w.annotation.events.len() - 8));
                 }
-                let _ =
-                    write!(
+                let _ = write!(
                     h,
-                    "<tr><td class=\"l\">{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td>\
+                    "<tr><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td>\
                      <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-                    escape(&s.name),
                     w.t0,
                     w.t1,
                     num(w.peak_abs_residual),
                     num(w.mean_residual),
                     escape(&w.annotation.mode),
-                    ev.iter()
-                        .map(|e| if e.starts_with('&') { e.clone() } else { escape(e) })
-                        .collect::<Vec<_>>()
-                        .join("<br>")
+                    ev.join("<br>")
                 );
             }
+            h.push_str("</table></details>");
         }
-        h.push_str("</table>");
+        h.push_str(
+            "<p class=\"note\">A window: the residual, smoothed over 1 s, beyond the threshold \
+             (k &times; noise &sigma;, at least a small fraction of the measured range) for \
+             longer than the minimum duration. Mode and events come from the simulated traces \
+             (events up to 1 s before the window count).</p>",
+        );
     }
     // Plots.
     h.push_str("<h2>Traces</h2>");
