@@ -29,7 +29,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="1369" stepSize="0.01"/>
   <ModelVariables>
-    <ScalarVariable name="cycle" valueReference="1" description="Drive cycle: udds or hwfet (shipped in resources/), or the path of a CSV file with the header time_s,speed_mps (relative paths from the working directory of the host)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="cycle" valueReference="1" description="Drive cycle: udds, hwfet or udds_city (the stabilised UDDS phase; shipped in resources/), or the path of a CSV file with the header time_s,speed_mps (relative paths from the working directory of the host)" causality="parameter" variability="fixed" initial="exact">
       <String start="udds"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="2" description="Vehicle mass M of eq. 8 (paper: 980 kg conventional, 1130 kg hybrid)" causality="parameter" variability="fixed" initial="exact">

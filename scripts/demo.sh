@@ -8,5 +8,7 @@ bash packaging/build.sh dist
 target="${CARGO_TARGET_DIR:-target}"
 .venv/bin/python scripts/coast_down.py --fmu dist/VehicleBody.fmu --out out/coast_down
 "$target/release/hevfmu" study parallel-hev --out out/parallel-hev --dist dist
+"$target/release/hevfmu" study bus-jerk --out out/bus-jerk --dist dist
 echo "demo: VehicleBody coast-down in out/coast_down/ (coast_down.csv, coast_down.png)"
 echo "demo: parallel-HEV Table 2 in out/parallel-hev/ (summary.json, <vehicle>.csv, *_activity.png, soc.png)"
+echo "demo: bus jerk Tables 3-4 in out/bus-jerk/ (summary.json, bus_original.csv, bus_tcrl.csv, jerk.png)"

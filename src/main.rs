@@ -229,6 +229,18 @@ fn compare(a: CompareArgs) -> Result<(), String> {
 
 #[derive(Subcommand)]
 enum StudyKind {
+    /// Tables 3-4 of the power-split bus paper: jerk peaks with the original strategy and TCRL.
+    BusJerk {
+        /// Output folder.
+        #[arg(long, default_value = "out/bus-jerk")]
+        out: PathBuf,
+        /// Where the packaged FMUs and dist/systems/*.ssp are.
+        #[arg(long, default_value = "dist")]
+        dist: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Table 2 of the parallel-HEV paper: five vehicles on UDDS (NBR 6601).
     ParallelHev {
         /// Output folder.
@@ -328,6 +340,12 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Study { which } => match which {
+            StudyKind::BusJerk { out, dist, quiet } => {
+                let r = hevfmu::studies::bus_jerk::run(&out, &dist, !quiet)?;
+                hevfmu::studies::bus_jerk::print_table(&r);
+                println!("results in {}", out.display());
+                Ok(())
+            }
             StudyKind::ParallelHev { out, dist, quiet } => {
                 let r = hevfmu::studies::parallel_hev::run(&out, &dist, !quiet)?;
                 hevfmu::studies::parallel_hev::print_table(&r);

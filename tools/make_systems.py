@@ -94,3 +94,42 @@ for name, (cfg, kw, mass) in PHEV_SYSTEMS.items():
         ("driver.mass", "Real", mass),
     ]
     write(name, ssd(name, PHEV_COMPONENTS, PHEV_CONNECTIONS, 1369), ssv(name, params))
+
+# The power-split bus: Driver -> PowerSplitController -> PowerSplitBus, with and without TCRL.
+BUS_COMPONENTS = [
+    ("driver", "Driver", [("vehicle_speed", "input", "Real"), ("wheel_torque_demand", "output", "Real"), ("cycle_speed", "output", "Real")]),
+    ("ctl", "PowerSplitController", [("wheel_torque_demand", "input", "Real"), ("vehicle_speed", "input", "Real"),
+                                     ("engine_speed", "input", "Real"), ("mg1_speed", "input", "Real"), ("mg2_speed", "input", "Real"),
+                                     ("battery_soc", "input", "Real"), ("jerk", "input", "Real"),
+                                     ("fuel_rate_command", "output", "Real"), ("mg1_load", "output", "Real"), ("mg2_load", "output", "Real"),
+                                     ("brake_pressure", "output", "Real"), ("mode", "output", "Integer"), ("tcrl_active", "output", "Boolean")]),
+    ("plant", "PowerSplitBus", [("fuel_rate_command", "input", "Real"), ("mg1_load", "input", "Real"), ("mg2_load", "input", "Real"),
+                                ("brake_pressure", "input", "Real"), ("vehicle_speed", "output", "Real"), ("engine_speed", "output", "Real"),
+                                ("mg1_speed", "output", "Real"), ("mg2_speed", "output", "Real"), ("battery_soc", "output", "Real"),
+                                ("jerk", "output", "Real")]),
+]
+BUS_CONNECTIONS = [
+    ("driver", "wheel_torque_demand", "ctl", "wheel_torque_demand"),
+    ("ctl", "fuel_rate_command", "plant", "fuel_rate_command"),
+    ("ctl", "mg1_load", "plant", "mg1_load"),
+    ("ctl", "mg2_load", "plant", "mg2_load"),
+    ("ctl", "brake_pressure", "plant", "brake_pressure"),
+    ("plant", "vehicle_speed", "driver", "vehicle_speed"),
+    ("plant", "vehicle_speed", "ctl", "vehicle_speed"),
+    ("plant", "engine_speed", "ctl", "engine_speed"),
+    ("plant", "mg1_speed", "ctl", "mg1_speed"),
+    ("plant", "mg2_speed", "ctl", "mg2_speed"),
+    ("plant", "battery_soc", "ctl", "battery_soc"),
+    ("plant", "jerk", "ctl", "jerk"),
+]
+# Table 1 of the bus paper; the driver's loop gains scale with the mass (12 t vs the car's 1.1 t).
+BUS_PARAMS = [
+    ("driver.cycle", "String", "udds_city"),
+    ("driver.mass", "Real", 12000.0), ("driver.wheel_radius", "Real", 0.51), ("driver.drag_area", "Real", 3.6),
+    ("driver.rotating_inertia", "Real", 100.0), ("driver.kp", "Real", 1200.0), ("driver.ki", "Real", 240.0),
+    ("driver.max_drive_torque", "Real", 30000.0), ("driver.max_brake_torque", "Real", 50000.0),
+    ("ctl.brake_gain", "Real", 0.06),
+]
+for name, tcrl in [("bus_original", False), ("bus_tcrl", True)]:
+    params = list(BUS_PARAMS) + ([("ctl.tcrl_enabled", "Boolean", "true")] if tcrl else [])
+    write(name, ssd(name, BUS_COMPONENTS, BUS_CONNECTIONS, 864), ssv(name, params))

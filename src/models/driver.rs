@@ -27,7 +27,11 @@ use serde::{Deserialize, Serialize};
 /// Below this speed [m/s] the vehicle counts as stopped.
 pub const STOP_SPEED_M_S: f64 = 0.05;
 
-const BUILTIN: [(&str, &str); 2] = [("udds", "udds.csv"), ("hwfet", "hwfet.csv")];
+const BUILTIN: [(&str, &str); 3] = [
+    ("udds", "udds.csv"),
+    ("hwfet", "hwfet.csv"),
+    ("udds_city", "udds_city.csv"),
+];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Driver {
@@ -146,7 +150,7 @@ impl Driver {
             return Err("parameter cycle is empty (udds, hwfet or the path of a CSV file)".into());
         }
         let text = std::fs::read_to_string(key).map_err(|e| {
-            format!("parameter cycle: '{key}' is neither udds nor hwfet and cannot be read as a file: {e}")
+            format!("parameter cycle: '{key}' is none of udds, hwfet, udds_city and cannot be read as a file: {e}")
         })?;
         DriveCycle::parse(&text, key).map_err(|e| format!("parameter cycle: {e}"))
     }
@@ -201,6 +205,10 @@ impl Model for Driver {
         vec![
             ("udds.csv", include_bytes!("../../data/cycles/udds.csv")),
             ("hwfet.csv", include_bytes!("../../data/cycles/hwfet.csv")),
+            (
+                "udds_city.csv",
+                include_bytes!("../../data/cycles/udds_city.csv"),
+            ),
         ]
     }
 

@@ -329,6 +329,9 @@ pub struct CtlState {
     pub command: Sources,
     /// TCRL stays active up to this time (None: never activated).
     pub tcrl_until_s: Option<f64>,
+    /// Friction brake torque commanded at the last sample [N m].
+    #[serde(default)]
+    pub brake_n_m: f64,
 }
 
 impl Default for CtlState {
@@ -338,6 +341,7 @@ impl Default for CtlState {
             integral_n_m: 0.0,
             command: Sources::default(),
             tcrl_until_s: None,
+            brake_n_m: 0.0,
         }
     }
 }
@@ -583,7 +587,12 @@ impl Controller<'_> {
         let du = Sources::from_fn(|i| (req.get(i) - prev.get(i)).abs() / ts * c.get(i));
         let sum_u = du.engine + du.mg1 + du.mg2;
         let lhs = p.split.jerk_lhs_coefficient();
-        let predicted = p.split.vehicle_jerk_m_s3(sum_u / lhs);
+        // Eq. 16's fourth term: the friction brake's torque rate acts on the vehicle directly,
+        // j = -dT_b/dt / (m R_t). The paper neglects it; with a rigid driveline the hold brake
+        // applied at the end of a stop is what dominates it here.
+        let brake_jerk_per_n_m_s = 1.0 / (p.split.params.mass_kg * p.split.params.wheel_radius_m);
+        let brake_rate = (brake_n_m - st.brake_n_m).abs() / ts;
+        let predicted = p.split.vehicle_jerk_m_s3(sum_u / lhs) + brake_rate * brake_jerk_per_n_m_s;
         let budget = p.tcrl_budget();
         let rate_limit = Sources::from_fn(|i| {
             let share = if sum_u > 0.0 {
@@ -612,6 +621,10 @@ impl Controller<'_> {
             req
         };
 
+        if active {
+            let step = p.tcrl_target_jerk_m_s3 / brake_jerk_per_n_m_s * ts;
+            brake_n_m = st.brake_n_m + (brake_n_m - st.brake_n_m).clamp(-step, step);
+        }
         // Standing: the brakes also hold against what the machines still apply at the wheels
         // (a regenerative torque being ramped out by TCRL would otherwise reverse the bus).
         if standing && matches!(mode, Mode::Stop | Mode::EngineStop) {
@@ -657,6 +670,7 @@ impl Controller<'_> {
             integral_n_m: integral,
             command: cmd,
             tcrl_until_s: tcrl_until,
+            brake_n_m,
         };
         (state, out)
     }

@@ -1,5 +1,6 @@
 //! The papers' studies, computed by co-simulating the shipped systems.
 
+pub mod bus_jerk;
 pub mod parallel_hev;
 
 use std::collections::HashMap;
