@@ -98,6 +98,9 @@ pub fn bus_traction_params() -> TractionParams {
     }
 }
 
+/// Width of the governor's fuel droop below the engine's top speed.
+const GOVERNOR_DROOP_RAD_S: f64 = 15.0;
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Params {
     pub split: PowerSplitParams,
@@ -373,11 +376,35 @@ impl PowerSplitBusPlant {
         self.state.fuel_used_kg / self.params.fuel_density_kg_m3 * 1e6
     }
 
+    /// The data-driven engine knows only the region its data covered: it is evaluated inside
+    /// its input range (clamped, like a look-up table) and never gives drive torque without fuel.
+    /// Without both guards an unfuelled engine spun above the training speeds extrapolates to a
+    /// positive torque and runs away.
+    pub fn engine_torque_n_m(&self, engine_speed_rad_s: f64, fuel_rate_kg_s: f64) -> f64 {
+        let (lo, hi) = self.ann.input_range();
+        let t = self.ann.predict(
+            engine_speed_rad_s.clamp(lo[0], hi[0]),
+            fuel_rate_kg_s.clamp(lo[1], hi[1]),
+        );
+        if fuel_rate_kg_s <= 0.0 {
+            t.min(0.0)
+        } else {
+            t
+        }
+    }
+
     fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
         let p = &self.params;
         let we = s.engine_speed_rad_s;
+        // The governor injects only between the firing speed and the top of the engine's data
+        // range (the rated speed of the 8.5 L diesel): above it the fuel is cut, as every diesel
+        // governor does, and the engine cannot be driven where its model knows nothing.
+        // A droop of GOVERNOR_DROOP_RAD_S below the limit keeps the cut smooth (a hard cut would
+        // chatter at the limit and inject a torque square wave into the driveline).
+        let top = self.ann.input_range().1[0];
+        let droop = ((top - we) / GOVERNOR_DROOP_RAD_S).clamp(0.0, 1.0);
         let fuel = if we >= p.min_injection_speed_rad_s {
-            u.fuel_rate_command_kg_s.max(0.0)
+            u.fuel_rate_command_kg_s.max(0.0) * droop
         } else {
             0.0
         };
@@ -387,7 +414,7 @@ impl PowerSplitBusPlant {
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
         Sources {
             fuel_kg_s: fuel,
-            engine_n_m: self.ann.predict(we, fuel),
+            engine_n_m: self.engine_torque_n_m(we, fuel),
             mg1,
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
@@ -751,6 +778,25 @@ mod tests {
         assert!(v > 6.0 && v < 7.2, "{v}");
         eprintln!("EV launch: {got} rad/s vs hand {wr} rad/s, v = {v} m/s");
         assert!(b.soc() < 0.6 && b.state().battery_out.current_a > 0.0);
+    }
+
+    #[test]
+    fn unfuelled_engine_never_drives_and_the_ann_is_not_extrapolated() {
+        let b = running(Params::default());
+        let net = ann();
+        let (lo, hi) = net.input_range();
+        for we in [0.0, 100.0, hi[0], 2.0 * hi[0], 20.0 * hi[0]] {
+            assert!(
+                b.engine_torque_n_m(we, 0.0) <= 0.0,
+                "no fuel, no drive torque at {we} rad/s"
+            );
+        }
+        let f = 0.5 * (lo[1] + hi[1]);
+        assert_eq!(b.engine_torque_n_m(3.0 * hi[0], f), net.predict(hi[0], f));
+        assert_eq!(
+            b.engine_torque_n_m(0.5 * hi[0], 10.0 * hi[1]),
+            net.predict(0.5 * hi[0], hi[1])
+        );
     }
 
     #[test]
