@@ -912,10 +912,24 @@ mod tests {
             mg1_load: -0.3,
             ..Default::default()
         };
+        // The injected fuel is the command unless the governor's droop trims it near the top
+        // speed; the used volume is the integral of what was injected.
+        let mut injected_kg = 0.0;
         for _ in 0..1000 {
             b.step(&f, 1e-3).unwrap();
+            injected_kg += b.outputs().fuel_rate_kg_s * 1e-3;
+            assert!(b.outputs().fuel_rate_kg_s <= 0.006 + 1e-15);
         }
-        assert!((b.fuel_used_ml() - 0.006 / 850.0 * 1e6).abs() < 1e-6);
+        assert!(
+            injected_kg > 0.5 * 0.006,
+            "the engine is fuelled most of the time"
+        );
+        let expected_ml = injected_kg / 850.0 * 1e6;
+        assert!(
+            (b.fuel_used_ml() - expected_ml).abs() < 1e-3 * expected_ml,
+            "{} vs {expected_ml}",
+            b.fuel_used_ml()
+        );
         assert!(
             b.state().energy.mechanical_residual_j.abs() < 1e-3 * b.state().energy.engine_work_j
         );
