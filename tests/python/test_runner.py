@@ -179,3 +179,19 @@ def test_broken_and_hostile_archives_give_clear_errors(tmp_path):
         z.writestr("readme.txt", "no system here")
     r = run(nossd, "-o", tmp_path / "z.csv", check=False)
     assert r.returncode != 0 and "SystemStructure.ssd" in r.stderr
+
+
+@pytest.mark.parametrize("name", ["conventional", "hev5_dif", "hev12_dif", "hev5_iw", "hev12_iw", "bus_original", "bus_tcrl"])
+def test_every_shipped_system_loads_and_runs_in_fmpy(name, tmp_path):
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+    ssp = DIST / "systems" / f"{name}.ssp"
+    ssd = read_ssd(str(ssp))  # validates against the SSP 1.0 schema
+    assert len(ssd.system.elements) == 3
+    # fmpy.ssp applies no parameter set of its own and cannot set String parameters: run it on
+    # the FMUs' start values for a few seconds.
+    r = simulate_ssp(str(ssp), stop_time=2.0, step_size=0.01)
+    assert len(r) >= 199
+    ours = tmp_path / "r.csv"
+    run(ssp, "-o", ours, "--stop", "2")
+    assert read_csv(ours)["time"][-1] == pytest.approx(2.0)
