@@ -13,6 +13,15 @@ use std::path::{Path, PathBuf};
 fn vehicle_body_fmu(dir: &Path) -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
+    if !lib.exists() {
+        // `cargo test` builds the rlib for integration tests but not always the cdylib: build
+        // it (cargo releases its lock while tests run).
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let _ = std::process::Command::new(cargo)
+            .args(["build", "--lib"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status();
+    }
     if lib.exists() {
         let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
         let root = dir.join("VehicleBody");
