@@ -410,7 +410,168 @@ fn generate_model(path: &Path, text: &str) -> Result<(String, String), String> {
         code,
         "    pub static LOG_CATEGORIES: &[&str] = &{categories:?};"
     );
-    code.push_str("    pub static INFO: ModelInfo = ModelInfo { model_name: MODEL_NAME, model_identifier: MODEL_IDENTIFIER, guid: GUID, model_description_xml: MODEL_DESCRIPTION_XML, variables: VARIABLES, log_categories: LOG_CATEGORIES, n_real: N_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, n_string: N_STRING };\n");
+    let (effects, presets) = effect_catalogue(root, &vars)?;
+    code.push_str("    /// The effect catalogue (VendorAnnotations/Tool hevfmu/Effects).\n");
+    code.push_str("    pub static EFFECTS: &[EffectInfo] = &[\n");
+    for e in &effects {
+        let _ = writeln!(
+            code,
+            "        EffectInfo {{ name: {:?}, flag: {:?}, parameters: &{:?}, signals: &{:?}, description: {:?} }},",
+            e.name, e.flag, e.parameters, e.signals, e.description
+        );
+    }
+    code.push_str("    ];\n");
+    code.push_str("    pub static PRESETS: &[PresetInfo] = &[\n");
+    for (name, list) in &presets {
+        let _ = writeln!(
+            code,
+            "        PresetInfo {{ name: {name:?}, effects: &{list:?} }},"
+        );
+    }
+    code.push_str("    ];\n");
+    code.push_str("    pub static INFO: ModelInfo = ModelInfo { model_name: MODEL_NAME, model_identifier: MODEL_IDENTIFIER, guid: GUID, model_description_xml: MODEL_DESCRIPTION_XML, variables: VARIABLES, log_categories: LOG_CATEGORIES, n_real: N_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, n_string: N_STRING, effects: EFFECTS, presets: PRESETS };\n");
     code.push_str("}\n");
     Ok((module, code))
+}
+
+struct Effect {
+    name: String,
+    flag: String,
+    parameters: Vec<String>,
+    signals: Vec<String>,
+    description: String,
+}
+
+type Presets = Vec<(String, Vec<String>)>;
+
+/// Parse and check `VendorAnnotations/Tool[@name="hevfmu"]/{Effects,Presets}`. Every name must
+/// resolve: the flag is a Boolean parameter `effect_<name>`, the fit parameters are Real
+/// parameters with a start value and a [min, max] range, the signals are outputs, the presets
+/// name declared effects; and every `effect_*` parameter belongs to a declared effect.
+fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>, Presets), String> {
+    let mut effects = Vec::new();
+    let mut presets = Vec::new();
+    let find = |n: &str| vars.iter().find(|v| v.name == n);
+    let tool = root
+        .children()
+        .filter(|n| n.has_tag_name("VendorAnnotations"))
+        .flat_map(|n| n.children())
+        .find(|n| n.has_tag_name("Tool") && n.attribute("name") == Some("hevfmu"));
+    if let Some(tool) = tool {
+        let list = |n: roxmltree::Node, attr: &str| -> Vec<String> {
+            n.attribute(attr)
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|s| s.to_string())
+                .collect()
+        };
+        for e in tool
+            .children()
+            .filter(|n| n.has_tag_name("Effects"))
+            .flat_map(|n| n.children())
+            .filter(|n| n.is_element())
+        {
+            if !e.has_tag_name("Effect") {
+                return Err(format!(
+                    "Effects: unexpected element <{}>",
+                    e.tag_name().name()
+                ));
+            }
+            let name = e
+                .attribute("name")
+                .ok_or("Effect without name")?
+                .to_string();
+            let flag = e
+                .attribute("flag")
+                .ok_or(format!("effect {name}: flag missing"))?
+                .to_string();
+            if flag != format!("effect_{name}") {
+                return Err(format!(
+                    "effect {name}: flag must be effect_{name}, got {flag}"
+                ));
+            }
+            match find(&flag) {
+                None => return Err(format!("effect {name}: flag {flag} is not a variable")),
+                Some(v)
+                    if v.kind != "Boolean"
+                        || v.causality != "parameter"
+                        || v.variability != "fixed" =>
+                {
+                    return Err(format!(
+                        "effect {name}: flag {flag} must be a fixed Boolean parameter"
+                    ))
+                }
+                _ => {}
+            }
+            let parameters = list(e, "parameters");
+            for p in &parameters {
+                match find(p) {
+                    None => return Err(format!("effect {name}: parameter {p} is not a variable")),
+                    Some(v) if v.kind != "Real" || v.causality != "parameter" => {
+                        return Err(format!("effect {name}: {p} must be a Real parameter"))
+                    }
+                    Some(v) if v.min.is_none() || v.max.is_none() || v.start.is_none() => {
+                        return Err(format!(
+                            "effect {name}: parameter {p} needs start, min and max"
+                        ))
+                    }
+                    _ => {}
+                }
+            }
+            let signals = list(e, "signals");
+            if signals.is_empty() {
+                return Err(format!("effect {name}: no signals"));
+            }
+            for sig in &signals {
+                match find(sig) {
+                    None => return Err(format!("effect {name}: signal {sig} is not a variable")),
+                    Some(v) if v.causality != "output" => {
+                        return Err(format!("effect {name}: signal {sig} must be an output"))
+                    }
+                    _ => {}
+                }
+            }
+            let description = e
+                .attribute("description")
+                .ok_or(format!("effect {name}: description missing"))?
+                .to_string();
+            if effects.iter().any(|x: &Effect| x.name == name) {
+                return Err(format!("effect {name} declared twice"));
+            }
+            effects.push(Effect {
+                name,
+                flag,
+                parameters,
+                signals,
+                description,
+            });
+        }
+        for p in tool
+            .children()
+            .filter(|n| n.has_tag_name("Presets"))
+            .flat_map(|n| n.children())
+            .filter(|n| n.has_tag_name("Preset"))
+        {
+            let name = p
+                .attribute("name")
+                .ok_or("Preset without name")?
+                .to_string();
+            let on = list(p, "effects");
+            for e in &on {
+                if !effects.iter().any(|x| &x.name == e) {
+                    return Err(format!("preset {name}: {e} is not a declared effect"));
+                }
+            }
+            presets.push((name, on));
+        }
+    }
+    for v in vars {
+        if v.name.starts_with("effect_") && !effects.iter().any(|e| e.flag == v.name) {
+            return Err(format!(
+                "{} looks like an effect flag but no Effect declares it",
+                v.name
+            ));
+        }
+    }
+    Ok((effects, presets))
 }

@@ -11,6 +11,8 @@
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
@@ -20,6 +22,7 @@
     <Unit name="m/s3"><BaseUnit m="1" s="-3"/></Unit>
     <Unit name="m2"><BaseUnit m="2"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
   </UnitDefinitions>
@@ -30,6 +33,45 @@
     <Category name="logAll" description="Everything, including debug detail"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="hevfmu">
+      <Effects>
+        <Effect name="aero_drag" flag="effect_aero_drag"
+                parameters="drag_area"
+                signals="speed acceleration aero_drag_force"
+                description="Aerodynamic drag 0.5 rho CdA v|v|: grows with the square of the speed, dominates coast-down at high speed"/>
+        <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
+                parameters="rolling_f1"
+                signals="speed acceleration rolling_resistance_force"
+                description="Speed dependence of the rolling resistance f0 (1 + f1 |v|): a resistance linear in speed on top of the constant f0 part"/>
+        <Effect name="rotating_inertia" flag="effect_rotating_inertia"
+                parameters="rotating_inertia"
+                signals="acceleration speed jerk"
+                description="Rotating inertia of wheels and driveline reflected to the wheels: adds J/r^2 to the mass in every acceleration and deceleration"/>
+        <Effect name="road_grade" flag="effect_road_grade"
+                parameters="grade_scale"
+                signals="acceleration speed grade_force potential_energy"
+                description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
+        <Effect name="driveline_losses" flag="effect_driveline_losses"
+                parameters="driveline_loss_constant driveline_loss_fraction"
+                signals="acceleration speed driveline_loss_torque"
+                description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting"/>
+        <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+                parameters="driveline_stiffness driveline_damping"
+                signals="acceleration jerk speed driveline_twist"
+                description="Half-shaft torsional stiffness and damping between the driveline and the wheels: the oscillation behind jerk"/>
+        <Effect name="tyre_slip" flag="effect_tyre_slip"
+                parameters="tyre_slip_stiffness tyre_slip_shape road_friction"
+                signals="wheel_speed wheel_slip acceleration speed"
+                description="Longitudinal tyre slip curve F = mu W sin(C atan(B s)) with a wheel-speed degree of freedom: wheel speed runs ahead of the vehicle under drive, behind it under braking, and the force saturates at mu W"/>
+      </Effects>
+      <Presets>
+        <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia"/>
+        <Preset name="rigid_minimal" effects=""/>
+        <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia road_grade driveline_losses driveline_compliance tyre_slip"/>
+      </Presets>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <ScalarVariable name="mass" valueReference="1" description="Vehicle mass (parallel-HEV paper: 980 kg conventional, 1130 kg hybrid; bus paper: 12000 kg)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="1" max="100000" start="1130.0"/>
@@ -115,6 +157,72 @@
     <ScalarVariable name="held" valueReference="28" description="True while the vehicle is at rest and held by brake and static rolling resistance" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
+    <ScalarVariable name="effect_aero_drag" valueReference="29" description="Effect aero_drag: aerodynamic drag from drag_area and air_density (off = no drag)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rolling_speed_dependence" valueReference="30" description="Effect rolling_speed_dependence: rolling resistance grows with speed by rolling_f1 (off = rolling_f1 treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rotating_inertia" valueReference="31" description="Effect rotating_inertia: rotating_inertia adds to the translating mass (off = treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_road_grade" valueReference="32" description="Effect road_grade: grade_scale times the grade_table profile at the distance travelled is added to the road_grade input (off = table ignored)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_losses" valueReference="33" description="Effect driveline_losses: friction-like loss torque driveline_loss_constant + driveline_loss_fraction |drive_torque| at the wheels (off = lossless)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_compliance" valueReference="34" description="Effect driveline_compliance: drive torque acts on driveline_inertia coupled to the wheels through driveline_stiffness and driveline_damping (off = rigid)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_tyre_slip" valueReference="35" description="Effect tyre_slip: wheel-speed degree of freedom and the slip curve F = road_friction W sin(tyre_slip_shape atan(tyre_slip_stiffness s)) (off = rolling without slip); needs effect_rotating_inertia" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_table" valueReference="36" description="Road grade versus distance, distance_m:grade_rad pairs separated by commas, distances increasing; piecewise linear, constant beyond the ends (used with effect_road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <String start="0:0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_scale" valueReference="37" description="Factor on the grade_table profile (the fit parameter of road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="-3" max="3" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_constant" valueReference="38" description="Load-independent driveline loss torque at the wheels (bearings, churning)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="200" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_fraction" valueReference="39" description="Load-dependent driveline loss as a fraction of the drive torque magnitude (gear mesh)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.3" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_inertia" valueReference="40" description="Driveline inertia on the input side of the half-shafts, referred to the wheels (engine, gearbox, motor reflected through the ratios)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.1" max="100" start="5.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_stiffness" valueReference="41" description="Torsional stiffness of the half-shafts, all driven wheels together, at the wheels" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="100" max="200000" start="5000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_damping" valueReference="42" description="Torsional damping of the half-shafts, all driven wheels together" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" max="2000" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_stiffness" valueReference="43" description="Slip curve stiffness factor B" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="50" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_shape" valueReference="44" description="Slip curve shape factor C (1 to 2; about 1.65 for longitudinal force)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="2" start="1.65"/>
+    </ScalarVariable>
+    <ScalarVariable name="road_friction" valueReference="45" description="Tyre-road peak friction coefficient mu of the slip curve" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.05" max="1.5" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheel_speed" valueReference="46" description="Wheel angular speed (speed / wheel_radius without tyre slip)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheel_slip" valueReference="47" description="Longitudinal slip (wheel_speed r - speed) / max(|speed|, |wheel_speed r|, 1 m/s); 0 without tyre slip" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_twist" valueReference="48" description="Half-shaft twist, driveline minus wheel angle; 0 without compliance" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_shaft_torque" valueReference="49" description="Torque in the half-shafts at the wheels (the drive torque without compliance)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_torque" valueReference="50" description="Driveline loss torque magnitude at the wheels; 0 without driveline losses" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -132,6 +240,11 @@
       <Unknown index="26"/>
       <Unknown index="27"/>
       <Unknown index="28"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="15"/>
@@ -148,6 +261,11 @@
       <Unknown index="26"/>
       <Unknown index="27"/>
       <Unknown index="28"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

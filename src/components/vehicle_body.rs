@@ -5,6 +5,12 @@
 //!
 //! The friction-like forces (rolling resistance, brakes) act against the motion and never push
 //! the vehicle through zero speed: at rest they hold it up to their static capacity.
+//!
+//! Optional effects ([`BodyEffects`]) extend this rigid model: a road-grade profile over
+//! distance, torque-dependent driveline losses (a friction-like torque at the wheels), a compliant
+//! half-shaft with its own driveline inertia, and a tyre slip curve with a wheel-speed degree of
+//! freedom. With none of the compliance/slip effects the rigid RK4 above is used unchanged; with
+//! either of them [`BodyParams::step_extended`] integrates the extra states (see its docs).
 
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +73,8 @@ pub struct BodyInputs {
     /// Magnitude; the brake always opposes motion.
     pub brake_torque_n_m: f64,
     pub road_grade_rad: f64,
+    /// Magnitude of the driveline loss torque at the wheels (friction-like, opposes motion).
+    pub loss_torque_n_m: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -77,6 +85,15 @@ pub struct BodyState {
     pub dissipated_j: f64,
     pub drive_work_j: f64,
     pub held: bool,
+    /// Wheel speed (tyre-slip effect only).
+    #[serde(default)]
+    pub wheel_speed_rad_s: f64,
+    /// Speed of the driveline inertia, wheel-referred (compliance effect only).
+    #[serde(default)]
+    pub driveline_speed_rad_s: f64,
+    /// Half-shaft twist, driveline minus wheel angle (compliance effect only).
+    #[serde(default)]
+    pub twist_rad: f64,
 }
 
 /// Forces at one instant, signs as they act on the vehicle along the road (forward positive)
@@ -92,6 +109,8 @@ pub struct Forces {
     pub grade_n: f64,
     /// Magnitude of the requested brake force.
     pub brake_n: f64,
+    /// Magnitude of the driveline loss force (friction-like).
+    pub loss_n: f64,
 }
 
 impl BodyParams {
@@ -103,13 +122,14 @@ impl BodyParams {
             aero_n: 0.5 * self.air_density_kg_m3 * self.drag_area_m2 * speed_m_s * speed_m_s.abs(),
             grade_n: self.mass_kg * self.gravity_m_s2 * u.road_grade_rad.sin(),
             brake_n: u.brake_torque_n_m.max(0.0) / self.wheel_radius_m,
+            loss_n: u.loss_torque_n_m.max(0.0) / self.wheel_radius_m,
         }
     }
 
     /// Acceleration while moving in direction `dir` (+1/-1); friction-like forces oppose `dir`.
     fn acceleration_moving(&self, v: f64, dir: f64, u: &BodyInputs) -> f64 {
         let f = self.forces(v, u);
-        (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n) - f.aero_n)
+        (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n + f.loss_n) - f.aero_n)
             / self.equivalent_mass_kg()
     }
 
@@ -117,7 +137,7 @@ impl BodyParams {
     fn at_rest(&self, u: &BodyInputs) -> (f64, bool) {
         let f = self.forces(0.0, u);
         let net = f.tractive_n - f.grade_n;
-        (net, net.abs() <= f.rolling_n + f.brake_n)
+        (net, net.abs() <= f.rolling_n + f.brake_n + f.loss_n)
     }
 
     /// Acceleration in the present state (0 while held).
@@ -136,9 +156,9 @@ impl BodyParams {
     /// Rates of [v, x, h, dissipated, drive work] while moving in `dir`.
     fn rates(&self, v: f64, dir: f64, u: &BodyInputs) -> [f64; 5] {
         let f = self.forces(v, u);
-        let a = (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n) - f.aero_n)
+        let a = (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n + f.loss_n) - f.aero_n)
             / self.equivalent_mass_kg();
-        let dissipation = (f.rolling_n + f.brake_n) * v.abs() + f.aero_n * v;
+        let dissipation = (f.rolling_n + f.brake_n + f.loss_n) * v.abs() + f.aero_n * v;
         [
             a,
             v,
@@ -205,6 +225,569 @@ impl BodyParams {
     }
     pub fn potential_energy_j(&self, st: &BodyState) -> f64 {
         self.mass_kg * self.gravity_m_s2 * st.height_m
+    }
+}
+
+/// Road grade over the distance travelled: piecewise linear between the points, constant
+/// beyond the ends. Text form (parameter `grade_table`): `distance_m:grade_rad,...`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct GradeProfile {
+    pub distance_m: Vec<f64>,
+    pub grade_rad: Vec<f64>,
+}
+
+impl GradeProfile {
+    /// Parse `d0:g0,d1:g1,...` (distances strictly increasing, |grade| <= 0.5 rad). An empty
+    /// text is a flat road.
+    pub fn parse(text: &str) -> Result<GradeProfile, String> {
+        let mut p = GradeProfile::default();
+        for (k, item) in text.split(',').enumerate() {
+            let item = item.trim();
+            if item.is_empty() {
+                continue;
+            }
+            let (d, g) = item.split_once(':').ok_or(format!(
+                "point {} `{item}` is not distance_m:grade_rad",
+                k + 1
+            ))?;
+            let num = |t: &str, what: &str| -> Result<f64, String> {
+                t.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or(format!(
+                        "point {} `{item}`: bad {what} `{}`",
+                        k + 1,
+                        t.trim()
+                    ))
+            };
+            let (d, g) = (num(d, "distance")?, num(g, "grade")?);
+            if g.abs() > 0.5 {
+                return Err(format!("point {} `{item}`: grade beyond +-0.5 rad", k + 1));
+            }
+            if let Some(&last) = p.distance_m.last() {
+                if d <= last {
+                    return Err(format!(
+                        "point {} `{item}`: distances must increase strictly",
+                        k + 1
+                    ));
+                }
+            }
+            p.distance_m.push(d);
+            p.grade_rad.push(g);
+        }
+        Ok(p)
+    }
+
+    pub fn eval(&self, distance_m: f64) -> f64 {
+        let (x, y) = (&self.distance_m, &self.grade_rad);
+        match x.len() {
+            0 => 0.0,
+            1 => y[0],
+            n => {
+                if distance_m <= x[0] {
+                    return y[0];
+                }
+                if distance_m >= x[n - 1] {
+                    return y[n - 1];
+                }
+                let i = x.partition_point(|&xi| xi <= distance_m).clamp(1, n - 1);
+                let f = (distance_m - x[i - 1]) / (x[i] - x[i - 1]);
+                y[i - 1] + f * (y[i] - y[i - 1])
+            }
+        }
+    }
+}
+
+/// Torque-dependent mesh and bearing losses: `T_loss = c0 + c1 |T_drive|` at the wheels, a
+/// friction-like torque opposing the rotation (it reduces the drive when driving, adds to the
+/// braking when coasting or regenerating, and holds at rest like a brake).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct DrivelineLosses {
+    pub constant_n_m: f64,
+    pub fraction: f64,
+}
+
+impl DrivelineLosses {
+    pub fn torque_n_m(&self, drive_torque_n_m: f64) -> f64 {
+        self.constant_n_m + self.fraction * drive_torque_n_m.abs()
+    }
+}
+
+/// Half-shaft compliance: the drive torque acts on a driveline inertia `J_d` (wheel-referred)
+/// that drives the wheels through a torsional spring `k` and damper `c`.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Compliance {
+    pub inertia_kg_m2: f64,
+    pub stiffness_n_m_per_rad: f64,
+    pub damping_n_m_s_per_rad: f64,
+}
+
+/// Longitudinal tyre slip curve `F = mu W sin(C atan(B s))` with the slip
+/// `s = (w r - v) / max(|v|, |w r|, v_floor)` (drive slip in 0..1, brake slip in -1..0).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TyreSlip {
+    pub stiffness_b: f64,
+    pub shape_c: f64,
+    pub friction_mu: f64,
+}
+
+/// Speed below which the slip is normalised by this floor instead of the speed (keeps the slip
+/// finite at standstill).
+pub const SLIP_SPEED_FLOOR_M_S: f64 = 1.0;
+/// With compliance or tyre slip, a vehicle slower than this whose brakes and rolling resistance
+/// can hold it is set at rest (the stiff tyre would otherwise creep at a few mm/s).
+pub const HOLD_SPEED_M_S: f64 = 0.01;
+
+impl TyreSlip {
+    pub fn slip(speed_m_s: f64, wheel_speed_rad_s: f64, radius_m: f64) -> f64 {
+        let vw = wheel_speed_rad_s * radius_m;
+        let den = speed_m_s.abs().max(vw.abs()).max(SLIP_SPEED_FLOOR_M_S);
+        (vw - speed_m_s) / den
+    }
+    pub fn force_n(&self, slip: f64, normal_n: f64) -> f64 {
+        self.friction_mu * normal_n * (self.shape_c * (self.stiffness_b * slip).atan()).sin()
+    }
+    /// The slip that transmits `force_n` on the rising branch of the curve (None beyond the
+    /// peak `mu W`).
+    pub fn steady_slip(&self, force_n: f64, normal_n: f64) -> Option<f64> {
+        let ratio = force_n / (self.friction_mu * normal_n);
+        if ratio.abs() > 1.0 {
+            return None;
+        }
+        Some((ratio.asin() / self.shape_c).tan() / self.stiffness_b)
+    }
+}
+
+/// Which of the optional effects are on, with their parameters (None = off).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct BodyEffects {
+    /// Road grade profile (already multiplied by its scale), added to the road_grade input.
+    pub grade: Option<GradeProfile>,
+    pub grade_scale: f64,
+    pub losses: Option<DrivelineLosses>,
+    pub compliance: Option<Compliance>,
+    pub tyre: Option<TyreSlip>,
+}
+
+impl BodyEffects {
+    /// Whether the extra degrees of freedom are needed.
+    pub fn extended(&self) -> bool {
+        self.compliance.is_some() || self.tyre.is_some()
+    }
+    /// Grade from the profile at a distance (0 without the effect).
+    pub fn profile_grade_rad(&self, distance_m: f64) -> f64 {
+        match &self.grade {
+            Some(g) => self.grade_scale * g.eval(distance_m),
+            None => 0.0,
+        }
+    }
+    pub fn loss_torque_n_m(&self, drive_torque_n_m: f64) -> f64 {
+        self.losses
+            .map(|l| l.torque_n_m(drive_torque_n_m))
+            .unwrap_or(0.0)
+    }
+    pub fn validate(&self, p: &BodyParams) -> Result<(), String> {
+        if let Some(l) = self.losses {
+            if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
+                return Err(
+                    "driveline_loss_constant must be >= 0 and driveline_loss_fraction in [0, 1)"
+                        .into(),
+                );
+            }
+        }
+        if let Some(c) = self.compliance {
+            if !(c.inertia_kg_m2 > 0.0
+                && c.stiffness_n_m_per_rad > 0.0
+                && c.damping_n_m_s_per_rad >= 0.0)
+            {
+                return Err("driveline_inertia and driveline_stiffness must be positive, driveline_damping non-negative".into());
+            }
+        }
+        if let Some(t) = self.tyre {
+            if !(t.stiffness_b > 0.0 && t.shape_c > 0.0 && t.friction_mu > 0.0) {
+                return Err(
+                    "tyre_slip_stiffness, tyre_slip_shape and road_friction must be positive"
+                        .into(),
+                );
+            }
+            if p.rotating_inertia_kg_m2 <= 0.0 {
+                return Err("effect_tyre_slip needs a wheel inertia: switch effect_rotating_inertia on with rotating_inertia > 0".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A friction element's torque (or force) over one sub-step: sliding at full capacity against
+/// the motion, or a fixed value (holding at rest, stopping inside the step, breaking away).
+#[derive(Clone, Copy, Debug)]
+enum Fric {
+    Sliding(f64),
+    Fixed(f64),
+}
+
+impl Fric {
+    fn decide(cap: f64, speed: f64, other: f64, inertia: f64, h: f64) -> Fric {
+        let f = friction_torque(cap, speed, other, inertia, h);
+        if speed != 0.0 && f == -cap * speed.signum() {
+            Fric::Sliding(speed.signum())
+        } else {
+            Fric::Fixed(f)
+        }
+    }
+    /// Value for a capacity `cap` at the present stage.
+    fn value(self, cap: f64) -> f64 {
+        match self {
+            Fric::Sliding(dir) => -dir * cap,
+            Fric::Fixed(f) => f,
+        }
+    }
+    /// After the sub-step: a held or stopping element leaves the body at rest.
+    fn settle(self, cap: f64, before: f64, after: &mut f64) {
+        match self {
+            Fric::Fixed(f) if f.abs() < cap && (before == 0.0 || before * *after <= 0.0) => {
+                *after = 0.0
+            }
+            Fric::Sliding(dir) if *after * dir < 0.0 => *after = 0.0,
+            _ => {}
+        }
+    }
+}
+
+/// Everything that acts at one instant in the extended model.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ExtendedForces {
+    /// Half-shaft torque (the drive torque itself without compliance).
+    pub shaft_torque_n_m: f64,
+    /// Force at the contact patch (tyre force with slip; shaft torque / r without).
+    pub tractive_n: f64,
+    pub slip: f64,
+    pub wheel_speed_rad_s: f64,
+}
+
+use crate::components::brake::friction_torque;
+
+/// y = [v, w_wheel, w_driveline, twist, x, h, dissipated, drive work].
+type Y = [f64; 8];
+
+impl BodyParams {
+    fn wheel_speed(&self, fx: &BodyEffects, st_v: f64, ww: f64) -> f64 {
+        if fx.tyre.is_some() {
+            ww
+        } else {
+            st_v / self.wheel_radius_m
+        }
+    }
+
+    /// Instantaneous forces of the extended model at state `y`.
+    pub fn extended_forces(&self, fx: &BodyEffects, y: &[f64], u: &BodyInputs) -> ExtendedForces {
+        let r = self.wheel_radius_m;
+        let w_wheel = self.wheel_speed(fx, y[0], y[1]);
+        let shaft = match fx.compliance {
+            Some(c) => c.stiffness_n_m_per_rad * y[3] + c.damping_n_m_s_per_rad * (y[2] - w_wheel),
+            None => u.drive_torque_n_m,
+        };
+        match fx.tyre {
+            Some(t) => {
+                let slip = TyreSlip::slip(y[0], y[1], r);
+                let normal = self.mass_kg * self.gravity_m_s2 * u.road_grade_rad.cos();
+                ExtendedForces {
+                    shaft_torque_n_m: shaft,
+                    tractive_n: t.force_n(slip, normal),
+                    slip,
+                    wheel_speed_rad_s: w_wheel,
+                }
+            }
+            None => ExtendedForces {
+                shaft_torque_n_m: shaft,
+                tractive_n: shaft / r,
+                slip: 0.0,
+                wheel_speed_rad_s: w_wheel,
+            },
+        }
+    }
+
+    /// Rates of the extended state with the friction decisions held; `held` freezes the wheel
+    /// and the vehicle (the driveline inertia still moves).
+    fn extended_rates(
+        &self,
+        fx: &BodyEffects,
+        y: &Y,
+        u: &BodyInputs,
+        veh: Fric,
+        wheel: Fric,
+        held: bool,
+    ) -> Y {
+        let r = self.wheel_radius_m;
+        let f = self.forces(y[0], u);
+        let e = self.extended_forces(fx, y, u);
+        let wheel_cap = u.brake_torque_n_m.max(0.0) + u.loss_torque_n_m.max(0.0);
+        let mut d = [0.0; 8];
+        let w_wheel = e.wheel_speed_rad_s;
+        if let Some(c) = fx.compliance {
+            d[2] = (u.drive_torque_n_m - e.shaft_torque_n_m) / c.inertia_kg_m2;
+            d[3] = y[2] - w_wheel;
+            d[6] += c.damping_n_m_s_per_rad * d[3] * d[3];
+            d[7] = u.drive_torque_n_m * y[2];
+        } else {
+            d[7] = u.drive_torque_n_m * w_wheel;
+        }
+        if held {
+            return d;
+        }
+        match fx.tyre {
+            Some(_) => {
+                let f_roll = veh.value(f.rolling_n);
+                let t_wheel = wheel.value(wheel_cap);
+                d[0] = (e.tractive_n - f.grade_n - f.aero_n + f_roll) / self.mass_kg;
+                d[1] =
+                    (e.shaft_torque_n_m - e.tractive_n * r + t_wheel) / self.rotating_inertia_kg_m2;
+                d[6] += -f_roll * y[0] - t_wheel * y[1] + e.tractive_n * (y[1] * r - y[0]);
+            }
+            None => {
+                let f_fric = veh.value(f.rolling_n + wheel_cap / r);
+                d[0] = (e.tractive_n - f.grade_n - f.aero_n + f_fric) / self.equivalent_mass_kg();
+                d[1] = d[0] / r;
+                d[6] += -f_fric * y[0];
+            }
+        }
+        d[4] = y[0];
+        d[5] = y[0] * u.road_grade_rad.sin();
+        d[6] += f.aero_n * y[0];
+        d
+    }
+
+    fn pack(st: &BodyState) -> Y {
+        [
+            st.speed_m_s,
+            st.wheel_speed_rad_s,
+            st.driveline_speed_rad_s,
+            st.twist_rad,
+            st.distance_m,
+            st.height_m,
+            st.dissipated_j,
+            st.drive_work_j,
+        ]
+    }
+
+    /// Whether the wheel and the vehicle are (nearly) at rest and held by the friction
+    /// elements against the shaft torque and the grade.
+    fn extended_holds(&self, fx: &BodyEffects, y: &Y, u: &BodyInputs) -> bool {
+        let r = self.wheel_radius_m;
+        let ww = self.wheel_speed(fx, y[0], y[1]);
+        if y[0].abs() >= HOLD_SPEED_M_S || (ww * r).abs() >= HOLD_SPEED_M_S {
+            return false;
+        }
+        let f = self.forces(0.0, u);
+        let mut at_rest = *y;
+        at_rest[0] = 0.0;
+        at_rest[1] = 0.0;
+        let shaft = self.extended_forces(fx, &at_rest, u).shaft_torque_n_m;
+        let net = shaft / r - f.grade_n;
+        net.abs() <= f.rolling_n + f.brake_n + f.loss_n
+    }
+
+    /// Friction decisions for a sub-step of `h` from state `y`.
+    fn extended_decide(&self, fx: &BodyEffects, y: &Y, u: &BodyInputs, h: f64) -> (Fric, Fric) {
+        let r = self.wheel_radius_m;
+        let f = self.forces(y[0], u);
+        let e = self.extended_forces(fx, y, u);
+        let wheel_cap = u.brake_torque_n_m.max(0.0) + u.loss_torque_n_m.max(0.0);
+        match fx.tyre {
+            Some(_) => {
+                let veh = Fric::decide(
+                    f.rolling_n,
+                    y[0],
+                    e.tractive_n - f.grade_n - f.aero_n,
+                    self.mass_kg,
+                    h,
+                );
+                let wheel = Fric::decide(
+                    wheel_cap,
+                    y[1],
+                    e.shaft_torque_n_m - e.tractive_n * r,
+                    self.rotating_inertia_kg_m2,
+                    h,
+                );
+                (veh, wheel)
+            }
+            None => (
+                Fric::decide(
+                    f.rolling_n + wheel_cap / r,
+                    y[0],
+                    e.tractive_n - f.grade_n - f.aero_n,
+                    self.equivalent_mass_kg(),
+                    h,
+                ),
+                Fric::Fixed(0.0),
+            ),
+        }
+    }
+
+    /// Fastest eigenvalue magnitude of the extra states (for the sub-step count).
+    fn extended_stiffness(&self, fx: &BodyEffects, u: &BodyInputs, v: f64, ww: f64) -> f64 {
+        let r = self.wheel_radius_m;
+        let mut lam = 0.0;
+        let j2 = match fx.tyre {
+            Some(t) => {
+                let normal = self.mass_kg * self.gravity_m_s2;
+                let den = v.abs().max((ww * r).abs()).max(SLIP_SPEED_FLOOR_M_S);
+                let slope = t.friction_mu * normal * t.stiffness_b * t.shape_c / den;
+                lam += slope * (r * r / self.rotating_inertia_kg_m2 + 1.0 / self.mass_kg);
+                self.rotating_inertia_kg_m2
+            }
+            None => self.equivalent_mass_kg() * r * r,
+        };
+        if let Some(c) = fx.compliance {
+            let inv = 1.0 / c.inertia_kg_m2 + 1.0 / j2;
+            lam += (c.stiffness_n_m_per_rad * inv).sqrt() + c.damping_n_m_s_per_rad * inv;
+        }
+        let _ = u;
+        lam
+    }
+
+    /// Initial extra states for a vehicle at `speed`: wheel rolling without slip, driveline
+    /// turning with it, the half-shaft pre-twisted to carry the drive torque in steady motion.
+    pub fn extended_initial(&self, fx: &BodyEffects, st: &mut BodyState, u: &BodyInputs) {
+        let r = self.wheel_radius_m;
+        st.wheel_speed_rad_s = st.speed_m_s / r;
+        st.driveline_speed_rad_s = st.speed_m_s / r;
+        st.twist_rad = 0.0;
+        if let Some(c) = fx.compliance {
+            let f = self.forces(st.speed_m_s, u);
+            let dir = if st.speed_m_s != 0.0 {
+                st.speed_m_s.signum()
+            } else {
+                u.drive_torque_n_m.signum()
+            };
+            let resist = (f.grade_n + f.aero_n + dir * f.rolling_n) * r;
+            let j2 = self.equivalent_mass_kg() * r * r;
+            let jd = c.inertia_kg_m2;
+            let shaft = (j2 * u.drive_torque_n_m + jd * resist) / (jd + j2);
+            st.twist_rad = shaft / c.stiffness_n_m_per_rad;
+        }
+    }
+
+    /// Acceleration of the vehicle in the extended model at the present state.
+    pub fn extended_acceleration(&self, fx: &BodyEffects, st: &BodyState, u: &BodyInputs) -> f64 {
+        let y = Self::pack(st);
+        if st.held || self.extended_holds(fx, &y, u) && y[0] == 0.0 {
+            return 0.0;
+        }
+        let (veh, wheel) = self.extended_decide(fx, &y, u, 1e-6);
+        self.extended_rates(fx, &y, u, veh, wheel, false)[0]
+    }
+
+    /// One internal step of the extended model (compliance and/or tyre slip), inputs held.
+    ///
+    /// States: vehicle speed, wheel speed (tyre slip), driveline speed and half-shaft twist
+    /// (compliance). The step is split into sub-steps short enough for the fastest eigenvalue
+    /// (tyre slip stiffness, torsional mode) to lie well inside the RK4 stability region
+    /// (|lambda h| <= 1.5). The friction elements (rolling resistance on the vehicle, brakes and
+    /// driveline losses on the wheel) are decided at the start of each sub-step with the
+    /// stick-slip rule of [`friction_torque`] and held over it; a held or stopping element
+    /// leaves its body at rest at the end. Returns the acceleration at the end of the step.
+    pub fn step_extended(
+        &self,
+        fx: &BodyEffects,
+        st: &mut BodyState,
+        u: &BodyInputs,
+        dt_s: f64,
+    ) -> f64 {
+        let r = self.wheel_radius_m;
+        let lam = self.extended_stiffness(fx, u, st.speed_m_s, st.wheel_speed_rad_s);
+        let n = ((lam * dt_s / 1.5).ceil()).clamp(1.0, 10_000.0) as usize;
+        let h = dt_s / n as f64;
+        let wheel_cap = u.brake_torque_n_m.max(0.0) + u.loss_torque_n_m.max(0.0);
+        let mut y = Self::pack(st);
+        let mut held = false;
+        for _ in 0..n {
+            held = self.extended_holds(fx, &y, u);
+            if held && (y[0] != 0.0 || (fx.tyre.is_some() && y[1] != 0.0)) {
+                // Book the little kinetic energy left as friction work.
+                let jw = if fx.tyre.is_some() {
+                    self.rotating_inertia_kg_m2
+                } else {
+                    0.0
+                };
+                let m = if fx.tyre.is_some() {
+                    self.mass_kg
+                } else {
+                    self.equivalent_mass_kg()
+                };
+                y[6] += 0.5 * m * y[0] * y[0] + 0.5 * jw * y[1] * y[1];
+                y[0] = 0.0;
+                y[1] = 0.0;
+            }
+            let (veh, wheel) = if held {
+                (Fric::Fixed(0.0), Fric::Fixed(0.0))
+            } else {
+                self.extended_decide(fx, &y, u, h)
+            };
+            let k1 = self.extended_rates(fx, &y, u, veh, wheel, held);
+            let mid = |k: &Y, s: f64| -> Y {
+                let mut z = y;
+                for i in 0..8 {
+                    z[i] += s * k[i];
+                }
+                z
+            };
+            let k2 = self.extended_rates(fx, &mid(&k1, h / 2.0), u, veh, wheel, held);
+            let k3 = self.extended_rates(fx, &mid(&k2, h / 2.0), u, veh, wheel, held);
+            let k4 = self.extended_rates(fx, &mid(&k3, h), u, veh, wheel, held);
+            let y0 = y;
+            for i in 0..8 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            if !held {
+                let f = self.forces(y0[0], u);
+                match fx.tyre {
+                    Some(_) => {
+                        veh.settle(f.rolling_n, y0[0], &mut y[0]);
+                        wheel.settle(wheel_cap, y0[1], &mut y[1]);
+                    }
+                    None => {
+                        veh.settle(f.rolling_n + wheel_cap / r, y0[0], &mut y[0]);
+                        y[1] = y[0] / r;
+                    }
+                }
+            }
+        }
+        st.speed_m_s = y[0];
+        st.wheel_speed_rad_s = if fx.tyre.is_some() { y[1] } else { y[0] / r };
+        st.driveline_speed_rad_s = y[2];
+        st.twist_rad = y[3];
+        st.distance_m = y[4];
+        st.height_m = y[5];
+        st.dissipated_j = y[6];
+        st.drive_work_j = y[7];
+        st.held = held && y[0] == 0.0;
+        self.extended_acceleration(fx, st, u)
+    }
+
+    /// Kinetic energy of the extended model: vehicle, wheel and driveline inertia.
+    pub fn extended_kinetic_energy_j(&self, fx: &BodyEffects, st: &BodyState) -> f64 {
+        let mut e = match fx.tyre {
+            Some(_) => {
+                0.5 * self.mass_kg * st.speed_m_s * st.speed_m_s
+                    + 0.5 * self.rotating_inertia_kg_m2 * st.wheel_speed_rad_s.powi(2)
+            }
+            None => self.kinetic_energy_j(st),
+        };
+        if let Some(c) = fx.compliance {
+            e += 0.5 * c.inertia_kg_m2 * st.driveline_speed_rad_s.powi(2);
+        }
+        e
+    }
+
+    /// Potential energy: height plus the elastic energy of the twisted half-shaft.
+    pub fn extended_potential_energy_j(&self, fx: &BodyEffects, st: &BodyState) -> f64 {
+        let spring = fx
+            .compliance
+            .map(|c| 0.5 * c.stiffness_n_m_per_rad * st.twist_rad * st.twist_rad)
+            .unwrap_or(0.0);
+        self.potential_energy_j(st) + spring
     }
 }
 

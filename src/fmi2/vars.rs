@@ -85,6 +85,27 @@ impl VariableInfo {
     }
 }
 
+/// One entry of a model's effect catalogue (`VendorAnnotations/Tool[@name="hevfmu"]/Effects`):
+/// a physical effect the plant can switch on with the Boolean parameter `flag`.
+#[derive(Debug)]
+pub struct EffectInfo {
+    pub name: &'static str,
+    /// The Boolean parameter `effect_<name>` that switches it on.
+    pub flag: &'static str,
+    /// Real parameters a fit of this effect may adjust.
+    pub parameters: &'static [&'static str],
+    /// Outputs the effect mainly acts on.
+    pub signals: &'static [&'static str],
+    pub description: &'static str,
+}
+
+/// A named configuration: which effects are on (e.g. the paper's model).
+#[derive(Debug)]
+pub struct PresetInfo {
+    pub name: &'static str,
+    pub effects: &'static [&'static str],
+}
+
 /// Everything the FMI layer needs to know about one model, generated from its XML.
 #[derive(Debug)]
 pub struct ModelInfo {
@@ -98,6 +119,9 @@ pub struct ModelInfo {
     pub n_integer: usize,
     pub n_boolean: usize,
     pub n_string: usize,
+    /// The effect catalogue of the model (empty when it declares none).
+    pub effects: &'static [EffectInfo],
+    pub presets: &'static [PresetInfo],
 }
 
 impl ModelInfo {
@@ -114,6 +138,12 @@ impl ModelInfo {
     }
     pub fn variable_by_name(&self, name: &str) -> Option<&'static VariableInfo> {
         self.variables.iter().find(|v| v.name == name)
+    }
+    pub fn effect(&self, name: &str) -> Option<&'static EffectInfo> {
+        self.effects.iter().find(|e| e.name == name)
+    }
+    pub fn preset(&self, name: &str) -> Option<&'static PresetInfo> {
+        self.presets.iter().find(|p| p.name == name)
     }
 }
 

@@ -510,6 +510,7 @@ mod tests {
                 drive_torque_n_m: tq.max(0.0),
                 brake_torque_n_m: (-tq).max(0.0),
                 road_grade_rad: 0.0,
+                ..Default::default()
             };
             for _ in 0..10 {
                 plant.step(&mut st, &u, h / 10.0);

@@ -1,6 +1,9 @@
 //! `VehicleBody`: longitudinal dynamics shared by both seed vehicles.
 
-use crate::components::vehicle_body::{BodyInputs, BodyParams, BodyState};
+use crate::components::vehicle_body::{
+    BodyEffects, BodyInputs, BodyParams, BodyState, Compliance, DrivelineLosses, GradeProfile,
+    TyreSlip,
+};
 use crate::fmi2::generated::vehicle_body::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, StepError};
@@ -9,25 +12,78 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct VehicleBody {
     state: BodyState,
+    /// The optional effects, built from the (fixed) parameters at initialization.
+    #[serde(default)]
+    effects: BodyEffects,
     acceleration_m_s2: f64,
     jerk_m_s3: f64,
 }
 
+/// The rigid-body parameters; an effect that is off contributes nothing (its parameter is
+/// treated as 0 and not read).
 fn params(s: &Store) -> BodyParams {
     BodyParams {
         mass_kg: s[v::MASS_KG],
         wheel_radius_m: s[v::WHEEL_RADIUS_M],
-        rotating_inertia_kg_m2: s[v::ROTATING_INERTIA_KG_M2],
-        drag_area_m2: s[v::DRAG_AREA_M2],
+        rotating_inertia_kg_m2: if s[v::EFFECT_ROTATING_INERTIA] {
+            s[v::ROTATING_INERTIA_KG_M2]
+        } else {
+            0.0
+        },
+        drag_area_m2: if s[v::EFFECT_AERO_DRAG] {
+            s[v::DRAG_AREA_M2]
+        } else {
+            0.0
+        },
         air_density_kg_m3: s[v::AIR_DENSITY_KG_M3],
         rolling_f0: s[v::ROLLING_F0],
-        rolling_f1_s_m: s[v::ROLLING_F1_S_M],
+        rolling_f1_s_m: if s[v::EFFECT_ROLLING_SPEED_DEPENDENCE] {
+            s[v::ROLLING_F1_S_M]
+        } else {
+            0.0
+        },
         gravity_m_s2: s[v::GRAVITY_M_S2],
     }
 }
 
-/// Inputs, clamped to their physical ranges (a warning once per cause).
-fn inputs(s: &Store, log: &mut dyn Log) -> BodyInputs {
+/// The optional effects from their flags and parameters.
+fn effects(s: &Store) -> Result<BodyEffects, String> {
+    let mut fx = BodyEffects {
+        grade_scale: 1.0,
+        ..Default::default()
+    };
+    if s[v::EFFECT_ROAD_GRADE] {
+        fx.grade = Some(
+            GradeProfile::parse(s.str(v::GRADE_TABLE)).map_err(|e| format!("grade_table: {e}"))?,
+        );
+        fx.grade_scale = s[v::GRADE_SCALE];
+    }
+    if s[v::EFFECT_DRIVELINE_LOSSES] {
+        fx.losses = Some(DrivelineLosses {
+            constant_n_m: s[v::DRIVELINE_LOSS_CONSTANT_N_M],
+            fraction: s[v::DRIVELINE_LOSS_FRACTION],
+        });
+    }
+    if s[v::EFFECT_DRIVELINE_COMPLIANCE] {
+        fx.compliance = Some(Compliance {
+            inertia_kg_m2: s[v::DRIVELINE_INERTIA_KG_M2],
+            stiffness_n_m_per_rad: s[v::DRIVELINE_STIFFNESS_N_M_RAD],
+            damping_n_m_s_per_rad: s[v::DRIVELINE_DAMPING_N_M_S_RAD],
+        });
+    }
+    if s[v::EFFECT_TYRE_SLIP] {
+        fx.tyre = Some(TyreSlip {
+            stiffness_b: s[v::TYRE_SLIP_STIFFNESS],
+            shape_c: s[v::TYRE_SLIP_SHAPE],
+            friction_mu: s[v::ROAD_FRICTION],
+        });
+    }
+    Ok(fx)
+}
+
+/// Inputs, clamped to their physical ranges (a warning once per cause); the grade profile at
+/// `distance_m` is added to the road_grade input.
+fn inputs(s: &Store, fx: &BodyEffects, distance_m: f64, log: &mut dyn Log) -> BodyInputs {
     let mut brake = s[v::BRAKE_TORQUE_N_M];
     if brake < 0.0 {
         log.warn_once(
@@ -36,7 +92,7 @@ fn inputs(s: &Store, log: &mut dyn Log) -> BodyInputs {
         );
         brake = 0.0;
     }
-    let mut grade = s[v::ROAD_GRADE_RAD];
+    let mut grade = s[v::ROAD_GRADE_RAD] + fx.profile_grade_rad(distance_m);
     if grade.abs() > 0.5 {
         log.warn_once(
             "road_grade",
@@ -44,10 +100,12 @@ fn inputs(s: &Store, log: &mut dyn Log) -> BodyInputs {
         );
         grade = grade.clamp(-0.5, 0.5);
     }
+    let drive = s[v::DRIVE_TORQUE_N_M];
     BodyInputs {
-        drive_torque_n_m: s[v::DRIVE_TORQUE_N_M],
+        drive_torque_n_m: drive,
         brake_torque_n_m: brake,
         road_grade_rad: grade,
+        loss_torque_n_m: fx.loss_torque_n_m(drive),
     }
 }
 
@@ -65,13 +123,22 @@ impl Model for VehicleBody {
     }
 
     fn initialize(&mut self, s: &mut Store, log: &mut dyn Log) -> Result<(), String> {
-        params(s).validate()?;
+        let p = params(s);
+        p.validate()?;
+        self.effects = effects(s)?;
+        self.effects.validate(&p)?;
         self.state = BodyState {
             speed_m_s: s[v::INITIAL_SPEED_M_S],
             ..Default::default()
         };
         self.jerk_m_s3 = 0.0;
-        self.acceleration_m_s2 = params(s).acceleration(&self.state, &inputs(s, log));
+        let u = inputs(s, &self.effects, 0.0, log);
+        self.acceleration_m_s2 = if self.effects.extended() {
+            p.extended_initial(&self.effects, &mut self.state, &u);
+            p.extended_acceleration(&self.effects, &self.state, &u)
+        } else {
+            p.acceleration(&self.state, &u)
+        };
         self.update_outputs(s, log);
         Ok(())
     }
@@ -88,9 +155,13 @@ impl Model for VehicleBody {
         log: &mut dyn Log,
     ) -> Result<(), StepError> {
         let p = params(s);
-        let u = inputs(s, log);
+        let u = inputs(s, &self.effects, self.state.distance_m, log);
         let was_held = self.state.held;
-        let a = p.step(&mut self.state, &u, dt);
+        let a = if self.effects.extended() {
+            p.step_extended(&self.effects, &mut self.state, &u, dt)
+        } else {
+            p.step(&mut self.state, &u, dt)
+        };
         if self.state.held != was_held {
             log.event(if self.state.held {
                 "vehicle at rest, held"
@@ -113,14 +184,33 @@ impl Model for VehicleBody {
 
     fn update_outputs(&mut self, s: &mut Store, log: &mut dyn Log) {
         let p = params(s);
-        let u = inputs(s, log);
+        let fx = &self.effects;
+        let u = inputs(s, fx, self.state.distance_m, log);
         let st = &self.state;
-        let f = p.forces(st.speed_m_s, &u);
-        let a = p.acceleration(st, &u);
+        let mut f = p.forces(st.speed_m_s, &u);
+        let (a, ext) = if fx.extended() {
+            let y = [
+                st.speed_m_s,
+                st.wheel_speed_rad_s,
+                st.driveline_speed_rad_s,
+                st.twist_rad,
+            ];
+            let e = p.extended_forces(fx, &y, &u);
+            f.tractive_n = e.tractive_n;
+            (p.extended_acceleration(fx, st, &u), e)
+        } else {
+            let e = crate::components::vehicle_body::ExtendedForces {
+                shaft_torque_n_m: u.drive_torque_n_m,
+                tractive_n: f.tractive_n,
+                slip: 0.0,
+                wheel_speed_rad_s: st.speed_m_s / p.wheel_radius_m,
+            };
+            (p.acceleration(st, &u), e)
+        };
         // Friction-like forces at rest only act as far as needed to hold the vehicle.
         let brake_acting = if st.speed_m_s == 0.0 {
             let net = (f.tractive_n - f.grade_n).abs();
-            (net - f.rolling_n).clamp(0.0, f.brake_n)
+            (net - f.rolling_n - f.loss_n).clamp(0.0, f.brake_n)
         } else {
             f.brake_n
         };
@@ -133,18 +223,34 @@ impl Model for VehicleBody {
         s[v::AERO_DRAG_FORCE_N] = f.aero_n;
         s[v::GRADE_FORCE_N] = f.grade_n;
         s[v::BRAKE_FORCE_N] = brake_acting;
-        s[v::KINETIC_ENERGY_J] = p.kinetic_energy_j(st);
-        s[v::POTENTIAL_ENERGY_J] = p.potential_energy_j(st);
+        s[v::KINETIC_ENERGY_J] = p.extended_kinetic_energy_j(fx, st);
+        s[v::POTENTIAL_ENERGY_J] = p.extended_potential_energy_j(fx, st);
         s[v::DISSIPATED_ENERGY_J] = st.dissipated_j;
         s[v::DRIVE_WORK_J] = st.drive_work_j;
         s[v::HELD] = st.held || (st.speed_m_s == 0.0 && a == 0.0);
+        s[v::WHEEL_SPEED_RAD_S] = ext.wheel_speed_rad_s;
+        s[v::WHEEL_SLIP] = ext.slip;
+        s[v::DRIVELINE_TWIST_RAD] = st.twist_rad;
+        s[v::DRIVELINE_SHAFT_TORQUE_N_M] = ext.shaft_torque_n_m;
+        s[v::DRIVELINE_LOSS_TORQUE_N_M] = u.loss_torque_n_m;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
-        vec![vec![
-            ("initial_speed", 10.0),
-            ("drive_torque", 100.0),
-            ("road_grade", 0.01),
-        ]]
+        vec![
+            vec![
+                ("initial_speed", 10.0),
+                ("drive_torque", 100.0),
+                ("road_grade", 0.01),
+            ],
+            // Every effect on (the grade table keeps its start value).
+            vec![
+                ("initial_speed", 10.0),
+                ("drive_torque", 300.0),
+                ("effect_road_grade", 1.0),
+                ("effect_driveline_losses", 1.0),
+                ("effect_driveline_compliance", 1.0),
+                ("effect_tyre_slip", 1.0),
+            ],
+        ]
     }
 }
