@@ -931,6 +931,7 @@ mod tests {
                 drive_torque_n_m: drive,
                 brake_torque_n_m: brake,
                 road_grade_rad: grade,
+                ..Default::default()
             };
             let n = (dur / dt) as usize;
             for _ in 0..n {
@@ -944,5 +945,308 @@ mod tests {
         let residual = (lhs - rhs).abs() / positive_work.max(st.dissipated_j);
         assert!(residual < 1e-3, "energy residual {residual}");
         assert!(st.dissipated_j > 0.0 && st.height_m != 0.0);
+    }
+
+    /// A body with only what a test asks for: no drag, no rolling resistance.
+    fn bare() -> BodyParams {
+        BodyParams {
+            drag_area_m2: 0.0,
+            rolling_f0: 0.0,
+            rolling_f1_s_m: 0.0,
+            ..BodyParams::default()
+        }
+    }
+
+    #[test]
+    fn grade_table_interpolates_in_distance() {
+        let g = GradeProfile::parse("0:0, 100:0.05,200:-0.02").unwrap();
+        assert_eq!(g.eval(-5.0), 0.0);
+        assert!((g.eval(50.0) - 0.025).abs() < 1e-15);
+        // 150 m: halfway between 0.05 and -0.02.
+        assert!((g.eval(150.0) - 0.015).abs() < 1e-15);
+        assert_eq!(g.eval(1e6), -0.02);
+        assert_eq!(GradeProfile::parse("").unwrap().eval(10.0), 0.0);
+        assert!(GradeProfile::parse("0:0,0:0.1")
+            .unwrap_err()
+            .contains("increase"));
+        assert!(GradeProfile::parse("0:0.7").unwrap_err().contains("0.5"));
+        assert!(GradeProfile::parse("10")
+            .unwrap_err()
+            .contains("distance_m:grade_rad"));
+        assert!(GradeProfile::parse("0:x").unwrap_err().contains("grade"));
+        let fx = BodyEffects {
+            grade: Some(g),
+            grade_scale: 2.0,
+            ..Default::default()
+        };
+        assert!((fx.profile_grade_rad(50.0) - 0.05).abs() < 1e-15);
+    }
+
+    #[test]
+    fn driveline_losses_lower_the_steady_speed_by_the_hand_computed_amount() {
+        // Flat, constant drive T: steady when T - c0 - c1 T = r (f0 m g + 0.5 rho CdA v^2).
+        let p = BodyParams {
+            rolling_f1_s_m: 0.0,
+            ..BodyParams::default()
+        };
+        let t = 200.0;
+        let (c0, c1) = (12.0, 0.06);
+        let v_ss = |t_net: f64| -> f64 {
+            let f = t_net / p.wheel_radius_m - p.rolling_f0 * p.mass_kg * p.gravity_m_s2;
+            (f / (0.5 * p.air_density_kg_m3 * p.drag_area_m2)).sqrt()
+        };
+        let run = |loss: f64| -> f64 {
+            let u = BodyInputs {
+                drive_torque_n_m: t,
+                loss_torque_n_m: loss,
+                ..Default::default()
+            };
+            let mut st = BodyState {
+                speed_m_s: 20.0,
+                ..Default::default()
+            };
+            for _ in 0..200_000 {
+                p.step(&mut st, &u, 1e-2);
+            }
+            st.speed_m_s
+        };
+        let losses = DrivelineLosses {
+            constant_n_m: c0,
+            fraction: c1,
+        };
+        let v_nominal = run(0.0);
+        let v_lossy = run(losses.torque_n_m(t));
+        assert!(
+            (v_nominal - v_ss(t)).abs() < 1e-6,
+            "{v_nominal} vs {}",
+            v_ss(t)
+        );
+        let expected = v_ss(t - c0 - c1 * t);
+        assert!((v_lossy - expected).abs() < 1e-6, "{v_lossy} vs {expected}");
+        // About 2 m/s slower at these values.
+        assert!(v_nominal - v_lossy > 1.5, "{v_nominal} {v_lossy}");
+    }
+
+    #[test]
+    fn driveline_losses_brake_a_coasting_car_and_hold_it() {
+        let p = bare();
+        let u = BodyInputs {
+            loss_torque_n_m: 20.0,
+            ..Default::default()
+        };
+        let mut st = BodyState {
+            speed_m_s: 1.0,
+            ..Default::default()
+        };
+        let a = p.step(&mut st, &u, 1e-3);
+        assert!((a + 20.0 / p.wheel_radius_m / p.equivalent_mass_kg()).abs() < 1e-9);
+        for _ in 0..100_000 {
+            p.step(&mut st, &u, 1e-3);
+        }
+        assert_eq!(st.speed_m_s, 0.0);
+        assert!(st.held);
+    }
+
+    fn compliance() -> BodyEffects {
+        BodyEffects {
+            compliance: Some(Compliance {
+                inertia_kg_m2: 5.0,
+                stiffness_n_m_per_rad: 5000.0,
+                damping_n_m_s_per_rad: 0.0,
+            }),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn torque_step_with_compliance_oscillates_at_the_natural_frequency() {
+        let p = bare();
+        let fx = compliance();
+        let c = fx.compliance.unwrap();
+        let mut st = BodyState {
+            speed_m_s: 10.0,
+            ..Default::default()
+        };
+        p.extended_initial(&fx, &mut st, &BodyInputs::default());
+        assert_eq!(st.twist_rad, 0.0);
+        let t = 300.0;
+        let u = BodyInputs {
+            drive_torque_n_m: t,
+            ..Default::default()
+        };
+        // Hand: J2 = m r^2 + J_rot = 1130 0.2876^2 + 2 = 95.466 kg m2;
+        // w = sqrt(k (1/J1 + 1/J2)) = sqrt(5000 (0.2 + 0.010475)) = 32.44 rad/s (5.16 Hz).
+        let j2 = p.mass_kg * p.wheel_radius_m.powi(2) + p.rotating_inertia_kg_m2;
+        let w = (c.stiffness_n_m_per_rad * (1.0 / c.inertia_kg_m2 + 1.0 / j2)).sqrt();
+        // The twist oscillates about the steady value T J2 / ((J1 + J2) k).
+        let mean = t * j2 / ((c.inertia_kg_m2 + j2) * c.stiffness_n_m_per_rad);
+        let dt = 1e-3;
+        let mut crossings = Vec::new();
+        let mut prev = st.twist_rad - mean;
+        let mut max_twist: f64 = 0.0;
+        let mut max_jerk_accel = (f64::MAX, f64::MIN);
+        for i in 1..=3000 {
+            let a = p.step_extended(&fx, &mut st, &u, dt);
+            max_jerk_accel = (max_jerk_accel.0.min(a), max_jerk_accel.1.max(a));
+            let x = st.twist_rad - mean;
+            max_twist = max_twist.max(st.twist_rad);
+            if prev < 0.0 && x >= 0.0 {
+                // Linear interpolation of the crossing time.
+                crossings.push((i as f64 - x / (x - prev)) * dt);
+            }
+            prev = x;
+        }
+        let n = crossings.len();
+        assert!(n >= 10, "{n} crossings");
+        let period = (crossings[n - 1] - crossings[0]) / (n - 1) as f64;
+        let w_sim = 2.0 * std::f64::consts::PI / period;
+        assert!((w_sim / w - 1.0).abs() < 1e-3, "w {w_sim} vs {w}");
+        // Undamped step response overshoots to twice the mean twist.
+        assert!(
+            (max_twist / (2.0 * mean) - 1.0).abs() < 1e-3,
+            "{max_twist} {mean}"
+        );
+        // The vehicle acceleration oscillates between 0 and twice the rigid value.
+        let a_rigid = t
+            / p.wheel_radius_m
+            / (p.equivalent_mass_kg() + c.inertia_kg_m2 / p.wheel_radius_m.powi(2));
+        assert!(
+            max_jerk_accel.0.abs() < 0.01 * a_rigid
+                && (max_jerk_accel.1 / (2.0 * a_rigid) - 1.0).abs() < 0.01
+        );
+    }
+
+    #[test]
+    fn damping_decays_the_oscillation_and_energy_closes() {
+        let p = BodyParams::default();
+        let mut fx = compliance();
+        fx.compliance.as_mut().unwrap().damping_n_m_s_per_rad = 40.0;
+        let mut st = BodyState::default();
+        p.extended_initial(&fx, &mut st, &BodyInputs::default());
+        let phases = [(5.0, 400.0, 0.0), (5.0, -100.0, 0.0), (10.0, 0.0, 800.0)];
+        let mut work = 0.0;
+        for (dur, drive, brake) in phases {
+            let u = BodyInputs {
+                drive_torque_n_m: drive,
+                brake_torque_n_m: brake,
+                ..Default::default()
+            };
+            for _ in 0..(dur / 1e-3) as usize {
+                let w0 = st.drive_work_j;
+                p.step_extended(&fx, &mut st, &u, 1e-3);
+                work += (st.drive_work_j - w0).abs();
+            }
+        }
+        assert!(st.held && st.speed_m_s == 0.0);
+        // After 10 s at rest the shaft is unwound to the held drive torque (0).
+        assert!(st.twist_rad.abs() < 1e-4, "{}", st.twist_rad);
+        let balance = st.drive_work_j
+            - p.extended_kinetic_energy_j(&fx, &st)
+            - p.extended_potential_energy_j(&fx, &st)
+            - st.dissipated_j;
+        assert!(
+            balance.abs() < 2e-3 * work,
+            "residual {balance} J of {work} J"
+        );
+    }
+
+    fn tyre() -> BodyEffects {
+        BodyEffects {
+            tyre: Some(TyreSlip {
+                stiffness_b: 10.0,
+                shape_c: 1.65,
+                friction_mu: 0.9,
+            }),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn steady_slip_carries_the_grade_force_on_the_slip_curve() {
+        // On a 6 % grade the drive torque T = m g sin(theta) r holds a constant speed; the tyre
+        // then transmits F = m g sin(theta) at the slip s = tan(asin(F / (mu W)) / C) / B and
+        // the wheel turns at v / (1 - s).
+        let p = bare();
+        let fx = tyre();
+        let t = fx.tyre.unwrap();
+        let grade = 0.06f64.atan();
+        let f = p.mass_kg * p.gravity_m_s2 * grade.sin();
+        let normal = p.mass_kg * p.gravity_m_s2 * grade.cos();
+        let u = BodyInputs {
+            drive_torque_n_m: f * p.wheel_radius_m,
+            road_grade_rad: grade,
+            ..Default::default()
+        };
+        let mut st = BodyState {
+            speed_m_s: 15.0,
+            ..Default::default()
+        };
+        p.extended_initial(&fx, &mut st, &u);
+        for _ in 0..5000 {
+            p.step_extended(&fx, &mut st, &u, 1e-3);
+        }
+        let s_hand = t.steady_slip(f, normal).unwrap();
+        // ~ 0.0038 at these values.
+        assert!(s_hand > 0.003 && s_hand < 0.005, "{s_hand}");
+        let s = TyreSlip::slip(st.speed_m_s, st.wheel_speed_rad_s, p.wheel_radius_m);
+        assert!((s / s_hand - 1.0).abs() < 1e-4, "slip {s} vs {s_hand}");
+        let vw = st.wheel_speed_rad_s * p.wheel_radius_m;
+        assert!((vw - st.speed_m_s / (1.0 - s_hand)).abs() < 1e-4);
+        // The car lost a little speed while the slip built up, then held it.
+        assert!(
+            st.speed_m_s < 15.0 && st.speed_m_s > 14.9,
+            "{}",
+            st.speed_m_s
+        );
+    }
+
+    #[test]
+    fn tyre_force_saturates_and_hard_braking_locks_the_wheel() {
+        let p = bare();
+        let fx = tyre();
+        let mu = fx.tyre.unwrap().friction_mu;
+        // Too much drive for the road: the wheel spins up, the force stays below mu W.
+        let u = BodyInputs {
+            drive_torque_n_m: 5000.0,
+            ..Default::default()
+        };
+        let mut st = BodyState {
+            speed_m_s: 5.0,
+            ..Default::default()
+        };
+        p.extended_initial(&fx, &mut st, &u);
+        let mut a_max: f64 = 0.0;
+        for _ in 0..1000 {
+            a_max = a_max.max(p.step_extended(&fx, &mut st, &u, 1e-3));
+        }
+        let s = TyreSlip::slip(st.speed_m_s, st.wheel_speed_rad_s, p.wheel_radius_m);
+        assert!(s > 0.3, "spinning: slip {s}");
+        assert!(a_max <= mu * p.gravity_m_s2 * (1.0 + 1e-9), "{a_max}");
+        // Braking far beyond the tyre's grip: the wheel locks (slip -1), the car still stops.
+        let u = BodyInputs {
+            brake_torque_n_m: 8000.0,
+            ..Default::default()
+        };
+        let mut st = BodyState {
+            speed_m_s: 20.0,
+            ..Default::default()
+        };
+        p.extended_initial(&fx, &mut st, &u);
+        for _ in 0..200 {
+            p.step_extended(&fx, &mut st, &u, 1e-3);
+        }
+        assert_eq!(st.wheel_speed_rad_s, 0.0);
+        let s = TyreSlip::slip(st.speed_m_s, st.wheel_speed_rad_s, p.wheel_radius_m);
+        assert_eq!(s, -1.0);
+        // Locked-wheel deceleration: mu W sin(C atan(-B)) / m.
+        let a = p.extended_acceleration(&fx, &st, &u);
+        let t = fx.tyre.unwrap();
+        let a_hand = t.force_n(-1.0, p.mass_kg * p.gravity_m_s2) / p.mass_kg;
+        assert!((a - a_hand).abs() < 1e-9, "{a} vs {a_hand}");
+        for _ in 0..10_000 {
+            p.step_extended(&fx, &mut st, &u, 1e-3);
+        }
+        assert_eq!(st.speed_m_s, 0.0);
+        assert!(st.held);
     }
 }
