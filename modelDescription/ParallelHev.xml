@@ -40,6 +40,39 @@
     <Category name="logAll" description="Everything, including debug detail"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="1369" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="hevfmu">
+      <Effects>
+        <Effect name="aero_drag" flag="effect_aero_drag"
+                parameters="drag_coefficient"
+                signals="vehicle_speed acceleration fuel_rate"
+                description="Aerodynamic drag 0.5 rho Cd A v|v| (paper eq. 2): grows with the square of the speed"/>
+        <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
+                parameters="rolling_f1"
+                signals="vehicle_speed acceleration fuel_rate"
+                description="Speed dependence of the rolling resistance f0 (1 + f1 |v|) (paper eq. 1)"/>
+        <Effect name="road_grade" flag="effect_road_grade"
+                parameters="grade_scale"
+                signals="acceleration vehicle_speed potential_energy fuel_rate"
+                description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input"/>
+        <Effect name="regen_limit" flag="effect_regen_limit"
+                parameters="regen_fraction"
+                signals="motor1_torque motor1_current battery_current battery_soc"
+                description="Regenerative torque limited to regen_fraction of the motoring envelope (paper: 20 %); off, the motors regenerate up to their full envelope"/>
+        <Effect name="battery_resistance" flag="effect_battery_resistance"
+                parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
+                signals="battery_voltage battery_current battery_soc"
+                description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
+        <Effect name="motor_current_dynamics" flag="effect_motor_current_dynamics"
+                parameters="motor_current_bandwidth"
+                signals="motor1_current motor1_torque jerk"
+                description="Armature current follows its reference through the PI current loop (first order, motor_current_bandwidth); off, the current and torque follow the request instantly"/>
+      </Effects>
+      <Presets>
+        <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
+      </Presets>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <ScalarVariable name="configuration" valueReference="1" description="Propulsion configuration: 0 conventional (engine only), 1 one rear motor through a differential, 2 two in-wheel rear motors" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2" start="2"/>
@@ -340,6 +373,33 @@
     </ScalarVariable>
     <ScalarVariable name="energy_residual" valueReference="100" description="Energy audit residual: sources - losses - stored (should stay near zero)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_aero_drag" valueReference="101" description="Effect aero_drag: aerodynamic drag from drag_coefficient, frontal_area and air_density (off = no drag)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rolling_speed_dependence" valueReference="102" description="Effect rolling_speed_dependence: rolling resistance grows with speed by rolling_f1 (off = rolling_f1 treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_road_grade" valueReference="103" description="Effect road_grade: grade_scale times the grade_table profile at the distance travelled is added to the road_grade input (off = table ignored)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_regen_limit" valueReference="104" description="Effect regen_limit: regenerative torque limited to regen_fraction of the envelope (off = full envelope)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_battery_resistance" valueReference="105" description="Effect battery_resistance: ohmic R0 and polarisation R1-C1 of the cells (off = R0 and R1 zero, terminal voltage = OCV)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_motor_current_dynamics" valueReference="106" description="Effect motor_current_dynamics: armature current through the PI loop of bandwidth motor_current_bandwidth (off = current follows the reference instantly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_table" valueReference="107" description="Road grade versus distance, distance_m:grade_rad pairs separated by commas, distances increasing; piecewise linear, constant beyond the ends (used with effect_road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <String start="0:0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_scale" valueReference="108" description="Factor on the grade_table profile (the fit parameter of road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="-3" max="3" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor_current_bandwidth" valueReference="109" description="Bandwidth of the armature current loop (2 pi 50 Hz; the PI zero cancels the armature pole)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="10" max="5000" start="314.1592653589793"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

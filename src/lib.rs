@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod ann;
 pub mod bench;
 pub mod components;
+pub mod effects;
 pub mod fmi2;
 pub mod model;
 pub mod models;

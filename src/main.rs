@@ -30,6 +30,17 @@ enum Command {
     },
     /// List the models of this library with their GUIDs and variable counts.
     Models,
+    /// List the physical effects the plants can switch on (effect_<name> flags) with their
+    /// parameters, units, ranges and start values: per model of this library, or those
+    /// declared in an FMU's modelDescription.
+    Effects {
+        /// An FMU whose declared effects to list (default: every model of this library).
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Closed-loop UDDS of hev12_iw: runner wall time, real-time factor, runner share, and the
     /// same system through an fmpy-scripted master, measured in one run.
     Bench {
@@ -365,6 +376,7 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Engine { which } => hevfmu::ann::engine_cmd::run(&which),
+        Command::Effects { fmu, json } => hevfmu::effects::run(fmu.as_deref(), json),
         Command::Models => {
             for e in hevfmu::models::REGISTRY {
                 let info = (e.info)();

@@ -112,8 +112,6 @@ impl Battery {
         for (n, v) in [
             ("battery capacity_ah", params.capacity_ah),
             ("battery cells_in_series", params.cells_in_series),
-            ("battery r0_cell_ohm", params.r0_cell_ohm),
-            ("battery r1_cell_ohm", params.r1_cell_ohm),
             ("battery c1_cell_f", params.c1_cell_f),
             (
                 "battery max_discharge_current_a",
@@ -124,6 +122,15 @@ impl Battery {
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{n} must be positive, got {v}"));
+            }
+        }
+        // Zero resistances are an ideal source (effect battery_resistance off).
+        for (n, v) in [
+            ("battery r0_cell_ohm", params.r0_cell_ohm),
+            ("battery r1_cell_ohm", params.r1_cell_ohm),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{n} must be non-negative, got {v}"));
             }
         }
         for (n, v) in [

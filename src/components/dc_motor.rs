@@ -46,6 +46,10 @@ pub struct DcMotorParams {
     pub fade_start_fraction: f64,
     /// Regenerative torque limit as a fraction of the motoring envelope (paper: 20 %).
     pub regen_fraction: f64,
+    /// The armature current follows its reference instantly (within the voltage limit): no
+    /// current-loop dynamics and no magnetic energy (effect motor_current_dynamics off).
+    #[serde(default)]
+    pub ideal_current: bool,
 }
 
 impl DcMotorParams {
@@ -65,6 +69,7 @@ impl DcMotorParams {
             drag_viscous_n_m_s: 0.0066,
             fade_start_fraction: 0.95,
             regen_fraction: 0.2,
+            ideal_current: false,
         }
     }
 
@@ -209,6 +214,9 @@ impl DcMotor {
     }
 
     pub fn inductor_energy_j(&self, state: &DcMotorState) -> f64 {
+        if self.params.ideal_current {
+            return 0.0;
+        }
         0.5 * self.params.armature_inductance_h * state.current_a * state.current_a
     }
 
@@ -248,6 +256,21 @@ impl DcMotor {
         let i_ref = (t_em / k).clamp(-i_max, i_max);
         let emf = k * w;
         let (r, l) = (p.armature_resistance_ohm, p.armature_inductance_h);
+        if p.ideal_current {
+            // The current is the reference, unless the chopper voltage cannot drive it.
+            let i = i_ref.clamp((-v_lim - emf) / r, (v_lim - emf) / r);
+            let v = emf + r * i;
+            state.current_a = i;
+            state.integrator_v = r * i;
+            return MotorOutput {
+                torque_n_m: k * i - drag,
+                current_a: i,
+                voltage_v: v,
+                electric_power_w: v * i,
+                losses_w: r * i * i + drag * w,
+                magnetic_power_w: 0.0,
+            };
+        }
         let kp = l * p.current_bandwidth_rad_s;
         let ki = r * p.current_bandwidth_rad_s;
         let tau = l / r;

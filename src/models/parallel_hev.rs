@@ -1,6 +1,7 @@
 //! `ParallelHev`: the plant of the parallel-HEV paper, wired to `plants::parallel_hev`.
 
 use crate::components::dc_motor::DcMotorParams;
+use crate::components::vehicle_body::GradeProfile;
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, StepError};
@@ -63,11 +64,19 @@ fn params(s: &Store) -> Result<Params, String> {
     let mut p = Params::new(configuration, variant);
     p.body.mass_kg = s[v::MASS_KG];
     p.body.tyre_radius_m = s[v::TYRE_RADIUS_M];
-    p.body.drag_coefficient = s[v::DRAG_COEFFICIENT];
+    p.body.drag_coefficient = if s[v::EFFECT_AERO_DRAG] {
+        s[v::DRAG_COEFFICIENT]
+    } else {
+        0.0
+    };
     p.body.frontal_area_m2 = s[v::FRONTAL_AREA_M2];
     p.body.air_density_kg_per_m3 = s[v::AIR_DENSITY_KG_M3];
     p.body.rolling_f0 = s[v::ROLLING_F0];
-    p.body.rolling_f1_s_per_m = s[v::ROLLING_F1_S_M];
+    p.body.rolling_f1_s_per_m = if s[v::EFFECT_ROLLING_SPEED_DEPENDENCE] {
+        s[v::ROLLING_F1_S_M]
+    } else {
+        0.0
+    };
     p.traction.wheelbase_m = s[v::WHEELBASE_M];
     p.traction.cg_height_m = s[v::CG_HEIGHT_M];
     p.traction.cg_to_front_axle_m = s[v::CG_TO_FRONT_AXLE_M];
@@ -106,14 +115,35 @@ fn params(s: &Store) -> Result<Params, String> {
         torque_constant_v_s_per_rad: s[v::MOTOR_TORQUE_CONSTANT_V_S_RAD],
         armature_resistance_ohm: s[v::MOTOR_ARMATURE_RESISTANCE_OHM],
         armature_inductance_h: s[v::MOTOR_ARMATURE_INDUCTANCE_H],
-        regen_fraction: s[v::REGEN_FRACTION],
+        regen_fraction: if s[v::EFFECT_REGEN_LIMIT] {
+            s[v::REGEN_FRACTION]
+        } else {
+            1.0
+        },
         ..p.motor
     };
+    if s[v::EFFECT_MOTOR_CURRENT_DYNAMICS] {
+        p.motor.current_bandwidth_rad_s = s[v::MOTOR_CURRENT_BANDWIDTH_RAD_S];
+    } else {
+        p.motor.ideal_current = true;
+    }
+    if s[v::EFFECT_ROAD_GRADE] {
+        let mut g =
+            GradeProfile::parse(s.str(v::GRADE_TABLE)).map_err(|e| format!("grade_table: {e}"))?;
+        let scale = s[v::GRADE_SCALE];
+        g.grade_rad.iter_mut().for_each(|x| *x *= scale);
+        p.road_grade_profile = Some(g);
+    }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
-    p.battery.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
-    p.battery.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
-    p.battery.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    if s[v::EFFECT_BATTERY_RESISTANCE] {
+        p.battery.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
+        p.battery.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
+        p.battery.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    } else {
+        p.battery.r0_cell_ohm = 0.0;
+        p.battery.r1_cell_ohm = 0.0;
+    }
     p.battery.dc_link_voltage_v = s[v::DC_LINK_VOLTAGE_V];
     p.battery.converter_efficiency = s[v::CONVERTER_EFFICIENCY];
     p.brake.front_share = s[v::BRAKE_FRONT_SHARE];
@@ -302,6 +332,18 @@ impl Model for ParallelHev {
                 ("configuration", 1.0),
                 ("motor_variant", 5.0),
                 ("brake_torque_request", 10.0),
+            ],
+            // The effects that are on in the paper switched off, the grade table on.
+            vec![
+                ("configuration", 2.0),
+                ("initial_soc", 0.7),
+                ("motor_torque_request", -50.0),
+                ("effect_aero_drag", 0.0),
+                ("effect_rolling_speed_dependence", 0.0),
+                ("effect_road_grade", 1.0),
+                ("effect_regen_limit", 0.0),
+                ("effect_battery_resistance", 0.0),
+                ("effect_motor_current_dynamics", 0.0),
             ],
         ]
     }

@@ -40,6 +40,7 @@ use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOut
 use crate::components::engine_map::{Engine, EngineMap, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
+use crate::components::vehicle_body::GradeProfile;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,6 +78,10 @@ pub struct Params {
     pub internal_step_s: f64,
     /// Proportional gain of the shift rev-matcher, throttle per rad/s.
     pub rev_match_gain_per_rad_s: f64,
+    /// Road grade over distance added to the road_grade input (effect road_grade), already
+    /// multiplied by its scale.
+    #[serde(default)]
+    pub road_grade_profile: Option<GradeProfile>,
 }
 
 impl Default for Params {
@@ -116,6 +121,7 @@ impl Params {
             initial_engine_running: true,
             internal_step_s: 1e-3,
             rev_match_gain_per_rad_s: 0.02,
+            road_grade_profile: None,
         }
     }
 
@@ -501,11 +507,14 @@ impl ParallelHevPlant {
 
     fn substep(&mut self, inp: &Inputs, h: f64) {
         let r = self.r();
-        let grade = if inp.road_grade_rad.is_finite() {
+        let mut grade = if inp.road_grade_rad.is_finite() {
             inp.road_grade_rad
         } else {
             0.0
         };
+        if let Some(profile) = &self.params.road_grade_profile {
+            grade = (grade + profile.eval(self.state.distance_m)).clamp(-0.5, 0.5);
+        }
         let gear_req = inp.gear_request.clamp(0, 5) as usize;
         let idle = self.params.engine.idle_speed_rad_s;
 
