@@ -348,3 +348,103 @@ impl Model for ParallelHev {
         ]
     }
 }
+
+#[cfg(test)]
+mod effect_tests {
+    use super::*;
+    use crate::model::NullLog;
+
+    struct Run {
+        motor_torque: Vec<f64>,
+        motor_current: Vec<f64>,
+        battery_voltage: Vec<f64>,
+        battery_current: Vec<f64>,
+        speed: Vec<f64>,
+    }
+
+    /// In-wheel hybrid from rest, engine off: 2 s of motoring at 100 N m per motor, then 2 s of a 150 N m
+    /// regenerative request, with some flags changed.
+    fn run(flags: &[(crate::fmi2::vars::BooleanVar, bool)], table: Option<&str>) -> Run {
+        let res = Resources::embedded(&ParallelHev::resource_files());
+        let mut m = ParallelHev::instantiate(&res).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        s[v::CONFIGURATION] = 2;
+        s[v::INITIAL_SOC] = 0.7;
+        for (f, x) in flags {
+            s[*f] = *x;
+        }
+        if let Some(t) = table {
+            s.set_str(v::GRADE_TABLE, t);
+        }
+        let mut log = NullLog::default();
+        m.initialize(&mut s, &mut log).unwrap();
+        let mut r = Run {
+            motor_torque: vec![],
+            motor_current: vec![],
+            battery_voltage: vec![],
+            battery_current: vec![],
+            speed: vec![],
+        };
+        s[v::ENGINE_ON] = false;
+        s[v::GEAR_REQUEST] = 0;
+        for k in 0..400 {
+            s[v::MOTOR_TORQUE_REQUEST_N_M] = if k < 200 { 100.0 } else { -150.0 };
+            m.step(&mut s, k as f64 * 0.01, 0.01, &mut log).unwrap();
+            m.update_outputs(&mut s, &mut log);
+            r.motor_torque.push(s[v::MOTOR1_TORQUE_N_M]);
+            r.motor_current.push(s[v::MOTOR1_CURRENT_A]);
+            r.battery_voltage.push(s[v::BATTERY_VOLTAGE_V]);
+            r.battery_current.push(s[v::BATTERY_CURRENT_A]);
+            r.speed.push(s[v::VEHICLE_SPEED_M_S]);
+        }
+        r
+    }
+
+    #[test]
+    fn effect_flags_switch_the_plant_physics() {
+        let nominal = run(&[], None);
+        // Paper: regeneration limited to 20 % of the envelope (40 N m at low speed).
+        assert!(
+            nominal.motor_torque[399] > -41.0,
+            "{}",
+            nominal.motor_torque[399]
+        );
+        let regen = run(&[(v::EFFECT_REGEN_LIMIT, false)], None);
+        assert!(
+            (regen.motor_torque[399] + 150.0).abs() < 2.0,
+            "{}",
+            regen.motor_torque[399]
+        );
+        // Ideal battery: the terminal voltage no longer sags with the current.
+        let ideal = run(&[(v::EFFECT_BATTERY_RESISTANCE, false)], None);
+        let sag = |r: &Run| r.battery_voltage[1] - r.battery_voltage[199];
+        assert!(ideal.battery_current[150] > 10.0);
+        assert!(
+            sag(&ideal).abs() < 0.05 && sag(&nominal) > 0.3,
+            "{} {}",
+            sag(&ideal),
+            sag(&nominal)
+        );
+        // Instant current: the torque is there at the first sample.
+        let instant = run(&[(v::EFFECT_MOTOR_CURRENT_DYNAMICS, false)], None);
+        assert!(
+            (instant.motor_torque[0] - 100.0).abs() < 1e-9,
+            "{}",
+            instant.motor_torque[0]
+        );
+        assert!(nominal.motor_torque[0] < 99.0);
+        let i_ss = nominal.motor_current[150];
+        assert!((instant.motor_current[150] - i_ss).abs() < 0.01 * i_ss);
+        // Grade table: 5 % uphill from the start slows the car.
+        let hill = run(&[(v::EFFECT_ROAD_GRADE, true)], Some("0:0.05"));
+        assert!(nominal.speed[399] - hill.speed[399] > 0.5);
+        let no_aero = run(
+            &[
+                (v::EFFECT_AERO_DRAG, false),
+                (v::EFFECT_ROLLING_SPEED_DEPENDENCE, false),
+            ],
+            None,
+        );
+        assert!(no_aero.speed[399] > nominal.speed[399]);
+    }
+}

@@ -254,3 +254,115 @@ impl Model for VehicleBody {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::vars::Kind;
+    use crate::model::NullLog;
+
+    /// Run 20 s of a drive/brake profile with some variables set; return (speed, acceleration,
+    /// jerk, wheel_speed) samples every 0.1 s.
+    fn run(set: &[(&str, f64)], grade_table: Option<&str>) -> Vec<[f64; 4]> {
+        let mut m = VehicleBody::instantiate(&Resources::default()).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        for (name, x) in set {
+            let var = INFO.variable_by_name(name).unwrap();
+            match var.kind {
+                Kind::Real => s.real[var.slot] = *x,
+                Kind::Boolean => s.boolean[var.slot] = *x != 0.0,
+                _ => unreachable!(),
+            }
+        }
+        if let Some(t) = grade_table {
+            s.set_str(v::GRADE_TABLE, t);
+        }
+        let mut log = NullLog::default();
+        s[v::INITIAL_SPEED_M_S] = 5.0;
+        m.initialize(&mut s, &mut log).unwrap();
+        let mut out = Vec::new();
+        for k in 0..200 {
+            let t = k as f64 * 0.1;
+            s[v::DRIVE_TORQUE_N_M] = if t < 10.0 { 600.0 } else { 0.0 };
+            s[v::BRAKE_TORQUE_N_M] = if t >= 14.0 { 500.0 } else { 0.0 };
+            for i in 0..100 {
+                m.step(&mut s, t + i as f64 * 1e-3, 1e-3, &mut log).unwrap();
+            }
+            m.update_outputs(&mut s, &mut log);
+            out.push([
+                s[v::SPEED_M_S],
+                s[v::ACCELERATION_M_S2],
+                s[v::JERK_M_S3],
+                s[v::WHEEL_SPEED_RAD_S],
+            ]);
+        }
+        out
+    }
+
+    fn max_diff(a: &[[f64; 4]], b: &[[f64; 4]], k: usize) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x[k] - y[k]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn an_effect_switched_off_is_its_parameter_at_zero() {
+        for (flag, param) in [
+            ("effect_aero_drag", "drag_area"),
+            ("effect_rolling_speed_dependence", "rolling_f1"),
+            ("effect_rotating_inertia", "rotating_inertia"),
+        ] {
+            let off = run(&[(flag, 0.0)], None);
+            let zero = run(&[(param, 0.0)], None);
+            assert_eq!(off, zero, "{flag}");
+            let nominal = run(&[], None);
+            assert!(max_diff(&off, &nominal, 0) > 1e-3, "{flag} changes nothing");
+        }
+    }
+
+    #[test]
+    fn every_optional_effect_changes_the_outputs_and_is_nominal_when_off() {
+        let nominal = run(&[], None);
+        // Flags at their start values with the parameters changed: still nominal.
+        let untouched = run(
+            &[
+                ("driveline_loss_constant", 50.0),
+                ("driveline_stiffness", 1000.0),
+                ("tyre_slip_stiffness", 3.0),
+                ("grade_scale", 2.0),
+            ],
+            Some("0:0.1"),
+        );
+        assert_eq!(nominal, untouched);
+        let grade = run(
+            &[("effect_road_grade", 1.0)],
+            Some("0:0,20:0.03,60:0.03,80:0"),
+        );
+        assert!(max_diff(&grade, &nominal, 0) > 0.3);
+        let losses = run(&[("effect_driveline_losses", 1.0)], None);
+        assert!(max_diff(&losses, &nominal, 0) > 0.3);
+        let compliance = run(&[("effect_driveline_compliance", 1.0)], None);
+        // The torsional mode shows in the jerk, much more than in the speed.
+        assert!(max_diff(&compliance, &nominal, 2) > 1.0);
+        let slip = run(&[("effect_tyre_slip", 1.0), ("road_friction", 0.15)], None);
+        assert!(max_diff(&slip, &nominal, 3) > 1.0);
+        assert!(max_diff(&slip, &nominal, 0) > 0.1);
+    }
+
+    #[test]
+    fn bad_effect_parameters_are_refused_at_initialization() {
+        let mut m = VehicleBody::instantiate(&Resources::default()).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        let mut log = NullLog::default();
+        s[v::EFFECT_ROAD_GRADE] = true;
+        s.set_str(v::GRADE_TABLE, "0:0,oops");
+        let e = m.initialize(&mut s, &mut log).unwrap_err();
+        assert!(e.contains("grade_table"), "{e}");
+        let mut s = Store::with_start_values(&INFO);
+        s[v::EFFECT_TYRE_SLIP] = true;
+        s[v::EFFECT_ROTATING_INERTIA] = false;
+        let e = m.initialize(&mut s, &mut log).unwrap_err();
+        assert!(e.contains("rotating_inertia"), "{e}");
+    }
+}
