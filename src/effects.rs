@@ -279,7 +279,7 @@ mod tests {
         ] {
             assert!(names.contains(&n), "{n}");
         }
-        let text = render_text(&[vb.clone()]);
+        let text = render_text(std::slice::from_ref(vb));
         assert!(text.contains("driveline_stiffness") && text.contains("N.m/rad"));
     }
 
