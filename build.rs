@@ -458,6 +458,13 @@ fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>,
         .flat_map(|n| n.children())
         .find(|n| n.has_tag_name("Tool") && n.attribute("name") == Some("hevfmu"));
     if let Some(tool) = tool {
+        // FMI 2.0 (fmi2Annotation.xsd): a Tool element holds at most one element, so the
+        // presets live inside <Effects>.
+        if tool.children().filter(|n| n.is_element()).count() > 1 {
+            return Err("VendorAnnotations/Tool hevfmu may hold one element only \
+                 (put <Presets> inside <Effects>)"
+                .into());
+        }
         let list = |n: roxmltree::Node, attr: &str| -> Vec<String> {
             n.attribute(attr)
                 .unwrap_or("")
@@ -471,6 +478,9 @@ fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>,
             .flat_map(|n| n.children())
             .filter(|n| n.is_element())
         {
+            if e.has_tag_name("Presets") {
+                continue;
+            }
             if !e.has_tag_name("Effect") {
                 return Err(format!(
                     "Effects: unexpected element <{}>",
@@ -547,7 +557,7 @@ fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>,
             });
         }
         for p in tool
-            .children()
+            .descendants()
             .filter(|n| n.has_tag_name("Presets"))
             .flat_map(|n| n.children())
             .filter(|n| n.has_tag_name("Preset"))

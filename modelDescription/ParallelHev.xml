@@ -67,10 +67,10 @@
                 parameters="motor_current_bandwidth"
                 signals="motor1_current motor1_torque jerk"
                 description="Armature current follows its reference through the PI current loop (first order, motor_current_bandwidth); off, the current and torque follow the request instantly"/>
+        <Presets>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
+        </Presets>
       </Effects>
-      <Presets>
-        <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
-      </Presets>
     </Tool>
   </VendorAnnotations>
   <ModelVariables>

@@ -64,12 +64,12 @@
                 parameters="tyre_slip_stiffness tyre_slip_shape road_friction"
                 signals="wheel_speed wheel_slip acceleration speed"
                 description="Longitudinal tyre slip curve F = mu W sin(C atan(B s)) with a wheel-speed degree of freedom: wheel speed runs ahead of the vehicle under drive, behind it under braking, and the force saturates at mu W"/>
+        <Presets>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia"/>
+          <Preset name="rigid_minimal" effects=""/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia road_grade driveline_losses driveline_compliance tyre_slip"/>
+        </Presets>
       </Effects>
-      <Presets>
-        <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia"/>
-        <Preset name="rigid_minimal" effects=""/>
-        <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia road_grade driveline_losses driveline_compliance tyre_slip"/>
-      </Presets>
     </Tool>
   </VendorAnnotations>
   <ModelVariables>

@@ -1,6 +1,7 @@
 //! The effect catalogue: physical effects a plant FMU can switch on with a Boolean parameter
 //! `effect_<name>`, declared in its modelDescription under
-//! `VendorAnnotations/Tool[@name="hevfmu"]/Effects` (checked at build time by `build.rs`, which
+//! `VendorAnnotations/Tool[@name="hevfmu"]/Effects` (with the presets in
+//! `Effects/Presets/Preset`, since FMI 2.0 lets a Tool element hold one element only; checked at build time by `build.rs`, which
 //! also generates `ModelInfo::effects` and `ModelInfo::presets`).
 //!
 //! This module reads the same declaration back from any modelDescription text (a model of this
