@@ -11,6 +11,7 @@ fmu, log = new(logging_on=False)
 s = status(fmu.setDebugLogging, False, [])     # everything off
 res['exit_in_instantiated'] = raw(fmu, 'fmi2ExitInitializationMode', fmu.component)
 res['log_a'] = list(log.messages); log.clear()
+fmu.reset()  # the illegal call left the instance in the Error state
 init(fmu)
 res['enter_in_step_complete'] = raw(fmu, 'fmi2EnterInitializationMode', fmu.component)
 res['log_b'] = list(log.messages); log.clear()
