@@ -1,6 +1,7 @@
 //! `ParallelHev`: the plant of the parallel-HEV paper, wired to `plants::parallel_hev`.
 
 use crate::components::dc_motor::DcMotorParams;
+use crate::components::vehicle_body::GradeProfile;
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, StepError};
@@ -63,11 +64,19 @@ fn params(s: &Store) -> Result<Params, String> {
     let mut p = Params::new(configuration, variant);
     p.body.mass_kg = s[v::MASS_KG];
     p.body.tyre_radius_m = s[v::TYRE_RADIUS_M];
-    p.body.drag_coefficient = s[v::DRAG_COEFFICIENT];
+    p.body.drag_coefficient = if s[v::EFFECT_AERO_DRAG] {
+        s[v::DRAG_COEFFICIENT]
+    } else {
+        0.0
+    };
     p.body.frontal_area_m2 = s[v::FRONTAL_AREA_M2];
     p.body.air_density_kg_per_m3 = s[v::AIR_DENSITY_KG_M3];
     p.body.rolling_f0 = s[v::ROLLING_F0];
-    p.body.rolling_f1_s_per_m = s[v::ROLLING_F1_S_M];
+    p.body.rolling_f1_s_per_m = if s[v::EFFECT_ROLLING_SPEED_DEPENDENCE] {
+        s[v::ROLLING_F1_S_M]
+    } else {
+        0.0
+    };
     p.traction.wheelbase_m = s[v::WHEELBASE_M];
     p.traction.cg_height_m = s[v::CG_HEIGHT_M];
     p.traction.cg_to_front_axle_m = s[v::CG_TO_FRONT_AXLE_M];
@@ -106,14 +115,35 @@ fn params(s: &Store) -> Result<Params, String> {
         torque_constant_v_s_per_rad: s[v::MOTOR_TORQUE_CONSTANT_V_S_RAD],
         armature_resistance_ohm: s[v::MOTOR_ARMATURE_RESISTANCE_OHM],
         armature_inductance_h: s[v::MOTOR_ARMATURE_INDUCTANCE_H],
-        regen_fraction: s[v::REGEN_FRACTION],
+        regen_fraction: if s[v::EFFECT_REGEN_LIMIT] {
+            s[v::REGEN_FRACTION]
+        } else {
+            1.0
+        },
         ..p.motor
     };
+    if s[v::EFFECT_MOTOR_CURRENT_DYNAMICS] {
+        p.motor.current_bandwidth_rad_s = s[v::MOTOR_CURRENT_BANDWIDTH_RAD_S];
+    } else {
+        p.motor.ideal_current = true;
+    }
+    if s[v::EFFECT_ROAD_GRADE] {
+        let mut g =
+            GradeProfile::parse(s.str(v::GRADE_TABLE)).map_err(|e| format!("grade_table: {e}"))?;
+        let scale = s[v::GRADE_SCALE];
+        g.grade_rad.iter_mut().for_each(|x| *x *= scale);
+        p.road_grade_profile = Some(g);
+    }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
-    p.battery.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
-    p.battery.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
-    p.battery.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    if s[v::EFFECT_BATTERY_RESISTANCE] {
+        p.battery.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
+        p.battery.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
+        p.battery.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    } else {
+        p.battery.r0_cell_ohm = 0.0;
+        p.battery.r1_cell_ohm = 0.0;
+    }
     p.battery.dc_link_voltage_v = s[v::DC_LINK_VOLTAGE_V];
     p.battery.converter_efficiency = s[v::CONVERTER_EFFICIENCY];
     p.brake.front_share = s[v::BRAKE_FRONT_SHARE];
@@ -303,6 +333,118 @@ impl Model for ParallelHev {
                 ("motor_variant", 5.0),
                 ("brake_torque_request", 10.0),
             ],
+            // The effects that are on in the paper switched off, the grade table on.
+            vec![
+                ("configuration", 2.0),
+                ("initial_soc", 0.7),
+                ("motor_torque_request", -50.0),
+                ("effect_aero_drag", 0.0),
+                ("effect_rolling_speed_dependence", 0.0),
+                ("effect_road_grade", 1.0),
+                ("effect_regen_limit", 0.0),
+                ("effect_battery_resistance", 0.0),
+                ("effect_motor_current_dynamics", 0.0),
+            ],
         ]
+    }
+}
+
+#[cfg(test)]
+mod effect_tests {
+    use super::*;
+    use crate::model::NullLog;
+
+    struct Run {
+        motor_torque: Vec<f64>,
+        motor_current: Vec<f64>,
+        battery_voltage: Vec<f64>,
+        battery_current: Vec<f64>,
+        speed: Vec<f64>,
+    }
+
+    /// In-wheel hybrid from rest, engine off: 2 s of motoring at 100 N m per motor, then 2 s of a 150 N m
+    /// regenerative request, with some flags changed.
+    fn run(flags: &[(crate::fmi2::vars::BooleanVar, bool)], table: Option<&str>) -> Run {
+        let res = Resources::embedded(&ParallelHev::resource_files());
+        let mut m = ParallelHev::instantiate(&res).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        s[v::CONFIGURATION] = 2;
+        s[v::INITIAL_SOC] = 0.7;
+        for (f, x) in flags {
+            s[*f] = *x;
+        }
+        if let Some(t) = table {
+            s.set_str(v::GRADE_TABLE, t);
+        }
+        let mut log = NullLog::default();
+        m.initialize(&mut s, &mut log).unwrap();
+        let mut r = Run {
+            motor_torque: vec![],
+            motor_current: vec![],
+            battery_voltage: vec![],
+            battery_current: vec![],
+            speed: vec![],
+        };
+        s[v::ENGINE_ON] = false;
+        s[v::GEAR_REQUEST] = 0;
+        for k in 0..400 {
+            s[v::MOTOR_TORQUE_REQUEST_N_M] = if k < 200 { 100.0 } else { -150.0 };
+            m.step(&mut s, k as f64 * 0.01, 0.01, &mut log).unwrap();
+            m.update_outputs(&mut s, &mut log);
+            r.motor_torque.push(s[v::MOTOR1_TORQUE_N_M]);
+            r.motor_current.push(s[v::MOTOR1_CURRENT_A]);
+            r.battery_voltage.push(s[v::BATTERY_VOLTAGE_V]);
+            r.battery_current.push(s[v::BATTERY_CURRENT_A]);
+            r.speed.push(s[v::VEHICLE_SPEED_M_S]);
+        }
+        r
+    }
+
+    #[test]
+    fn effect_flags_switch_the_plant_physics() {
+        let nominal = run(&[], None);
+        // Paper: regeneration limited to 20 % of the envelope (40 N m at low speed).
+        assert!(
+            nominal.motor_torque[399] > -41.0,
+            "{}",
+            nominal.motor_torque[399]
+        );
+        let regen = run(&[(v::EFFECT_REGEN_LIMIT, false)], None);
+        assert!(
+            (regen.motor_torque[399] + 150.0).abs() < 2.0,
+            "{}",
+            regen.motor_torque[399]
+        );
+        // Ideal battery: the terminal voltage no longer sags with the current.
+        let ideal = run(&[(v::EFFECT_BATTERY_RESISTANCE, false)], None);
+        let sag = |r: &Run| r.battery_voltage[1] - r.battery_voltage[199];
+        assert!(ideal.battery_current[150] > 10.0);
+        assert!(
+            sag(&ideal).abs() < 0.05 && sag(&nominal) > 0.3,
+            "{} {}",
+            sag(&ideal),
+            sag(&nominal)
+        );
+        // Instant current: the torque is there at the first sample.
+        let instant = run(&[(v::EFFECT_MOTOR_CURRENT_DYNAMICS, false)], None);
+        assert!(
+            (instant.motor_torque[0] - 100.0).abs() < 1e-9,
+            "{}",
+            instant.motor_torque[0]
+        );
+        assert!(nominal.motor_torque[0] < 99.0);
+        let i_ss = nominal.motor_current[150];
+        assert!((instant.motor_current[150] - i_ss).abs() < 0.01 * i_ss);
+        // Grade table: 5 % uphill from the start slows the car.
+        let hill = run(&[(v::EFFECT_ROAD_GRADE, true)], Some("0:0.05"));
+        assert!(nominal.speed[399] - hill.speed[399] > 0.5);
+        let no_aero = run(
+            &[
+                (v::EFFECT_AERO_DRAG, false),
+                (v::EFFECT_ROLLING_SPEED_DEPENDENCE, false),
+            ],
+            None,
+        );
+        assert!(no_aero.speed[399] > nominal.speed[399]);
     }
 }
