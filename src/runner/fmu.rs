@@ -22,6 +22,28 @@ pub struct VarDesc {
     pub variability: String,
     pub unit: Option<String>,
     pub start: Option<String>,
+    /// The `min` and `max` attributes of a Real or Integer variable.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+/// One effect of the plant's catalogue, declared in the modelDescription under
+/// `VendorAnnotations/Tool[@name="hevfmu"]/Effects/Effect`: switched on by the Boolean parameter
+/// `flag`, with physical Real `parameters`, acting on `signals`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct EffectDesc {
+    pub name: String,
+    pub flag: String,
+    pub parameters: Vec<String>,
+    pub signals: Vec<String>,
+    pub description: String,
+}
+
+/// A named set of effects (`Presets/Preset`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PresetDesc {
+    pub name: String,
+    pub effects: Vec<String>,
 }
 
 #[derive(Clone, Debug)]
@@ -33,6 +55,9 @@ pub struct ModelDescription {
     pub by_name: HashMap<String, usize>,
     pub default_stop_time: Option<f64>,
     pub default_step: Option<f64>,
+    /// The effect catalogue (empty when the FMU declares none).
+    pub effects: Vec<EffectDesc>,
+    pub presets: Vec<PresetDesc>,
 }
 
 impl ModelDescription {
@@ -84,6 +109,8 @@ pub fn parse_model_description(text: &str, file: &str) -> Result<ModelDescriptio
                     .to_string(),
                 unit: t.attribute("unit").map(str::to_string),
                 start: t.attribute("start").map(str::to_string),
+                min: t.attribute("min").and_then(|x| x.trim().parse().ok()),
+                max: t.attribute("max").and_then(|x| x.trim().parse().ok()),
             });
         }
     }
@@ -91,6 +118,7 @@ pub fn parse_model_description(text: &str, file: &str) -> Result<ModelDescriptio
         .children()
         .find(|n| n.has_tag_name("DefaultExperiment"));
     let num = |a: &str| de.and_then(|d| d.attribute(a)).and_then(|s| s.parse().ok());
+    let (effects, presets) = parse_effects(&root);
     Ok(ModelDescription {
         model_name: root.attribute("modelName").unwrap_or_default().to_string(),
         guid: root.attribute("guid").unwrap_or_default().to_string(),
@@ -102,7 +130,54 @@ pub fn parse_model_description(text: &str, file: &str) -> Result<ModelDescriptio
         by_name,
         default_stop_time: num("stopTime"),
         default_step: num("stepSize"),
+        effects,
+        presets,
     })
+}
+
+/// The hevfmu effect catalogue and presets from `VendorAnnotations` (empty when absent).
+fn parse_effects(root: &roxmltree::Node) -> (Vec<EffectDesc>, Vec<PresetDesc>) {
+    let words = |s: Option<&str>| -> Vec<String> {
+        s.unwrap_or_default()
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|w| !w.is_empty())
+            .map(str::to_string)
+            .collect()
+    };
+    let mut effects = Vec::new();
+    let mut presets = Vec::new();
+    let tools = root
+        .children()
+        .filter(|n| n.has_tag_name("VendorAnnotations"))
+        .flat_map(|v| v.children())
+        .filter(|n| n.has_tag_name("Tool") && n.attribute("name") == Some("hevfmu"));
+    for tool in tools {
+        for group in tool.children().filter(|n| n.is_element()) {
+            for e in group.children().filter(|n| n.is_element()) {
+                match (group.tag_name().name(), e.tag_name().name()) {
+                    ("Effects", "Effect") => {
+                        let name = e.attribute("name").unwrap_or_default().to_string();
+                        effects.push(EffectDesc {
+                            flag: e
+                                .attribute("flag")
+                                .map(str::to_string)
+                                .unwrap_or_else(|| format!("effect_{name}")),
+                            name,
+                            parameters: words(e.attribute("parameters")),
+                            signals: words(e.attribute("signals")),
+                            description: e.attribute("description").unwrap_or_default().to_string(),
+                        })
+                    }
+                    ("Presets", "Preset") => presets.push(PresetDesc {
+                        name: e.attribute("name").unwrap_or_default().to_string(),
+                        effects: words(e.attribute("effects")),
+                    }),
+                    _ => {}
+                }
+            }
+        }
+    }
+    (effects, presets)
 }
 
 /// The FMI functions the runner calls, resolved once.
@@ -128,6 +203,7 @@ struct Api {
     enter_init: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     exit_init: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
+    reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     get_real: unsafe extern "C" fn(
         fmi2Component,
         *const fmi2ValueReference,
@@ -243,6 +319,7 @@ impl Fmu {
             enter_init: sym!(b"fmi2EnterInitializationMode\0"),
             exit_init: sym!(b"fmi2ExitInitializationMode\0"),
             terminate: sym!(b"fmi2Terminate\0"),
+            reset: sym!(b"fmi2Reset\0"),
             get_real: sym!(b"fmi2GetReal\0"),
             get_integer: sym!(b"fmi2GetInteger\0"),
             get_boolean: sym!(b"fmi2GetBoolean\0"),
@@ -387,6 +464,14 @@ impl Fmu {
         self.terminated = true;
         unsafe { check("fmi2Terminate", (self.api.terminate)(self.c)) }
     }
+    /// fmi2Reset: back to the state after instantiation (start values, not initialised), so one
+    /// instance can be set up and run again without unpacking and instantiating anew.
+    pub fn reset(&mut self) -> Result<(), CallError> {
+        unsafe { check("fmi2Reset", (self.api.reset)(self.c))? };
+        self.initialized = false;
+        self.terminated = false;
+        Ok(())
+    }
 }
 
 impl Drop for Fmu {
@@ -496,4 +581,38 @@ impl log::Log for StderrLogger {
         }
     }
     fn flush(&self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effect_catalogue_is_parsed_and_empty_when_absent() {
+        let xml = r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
+          <CoSimulation modelIdentifier="M"/>
+          <VendorAnnotations><Tool name="other"><Effects><Effect name="x"/></Effects></Tool>
+          <Tool name="hevfmu"><Effects>
+            <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+              parameters="driveline_stiffness driveline_damping" signals="acceleration jerk speed"
+              description="half-shaft torsion"/>
+          </Effects><Presets><Preset name="paper" effects="aero_drag rolling_speed_dependence"/>
+          </Presets></Tool></VendorAnnotations>
+          <ModelVariables>
+            <ScalarVariable name="k" valueReference="1" causality="parameter" variability="fixed">
+              <Real unit="N.m/rad" min="100" max="1e6" start="2e4"/></ScalarVariable>
+          </ModelVariables></fmiModelDescription>"#;
+        let md = parse_model_description(xml, "m.xml").unwrap();
+        assert_eq!(md.effects.len(), 1);
+        let e = &md.effects[0];
+        assert_eq!(e.name, "driveline_compliance");
+        assert_eq!(e.flag, "effect_driveline_compliance");
+        assert_eq!(e.parameters, ["driveline_stiffness", "driveline_damping"]);
+        assert_eq!(e.signals, ["acceleration", "jerk", "speed"]);
+        assert_eq!(md.presets[0].effects, ["aero_drag", "rolling_speed_dependence"]);
+        let k = md.var("k").unwrap();
+        assert_eq!((k.min, k.max), (Some(100.0), Some(1e6)));
+        let bare = xml.replace("hevfmu", "nobody");
+        assert!(parse_model_description(&bare, "m.xml").unwrap().effects.is_empty());
+    }
 }
