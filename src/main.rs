@@ -102,6 +102,204 @@ enum Command {
     /// Compare a model with measurements: metrics, J2951, failing windows (DIR/compare.json,
     /// DIR/report.html).
     Compare(CompareArgs),
+    /// Make a measurement set with a hidden cause (an effect or a mis-set parameter): a built-in
+    /// driver follows a cycle, sensors add lag, noise and quantisation; the truth goes to a
+    /// separate JSON file.
+    Synth(SynthArgs),
+    /// Rank the candidate explanations of the model's error (missing effects, mis-set
+    /// parameters) with fitted values, intervals and a held-out significance test
+    /// (DIR/diagnosis.json, DIR/report.html); --apply reruns with the top candidate.
+    Diagnose(DiagnoseArgs),
+}
+
+/// Arguments of `hevfmu synth`.
+#[derive(clap::Args)]
+struct SynthArgs {
+    /// The plant FMU (.fmu or an unpacked folder); needs inputs drive_torque, brake_torque.
+    #[arg(long)]
+    fmu: PathBuf,
+    /// Hidden effect: NAME or NAME=param:value,param:value (from the FMU's catalogue).
+    #[arg(long)]
+    effect: Option<String>,
+    /// Drive cycle: udds, hwfet or a CSV file (time_s,speed_mps).
+    #[arg(long, default_value = "udds")]
+    cycle: String,
+    /// Only this section of the cycle: FROM,TO [s].
+    #[arg(long, value_name = "FROM,TO")]
+    section: Option<String>,
+    /// Sensor noise: default, none, a factor on the defaults, or signal=sigma[:quantum],...
+    #[arg(long, default_value = "default")]
+    noise: String,
+    /// Seed of the noise and the parameter mismatches.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Measurement CSV to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Truth JSON to write (never part of the CSV).
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Mis-set parameter of the truth run: name=value (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    param: Vec<String>,
+    /// Configuration shared by the truth and the nominal model: name=value (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Measured outputs (comma-separated).
+    #[arg(long, default_value = "speed,acceleration,distance")]
+    signals: String,
+    /// Sample interval [s].
+    #[arg(long, default_value_t = 0.1)]
+    sample: f64,
+    /// Largest relative mismatch of the other candidate parameters in the truth run.
+    #[arg(long, default_value_t = hevfmu::analysis::synth::DEFAULT_MISMATCH)]
+    mismatch: f64,
+}
+
+/// Arguments of `hevfmu diagnose`.
+#[derive(clap::Args)]
+struct DiagnoseArgs {
+    /// The model: a lone FMU (.fmu or an unpacked folder).
+    #[arg(long)]
+    fmu: PathBuf,
+    /// Measurement CSV: time, then columns named after the model's variables.
+    #[arg(long)]
+    measurements: PathBuf,
+    /// The model as configured: name=value (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Output folder for diagnosis.json, diagnosis_details.json and report.html.
+    #[arg(long)]
+    out: PathBuf,
+    /// Rerun with the top candidate on and its fitted parameters; error before and after.
+    #[arg(long)]
+    apply: bool,
+    /// Parallel workers (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+}
+
+fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
+    items
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| format!("{what} {s}: expected name=value"))
+        })
+        .collect()
+}
+
+fn quiet_logger() {
+    let _ = log::set_boxed_logger(Box::new(hevfmu::runner::fmu::StderrLogger {
+        verbose: false,
+    }));
+    log::set_max_level(log::LevelFilter::Warn);
+}
+
+fn synth(a: SynthArgs) -> Result<(), String> {
+    use hevfmu::analysis::synth::{synth, SynthOptions};
+    quiet_logger();
+    let section = match &a.section {
+        None => None,
+        Some(s) => {
+            let v: Vec<f64> = s
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("--section {s}: expected FROM,TO in seconds"))?;
+            if v.len() != 2 {
+                return Err(format!("--section {s}: expected FROM,TO in seconds"));
+            }
+            Some((v[0], v[1]))
+        }
+    };
+    let o = SynthOptions {
+        fmu: a.fmu,
+        effect: a.effect,
+        cycle: a.cycle,
+        section,
+        noise: a.noise,
+        seed: a.seed,
+        out: a.out.clone(),
+        truth: a.truth.clone(),
+        params: pairs(&a.param, "--param")?,
+        sets: pairs(&a.set, "--set")?,
+        signals: a.signals.split(',').map(|s| s.trim().to_string()).collect(),
+        sample_s: a.sample,
+        mismatch: a.mismatch,
+    };
+    let r = synth(&o)?;
+    println!(
+        "wrote {} ({} samples, hidden cause: {}){}",
+        a.out.display(),
+        r.time.len(),
+        r.truth.kind,
+        a.truth
+            .map(|p| format!("; truth in {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
+
+fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
+    use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+    quiet_logger();
+    let o = DiagnoseOptions {
+        fmu: a.fmu,
+        measurements: a.measurements,
+        sets: pairs(&a.set, "--set")?,
+        apply: a.apply,
+        threads: a.threads,
+        ..Default::default()
+    };
+    let out = diagnose(&o)?;
+    write_outputs(&out, &a.out)?;
+    for w in &out.warnings {
+        eprintln!("hevfmu: warning: {w}");
+    }
+    let d = &out.diagnosis;
+    println!("verdict: {}", d.verdict);
+    println!(
+        "{:<4} {:<28} {:<10} {:>10} {:>10}  parameters",
+        "#", "candidate", "kind", "explained", "p-value"
+    );
+    for (i, c) in d.ranking.iter().enumerate() {
+        let ps: Vec<String> = c
+            .parameters
+            .iter()
+            .map(|(k, e)| {
+                format!(
+                    "{k}={:.6} [{:.6}, {:.6}] {}",
+                    e.value, e.ci_low, e.ci_high, e.unit
+                )
+            })
+            .collect();
+        println!(
+            "{:<4} {:<28} {:<10} {:>9.1}% {:>10.2e}  {}",
+            i + 1,
+            c.candidate,
+            c.kind,
+            100.0 * c.explained_fraction,
+            c.p_value,
+            ps.join("; ")
+        );
+    }
+    if let Some(ap) = &d.apply {
+        println!("applied {}:", ap.candidate);
+        for s in &ap.signals {
+            println!(
+                "  {:<24} RMSE {:.5} -> {:.5} ({:+.1} %)",
+                s.signal, s.rmse_before, s.rmse_after, -s.reduction_percent
+            );
+        }
+    }
+    println!(
+        "results in {}/diagnosis.json and {}/report.html",
+        a.out.display(),
+        a.out.display()
+    );
+    Ok(())
 }
 
 /// Arguments of `hevfmu compare`.
@@ -278,6 +476,8 @@ fn simulate(
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Compare(a) => compare(a),
+        Command::Synth(a) => synth(a),
+        Command::Diagnose(a) => diagnose(a),
         Command::Simulate {
             system,
             out,

@@ -2,6 +2,9 @@
 //! model fails, and the `compare` workflow tying them to a simulation.
 
 pub mod compare;
+pub mod diagnose;
 pub mod measurements;
 pub mod metrics;
+pub mod stats;
+pub mod synth;
 pub mod windows;

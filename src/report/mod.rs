@@ -1,13 +1,14 @@
 //! Reports for people: one self-contained HTML file per command (inline SVG plots, no external
 //! resources).
 
+pub mod diagnose;
 pub mod svg;
 
 use crate::analysis::compare::Outcome;
 use std::fmt::Write as _;
 use svg::{escape, Chart, Line};
 
-const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1150px;color:#222}\
+pub(crate) const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1150px;color:#222}\
 h1{font-size:22px}h2{font-size:18px;margin-top:28px;border-bottom:1px solid #ccc}\
 h3{font-size:15px}table{border-collapse:collapse;margin:8px 0;font-size:13px}\
 td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f0f0f0}\
@@ -15,7 +16,7 @@ td.l,th.l{text-align:left}.warn{background:#fff4d6;border:1px solid #e0c060;padd
 margin:4px 0;font-size:13px}.bad{color:#b00;font-weight:bold}.ok{color:#080}\
 .note{font-size:12px;color:#555}details{margin:6px 0}summary{cursor:pointer;padding:3px 0}svg{display:block;margin:6px 0}";
 
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     if !x.is_finite() {
         return "-".into();
     }

@@ -1,0 +1,1009 @@
+//! `hevfmu diagnose`: which missing effect or mis-set parameter explains the model's error.
+//!
+//! # Candidates
+//! * kind "effect": every effect of the FMU's catalogue (`VendorAnnotations`, see
+//!   [`crate::runner::fmu::EffectDesc`]) whose flag is false as configured; fitted: its
+//!   `parameters`, starting at their start values, bounded by their `[min, max]`.
+//! * kind "parameter": every parameter of [`PARAMETER_TABLE`] (by name pattern) or of a unit in
+//!   [`PARAMETER_UNITS`], unless excluded by [`NOT_CANDIDATES`] or owned by an effect; fitted:
+//!   the parameter itself, bounded by its `[min, max]` and by `[nominal / 3, 3 nominal]`.
+//!
+//! # Fit
+//! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
+//! sensitivities (one simulation per parameter per iteration, one FMU instance per worker reset
+//! with fmi2Reset between runs) in coordinates scaled by the nominal value, within the bounds.
+//! The objective is the sum of squared residuals of the fitted signals, each divided by its
+//! noise standard deviation (estimated robustly from the nominal residual's first differences,
+//! [`super::windows::noise_sigma`]). Fitted signals: the compared ones, except accumulated ones
+//! (distance, fuel, energies: they integrate the same errors into random walks) when others
+//! remain.
+//!
+//! # Training and held-out data
+//! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
+//! held out. (The simulation always runs over the whole record; the split chooses which samples
+//! enter the fit and which judge it.)
+//!
+//! # Confidence interval, effective samples
+//! Covariance = s^2 (J^T J)^-1 x N / N_eff on the training samples, s^2 = SSR / (N - p); N_eff
+//! from the lag-1 autocorrelation rho of the fitted residual, N (1 - rho) / (1 + rho) per signal,
+//! averaged over the signals (they see the same errors). The interval is +- t(0.975, N_eff)
+//! standard errors, clipped to the bounds.
+//!
+//! # Explained fraction, significance, verdict
+//! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
+//! of squares F = ((SSR_nominal - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with
+//! (p, N_eff) degrees of freedom; a fit that only chases noise does worse on held-out data, so
+//! F <= 0 and p = 1. The verdict is the top candidate's kind when its p-value is below
+//! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
+//! [`MIN_EXPLAINED`] of the held-out residual and what it removes is at least [`MIN_REMOVED_SIGMA`]
+//! noise standard deviations RMS (below that the model already agrees within the noise);
+//! otherwise "none".
+//!
+//! # Where it acts
+//! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
+//! deviations (1 s moving average of the largest normalised change, runs merged across 2 s gaps,
+//! at least 1 s long; the 12 strongest, in time order).
+
+use super::compare::{
+    compare, is_total, simulate_fmu, CompareOptions, ModelSource, Outcome, SimTraces,
+};
+use super::measurements::{self, Measurements};
+use super::stats::{effective_samples, f_sf, lag1_autocorrelation, t_quantile_two_sided};
+use super::windows::{noise_sigma, WindowOptions};
+use crate::runner::archive::{extract, Limits, TempDir};
+use crate::runner::fmu::{Fmu, ModelDescription, VarType};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Parameter candidates by name: pattern (`*` at either end matches any text) and why.
+pub const PARAMETER_TABLE: &[(&str, &str)] = &[
+    ("mass", "vehicle mass"),
+    ("*_mass", "component or payload mass"),
+    ("drag_area", "aerodynamic drag area Cd A"),
+    ("drag_coefficient", "aerodynamic drag coefficient"),
+    ("frontal_area", "frontal area"),
+    ("rolling_f*", "rolling-resistance coefficients"),
+    ("*inertia", "rotating inertia"),
+    ("*efficiency*", "efficiencies"),
+    ("*capacity*", "battery capacity"),
+    ("*coefficient*", "other physical coefficients"),
+];
+
+/// Units that make any other Real fixed or tunable parameter a candidate: mass, area, inertia.
+pub const PARAMETER_UNITS: &[&str] = &["kg", "m2", "kg.m2"];
+
+/// Never candidates: numerical settings, initial conditions, constants of nature.
+pub const NOT_CANDIDATES: &[&str] = &[
+    "internal_step",
+    "*_step",
+    "initial_*",
+    "gravity",
+    "air_density",
+    "*_time",
+    "effect_*",
+];
+
+/// Fraction of the held-out residual the top candidate must explain for a finding.
+pub const MIN_EXPLAINED: f64 = 0.5;
+/// RMS of what the candidate removes from the held-out residual, in noise sigmas, for a finding.
+pub const MIN_REMOVED_SIGMA: f64 = 1.0;
+/// Number of alternating training / held-out blocks.
+pub const BLOCKS: usize = 10;
+/// Family-wise significance level.
+pub const ALPHA: f64 = 0.01;
+
+fn glob(pattern: &str, name: &str) -> bool {
+    match (pattern.strip_prefix('*'), pattern.strip_suffix('*')) {
+        (Some(p), _) if p.ends_with('*') => name.contains(&p[..p.len() - 1]),
+        (Some(p), _) => name.ends_with(p),
+        (None, Some(p)) => name.starts_with(p),
+        (None, None) => name == pattern,
+    }
+}
+
+/// A parameter to fit.
+#[derive(Clone, Debug, Serialize)]
+pub struct FitParam {
+    pub name: String,
+    pub unit: Option<String>,
+    pub nominal: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// A candidate explanation.
+#[derive(Clone, Debug, Serialize)]
+pub struct CandidateSpec {
+    pub name: String,
+    /// "effect" or "parameter".
+    pub kind: &'static str,
+    /// Extra sets that switch it on (the effect flag).
+    pub switch: Vec<(String, String)>,
+    pub params: Vec<FitParam>,
+}
+
+fn nominal_value(md: &ModelDescription, sets: &[(String, String)], name: &str) -> Option<f64> {
+    if let Some((_, v)) = sets.iter().rev().find(|(k, _)| k == name) {
+        return v.trim().parse().ok();
+    }
+    md.var(name)?.start.as_ref()?.trim().parse().ok()
+}
+
+/// The mis-set parameter candidates of a model as configured (`sets` override start values).
+pub fn parameter_candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<FitParam> {
+    let owned: Vec<&str> = md
+        .effects
+        .iter()
+        .flat_map(|e| e.parameters.iter().map(String::as_str))
+        .collect();
+    md.variables
+        .iter()
+        .filter(|v| {
+            v.ty == VarType::Real
+                && v.causality == "parameter"
+                && matches!(v.variability.as_str(), "fixed" | "tunable")
+                && !owned.contains(&v.name.as_str())
+                && !NOT_CANDIDATES.iter().any(|p| glob(p, &v.name))
+                && (PARAMETER_TABLE.iter().any(|(p, _)| glob(p, &v.name))
+                    || v.unit
+                        .as_deref()
+                        .is_some_and(|u| PARAMETER_UNITS.contains(&u)))
+        })
+        .filter_map(|v| {
+            let x = nominal_value(md, sets, &v.name)?;
+            if !(x.is_finite() && x > 0.0) {
+                return None;
+            }
+            Some(FitParam {
+                name: v.name.clone(),
+                unit: v.unit.clone(),
+                nominal: x,
+                lo: v.min.unwrap_or(f64::NEG_INFINITY).max(x / 3.0),
+                hi: v.max.unwrap_or(f64::INFINITY).min(3.0 * x),
+            })
+        })
+        .collect()
+}
+
+fn is_on(md: &ModelDescription, sets: &[(String, String)], flag: &str) -> bool {
+    let text = sets
+        .iter()
+        .rev()
+        .find(|(k, _)| k == flag)
+        .map(|(_, v)| v.clone())
+        .or_else(|| md.var(flag)?.start.clone())
+        .unwrap_or_default();
+    matches!(text.trim(), "true" | "1")
+}
+
+/// All candidates: effects not yet on, then mis-set parameters.
+pub fn candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<CandidateSpec> {
+    let mut out = Vec::new();
+    for e in &md.effects {
+        if md.var(&e.flag).is_none() || is_on(md, sets, &e.flag) {
+            continue;
+        }
+        let params = e
+            .parameters
+            .iter()
+            .filter_map(|p| {
+                let v = md.var(p).filter(|v| v.ty == VarType::Real)?;
+                let x = nominal_value(md, sets, p)?;
+                let lo = v.min.unwrap_or(if x > 0.0 { x / 10.0 } else { 0.0 });
+                let hi = v.max.unwrap_or(if x > 0.0 { 10.0 * x } else { 1.0 });
+                Some(FitParam {
+                    name: p.clone(),
+                    unit: v.unit.clone(),
+                    nominal: x.clamp(lo, hi),
+                    lo,
+                    hi,
+                })
+            })
+            .collect();
+        out.push(CandidateSpec {
+            name: e.name.clone(),
+            kind: "effect",
+            switch: vec![(e.flag.clone(), "true".into())],
+            params,
+        });
+    }
+    for p in parameter_candidates(md, sets) {
+        out.push(CandidateSpec {
+            name: p.name.clone(),
+            kind: "parameter",
+            switch: vec![],
+            params: vec![p],
+        });
+    }
+    out
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub ci_low: f64,
+    pub ci_high: f64,
+    pub unit: String,
+}
+
+/// One entry of the ranking, exactly as in `diagnosis.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Ranked {
+    pub candidate: String,
+    pub kind: String,
+    pub explained_fraction: f64,
+    pub p_value: f64,
+    pub parameters: BTreeMap<String, Estimate>,
+    pub windows: Vec<[f64; 2]>,
+}
+
+/// How a candidate's fit went (`diagnosis_details.json` and the report).
+#[derive(Clone, Debug, Serialize)]
+pub struct FitDetail {
+    pub candidate: String,
+    pub nominal: BTreeMap<String, f64>,
+    pub iterations: usize,
+    pub simulations: usize,
+    pub train_ssr_nominal: f64,
+    pub train_ssr: f64,
+    pub heldout_ssr_nominal: f64,
+    pub heldout_ssr: f64,
+    pub heldout_samples: usize,
+    pub heldout_effective_samples: f64,
+    pub removed_rms_sigma: f64,
+    pub f_statistic: f64,
+    pub significant: bool,
+    pub material: bool,
+    pub error: Option<String>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SignalChange {
+    pub signal: String,
+    pub unit: String,
+    pub rmse_before: f64,
+    pub rmse_after: f64,
+    pub nrmse_before: Option<f64>,
+    pub nrmse_after: Option<f64>,
+    /// 100 (1 - rmse_after / rmse_before).
+    pub reduction_percent: f64,
+    pub noise_sigma: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct WindowChange {
+    pub signal: String,
+    pub t0: f64,
+    pub t1: f64,
+    pub rms_before: f64,
+    pub rms_after: f64,
+}
+
+/// `--apply`: the model rerun with the top candidate on and its fitted parameters.
+#[derive(Clone, Debug, Serialize)]
+pub struct Applied {
+    pub candidate: String,
+    pub sets: Vec<(String, String)>,
+    /// The same rerun by hand.
+    pub compare_command: String,
+    pub signals: Vec<SignalChange>,
+    /// The nominal model's failing windows, residual RMS before and after.
+    pub windows: Vec<WindowChange>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Diagnosis {
+    pub verdict: String,
+    pub ranking: Vec<Ranked>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub apply: Option<Applied>,
+}
+
+/// Everything diagnose computed.
+pub struct DiagnoseOutcome {
+    pub diagnosis: Diagnosis,
+    pub details: Vec<FitDetail>,
+    pub fitted_signals: Vec<(String, f64)>,
+    pub warnings: Vec<String>,
+    pub baseline: Outcome,
+    pub after: Option<Outcome>,
+    /// Training mask on the measurement time base.
+    pub train: Vec<bool>,
+}
+
+#[derive(Clone, Debug)]
+pub struct DiagnoseOptions {
+    pub fmu: PathBuf,
+    pub measurements: PathBuf,
+    pub sets: Vec<(String, String)>,
+    pub apply: bool,
+    /// Parallel workers (each with its own FMU instance); 0 = available cores.
+    pub threads: usize,
+    pub alpha: f64,
+}
+
+impl Default for DiagnoseOptions {
+    fn default() -> Self {
+        DiagnoseOptions {
+            fmu: PathBuf::new(),
+            measurements: PathBuf::new(),
+            sets: vec![],
+            apply: false,
+            threads: 0,
+            alpha: ALPHA,
+        }
+    }
+}
+
+/// One FMU instance re-run many times (fmi2Reset between runs; reloaded after a failure).
+struct Runner<'a> {
+    dir: &'a Path,
+    fmu: Option<Fmu>,
+    runs: usize,
+}
+
+impl Runner<'_> {
+    fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
+        if self.fmu.is_none() {
+            self.fmu = Some(Fmu::load(self.dir, "diagnose", false)?);
+        }
+        let fmu = self.fmu.as_mut().unwrap();
+        self.runs += 1;
+        let r = simulate_fmu(fmu, m, sets, None, false);
+        if r.is_err() || fmu.reset().is_err() {
+            self.fmu = None;
+        }
+        r
+    }
+}
+
+/// The fitting problem: measured signals, their noise, the split.
+struct Problem<'a> {
+    m: &'a Measurements,
+    /// (name, measured, sigma).
+    signals: Vec<(String, Vec<f64>, f64)>,
+    train: Vec<bool>,
+    base: Vec<(String, String)>,
+}
+
+impl Problem<'_> {
+    /// Normalised residuals per signal (NaN at gaps or where the simulation has no value).
+    fn residuals(&self, sim: &SimTraces) -> Vec<Vec<f64>> {
+        self.signals
+            .iter()
+            .map(|(n, meas, sigma)| {
+                let s = sim
+                    .at_times(n, &self.m.time)
+                    .unwrap_or_else(|| vec![f64::NAN; meas.len()]);
+                s.iter().zip(meas).map(|(a, b)| (a - b) / sigma).collect()
+            })
+            .collect()
+    }
+    /// Flattened finite training residuals (fixed index set from the nominal run: a sample
+    /// that becomes non-finite counts as a large residual).
+    fn train_vector(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> DVector<f64> {
+        let mut v = Vec::new();
+        for (rs, ms) in r.iter().zip(mask) {
+            for (i, x) in rs.iter().enumerate() {
+                if ms[i] && self.train[i] {
+                    v.push(if x.is_finite() { *x } else { 1e3 });
+                }
+            }
+        }
+        DVector::from_vec(v)
+    }
+    fn ssr(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> (f64, usize) {
+        let mut s = 0.0;
+        let mut n = 0;
+        for (rs, ms) in r.iter().zip(mask) {
+            for (i, x) in rs.iter().enumerate() {
+                if ms[i] && self.train[i] == train {
+                    s += if x.is_finite() { x * x } else { 1e6 };
+                    n += 1;
+                }
+            }
+        }
+        (s, n)
+    }
+    /// Mean effective sample size over the signals of the part (train or held out).
+    fn n_eff(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> f64 {
+        let mut total = 0.0;
+        for (rs, ms) in r.iter().zip(mask) {
+            let part: Vec<f64> = rs
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| ms[*i] && self.train[*i] == train)
+                .map(|(_, x)| *x)
+                .collect();
+            total += effective_samples(part.len(), lag1_autocorrelation(&part));
+        }
+        total / r.len().max(1) as f64
+    }
+}
+
+fn sets_for(base: &[(String, String)], c: &CandidateSpec, x: &[f64]) -> Vec<(String, String)> {
+    let mut s = base.to_vec();
+    s.extend(c.switch.iter().cloned());
+    for (p, v) in c.params.iter().zip(x) {
+        s.push((p.name.clone(), format!("{v}")));
+    }
+    s
+}
+
+struct FitOut {
+    ranked: Ranked,
+    detail: FitDetail,
+    sets: Vec<(String, String)>,
+}
+
+/// Fit one candidate and judge it on the held-out samples.
+fn fit_candidate(
+    pb: &Problem,
+    runner: &mut Runner,
+    c: &CandidateSpec,
+    r0: &[Vec<f64>],
+    mask: &[Vec<bool>],
+    sim0: &SimTraces,
+) -> Result<FitOut, String> {
+    let np = c.params.len();
+    let scale: Vec<f64> = c
+        .params
+        .iter()
+        .map(|p| {
+            if p.nominal.abs() > 0.0 {
+                p.nominal.abs()
+            } else if (p.hi - p.lo).is_finite() {
+                0.1 * (p.hi - p.lo)
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let to_x = |th: &[f64]| -> Vec<f64> {
+        c.params
+            .iter()
+            .zip(th)
+            .zip(&scale)
+            .map(|((p, t), s)| (p.nominal + t * s).clamp(p.lo, p.hi))
+            .collect()
+    };
+    let lo: Vec<f64> = c
+        .params
+        .iter()
+        .zip(&scale)
+        .map(|(p, s)| (p.lo - p.nominal) / s)
+        .collect();
+    let hi: Vec<f64> = c
+        .params
+        .iter()
+        .zip(&scale)
+        .map(|(p, s)| (p.hi - p.nominal) / s)
+        .collect();
+    let mut eval = |th: &[f64], runner: &mut Runner| -> Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)> {
+        let sim = runner.run(pb.m, &sets_for(&pb.base, c, &to_x(th))).ok()?;
+        let r = pb.residuals(&sim);
+        Some((pb.train_vector(&r, mask), r, sim))
+    };
+    let (train0, _) = pb.ssr(r0, mask, true);
+    let mut th = vec![0.0; np];
+    let (mut rv, mut rfull, mut sim) = match eval(&th, runner) {
+        Some(e) => e,
+        None if np > 0 => {
+            // The start point fails: try the middle of the range.
+            th = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+            eval(&th, runner).ok_or("the model fails at the parameters' start values")?
+        }
+        None => return Err("the model fails with the effect switched on".into()),
+    };
+    let mut ssr = rv.norm_squared();
+    let mut lambda = 1e-2;
+    let mut iterations = 0;
+    let fd = 1e-3;
+    let jacobian = |th: &[f64],
+                    rv: &DVector<f64>,
+                    runner: &mut Runner,
+                    eval: &mut dyn FnMut(&[f64], &mut Runner) -> Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)>|
+     -> DMatrix<f64> {
+        let mut j = DMatrix::zeros(rv.len(), np);
+        for i in 0..np {
+            let mut t2 = th.to_vec();
+            let h = if th[i] + fd <= hi[i] { fd } else { -fd };
+            t2[i] += h;
+            if let Some((r2, _, _)) = eval(&t2, runner) {
+                if r2.len() == rv.len() {
+                    j.set_column(i, &((r2 - rv) / h));
+                }
+            }
+        }
+        j
+    };
+    let mut jac = DMatrix::zeros(rv.len(), np);
+    if np > 0 {
+        for _ in 0..20 {
+            iterations += 1;
+            jac = jacobian(&th, &rv, runner, &mut eval);
+            let a = jac.transpose() * &jac;
+            let g = jac.transpose() * &rv;
+            let mut accepted = false;
+            let mut step_norm = 0.0;
+            let ssr_old = ssr;
+            while lambda < 1e10 {
+                let mut m = a.clone();
+                for i in 0..np {
+                    m[(i, i)] += lambda * a[(i, i)].max(1e-12);
+                }
+                let Some(d) = m.lu().solve(&(-&g)) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let tn: Vec<f64> = (0..np).map(|i| (th[i] + d[i]).clamp(lo[i], hi[i])).collect();
+                step_norm = tn
+                    .iter()
+                    .zip(&th)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                if step_norm < 1e-9 {
+                    break;
+                }
+                if let Some((r2, rf2, s2)) = eval(&tn, runner) {
+                    let s = r2.norm_squared();
+                    if s < ssr {
+                        (th, rv, rfull, sim, ssr) = (tn, r2, rf2, s2, s);
+                        lambda = (lambda / 3.0).max(1e-7);
+                        accepted = true;
+                        break;
+                    }
+                }
+                lambda *= 4.0;
+            }
+            if !accepted || (ssr_old - ssr) <= 1e-7 * ssr_old || step_norm < 1e-6 {
+                break;
+            }
+        }
+        // Sensitivities at the optimum for the interval.
+        jac = jacobian(&th, &rv, runner, &mut eval);
+    }
+    let x = to_x(&th);
+    // Confidence intervals.
+    let (ntrain, _) = (rv.len(), ());
+    let neff_train = pb.n_eff(&rfull, mask, true);
+    let dof = (ntrain as f64 - np as f64).max(1.0);
+    let s2 = ssr / dof * (ntrain as f64 / neff_train.max(1.0));
+    let tq = t_quantile_two_sided(0.05, neff_train.max(2.0));
+    let cov = (jac.transpose() * &jac).try_inverse();
+    let mut parameters = BTreeMap::new();
+    let mut nominal = BTreeMap::new();
+    for (i, p) in c.params.iter().enumerate() {
+        let se = cov
+            .as_ref()
+            .map(|cv| (s2 * cv[(i, i)]).max(0.0).sqrt() * scale[i])
+            .filter(|v| v.is_finite())
+            .unwrap_or(f64::INFINITY);
+        parameters.insert(
+            p.name.clone(),
+            Estimate {
+                value: x[i],
+                ci_low: (x[i] - tq * se).max(p.lo),
+                ci_high: (x[i] + tq * se).min(p.hi),
+                unit: p.unit.clone().unwrap_or_default(),
+            },
+        );
+        nominal.insert(p.name.clone(), p.nominal);
+    }
+    // Held-out judgement.
+    let (h0, nh) = pb.ssr(r0, mask, false);
+    let (h1, _) = pb.ssr(&rfull, mask, false);
+    let explained = if h0 > 0.0 { 1.0 - h1 / h0 } else { 0.0 };
+    let neff_h = pb.n_eff(&rfull, mask, false);
+    let p_eff = np.max(1) as f64;
+    let f = if h1 > 0.0 && nh > 0 {
+        (h0 - h1) / p_eff / (h1 / nh as f64) * (neff_h / nh as f64)
+    } else if h0 > h1 {
+        f64::INFINITY
+    } else {
+        0.0
+    };
+    let p_value = f_sf(f, p_eff, neff_h.max(1.0));
+    let removed = ((h0 - h1).max(0.0) / nh.max(1) as f64).sqrt();
+    let windows = acting_windows(&pb.m.time, pb, sim0, &sim);
+    Ok(FitOut {
+        ranked: Ranked {
+            candidate: c.name.clone(),
+            kind: c.kind.to_string(),
+            explained_fraction: explained,
+            p_value,
+            parameters,
+            windows,
+        },
+        detail: FitDetail {
+            candidate: c.name.clone(),
+            nominal,
+            iterations,
+            simulations: 0,
+            train_ssr_nominal: train0,
+            train_ssr: ssr,
+            heldout_ssr_nominal: h0,
+            heldout_ssr: h1,
+            heldout_samples: nh,
+            heldout_effective_samples: neff_h,
+            removed_rms_sigma: removed,
+            f_statistic: f,
+            significant: false,
+            material: explained >= MIN_EXPLAINED && removed >= MIN_REMOVED_SIGMA,
+            error: None,
+        },
+        sets: sets_for(&[], c, &x),
+    })
+}
+
+/// Where the fitted candidate changes the simulated signals by more than 3 noise sigmas.
+fn acting_windows(t: &[f64], pb: &Problem, sim0: &SimTraces, sim1: &SimTraces) -> Vec<[f64; 2]> {
+    let n = t.len();
+    let mut d = vec![0.0f64; n];
+    for (name, _, sigma) in &pb.signals {
+        let (Some(a), Some(b)) = (sim0.at_times(name, t), sim1.at_times(name, t)) else {
+            continue;
+        };
+        for i in 0..n {
+            let x = ((b[i] - a[i]) / sigma).abs();
+            if x.is_finite() {
+                d[i] = d[i].max(x);
+            }
+        }
+    }
+    // 1 s centred moving average.
+    let mut pre = vec![0.0; n + 1];
+    for i in 0..n {
+        pre[i + 1] = pre[i] + d[i];
+    }
+    let (mut lo, mut hi) = (0, 0);
+    let mut s = vec![0.0; n];
+    for i in 0..n {
+        while t[lo] < t[i] - 0.5 {
+            lo += 1;
+        }
+        while hi < n && t[hi] <= t[i] + 0.5 {
+            hi += 1;
+        }
+        s[i] = (pre[hi] - pre[lo]) / (hi - lo).max(1) as f64;
+    }
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for i in 0..n {
+        if s[i] > 3.0 {
+            match runs.last_mut() {
+                Some(r) if t[i] - t[r.1] <= 2.0 => r.1 = i,
+                _ => runs.push((i, i)),
+            }
+        }
+    }
+    let mut w: Vec<(f64, [f64; 2])> = runs
+        .into_iter()
+        .filter(|&(a, b)| t[b] - t[a] >= 1.0)
+        .map(|(a, b)| {
+            let strength: f64 = s[a..=b].iter().sum();
+            (strength, [t[a], t[b]])
+        })
+        .collect();
+    w.sort_by(|a, b| b.0.total_cmp(&a.0));
+    w.truncate(12);
+    let mut out: Vec<[f64; 2]> = w.into_iter().map(|x| x.1).collect();
+    out.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    out
+}
+
+/// Run the diagnosis (and `--apply`).
+pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
+    let mut warnings = Vec::new();
+    // Unpack once; every worker instantiates from the folder.
+    let _tmp;
+    let dir: PathBuf = if o.fmu.is_dir() {
+        o.fmu.clone()
+    } else {
+        if !o.fmu.exists() {
+            return Err(format!("{}: no such FMU", o.fmu.display()));
+        }
+        let d = TempDir::new("diagnose-fmu")?;
+        extract(&o.fmu, &d.path, Limits::default())?;
+        let p = d.path.clone();
+        _tmp = d;
+        p
+    };
+    // Baseline comparison (metrics, failing windows, traces for the report).
+    let copts = CompareOptions {
+        model: ModelSource::Fmu(dir.clone()),
+        measurements: o.measurements.clone(),
+        sets: o.sets.clone(),
+        step: None,
+        progress: false,
+        windows: WindowOptions::default(),
+        road_load: None,
+    };
+    let baseline = compare(&copts)?;
+    warnings.extend(baseline.report.warnings.iter().cloned());
+    let mut first = Runner {
+        dir: &dir,
+        fmu: None,
+        runs: 0,
+    };
+    first.fmu = Some(Fmu::load(&dir, "diagnose", false)?);
+    let md = first.fmu.as_ref().unwrap().md.clone();
+    let m = {
+        let fmu = first.fmu.as_ref().unwrap();
+        measurements::read(&o.measurements, &super::compare::fmu_classifier(fmu))?
+    };
+    let sim0 = first.run(&m, &o.sets)?;
+    // Fitted signals and their noise.
+    let compared: Vec<&measurements::Column> = m
+        .compared()
+        .filter(|c| sim0.column(&c.name).is_some())
+        .collect();
+    if compared.is_empty() {
+        return Err(format!(
+            "{}: no column names an output of the model; nothing to diagnose",
+            m.file
+        ));
+    }
+    let all_acc = compared.iter().all(|c| is_acc(&c.name));
+    let chosen: Vec<&measurements::Column> = compared
+        .iter()
+        .copied()
+        .filter(|c| all_acc || !is_acc(&c.name))
+        .collect();
+    let skipped: Vec<&str> = compared
+        .iter()
+        .filter(|c| !all_acc && is_acc(&c.name))
+        .map(|c| c.name.as_str())
+        .collect();
+    if !skipped.is_empty() {
+        warnings.push(format!(
+            "accumulated signals are compared but not fitted (they integrate the same errors): {}",
+            skipped.join(", ")
+        ));
+    }
+    let mut signals = Vec::new();
+    for c in &chosen {
+        let s = sim0.at_times(&c.name, &m.time).unwrap();
+        let r: Vec<f64> = s.iter().zip(&c.values).map(|(a, b)| a - b).collect();
+        let range = {
+            let v: Vec<f64> = c.values.iter().copied().filter(|x| x.is_finite()).collect();
+            v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+        };
+        let sigma = noise_sigma(&r).max(1e-6 * range.abs()).max(1e-12);
+        signals.push((c.name.clone(), c.values.clone(), sigma));
+    }
+    let t0 = m.time[0];
+    let span = (m.time[m.time.len() - 1] - t0).max(1e-9);
+    let train: Vec<bool> = m
+        .time
+        .iter()
+        .map(|t| (((t - t0) / span * BLOCKS as f64).floor() as usize).min(BLOCKS - 1) % 2 == 0)
+        .collect();
+    let pb = Problem {
+        m: &m,
+        signals,
+        train: train.clone(),
+        base: o.sets.clone(),
+    };
+    let r0 = pb.residuals(&sim0);
+    let mask: Vec<Vec<bool>> = r0
+        .iter()
+        .map(|r| r.iter().map(|x| x.is_finite()).collect())
+        .collect();
+    let cands = candidates(&md, &o.sets);
+    if cands.is_empty() {
+        warnings.push("the model has no candidate effect or parameter".into());
+    }
+    let threads = if o.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        o.threads
+    }
+    .min(cands.len())
+    .max(1);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<(FitOut, usize), String>>>> =
+        Mutex::new((0..cands.len()).map(|_| None).collect());
+    drop(first);
+    std::thread::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|| {
+                let mut runner = Runner {
+                    dir: &dir,
+                    fmu: None,
+                    runs: 0,
+                };
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= cands.len() {
+                        break;
+                    }
+                    let before = runner.runs;
+                    let r = fit_candidate(&pb, &mut runner, &cands[i], &r0, &mask, &sim0)
+                        .map(|f| (f, runner.runs - before));
+                    results.lock().unwrap()[i] = Some(r);
+                }
+            });
+        }
+    });
+    let k = cands.len().max(1) as f64;
+    let mut fits: Vec<FitOut> = Vec::new();
+    for (c, r) in cands.iter().zip(results.into_inner().unwrap()) {
+        match r {
+            Some(Ok((mut f, runs))) => {
+                f.detail.simulations = runs;
+                f.detail.significant = f.ranked.p_value < o.alpha / k;
+                fits.push(f);
+            }
+            Some(Err(e)) => {
+                warnings.push(format!("candidate {}: {e}", c.name));
+            }
+            None => warnings.push(format!("candidate {}: not fitted", c.name)),
+        }
+    }
+    fits.sort_by(|a, b| {
+        let key = |f: &FitOut| {
+            if f.ranked.explained_fraction.is_finite() {
+                f.ranked.explained_fraction
+            } else {
+                f64::MIN
+            }
+        };
+        key(b).total_cmp(&key(a))
+    });
+    let verdict = match fits.first() {
+        Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
+        _ => "none".to_string(),
+    };
+    let mut diagnosis = Diagnosis {
+        verdict: verdict.clone(),
+        ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
+        apply: None,
+    };
+    let mut after = None;
+    if o.apply {
+        match fits.first().filter(|_| verdict != "none") {
+            None => warnings.push("--apply: the verdict is none; nothing to apply".into()),
+            Some(top) => {
+                let mut sets = o.sets.clone();
+                sets.extend(top.sets.iter().cloned());
+                let a = compare(&CompareOptions {
+                    sets: sets.clone(),
+                    ..copts.clone()
+                })?;
+                diagnosis.apply = Some(applied(&baseline, &a, &top.ranked.candidate, &top.sets, o));
+                after = Some(a);
+            }
+        }
+    }
+    Ok(DiagnoseOutcome {
+        diagnosis,
+        details: fits.into_iter().map(|f| f.detail).collect(),
+        fitted_signals: pb.signals.iter().map(|s| (s.0.clone(), s.2)).collect(),
+        warnings,
+        baseline,
+        after,
+        train,
+    })
+}
+
+fn is_acc(name: &str) -> bool {
+    let v = name.rsplit('.').next().unwrap_or(name);
+    v == "distance" || is_total(name)
+}
+
+fn rms(v: &[f64]) -> f64 {
+    let x: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    (x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+fn applied(
+    before: &Outcome,
+    after: &Outcome,
+    candidate: &str,
+    sets: &[(String, String)],
+    o: &DiagnoseOptions,
+) -> Applied {
+    let mut signals = Vec::new();
+    let mut windows = Vec::new();
+    for (sb, (name, meas, simb)) in before.report.signals.iter().zip(&before.signals) {
+        let Some(ia) = after.signals.iter().position(|s| &s.0 == name) else {
+            continue;
+        };
+        let sa = &after.report.signals[ia];
+        let sima = &after.signals[ia].2;
+        signals.push(SignalChange {
+            signal: name.clone(),
+            unit: sb.unit.clone().unwrap_or_default(),
+            rmse_before: sb.metrics.rmse,
+            rmse_after: sa.metrics.rmse,
+            nrmse_before: sb.metrics.nrmse,
+            nrmse_after: sa.metrics.nrmse,
+            reduction_percent: if sb.metrics.rmse > 0.0 {
+                100.0 * (1.0 - sa.metrics.rmse / sb.metrics.rmse)
+            } else {
+                0.0
+            },
+            noise_sigma: sb.noise_sigma,
+        });
+        for w in &sb.windows {
+            let idx: Vec<usize> = (0..before.time.len())
+                .filter(|&i| before.time[i] >= w.t0 && before.time[i] <= w.t1)
+                .collect();
+            let rb: Vec<f64> = idx.iter().map(|&i| simb[i] - meas[i]).collect();
+            let ra: Vec<f64> = idx.iter().map(|&i| sima[i] - meas[i]).collect();
+            windows.push(WindowChange {
+                signal: name.clone(),
+                t0: w.t0,
+                t1: w.t1,
+                rms_before: rms(&rb),
+                rms_after: rms(&ra),
+            });
+        }
+    }
+    let all: Vec<(String, String)> = o.sets.iter().chain(sets).cloned().collect();
+    let compare_command = format!(
+        "hevfmu compare --fmu {} --measurements {}{} --out DIR",
+        o.fmu.display(),
+        o.measurements.display(),
+        all.iter()
+            .map(|(k, v)| format!(" --set {k}={v}"))
+            .collect::<String>()
+    );
+    Applied {
+        candidate: candidate.to_string(),
+        sets: sets.to_vec(),
+        compare_command,
+        signals,
+        windows,
+    }
+}
+
+/// Write `DIR/diagnosis.json`, `DIR/diagnosis_details.json` and `DIR/report.html`.
+pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let w = |name: &str, text: String| -> Result<(), String> {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
+    };
+    w(
+        "diagnosis.json",
+        serde_json::to_string_pretty(&out.diagnosis).map_err(|e| e.to_string())?,
+    )?;
+    let details = serde_json::json!({
+        "fitted_signals": out.fitted_signals.iter()
+            .map(|(n, s)| serde_json::json!({"signal": n, "noise_sigma": s})).collect::<Vec<_>>(),
+        "blocks": BLOCKS,
+        "alpha": ALPHA,
+        "min_explained": MIN_EXPLAINED,
+        "min_removed_sigma": MIN_REMOVED_SIGMA,
+        "candidates": out.details,
+        "warnings": out.warnings,
+    });
+    w(
+        "diagnosis_details.json",
+        serde_json::to_string_pretty(&details).map_err(|e| e.to_string())?,
+    )?;
+    w("report.html", crate::report::diagnose::diagnose_html(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glob_patterns() {
+        assert!(glob("mass", "mass") && !glob("mass", "massive"));
+        assert!(glob("*_mass", "battery_mass") && !glob("*_mass", "mass"));
+        assert!(glob("rolling_f*", "rolling_f1"));
+        assert!(glob("*efficiency*", "motor_efficiency_peak"));
+        assert!(glob("initial_*", "initial_speed"));
+    }
+}

@@ -1,0 +1,565 @@
+//! `hevfmu synth`: measurement sets with a known hidden cause, for testing `diagnose`.
+//!
+//! 1. The input table for the lone plant comes from a drive cycle: a simple built-in
+//!    speed-tracking driver (feed-forward of the cycle's acceleration and the nominal road load,
+//!    plus a proportional speed correction, [`DRIVER_GAIN_PER_S`]) computes the wheel drive and
+//!    brake torque once per sample interval from the truth run's own speed, so the truth run
+//!    follows the cycle. The torques are held over each interval and recorded as the input
+//!    columns, so replaying them reproduces the truth run's inputs exactly.
+//! 2. The truth model has the hidden cause: the effect switched on (`--effect NAME[=p:v,...]`,
+//!    its other parameters at their start values) or mis-set parameters (`--param name=value`),
+//!    and every other candidate parameter (see [`super::diagnose::parameter_candidates`]) off
+//!    its nominal value by a uniform relative mismatch of up to [`DEFAULT_MISMATCH`] (+-0.5 %).
+//! 3. The sensors: a first-order lag ([`SENSOR_LAG_S`], 50 ms) on each measured output, then
+//!    white Gaussian noise (seeded per signal), then quantisation (see [`default_noise`]).
+//! 4. The CSV holds time, the input columns and the measured outputs; the truth (cause,
+//!    parameter values, mismatches, noise, seed) goes to a separate JSON file, never into the CSV.
+
+use super::compare::load_fmu;
+use super::stats::Rng;
+use crate::components::drive_cycle::DriveCycle;
+use crate::runner::fmu::{status_name, Fmu, VarType};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Proportional gain of the driver's speed correction [1/s].
+pub const DRIVER_GAIN_PER_S: f64 = 1.5;
+/// Time constant of the first-order sensor lag [s].
+pub const SENSOR_LAG_S: f64 = 0.05;
+/// Largest relative mismatch of the other candidate parameters in the truth model.
+pub const DEFAULT_MISMATCH: f64 = 0.005;
+/// Brake torque that holds the vehicle at rest while the cycle stands still [N m].
+pub const HOLD_TORQUE_N_M: f64 = 600.0;
+
+/// Sensor noise standard deviation and quantisation step of a measured signal.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Sensor {
+    pub sigma: f64,
+    pub quantum: f64,
+}
+
+/// Default sensors: speed 0.02 m/s (quantum 0.01 m/s), acceleration 0.03 m/s2 (0.005),
+/// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01); other signals none.
+pub fn default_noise(signal: &str) -> Sensor {
+    let (sigma, quantum) = match signal {
+        "speed" | "vehicle_speed" => (0.02, 0.01),
+        "acceleration" => (0.03, 0.005),
+        "distance" => (0.05, 0.01),
+        "jerk" => (0.3, 0.01),
+        _ => (0.0, 0.0),
+    };
+    Sensor { sigma, quantum }
+}
+
+#[derive(Clone, Debug)]
+pub struct SynthOptions {
+    pub fmu: PathBuf,
+    /// `NAME` or `NAME=p1:v1,p2:v2` (an effect of the FMU's catalogue).
+    pub effect: Option<String>,
+    /// `udds`, `hwfet` or a cycle CSV (`time_s,speed_mps`).
+    pub cycle: String,
+    /// Only this section of the cycle [s] (default: all of it).
+    pub section: Option<(f64, f64)>,
+    /// `default`, `none`, a factor on the defaults (`2`), or `speed=0.02,acceleration=0.05`.
+    pub noise: String,
+    pub seed: u64,
+    pub out: PathBuf,
+    pub truth: Option<PathBuf>,
+    /// Mis-set parameters of the truth run: name=value.
+    pub params: Vec<(String, String)>,
+    /// The configuration shared by truth and nominal model (also pass it to diagnose as --set).
+    pub sets: Vec<(String, String)>,
+    /// Measured outputs (default speed, acceleration, distance).
+    pub signals: Vec<String>,
+    /// Sample interval [s].
+    pub sample_s: f64,
+    pub mismatch: f64,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            fmu: PathBuf::from("dist/VehicleBody.fmu"),
+            effect: None,
+            cycle: "udds".into(),
+            section: None,
+            noise: "default".into(),
+            seed: 1,
+            out: PathBuf::from("measurements.csv"),
+            truth: None,
+            params: vec![],
+            sets: vec![],
+            signals: vec!["speed".into(), "acceleration".into(), "distance".into()],
+            sample_s: 0.1,
+            mismatch: DEFAULT_MISMATCH,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TruthEffect {
+    pub name: String,
+    pub flag: String,
+    pub parameters: BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Mismatch {
+    pub nominal: f64,
+    pub truth: f64,
+}
+
+/// What the truth run had: written to the truth JSON.
+#[derive(Clone, Debug, Serialize)]
+pub struct Truth {
+    pub fmu: String,
+    pub cycle: String,
+    pub section_s: Option<(f64, f64)>,
+    pub seed: u64,
+    /// "effect", "parameter" or "none".
+    pub kind: String,
+    pub effect: Option<TruthEffect>,
+    /// Mis-set parameters: name -> truth value (the nominal model has the start value).
+    pub parameters: BTreeMap<String, f64>,
+    pub nominal: BTreeMap<String, f64>,
+    pub mismatches: BTreeMap<String, Mismatch>,
+    pub noise: BTreeMap<String, Sensor>,
+    pub sensor_lag_s: f64,
+    pub sample_s: f64,
+    pub sets: Vec<(String, String)>,
+}
+
+/// The synthesised record (also written to `out`).
+pub struct Synthesised {
+    pub truth: Truth,
+    pub time: Vec<f64>,
+    pub inputs: Vec<(String, Vec<f64>)>,
+    pub measured: Vec<(String, Vec<f64>)>,
+    /// The truth run's outputs before the sensors.
+    pub clean: Vec<(String, Vec<f64>)>,
+}
+
+fn cycle(spec: &str) -> Result<DriveCycle, String> {
+    match spec {
+        "udds" => DriveCycle::parse(include_str!("../../data/cycles/udds.csv"), "udds"),
+        "hwfet" => DriveCycle::parse(include_str!("../../data/cycles/hwfet.csv"), "hwfet"),
+        path => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("--cycle {path}: cannot read: {e}"))?;
+            DriveCycle::parse(&text, path)
+        }
+    }
+}
+
+/// Parse `--noise`.
+pub fn parse_noise(spec: &str, signals: &[String]) -> Result<BTreeMap<String, Sensor>, String> {
+    let mut out: BTreeMap<String, Sensor> = signals
+        .iter()
+        .map(|s| (s.clone(), default_noise(s)))
+        .collect();
+    let spec = spec.trim();
+    if spec.is_empty() || spec == "default" {
+        return Ok(out);
+    }
+    if spec == "none" {
+        for s in out.values_mut() {
+            *s = Sensor {
+                sigma: 0.0,
+                quantum: 0.0,
+            };
+        }
+        return Ok(out);
+    }
+    if let Ok(f) = spec.parse::<f64>() {
+        if !(f >= 0.0 && f.is_finite()) {
+            return Err(format!("--noise {spec}: a factor must be >= 0"));
+        }
+        for s in out.values_mut() {
+            s.sigma *= f;
+        }
+        return Ok(out);
+    }
+    for item in spec.split(',') {
+        let (k, v) = item
+            .split_once('=')
+            .ok_or_else(|| format!("--noise {spec}: expected signal=sigma[:quantum], got '{item}'"))?;
+        let (sig, q) = match v.split_once(':') {
+            Some((a, b)) => (a, Some(b)),
+            None => (v, None),
+        };
+        let sigma: f64 = sig
+            .trim()
+            .parse()
+            .map_err(|_| format!("--noise {item}: '{sig}' is not a number"))?;
+        let e = out.get_mut(k.trim()).ok_or_else(|| {
+            format!(
+                "--noise {item}: '{k}' is not a measured signal ({})",
+                signals.join(", ")
+            )
+        })?;
+        e.sigma = sigma;
+        if let Some(q) = q {
+            e.quantum = q
+                .trim()
+                .parse()
+                .map_err(|_| format!("--noise {item}: '{q}' is not a number"))?;
+        }
+    }
+    Ok(out)
+}
+
+fn set_value(fmu: &mut Fmu, name: &str, text: &str) -> Result<(), String> {
+    let v = fmu
+        .md
+        .var(name)
+        .ok_or_else(|| format!("the FMU {} has no variable '{name}'", fmu.md.model_name))?
+        .clone();
+    let bad = || format!("{name}={text}: not a valid {:?}", v.ty);
+    let r = match v.ty {
+        VarType::Real => fmu.set_real(&[v.vr], &[text.parse().map_err(|_| bad())?]),
+        VarType::Integer => fmu.set_integer(&[v.vr], &[text.parse().map_err(|_| bad())?]),
+        VarType::Boolean => fmu.set_boolean(
+            &[v.vr],
+            &[match text {
+                "true" | "1" => 1,
+                "false" | "0" => 0,
+                _ => return Err(bad()),
+            }],
+        ),
+        VarType::String => fmu.set_string(v.vr, text),
+    };
+    r.map_err(|e| format!("setting {name}={text}: {}", status_name(e.status)))
+}
+
+/// Parse `NAME[=p1:v1,p2:v2]`.
+pub fn parse_effect_spec(spec: &str) -> Result<(String, Vec<(String, String)>), String> {
+    let (name, rest) = match spec.split_once('=') {
+        Some((n, r)) => (n.trim(), Some(r)),
+        None => (spec.trim(), None),
+    };
+    let mut ps = Vec::new();
+    if let Some(r) = rest {
+        for item in r.split(',').filter(|s| !s.trim().is_empty()) {
+            let (k, v) = item
+                .split_once(':')
+                .ok_or_else(|| format!("--effect {spec}: expected parameter:value, got '{item}'"))?;
+            ps.push((k.trim().to_string(), v.trim().to_string()));
+        }
+    }
+    Ok((name.to_string(), ps))
+}
+
+/// Make the record; writes `o.out` (and `o.truth`).
+pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
+    let mut lf = load_fmu(&o.fmu)?;
+    let fmu = &mut lf.fmu;
+    let md = fmu.md.clone();
+    let h = o.sample_s;
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(format!("sample interval {h}: must be > 0"));
+    }
+    for need in ["drive_torque", "brake_torque"] {
+        if md.var(need).is_none_or(|v| v.causality != "input") {
+            return Err(format!(
+                "the built-in driver of synth needs a plant with inputs drive_torque and \
+                 brake_torque and an output speed; {} has no input {need}",
+                md.model_name
+            ));
+        }
+    }
+    let speed_vr = md
+        .var("speed")
+        .ok_or_else(|| format!("{} has no output speed", md.model_name))?
+        .vr;
+    for s in &o.signals {
+        if md.var(s).is_none() {
+            return Err(format!("--signal {s}: {} has no such variable", md.model_name));
+        }
+    }
+    let cyc = cycle(&o.cycle)?;
+    let (t0, t1) = o
+        .section
+        .unwrap_or((cyc.start_s(), cyc.start_s() + cyc.duration_s()));
+    if t1 <= t0 + h {
+        return Err(format!("cycle section {t0} s .. {t1} s is too short"));
+    }
+    let n = ((t1 - t0) / h + 1e-9).floor() as usize + 1;
+    let time: Vec<f64> = (0..n)
+        .map(|k| ((t0 + k as f64 * h) * 1e9).round() / 1e9)
+        .collect();
+    let tn = time[n - 1];
+    let noise = parse_noise(&o.noise, &o.signals)?;
+    // Nominal values as the model is configured (start values, then the shared sets).
+    let nominal_of = |name: &str| -> Option<f64> {
+        if let Some((_, v)) = o.sets.iter().rev().find(|(k, _)| k == name) {
+            return v.parse().ok();
+        }
+        md.var(name)?.start.as_ref()?.parse().ok()
+    };
+    // The hidden cause.
+    let mut truth_sets: Vec<(String, String)> = Vec::new();
+    let mut effect = None;
+    let mut exclude: Vec<String> = Vec::new();
+    if let Some(spec) = &o.effect {
+        let (name, ps) = parse_effect_spec(spec)?;
+        let e = md.effects.iter().find(|e| e.name == name).ok_or_else(|| {
+            let known: Vec<&str> = md.effects.iter().map(|e| e.name.as_str()).collect();
+            format!(
+                "--effect {name}: {} declares no such effect (it has: {}); a mis-set parameter \
+                 is made with --param name=value",
+                md.model_name,
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            )
+        })?;
+        truth_sets.push((e.flag.clone(), "true".into()));
+        let mut params = BTreeMap::new();
+        for (k, v) in &ps {
+            if !e.parameters.contains(k) {
+                return Err(format!(
+                    "--effect {spec}: '{k}' is not a parameter of {name} ({})",
+                    e.parameters.join(", ")
+                ));
+            }
+            truth_sets.push((k.clone(), v.clone()));
+        }
+        for p in &e.parameters {
+            let v = ps
+                .iter()
+                .find(|(k, _)| k == p)
+                .and_then(|(_, v)| v.parse().ok())
+                .or_else(|| nominal_of(p))
+                .unwrap_or(f64::NAN);
+            params.insert(p.clone(), v);
+            exclude.push(p.clone());
+        }
+        effect = Some(TruthEffect {
+            name: e.name.clone(),
+            flag: e.flag.clone(),
+            parameters: params,
+        });
+    }
+    let mut mis = BTreeMap::new();
+    let mut nominal = BTreeMap::new();
+    for (k, v) in &o.params {
+        let x: f64 = v
+            .parse()
+            .map_err(|_| format!("--param {k}={v}: not a number"))?;
+        if md.var(k).is_none() {
+            return Err(format!("--param {k}: {} has no such parameter", md.model_name));
+        }
+        mis.insert(k.clone(), x);
+        if let Some(n0) = nominal_of(k) {
+            nominal.insert(k.clone(), n0);
+        }
+        exclude.push(k.clone());
+        truth_sets.push((k.clone(), v.clone()));
+    }
+    // Small mismatches of the other candidate parameters.
+    let mut rng = Rng::new(o.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5);
+    let mut mismatches = BTreeMap::new();
+    for c in super::diagnose::parameter_candidates(&md, &o.sets) {
+        let u = 2.0 * rng.uniform() - 1.0;
+        if exclude.contains(&c.name) || o.mismatch <= 0.0 {
+            continue;
+        }
+        let x = c.nominal * (1.0 + o.mismatch * u);
+        truth_sets.push((c.name.clone(), format!("{x}")));
+        mismatches.insert(
+            c.name.clone(),
+            Mismatch {
+                nominal: c.nominal,
+                truth: x,
+            },
+        );
+    }
+    // Driver model: nominal road load.
+    let p = |n: &str, d: f64| nominal_of(n).unwrap_or(d);
+    let mass = p("mass", 1130.0);
+    let r = p("wheel_radius", 0.3);
+    let m_eq = mass + p("rotating_inertia", 0.0) / (r * r);
+    let g = p("gravity", 9.81);
+    let f0 = p("rolling_f0", 0.01);
+    let f1 = p("rolling_f1", 0.0);
+    let rho_cda = p("air_density", 1.2) * p("drag_area", 0.6);
+    let torque = |v: f64, v_now: f64, v_next: f64| -> (f64, f64) {
+        if v_now < 0.01 && v_next < 0.01 && v < 0.5 {
+            return (0.0, HOLD_TORQUE_N_M);
+        }
+        let a = (v_next - v_now) / h + DRIVER_GAIN_PER_S * (v_now - v);
+        let vp = v.max(0.0);
+        let road = f0 * (1.0 + f1 * vp) * mass * g + 0.5 * rho_cda * vp * vp;
+        let f = m_eq * a + if v > 0.05 || a > 0.0 { road } else { 0.0 };
+        if f >= 0.0 {
+            (f * r, 0.0)
+        } else {
+            (0.0, -f * r)
+        }
+    };
+    let name = md.model_name.clone();
+    let call = |e: crate::runner::fmu::CallError, t: f64| {
+        format!(
+            "FMU {name} returned {} from {} at t = {t} s",
+            status_name(e.status),
+            e.function
+        )
+    };
+    let vr = |n: &str| md.var(n).map(|v| v.vr).unwrap_or(u32::MAX);
+    let (drive_vr, brake_vr) = (vr("drive_torque"), vr("brake_torque"));
+    let out_vrs: Vec<u32> = o.signals.iter().map(|s| vr(s)).collect();
+    fmu.setup_and_enter_init(time[0], Some(tn))
+        .map_err(|e| call(e, time[0]))?;
+    for (k, v) in o.sets.iter().chain(&truth_sets) {
+        set_value(fmu, k, v)?;
+    }
+    let v0 = p("initial_speed", 0.0);
+    let mut drive = Vec::with_capacity(n);
+    let mut brake = Vec::with_capacity(n);
+    let (d, b) = torque(v0, cyc.speed_m_s(time[0]), cyc.speed_m_s(time[1]));
+    fmu.set_real(&[drive_vr, brake_vr], &[d, b])
+        .map_err(|e| call(e, time[0]))?;
+    drive.push(d);
+    brake.push(b);
+    fmu.exit_init().map_err(|e| call(e, time[0]))?;
+    let mut clean: Vec<Vec<f64>> = vec![Vec::with_capacity(n); o.signals.len()];
+    let mut buf = vec![0.0; out_vrs.len()];
+    fmu.get_real(&out_vrs, &mut buf)
+        .map_err(|e| call(e, time[0]))?;
+    for (c, x) in clean.iter_mut().zip(&buf) {
+        c.push(*x);
+    }
+    for k in 0..n - 1 {
+        fmu.do_step(time[k], time[k + 1] - time[k])
+            .map_err(|e| call(e, time[k]))?;
+        fmu.get_real(&out_vrs, &mut buf)
+            .map_err(|e| call(e, time[k + 1]))?;
+        for (c, x) in clean.iter_mut().zip(&buf) {
+            c.push(*x);
+        }
+        let mut v = [0.0];
+        fmu.get_real(&[speed_vr], &mut v)
+            .map_err(|e| call(e, time[k + 1]))?;
+        let next = time.get(k + 2).copied().unwrap_or(time[k + 1] + h);
+        let (d, b) = torque(v[0], cyc.speed_m_s(time[k + 1]), cyc.speed_m_s(next));
+        fmu.set_real(&[drive_vr, brake_vr], &[d, b])
+            .map_err(|e| call(e, time[k + 1]))?;
+        drive.push(d);
+        brake.push(b);
+    }
+    let _ = fmu.terminate();
+    // Sensors.
+    let alpha = h / (SENSOR_LAG_S + h);
+    let mut measured = Vec::new();
+    for (i, s) in o.signals.iter().enumerate() {
+        let sensor = noise[s];
+        let mut g = Rng::new(o.seed.wrapping_mul(1_000_003).wrapping_add(i as u64 * 7919 + 17));
+        let mut y = clean[i][0];
+        let vals: Vec<f64> = clean[i]
+            .iter()
+            .map(|&x| {
+                y += alpha * (x - y);
+                let z = y + sensor.sigma * g.normal();
+                if sensor.quantum > 0.0 {
+                    (z / sensor.quantum).round() * sensor.quantum
+                } else {
+                    z
+                }
+            })
+            .collect();
+        measured.push((s.clone(), vals));
+    }
+    let truth = Truth {
+        fmu: o.fmu.display().to_string(),
+        cycle: o.cycle.clone(),
+        section_s: o.section,
+        seed: o.seed,
+        kind: if effect.is_some() {
+            "effect"
+        } else if !mis.is_empty() {
+            "parameter"
+        } else {
+            "none"
+        }
+        .into(),
+        effect,
+        parameters: mis,
+        nominal,
+        mismatches,
+        noise,
+        sensor_lag_s: SENSOR_LAG_S,
+        sample_s: h,
+        sets: o.sets.clone(),
+    };
+    let inputs = vec![
+        ("drive_torque".to_string(), drive),
+        ("brake_torque".to_string(), brake),
+    ];
+    let clean: Vec<(String, Vec<f64>)> = o.signals.iter().cloned().zip(clean).collect();
+    let out = Synthesised {
+        truth,
+        time,
+        inputs,
+        measured,
+        clean,
+    };
+    write_csv(&out, &o.out)?;
+    if let Some(p) = &o.truth {
+        let json = serde_json::to_string_pretty(&out.truth).map_err(|e| e.to_string())?;
+        std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    }
+    Ok(out)
+}
+
+fn write_csv(s: &Synthesised, path: &std::path::Path) -> Result<(), String> {
+    use std::fmt::Write as _;
+    let mut text = String::from("time");
+    for (n, _) in s.inputs.iter().chain(&s.measured) {
+        text.push(',');
+        text.push_str(n);
+    }
+    text.push('\n');
+    for (k, t) in s.time.iter().enumerate() {
+        let _ = write!(text, "{t}");
+        for (_, v) in s.inputs.iter().chain(&s.measured) {
+            let _ = write!(text, ",{}", v[k]);
+        }
+        text.push('\n');
+    }
+    if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+    }
+    std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_and_effect_specs() {
+        let sig = vec!["speed".to_string(), "acceleration".to_string()];
+        let d = parse_noise("default", &sig).unwrap();
+        assert_eq!(d["speed"], default_noise("speed"));
+        let z = parse_noise("none", &sig).unwrap();
+        assert_eq!(z["acceleration"].sigma, 0.0);
+        let two = parse_noise("2", &sig).unwrap();
+        assert!((two["speed"].sigma - 0.04).abs() < 1e-12);
+        let c = parse_noise("speed=0.1:0.05", &sig).unwrap();
+        assert_eq!(
+            c["speed"],
+            Sensor {
+                sigma: 0.1,
+                quantum: 0.05
+            }
+        );
+        assert!(parse_noise("jerk=1", &sig).is_err());
+        let (n, p) = parse_effect_spec("aero_drag=drag_area:0.7,x:2").unwrap();
+        assert_eq!(n, "aero_drag");
+        assert_eq!(p, [("drag_area".into(), "0.7".into()), ("x".into(), "2".into())]);
+        assert!(parse_effect_spec("a=b").is_err());
+    }
+}
