@@ -26,18 +26,22 @@
 //! # Confidence interval, effective samples
 //! Covariance = s^2 (J^T J)^-1 x N / N_eff on the training samples, s^2 = SSR / (N - p); N_eff
 //! from the lag-1 autocorrelation rho of the fitted residual, N (1 - rho) / (1 + rho) per signal,
-//! averaged over the signals (they see the same errors). The interval is +- t(0.975, N_eff)
-//! standard errors, clipped to the bounds.
+//! averaged over the signals (they see the same errors). Added to it: the other parameter
+//! candidates' uncertainty ([`CONSIDER_TOLERANCE`], +-1 % uniform) propagated through the fit
+//! (consider covariance G V G^T, G = (J^T J)^-1 J^T J_other, one simulation per other
+//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds.
 //!
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
-//! of squares F = ((SSR_nominal - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with
-//! (p, N_eff) degrees of freedom; a fit that only chases noise does worse on held-out data, so
-//! F <= 0 and p = 1. The verdict is the top candidate's kind when its p-value is below
+//! of squares F = ((SSR_null - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with
+//! (p, N_eff) degrees of freedom, where the null is the best of the nominal model and every
+//! parameter candidate held within +-[`PARAMETER_TOLERANCE`] of its nominal value (the small
+//! mismatches every real vehicle has are not findings); a fit that only chases noise does worse
+//! on held-out data, so F <= 0 and p = 1. The verdict is the top candidate's kind when its p-value is below
 //! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
-//! [`MIN_EXPLAINED`] of the held-out residual and what it removes is at least [`MIN_REMOVED_SIGMA`]
-//! noise standard deviations RMS (below that the model already agrees within the noise);
-//! otherwise "none".
+//! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
+//! [`MIN_REMOVED_SIGMA`] noise standard deviations RMS (below that the model already agrees
+//! within the noise); otherwise "none".
 //!
 //! # Where it acts
 //! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
@@ -91,6 +95,12 @@ pub const NOT_CANDIDATES: &[&str] = &[
 pub const MIN_EXPLAINED: f64 = 0.5;
 /// RMS of what the candidate removes from the held-out residual, in noise sigmas, for a finding.
 pub const MIN_REMOVED_SIGMA: f64 = 1.0;
+/// A parameter candidate is a finding only when its fitted value is off the nominal by more
+/// than this fraction (parameters are known to about +-2 %; less is not worth a correction).
+pub const PARAMETER_TOLERANCE: f64 = 0.02;
+/// The other parameters are taken as known within +-1 % (uniform) when the interval is computed:
+/// their uncertainty is propagated into the fitted parameters (consider covariance).
+pub const CONSIDER_TOLERANCE: f64 = 0.01;
 /// Number of alternating training / held-out blocks.
 pub const BLOCKS: usize = 10;
 /// Family-wise significance level.
@@ -254,8 +264,17 @@ pub struct FitDetail {
     pub heldout_ssr: f64,
     pub heldout_samples: usize,
     pub heldout_effective_samples: f64,
+    /// Held-out SSR with the parameter clamped to nominal +- PARAMETER_TOLERANCE.
+    pub heldout_ssr_within_tolerance: Option<f64>,
     pub removed_rms_sigma: f64,
     pub f_statistic: f64,
+    /// p-value of the F-test against the nominal model.
+    pub p_value_nominal: f64,
+    /// Held-out SSR of the null: the best of the nominal model and every parameter candidate
+    /// held within its tolerance.
+    pub heldout_ssr_null: f64,
+    /// RMS removed beyond the null, in noise sigmas.
+    pub removed_beyond_tolerance_sigma: f64,
     pub significant: bool,
     pub material: bool,
     pub error: Option<String>,
@@ -445,6 +464,7 @@ fn fit_candidate(
     pb: &Problem,
     runner: &mut Runner,
     c: &CandidateSpec,
+    nuisance: &[FitParam],
     r0: &[Vec<f64>],
     mask: &[Vec<bool>],
     sim0: &SimTraces,
@@ -575,13 +595,36 @@ fn fit_candidate(
     let dof = (ntrain as f64 - np as f64).max(1.0);
     let s2 = ssr / dof * (ntrain as f64 / neff_train.max(1.0));
     let tq = t_quantile_two_sided(0.05, neff_train.max(2.0));
-    let cov = (jac.transpose() * &jac).try_inverse();
+    let jtj_inv = (jac.transpose() * &jac).try_inverse();
+    // Consider covariance: sensitivities of the training residual to the other parameters.
+    let others: Vec<&FitParam> = nuisance
+        .iter()
+        .filter(|n| !c.params.iter().any(|p| p.name == n.name))
+        .collect();
+    let mut consider = DMatrix::zeros(np, np);
+    if let (Some(inv), false) = (&jtj_inv, others.is_empty() || np == 0) {
+        let mut jn = DMatrix::zeros(rv.len(), others.len());
+        for (k, n) in others.iter().enumerate() {
+            let mut sets = sets_for(&pb.base, c, &x);
+            sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + fd))));
+            if let Ok(sim) = runner.run(pb.m, &sets) {
+                let r2 = pb.train_vector(&pb.residuals(&sim), mask);
+                if r2.len() == rv.len() {
+                    jn.set_column(k, &((r2 - &rv) / fd));
+                }
+            }
+        }
+        let g = inv * jac.transpose() * jn;
+        let var = (CONSIDER_TOLERANCE * CONSIDER_TOLERANCE) / 3.0;
+        consider = &g * g.transpose() * var;
+    }
+    let cov = jtj_inv.map(|inv| inv * s2 + consider);
     let mut parameters = BTreeMap::new();
     let mut nominal = BTreeMap::new();
     for (i, p) in c.params.iter().enumerate() {
         let se = cov
             .as_ref()
-            .map(|cv| (s2 * cv[(i, i)]).max(0.0).sqrt() * scale[i])
+            .map(|cv| cv[(i, i)].max(0.0).sqrt() * scale[i])
             .filter(|v| v.is_finite())
             .unwrap_or(f64::INFINITY);
         parameters.insert(
@@ -610,6 +653,27 @@ fn fit_candidate(
     };
     let p_value = f_sf(f, p_eff, neff_h.max(1.0));
     let removed = ((h0 - h1).max(0.0) / nh.max(1) as f64).sqrt();
+    // The same candidate held within the parameter tolerance (the null of small mismatches).
+    let mut heldout_within_tolerance = None;
+    if c.kind == "parameter" {
+        let xc: Vec<f64> = c
+            .params
+            .iter()
+            .zip(&x)
+            .map(|(p, v)| {
+                let t = PARAMETER_TOLERANCE * p.nominal.abs();
+                v.clamp(p.nominal - t, p.nominal + t)
+            })
+            .collect();
+        heldout_within_tolerance = Some(if xc == x {
+            h1
+        } else {
+            runner
+                .run(pb.m, &sets_for(&pb.base, c, &xc))
+                .map(|sim| pb.ssr(&pb.residuals(&sim), mask, false).0)
+                .unwrap_or(h0)
+        });
+    }
     let windows = acting_windows(&pb.m.time, pb, sim0, &sim);
     Ok(FitOut {
         ranked: Ranked {
@@ -631,10 +695,14 @@ fn fit_candidate(
             heldout_ssr: h1,
             heldout_samples: nh,
             heldout_effective_samples: neff_h,
+            heldout_ssr_within_tolerance: heldout_within_tolerance,
             removed_rms_sigma: removed,
             f_statistic: f,
+            p_value_nominal: p_value,
+            heldout_ssr_null: h0,
+            removed_beyond_tolerance_sigma: 0.0,
             significant: false,
-            material: explained >= MIN_EXPLAINED && removed >= MIN_REMOVED_SIGMA,
+            material: false,
             error: None,
         },
         sets: sets_for(&[], c, &x),
@@ -795,6 +863,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
     let cands = candidates(&md, &o.sets);
+    let nuisance = parameter_candidates(&md, &o.sets);
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
     }
@@ -823,7 +892,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         break;
                     }
                     let before = runner.runs;
-                    let r = fit_candidate(&pb, &mut runner, &cands[i], &r0, &mask, &sim0)
+                    let r = fit_candidate(&pb, &mut runner, &cands[i], &nuisance, &r0, &mask, &sim0)
                         .map(|f| (f, runner.runs - before));
                     results.lock().unwrap()[i] = Some(r);
                 }
@@ -836,7 +905,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         match r {
             Some(Ok((mut f, runs))) => {
                 f.detail.simulations = runs;
-                f.detail.significant = f.ranked.p_value < o.alpha / k;
                 fits.push(f);
             }
             Some(Err(e)) => {
@@ -844,6 +912,33 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             }
             None => warnings.push(format!("candidate {}: not fitted", c.name)),
         }
+    }
+    // The null of small mismatches: the nominal model or any parameter within its tolerance.
+    let null = fits
+        .iter()
+        .filter_map(|f| f.detail.heldout_ssr_within_tolerance)
+        .chain(fits.first().map(|f| f.detail.heldout_ssr_nominal))
+        .fold(f64::INFINITY, f64::min);
+    for f in fits.iter_mut() {
+        let d = &mut f.detail;
+        let np = f.ranked.parameters.len().max(1) as f64;
+        let (h1, nh, ne) = (
+            d.heldout_ssr,
+            d.heldout_samples as f64,
+            d.heldout_effective_samples,
+        );
+        let fstat = if h1 > 0.0 && nh > 0.0 {
+            (null - h1) / np / (h1 / nh) * (ne / nh)
+        } else {
+            0.0
+        };
+        d.heldout_ssr_null = null;
+        d.f_statistic = fstat;
+        d.removed_beyond_tolerance_sigma = ((null - h1).max(0.0) / nh.max(1.0)).sqrt();
+        f.ranked.p_value = f_sf(fstat, np, ne.max(1.0));
+        d.significant = f.ranked.p_value < o.alpha / k;
+        d.material = f.ranked.explained_fraction >= MIN_EXPLAINED
+            && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
     }
     fits.sort_by(|a, b| {
         let key = |f: &FitOut| {
