@@ -1,0 +1,189 @@
+//! `synth` and `diagnose` end to end on the VehicleBody FMU (a short UDDS section, so the debug
+//! build stays fast): a mis-set mass is ranked first with its interval covering the truth, and
+//! `--apply` cuts the speed NRMSE by at least 70 %; noise-only sets give the verdict "none".
+//!
+//! The seed sweeps (20 seeds each, success rates printed) are `#[ignore]`d; run them with
+//! `cargo test --release --test diagnose -- --ignored --nocapture`.
+
+use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::synth::{synth, SynthOptions};
+use std::path::{Path, PathBuf};
+
+/// VehicleBody unpacked around the cdylib of this very build (see tests/compare.rs), else
+/// dist/VehicleBody.fmu.
+fn vehicle_body_fmu(dir: &Path) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
+    if lib.exists() {
+        let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
+        let root = dir.join("VehicleBody");
+        for (name, bytes) in hevfmu::packaging::fmu_files(entry, b"") {
+            let p = root.join(&name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            if name.starts_with("binaries/") {
+                std::fs::copy(&lib, &p).unwrap();
+            } else {
+                std::fs::write(&p, bytes).unwrap();
+            }
+        }
+        return root;
+    }
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
+    assert!(p.exists(), "neither {} nor {} exists", lib.display(), p.display());
+    p
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let d =
+        std::env::temp_dir().join(format!("hevfmu-diagnose-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The first 200 s of UDDS (two hills with stops), sampled at 10 Hz.
+const SECTION: (f64, f64) = (0.0, 200.0);
+
+struct Case {
+    verdict: String,
+    top: String,
+    top_value: Option<(f64, f64, f64)>,
+    speed_reduction: Option<f64>,
+}
+
+fn run_case(fmu: &Path, dir: &Path, seed: u64, mass: Option<f64>, section: Option<(f64, f64)>, apply: bool) -> Case {
+    let csv = dir.join(format!("m{seed}.csv"));
+    let truth = dir.join(format!("t{seed}.json"));
+    synth(&SynthOptions {
+        fmu: fmu.to_path_buf(),
+        section,
+        seed,
+        out: csv.clone(),
+        truth: Some(truth.clone()),
+        params: mass.map(|m| vec![("mass".into(), format!("{m}"))]).unwrap_or_default(),
+        ..Default::default()
+    })
+    .unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(!text.contains("mass"), "the truth must not be in the CSV");
+    let out = diagnose(&DiagnoseOptions {
+        fmu: fmu.to_path_buf(),
+        measurements: csv,
+        apply,
+        ..Default::default()
+    })
+    .unwrap();
+    let od = dir.join(format!("d{seed}"));
+    write_outputs(&out, &od).unwrap();
+    let d = &out.diagnosis;
+    let top = d.ranking.first().unwrap();
+    Case {
+        verdict: d.verdict.clone(),
+        top: top.candidate.clone(),
+        top_value: top
+            .parameters
+            .get("mass")
+            .map(|e| (e.value, e.ci_low, e.ci_high)),
+        speed_reduction: d.apply.as_ref().and_then(|a| {
+            let s = a.signals.iter().find(|s| s.signal == "speed")?;
+            Some(1.0 - s.nrmse_after? / s.nrmse_before?)
+        }),
+    }
+}
+
+#[test]
+fn misset_mass_is_found_and_apply_cuts_the_speed_error() {
+    let dir = tmp("mass");
+    let fmu = vehicle_body_fmu(&dir);
+    for seed in [1, 2] {
+        let truth = 1130.0 * 1.12;
+        let c = run_case(&fmu, &dir, seed, Some(truth), Some(SECTION), true);
+        assert_eq!(c.verdict, "parameter", "seed {seed}");
+        assert_eq!(c.top, "mass", "seed {seed}");
+        let (v, lo, hi) = c.top_value.unwrap();
+        assert!(lo <= truth && truth <= hi, "seed {seed}: {truth} not in [{lo}, {hi}] (fit {v})");
+        let red = c.speed_reduction.unwrap();
+        assert!(red >= 0.7, "seed {seed}: speed NRMSE reduced by only {:.0} %", 100.0 * red);
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("d{seed}/diagnosis.json"))).unwrap(),
+        )
+        .unwrap();
+        for k in ["candidate", "kind", "explained_fraction", "p_value", "parameters", "windows"] {
+            assert!(j["ranking"][0].get(k).is_some(), "diagnosis.json ranking lacks {k}");
+        }
+        assert!(j["ranking"][0]["parameters"]["mass"]["ci_low"].is_number());
+        let html = std::fs::read_to_string(dir.join(format!("d{seed}/report.html"))).unwrap();
+        assert!(html.contains("<svg") && html.contains("After applying mass"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn noise_only_sets_give_none() {
+    let dir = tmp("none");
+    let fmu = vehicle_body_fmu(&dir);
+    for seed in [11, 12] {
+        let c = run_case(&fmu, &dir, seed, None, Some(SECTION), false);
+        assert_eq!(c.verdict, "none", "seed {seed}: top {}", c.top);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn sweep(mass_factor: Option<f64>, section: Option<(f64, f64)>, seeds: std::ops::Range<u64>) {
+    let dir = tmp(&format!("sweep-{}", mass_factor.unwrap_or(0.0)));
+    let fmu = vehicle_body_fmu(&dir);
+    let (mut ok_verdict, mut ok_top, mut ok_ci, mut ok_apply, mut n) = (0, 0, 0, 0, 0);
+    for seed in seeds {
+        let truth = mass_factor.map(|f| 1130.0 * f);
+        let c = run_case(&fmu, &dir, seed, truth, section, truth.is_some());
+        n += 1;
+        match truth {
+            None => ok_verdict += (c.verdict == "none") as usize,
+            Some(t) => {
+                ok_verdict += (c.verdict == "parameter") as usize;
+                ok_top += (c.top == "mass") as usize;
+                if let Some((_, lo, hi)) = c.top_value {
+                    ok_ci += (lo <= t && t <= hi) as usize;
+                }
+                ok_apply += c.speed_reduction.is_some_and(|r| r >= 0.7) as usize;
+            }
+        }
+        eprintln!(
+            "seed {seed}: verdict {} top {} value {:?} speed NRMSE reduction {:?}",
+            c.verdict, c.top, c.top_value, c.speed_reduction
+        );
+    }
+    eprintln!(
+        "mass factor {mass_factor:?}: verdict right {ok_verdict}/{n}, mass first {ok_top}/{n}, \
+         CI covers truth {ok_ci}/{n}, apply -70 % {ok_apply}/{n}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(ok_verdict * 10 >= 9 * n);
+    if mass_factor.is_some() {
+        assert!(ok_top * 10 >= 9 * n && ok_ci * 10 >= 9 * n && ok_apply * 10 >= 9 * n);
+    }
+}
+
+#[test]
+#[ignore]
+fn sweep_misset_mass_20_seeds_full_udds() {
+    sweep(Some(1.10), None, 100..120);
+}
+
+#[test]
+#[ignore]
+fn sweep_noise_only_20_seeds_full_udds() {
+    sweep(None, None, 200..220);
+}
+
+#[test]
+#[ignore]
+fn sweep_misset_mass_20_seeds_section() {
+    sweep(Some(0.92), Some(SECTION), 300..320);
+}
+
+#[test]
+#[ignore]
+fn sweep_noise_only_20_seeds_section() {
+    sweep(None, Some(SECTION), 400..420);
+}
