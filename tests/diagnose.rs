@@ -29,13 +29,17 @@ fn vehicle_body_fmu(dir: &Path) -> PathBuf {
         return root;
     }
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
-    assert!(p.exists(), "neither {} nor {} exists", lib.display(), p.display());
+    assert!(
+        p.exists(),
+        "neither {} nor {} exists",
+        lib.display(),
+        p.display()
+    );
     p
 }
 
 fn tmp(tag: &str) -> PathBuf {
-    let d =
-        std::env::temp_dir().join(format!("hevfmu-diagnose-test-{tag}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("hevfmu-diagnose-test-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -51,7 +55,14 @@ struct Case {
     speed_reduction: Option<f64>,
 }
 
-fn run_case(fmu: &Path, dir: &Path, seed: u64, mass: Option<f64>, section: Option<(f64, f64)>, apply: bool) -> Case {
+fn run_case(
+    fmu: &Path,
+    dir: &Path,
+    seed: u64,
+    mass: Option<f64>,
+    section: Option<(f64, f64)>,
+    apply: bool,
+) -> Case {
     let csv = dir.join(format!("m{seed}.csv"));
     let truth = dir.join(format!("t{seed}.json"));
     synth(&SynthOptions {
@@ -60,7 +71,9 @@ fn run_case(fmu: &Path, dir: &Path, seed: u64, mass: Option<f64>, section: Optio
         seed,
         out: csv.clone(),
         truth: Some(truth.clone()),
-        params: mass.map(|m| vec![("mass".into(), format!("{m}"))]).unwrap_or_default(),
+        params: mass
+            .map(|m| vec![("mass".into(), format!("{m}"))])
+            .unwrap_or_default(),
         ..Default::default()
     })
     .unwrap();
@@ -101,15 +114,32 @@ fn misset_mass_is_found_and_apply_cuts_the_speed_error() {
         assert_eq!(c.verdict, "parameter", "seed {seed}");
         assert_eq!(c.top, "mass", "seed {seed}");
         let (v, lo, hi) = c.top_value.unwrap();
-        assert!(lo <= truth && truth <= hi, "seed {seed}: {truth} not in [{lo}, {hi}] (fit {v})");
+        assert!(
+            lo <= truth && truth <= hi,
+            "seed {seed}: {truth} not in [{lo}, {hi}] (fit {v})"
+        );
         let red = c.speed_reduction.unwrap();
-        assert!(red >= 0.7, "seed {seed}: speed NRMSE reduced by only {:.0} %", 100.0 * red);
+        assert!(
+            red >= 0.7,
+            "seed {seed}: speed NRMSE reduced by only {:.0} %",
+            100.0 * red
+        );
         let j: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.join(format!("d{seed}/diagnosis.json"))).unwrap(),
         )
         .unwrap();
-        for k in ["candidate", "kind", "explained_fraction", "p_value", "parameters", "windows"] {
-            assert!(j["ranking"][0].get(k).is_some(), "diagnosis.json ranking lacks {k}");
+        for k in [
+            "candidate",
+            "kind",
+            "explained_fraction",
+            "p_value",
+            "parameters",
+            "windows",
+        ] {
+            assert!(
+                j["ranking"][0].get(k).is_some(),
+                "diagnosis.json ranking lacks {k}"
+            );
         }
         assert!(j["ranking"][0]["parameters"]["mass"]["ci_low"].is_number());
         let html = std::fs::read_to_string(dir.join(format!("d{seed}/report.html"))).unwrap();

@@ -453,6 +453,11 @@ fn sets_for(base: &[(String, String)], c: &CandidateSpec, x: &[f64]) -> Vec<(Str
     s
 }
 
+/// Training residual vector, per-signal residuals and the traces of one evaluation.
+type Eval = Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)>;
+/// A candidate's fit and the number of simulations it took.
+type FitSlot = Option<Result<(FitOut, usize), String>>;
+
 struct FitOut {
     ranked: Ranked,
     detail: FitDetail,
@@ -503,7 +508,7 @@ fn fit_candidate(
         .zip(&scale)
         .map(|(p, s)| (p.hi - p.nominal) / s)
         .collect();
-    let mut eval = |th: &[f64], runner: &mut Runner| -> Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)> {
+    let mut eval = |th: &[f64], runner: &mut Runner| -> Eval {
         let sim = runner.run(pb.m, &sets_for(&pb.base, c, &to_x(th))).ok()?;
         let r = pb.residuals(&sim);
         Some((pb.train_vector(&r, mask), r, sim))
@@ -526,7 +531,7 @@ fn fit_candidate(
     let jacobian = |th: &[f64],
                     rv: &DVector<f64>,
                     runner: &mut Runner,
-                    eval: &mut dyn FnMut(&[f64], &mut Runner) -> Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)>|
+                    eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
      -> DMatrix<f64> {
         let mut j = DMatrix::zeros(rv.len(), np);
         for i in 0..np {
@@ -560,7 +565,9 @@ fn fit_candidate(
                     lambda *= 10.0;
                     continue;
                 };
-                let tn: Vec<f64> = (0..np).map(|i| (th[i] + d[i]).clamp(lo[i], hi[i])).collect();
+                let tn: Vec<f64> = (0..np)
+                    .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
+                    .collect();
                 step_norm = tn
                     .iter()
                     .zip(&th)
@@ -849,7 +856,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let train: Vec<bool> = m
         .time
         .iter()
-        .map(|t| (((t - t0) / span * BLOCKS as f64).floor() as usize).min(BLOCKS - 1) % 2 == 0)
+        .map(|t| {
+            (((t - t0) / span * BLOCKS as f64).floor() as usize)
+                .min(BLOCKS - 1)
+                .is_multiple_of(2)
+        })
         .collect();
     let pb = Problem {
         m: &m,
@@ -875,8 +886,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     .min(cands.len())
     .max(1);
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<(FitOut, usize), String>>>> =
-        Mutex::new((0..cands.len()).map(|_| None).collect());
+    let results: Mutex<Vec<FitSlot>> = Mutex::new((0..cands.len()).map(|_| None).collect());
     drop(first);
     std::thread::scope(|sc| {
         for _ in 0..threads {
@@ -892,8 +902,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         break;
                     }
                     let before = runner.runs;
-                    let r = fit_candidate(&pb, &mut runner, &cands[i], &nuisance, &r0, &mask, &sim0)
-                        .map(|f| (f, runner.runs - before));
+                    let r =
+                        fit_candidate(&pb, &mut runner, &cands[i], &nuisance, &r0, &mask, &sim0)
+                            .map(|f| (f, runner.runs - before));
                     results.lock().unwrap()[i] = Some(r);
                 }
             });

@@ -181,9 +181,9 @@ pub fn parse_noise(spec: &str, signals: &[String]) -> Result<BTreeMap<String, Se
         return Ok(out);
     }
     for item in spec.split(',') {
-        let (k, v) = item
-            .split_once('=')
-            .ok_or_else(|| format!("--noise {spec}: expected signal=sigma[:quantum], got '{item}'"))?;
+        let (k, v) = item.split_once('=').ok_or_else(|| {
+            format!("--noise {spec}: expected signal=sigma[:quantum], got '{item}'")
+        })?;
         let (sig, q) = match v.split_once(':') {
             Some((a, b)) => (a, Some(b)),
             None => (v, None),
@@ -241,9 +241,9 @@ pub fn parse_effect_spec(spec: &str) -> Result<(String, Vec<(String, String)>), 
     let mut ps = Vec::new();
     if let Some(r) = rest {
         for item in r.split(',').filter(|s| !s.trim().is_empty()) {
-            let (k, v) = item
-                .split_once(':')
-                .ok_or_else(|| format!("--effect {spec}: expected parameter:value, got '{item}'"))?;
+            let (k, v) = item.split_once(':').ok_or_else(|| {
+                format!("--effect {spec}: expected parameter:value, got '{item}'")
+            })?;
             ps.push((k.trim().to_string(), v.trim().to_string()));
         }
     }
@@ -274,7 +274,10 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         .vr;
     for s in &o.signals {
         if md.var(s).is_none() {
-            return Err(format!("--signal {s}: {} has no such variable", md.model_name));
+            return Err(format!(
+                "--signal {s}: {} has no such variable",
+                md.model_name
+            ));
         }
     }
     let cyc = cycle(&o.cycle)?;
@@ -350,7 +353,10 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
             .parse()
             .map_err(|_| format!("--param {k}={v}: not a number"))?;
         if md.var(k).is_none() {
-            return Err(format!("--param {k}: {} has no such parameter", md.model_name));
+            return Err(format!(
+                "--param {k}: {} has no such parameter",
+                md.model_name
+            ));
         }
         mis.insert(k.clone(), x);
         if let Some(n0) = nominal_of(k) {
@@ -456,7 +462,11 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     let mut measured = Vec::new();
     for (i, s) in o.signals.iter().enumerate() {
         let sensor = noise[s];
-        let mut g = Rng::new(o.seed.wrapping_mul(1_000_003).wrapping_add(i as u64 * 7919 + 17));
+        let mut g = Rng::new(
+            o.seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add(i as u64 * 7919 + 17),
+        );
         let mut y = clean[i][0];
         let vals: Vec<f64> = clean[i]
             .iter()
@@ -559,7 +569,10 @@ mod tests {
         assert!(parse_noise("jerk=1", &sig).is_err());
         let (n, p) = parse_effect_spec("aero_drag=drag_area:0.7,x:2").unwrap();
         assert_eq!(n, "aero_drag");
-        assert_eq!(p, [("drag_area".into(), "0.7".into()), ("x".into(), "2".into())]);
+        assert_eq!(
+            p,
+            [("drag_area".into(), "0.7".into()), ("x".into(), "2".into())]
+        );
         assert!(parse_effect_spec("a=b").is_err());
     }
 }

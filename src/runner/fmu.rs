@@ -609,10 +609,16 @@ mod tests {
         assert_eq!(e.flag, "effect_driveline_compliance");
         assert_eq!(e.parameters, ["driveline_stiffness", "driveline_damping"]);
         assert_eq!(e.signals, ["acceleration", "jerk", "speed"]);
-        assert_eq!(md.presets[0].effects, ["aero_drag", "rolling_speed_dependence"]);
+        assert_eq!(
+            md.presets[0].effects,
+            ["aero_drag", "rolling_speed_dependence"]
+        );
         let k = md.var("k").unwrap();
         assert_eq!((k.min, k.max), (Some(100.0), Some(1e6)));
         let bare = xml.replace("hevfmu", "nobody");
-        assert!(parse_model_description(&bare, "m.xml").unwrap().effects.is_empty());
+        assert!(parse_model_description(&bare, "m.xml")
+            .unwrap()
+            .effects
+            .is_empty());
     }
 }
