@@ -22,6 +22,11 @@ if ! have_libclang; then
   apt_install libclang-dev
 fi
 
+if ! command -v chromium >/dev/null 2>&1; then
+  echo "setup: installing chromium (the HTML reports are checked in a real browser)"
+  apt_install chromium
+fi
+
 if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import fmpy, pytest, numpy, matplotlib, pythonfmu" 2>/dev/null; then
   echo "setup: creating the Python venv .venv with fmpy"
   python3 -m venv .venv
