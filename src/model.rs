@@ -127,3 +127,43 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         vec![vec![]]
     }
 }
+
+/// The clock of a discrete-time controller: it samples at `t0 + k * sample_time` (t0 = the time
+/// of the first step, so the samples stay on time whatever communication step the host uses).
+/// Sample 0 is taken at initialization; a step that ends on or after a sample instant runs it.
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct SampleClock {
+    anchor_s: Option<f64>,
+    next: u64,
+}
+
+impl SampleClock {
+    pub fn reset(&mut self) {
+        *self = SampleClock::default();
+    }
+    /// Anchor the clock at the first step; true when this call anchored it.
+    pub fn start(&mut self, time_s: f64) -> bool {
+        if self.anchor_s.is_some() {
+            return false;
+        }
+        self.anchor_s = Some(time_s);
+        self.next = 1;
+        true
+    }
+    /// The next sample instant not after `t_end` (advancing the clock), if any.
+    pub fn next_due(&mut self, t_end: f64, sample_time_s: f64) -> Option<f64> {
+        let anchor = self.anchor_s?;
+        // A host accumulating t += h drifts by a few ulps; that must not skip a sample.
+        let tol = 1e-9 * t_end.abs().max(1.0);
+        let tk = anchor + self.next as f64 * sample_time_s;
+        if tk > t_end + tol {
+            return None;
+        }
+        self.next += 1;
+        Some(tk)
+    }
+    /// Index of the next sample due.
+    pub fn next_index(&self) -> u64 {
+        self.next
+    }
+}

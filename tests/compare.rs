@@ -5,46 +5,9 @@ use hevfmu::analysis::compare::{
     compare, load_fmu, simulate_fmu, write_outputs, CompareOptions, ModelSource,
 };
 use hevfmu::analysis::measurements::{Column, Measurements, Role};
+mod common;
+use common::vehicle_body_fmu;
 use std::path::{Path, PathBuf};
-
-/// VehicleBody unpacked (as `Fmu::load` takes it) around the cdylib of this very build, so it
-/// matches the code under test and no 50 MB debug archive is zipped and unzipped; else
-/// dist/VehicleBody.fmu.
-fn vehicle_body_fmu(dir: &Path) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
-    if !lib.exists() {
-        // `cargo test` builds the rlib for integration tests but not always the cdylib: build
-        // it (cargo releases its lock while tests run).
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let _ = std::process::Command::new(cargo)
-            .args(["build", "--lib"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status();
-    }
-    if lib.exists() {
-        let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
-        let root = dir.join("VehicleBody");
-        for (name, bytes) in hevfmu::packaging::fmu_files(entry, b"") {
-            let p = root.join(&name);
-            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-            if name.starts_with("binaries/") {
-                std::fs::copy(&lib, &p).unwrap();
-            } else {
-                std::fs::write(&p, bytes).unwrap();
-            }
-        }
-        return root;
-    }
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
-    assert!(
-        p.exists(),
-        "neither {} nor {} exists",
-        lib.display(),
-        p.display()
-    );
-    p
-}
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("hevfmu-compare-test-{tag}-{}", std::process::id()));

@@ -7,36 +7,9 @@
 
 use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
 use hevfmu::analysis::synth::{synth, SynthOptions};
+mod common;
+use common::vehicle_body_fmu;
 use std::path::{Path, PathBuf};
-
-/// VehicleBody unpacked around the cdylib of this very build (see tests/compare.rs), else
-/// dist/VehicleBody.fmu.
-fn vehicle_body_fmu(dir: &Path) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
-    if lib.exists() {
-        let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
-        let root = dir.join("VehicleBody");
-        for (name, bytes) in hevfmu::packaging::fmu_files(entry, b"") {
-            let p = root.join(&name);
-            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-            if name.starts_with("binaries/") {
-                std::fs::copy(&lib, &p).unwrap();
-            } else {
-                std::fs::write(&p, bytes).unwrap();
-            }
-        }
-        return root;
-    }
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
-    assert!(
-        p.exists(),
-        "neither {} nor {} exists",
-        lib.display(),
-        p.display()
-    );
-    p
-}
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("hevfmu-diagnose-test-{tag}-{}", std::process::id()));

@@ -21,7 +21,7 @@ use crate::components::body::BodyParams;
 use crate::components::drive_cycle::DriveCycle;
 use crate::fmi2::generated::driver::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
-use crate::model::{Log, Model, Resources, StepError};
+use crate::model::{Log, Model, Resources, SampleClock, StepError};
 use serde::{Deserialize, Serialize};
 
 /// Below this speed [m/s] the vehicle counts as stopped.
@@ -42,8 +42,7 @@ pub struct Driver {
     /// Model time after the last step.
     time_s: f64,
     /// Time of sample 0 (set by the first step), and the index of the next sample.
-    anchor_s: Option<f64>,
-    next_sample: u64,
+    clock: SampleClock,
     integral_n_m: f64,
     held: Held,
     cycle_end_reported: bool,
@@ -229,8 +228,7 @@ impl Model for Driver {
             builtin,
             cycle: None,
             time_s: 0.0,
-            anchor_s: None,
-            next_sample: 0,
+            clock: SampleClock::default(),
             integral_n_m: 0.0,
             held: Held::default(),
             cycle_end_reported: false,
@@ -242,8 +240,7 @@ impl Model for Driver {
         let name = s.str(v::CYCLE).to_string();
         self.cycle = Some(self.select_cycle(&name)?);
         self.time_s = 0.0;
-        self.anchor_s = None;
-        self.next_sample = 0;
+        self.clock.reset();
         self.integral_n_m = 0.0;
         self.cycle_end_reported = false;
         // Sample 0, taken at t = 0 (the first step re-takes it if the experiment starts later).
@@ -264,27 +261,13 @@ impl Model for Driver {
         log: &mut dyn Log,
     ) -> Result<(), StepError> {
         let ts = s[v::SAMPLE_TIME_S];
-        let anchor = match self.anchor_s {
-            Some(a) => a,
-            None => {
-                if time_s != 0.0 {
-                    self.integral_n_m = 0.0;
-                    self.sample(s, time_s);
-                }
-                self.anchor_s = Some(time_s);
-                self.next_sample = 1;
-                time_s
-            }
-        };
+        if self.clock.start(time_s) && time_s != 0.0 {
+            self.integral_n_m = 0.0;
+            self.sample(s, time_s);
+        }
         let t_end = time_s + dt_s;
-        let tol = 1e-9 * t_end.abs().max(1.0);
-        loop {
-            let tk = anchor + self.next_sample as f64 * ts;
-            if tk > t_end + tol {
-                break;
-            }
+        while let Some(tk) = self.clock.next_due(t_end, ts) {
             self.sample(s, tk);
-            self.next_sample += 1;
         }
         self.time_s = t_end;
         if !self.cycle_end_reported && t_end >= self.cycle().duration_s() {
@@ -412,9 +395,9 @@ mod tests {
         for _ in 0..5 {
             d.step(&mut s, t, 0.04, &mut log).unwrap();
             t += 0.04;
-            next.push(d.next_sample);
+            next.push(d.clock.next_index());
         }
-        // Sample 0 was the initialization; `next_sample` is the index of the next one due.
+        // Sample 0 was the initialization; `next_index()` is the index of the next one due.
         assert_eq!(next, vec![1, 1, 2, 2, 3]);
     }
 

@@ -58,7 +58,7 @@ use crate::components::mg_table::MgTable;
 use crate::components::planetary::{PowerSplit, PowerSplitParams, TorqueRates};
 use crate::fmi2::generated::power_split_controller::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
-use crate::model::{Log, Model, Resources, StepError};
+use crate::model::{Log, Model, Resources, SampleClock, StepError};
 use serde::{Deserialize, Serialize};
 
 /// Below this speed [m/s] the bus counts as standing.
@@ -684,8 +684,7 @@ pub struct PowerSplitController {
     state: CtlState,
     held: Outputs,
     /// Time of sample 0 (set by the first step) and the index of the next sample.
-    anchor_s: Option<f64>,
-    next_sample: u64,
+    clock: SampleClock,
 }
 
 impl PowerSplitController {
@@ -738,8 +737,7 @@ impl Model for PowerSplitController {
             mg2: MgTable::bus_mg2(),
             state: CtlState::default(),
             held: Outputs::default(),
-            anchor_s: None,
-            next_sample: 0,
+            clock: SampleClock::default(),
         })
     }
 
@@ -758,8 +756,7 @@ impl Model for PowerSplitController {
             ..CtlState::default()
         };
         self.held = Outputs::default();
-        self.anchor_s = None;
-        self.next_sample = 0;
+        self.clock.reset();
         // Sample 0, taken at t = 0 (the first step re-takes it if the experiment starts later).
         self.take_sample(s, 0.0, log)?;
         self.update_outputs(s, log);
@@ -778,26 +775,11 @@ impl Model for PowerSplitController {
         log: &mut dyn Log,
     ) -> Result<(), StepError> {
         let ts = s[v::SAMPLE_TIME_S];
-        let anchor = match self.anchor_s {
-            Some(a) => a,
-            None => {
-                if time_s != 0.0 {
-                    self.take_sample(s, time_s, log).map_err(StepError::Error)?;
-                }
-                self.anchor_s = Some(time_s);
-                self.next_sample = 1;
-                time_s
-            }
-        };
-        let t_end = time_s + dt_s;
-        let tol = 1e-9 * t_end.abs().max(1.0);
-        loop {
-            let tk = anchor + self.next_sample as f64 * ts;
-            if tk > t_end + tol {
-                break;
-            }
+        if self.clock.start(time_s) && time_s != 0.0 {
+            self.take_sample(s, time_s, log).map_err(StepError::Error)?;
+        }
+        while let Some(tk) = self.clock.next_due(time_s + dt_s, ts) {
             self.take_sample(s, tk, log).map_err(StepError::Error)?;
-            self.next_sample += 1;
         }
         Ok(())
     }
