@@ -4,7 +4,7 @@ use crate::components::dc_motor::DcMotorParams;
 use crate::components::vehicle_body::GradeProfile;
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
-use crate::model::{Log, Model, Resources, StepError};
+use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use crate::plants::parallel_hev::{
     Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, State,
 };
@@ -165,11 +165,7 @@ fn params(s: &Store) -> Result<Params, String> {
 
 /// Inputs clamped to their physical ranges (a warning once per cause).
 fn inputs(s: &Store, log: &mut dyn Log) -> Inputs {
-    let mut throttle = s[v::THROTTLE];
-    if !(0.0..=1.0).contains(&throttle) {
-        log.warn_once("throttle", &format!("throttle {throttle} clamped to 0..1"));
-        throttle = throttle.clamp(0.0, 1.0);
-    }
+    let throttle = clamp_input(log, "throttle", s[v::THROTTLE], 0.0, 1.0, "");
     let mut gear = s[v::GEAR_REQUEST];
     if !(0..=5).contains(&gear) {
         log.warn_once(
@@ -178,22 +174,15 @@ fn inputs(s: &Store, log: &mut dyn Log) -> Inputs {
         );
         gear = gear.clamp(0, 5);
     }
-    let mut brake = s[v::BRAKE_TORQUE_REQUEST_N_M];
-    if brake < 0.0 {
-        log.warn_once(
-            "brake",
-            &format!("brake_torque_request {brake} N.m < 0 clamped to 0"),
-        );
-        brake = 0.0;
-    }
-    let mut grade = s[v::ROAD_GRADE_RAD];
-    if grade.abs() > 0.5 {
-        log.warn_once(
-            "road_grade",
-            &format!("road_grade {grade} rad clamped to +-0.5 rad"),
-        );
-        grade = grade.clamp(-0.5, 0.5);
-    }
+    let brake = clamp_input(
+        log,
+        "brake_torque_request",
+        s[v::BRAKE_TORQUE_REQUEST_N_M],
+        0.0,
+        f64::INFINITY,
+        "N.m",
+    );
+    let grade = clamp_input(log, "road_grade", s[v::ROAD_GRADE_RAD], -0.5, 0.5, "rad");
     Inputs {
         throttle,
         gear_request: gear,

@@ -3,7 +3,7 @@
 use crate::components::engine_ann::EngineAnn;
 use crate::fmi2::generated::power_split_bus::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
-use crate::model::{Log, Model, Resources, StepError};
+use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use crate::plants::power_split_bus::{Inputs, Params, PowerSplitBusPlant, State};
 use serde::{Deserialize, Serialize};
 
@@ -115,18 +115,6 @@ fn params(s: &Store) -> Params {
     p.initial_vehicle_speed_m_s = s[v::INITIAL_VEHICLE_SPEED_M_S];
     p.internal_step_s = s[v::INTERNAL_STEP_S];
     p
-}
-
-fn clamp_input(log: &mut dyn Log, key: &'static str, x: f64, lo: f64, hi: f64, unit: &str) -> f64 {
-    if x.is_nan() {
-        log.warn_once(key, &format!("{key} is NaN; using 0"));
-        return 0.0_f64.clamp(lo, hi);
-    }
-    if x < lo || x > hi {
-        log.warn_once(key, &format!("{key} {x} {unit} clamped to {lo}..{hi}"));
-        return x.clamp(lo, hi);
-    }
-    x
 }
 
 /// Inputs clamped to their ranges (a warning once per input).

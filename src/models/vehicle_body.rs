@@ -6,7 +6,7 @@ use crate::components::vehicle_body::{
 };
 use crate::fmi2::generated::vehicle_body::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
-use crate::model::{Log, Model, Resources, StepError};
+use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -84,22 +84,23 @@ fn effects(s: &Store) -> Result<BodyEffects, String> {
 /// Inputs, clamped to their physical ranges (a warning once per cause); the grade profile at
 /// `distance_m` is added to the road_grade input.
 fn inputs(s: &Store, fx: &BodyEffects, distance_m: f64, log: &mut dyn Log) -> BodyInputs {
-    let mut brake = s[v::BRAKE_TORQUE_N_M];
-    if brake < 0.0 {
-        log.warn_once(
-            "brake_torque<0",
-            &format!("brake_torque {brake} N.m < 0 clamped to 0 (it is a magnitude)"),
-        );
-        brake = 0.0;
-    }
-    let mut grade = s[v::ROAD_GRADE_RAD] + fx.profile_grade_rad(distance_m);
-    if grade.abs() > 0.5 {
-        log.warn_once(
-            "road_grade",
-            &format!("road_grade {grade} rad clamped to +-0.5 rad (the validity range)"),
-        );
-        grade = grade.clamp(-0.5, 0.5);
-    }
+    // The brake torque is a magnitude.
+    let brake = clamp_input(
+        log,
+        "brake_torque",
+        s[v::BRAKE_TORQUE_N_M],
+        0.0,
+        f64::INFINITY,
+        "N.m",
+    );
+    let grade = clamp_input(
+        log,
+        "road_grade",
+        s[v::ROAD_GRADE_RAD] + fx.profile_grade_rad(distance_m),
+        -0.5,
+        0.5,
+        "rad",
+    );
     let drive = s[v::DRIVE_TORQUE_N_M];
     BodyInputs {
         drive_torque_n_m: drive,
