@@ -201,6 +201,9 @@
     <ScalarVariable name="engine_speed_target" valueReference="57" description="Engine speed target of the MG1 speed loop (0 when no loop runs)" causality="output" variability="discrete" initial="calculated">
       <Real unit="rad/s" min="0"/>
     </ScalarVariable>
+    <ScalarVariable name="regen_entry_wheel_torque" valueReference="58" description="Regenerative braking starts when the wheel torque demand falls below minus this (and ends when it exceeds plus this); smaller decelerating demands are served by MG2 in the current mode, so a cruise demand that wanders around zero does not toggle braking and stop the engine" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="100000" start="1000.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -27,12 +27,16 @@
 //!   `evte_engine_speed`. In 3 and 4 MG1 runs a PI loop on the engine speed,
 //!   `T_g = (-T_e + tau_c) / (1 + k1)`, `tau_c = Kp e + I` (conditional integration), and MG2
 //!   fills the rest.
-//! - 5 regenerative braking (`T_w < 0` while moving): fuel cut; MG2 generates up to its envelope
-//!   (none at `SoC >= soc_regen_max`), the brake pressure takes the rest; a still turning engine is
-//!   pulled down by MG1 with `mg1_stop_torque`.
+//! - 5 regenerative braking (`T_w < -regen_entry_wheel_torque` while moving, until `T_w` exceeds
+//!   `+regen_entry_wheel_torque`): fuel cut; MG2 generates up to its envelope (none at
+//!   `SoC >= soc_regen_max`), the brake pressure takes the rest; a still turning engine is pulled
+//!   down by MG1 with `mg1_stop_torque`. Smaller decelerating demands are served by MG2 in EV and
+//!   EVT: without this band the driver's trim around zero during a cruise toggled braking and
+//!   stopped and restarted the engine every second.
 //! - 6 engine stop: the demand fell (`T_w < engine_stop_wheel_torque`, `v < engine_stop_speed`,
 //!   `SoC >= soc_engine_off`) or the bus stopped: fuel cut, MG1 pulls the engine down, MG2 serves
-//!   the demand; at `engine_speed <= engine_stopped_speed` on to EV/stop/start.
+//!   the demand; at `engine_speed <= engine_stopped_speed` on to EV/stop/start. An engine that is
+//!   still turning in 5 or 6 and is needed again (the EV conditions fail) goes back to 2.
 //!
 //! Standing (modes 0 and 6) the brakes also hold against what the machines still apply at the
 //! wheels.
@@ -139,6 +143,7 @@ pub struct Params {
     pub crank_torque_n_m: f64,
     pub mg1_stop_torque_n_m: f64,
     pub engine_stopped_speed_rad_s: f64,
+    pub regen_entry_wheel_torque_n_m: f64,
     pub speed_kp: f64,
     pub speed_ki: f64,
     pub tcrl_enabled: bool,
@@ -211,6 +216,7 @@ fn read_params(s: &Store, engine: &DieselMve) -> Result<Params, String> {
         crank_torque_n_m: s[v::CRANK_TORQUE_N_M],
         mg1_stop_torque_n_m: s[v::MG1_STOP_TORQUE_N_M],
         engine_stopped_speed_rad_s: s[v::ENGINE_STOPPED_SPEED_RAD_S],
+        regen_entry_wheel_torque_n_m: s[v::REGEN_ENTRY_WHEEL_TORQUE_N_M],
         speed_kp: s[v::SPEED_KP_N_M_S_RAD],
         speed_ki: s[v::SPEED_KI_N_M_RAD],
         tcrl_enabled: s[v::TCRL_ENABLED],
@@ -235,6 +241,7 @@ fn read_params(s: &Store, engine: &DieselMve) -> Result<Params, String> {
         ("crank_torque", p.crank_torque_n_m),
         ("mg1_stop_torque", p.mg1_stop_torque_n_m),
         ("engine_stopped_speed", p.engine_stopped_speed_rad_s),
+        ("regen_entry_wheel_torque", p.regen_entry_wheel_torque_n_m),
         ("speed_kp", p.speed_kp),
         ("speed_ki", p.speed_ki),
         ("jerk_threshold", p.jerk_threshold_m_s3),
@@ -410,7 +417,11 @@ impl Controller<'_> {
         let p = self.p;
         let d = u.wheel_torque_demand_n_m;
         let moving = u.vehicle_speed_m_s > STOP_SPEED_M_S;
-        let braking = moving && d < 0.0;
+        // Hysteresis: braking starts below -regen_entry_wheel_torque and lasts until the demand
+        // exceeds +regen_entry_wheel_torque (the driver's trim around a gentle deceleration must
+        // not toggle the engine).
+        let entry = p.regen_entry_wheel_torque_n_m;
+        let braking = moving && (d < -entry || (m == Mode::RegenBraking && d < entry));
         let standing = !moving && d <= 0.0;
         let turning = u.engine_speed_rad_s > p.engine_stopped_speed_rad_s;
         let engine_off = || {
@@ -438,6 +449,10 @@ impl Controller<'_> {
             Mode::RegenBraking | Mode::EngineStop => {
                 if braking {
                     Mode::RegenBraking
+                } else if turning && !standing && self.engine_needed(u) {
+                    // The engine is still spinning down and is wanted again: bring it back to
+                    // idle rather than stopping it only to crank it a second later.
+                    Mode::EngineStart
                 } else if turning {
                     Mode::EngineStop
                 } else {
@@ -507,6 +522,13 @@ impl Controller<'_> {
         let turning = we > p.engine_stopped_speed_rad_s;
         let standing = u.vehicle_speed_m_s <= STOP_SPEED_M_S && d <= 0.0;
         let drive_ring = d.max(0.0) / i0;
+        // EV and EVT serve the small decelerating demands below the regen entry with MG2 (none
+        // when the pack is full: the bus coasts).
+        let served_ring = if u.soc < p.soc_regen_max {
+            d / i0
+        } else {
+            drive_ring
+        };
         let stop_mg1 = if turning {
             self.mg1_clamp(u, -p.mg1_stop_torque_n_m)
         } else {
@@ -528,7 +550,7 @@ impl Controller<'_> {
                 brake_n_m = (-d).max(p.hold_brake_torque_n_m);
             }
             Mode::Ev => {
-                req.mg2 = self.mg2_fill(u, drive_ring, 0.0).0;
+                req.mg2 = self.mg2_fill(u, served_ring, 0.0).0;
             }
             Mode::EngineStart | Mode::EvtS | Mode::EvtE => {
                 let (te, w_t) = match mode {
@@ -555,7 +577,7 @@ impl Controller<'_> {
                 };
                 req.engine = te;
                 req.mg1 = self.mg1_clamp(u, (-te + tau_used) / (1.0 + k1));
-                req.mg2 = self.mg2_fill(u, drive_ring, req.mg1).0;
+                req.mg2 = self.mg2_fill(u, served_ring, req.mg1).0;
             }
             Mode::RegenBraking => {
                 req.mg1 = stop_mg1;

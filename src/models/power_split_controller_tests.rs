@@ -107,12 +107,16 @@ fn mode_selection_at_known_demand_speed_soc() {
         assert_eq!(m(Ev, -2000.0, 5.0, 0.0, 0.6), RegenBraking);
         assert_eq!(m(Ev, 0.0, 0.0, 0.0, 0.6), Stop);
         assert_eq!(m(RegenBraking, -100.0, 0.04, 0.0, 0.6), Stop);
-        assert_eq!(m(RegenBraking, 100.0, 3.0, 0.0, 0.6), Ev);
+        // Braking hysteresis: in below -1000 N.m, out above +1000 N.m (regen_entry_wheel_torque).
+        assert_eq!(m(Ev, -999.0, 5.0, 0.0, 0.6), Ev);
+        assert_eq!(m(RegenBraking, 100.0, 3.0, 0.0, 0.6), RegenBraking);
+        assert_eq!(m(RegenBraking, 1001.0, 3.0, 0.0, 0.6), Ev);
         // Start: complete at 95 % of 68.07 rad/s = 64.67 rad/s, then EVT-S/E by demand.
         assert_eq!(m(EngineStart, 6000.0, 2.0, 64.0, 0.6), EngineStart);
         assert_eq!(m(EngineStart, 6000.0, 2.0, 64.7, 0.6), EvtE);
         assert_eq!(m(EngineStart, 9500.0, 2.0, 64.7, 0.6), EvtS);
-        assert_eq!(m(EngineStart, -10.0, 2.0, 30.0, 0.6), RegenBraking);
+        assert_eq!(m(EngineStart, -1001.0, 2.0, 30.0, 0.6), RegenBraking);
+        assert_eq!(m(EngineStart, -10.0, 2.0, 30.0, 0.6), EngineStart);
         // Running: EVT-S at >= 9000 N.m, back to EVT-E below 7000 N.m.
         assert_eq!(m(EvtE, 9000.0, 5.0, 136.0, 0.6), EvtS);
         assert_eq!(m(EvtS, 8000.0, 5.0, 188.0, 0.6), EvtS);
@@ -123,16 +127,22 @@ fn mode_selection_at_known_demand_speed_soc() {
         assert_eq!(m(EvtE, 2000.0, 5.0, 136.0, 0.44), EvtE);
         assert_eq!(m(EvtE, 2000.0, 9.0, 136.0, 0.6), EvtE);
         assert_eq!(m(EvtE, 3000.0, 5.0, 136.0, 0.6), EvtE);
-        assert_eq!(m(EvtS, -1.0, 5.0, 188.0, 0.6), RegenBraking);
+        assert_eq!(m(EvtS, -1001.0, 5.0, 188.0, 0.6), RegenBraking);
+        assert_eq!(m(EvtS, -500.0, 9.0, 188.0, 0.6), EvtE);
         assert_eq!(m(EvtE, 0.0, 0.0, 136.0, 0.6), EngineStop);
         // Stopping engine: until at or below 0.5 rad/s.
         assert_eq!(m(EngineStop, 100.0, 5.0, 40.0, 0.6), EngineStop);
         assert_eq!(m(EngineStop, 100.0, 5.0, 0.5, 0.6), Ev);
         assert_eq!(m(EngineStop, 6000.0, 5.0, 0.0, 0.6), EngineStart);
-        assert_eq!(m(RegenBraking, 100.0, 5.0, 40.0, 0.6), EngineStop);
+        assert_eq!(m(RegenBraking, 1001.0, 5.0, 40.0, 0.6), EngineStop);
+        // A spinning-down engine that is wanted again is brought back, not stopped first.
+        assert_eq!(m(RegenBraking, 1001.0, 11.0, 40.0, 0.6), EngineStart);
+        assert_eq!(m(EngineStop, 6000.0, 5.0, 40.0, 0.6), EngineStart);
+        assert_eq!(m(EngineStop, 0.0, 0.0, 40.0, 0.6), EngineStop);
         // Initialization from a running engine.
         assert_eq!(c.initial_mode(&inputs(6000.0, 5.0, 136.0, 0.6)), EvtE);
-        assert_eq!(c.initial_mode(&inputs(6000.0, 5.0, 20.0, 0.6)), EngineStop);
+        assert_eq!(c.initial_mode(&inputs(6000.0, 5.0, 20.0, 0.6)), EngineStart);
+        assert_eq!(c.initial_mode(&inputs(100.0, 5.0, 20.0, 0.6)), EngineStop);
         assert_eq!(c.initial_mode(&inputs(0.0, 0.0, 0.0, 0.6)), Stop);
     });
     // MG2's envelope: at 8 m/s, w_m = 8 x 9.568627 x 3.11 = 238.07 rad/s is beyond the
