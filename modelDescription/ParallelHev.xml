@@ -67,6 +67,10 @@
                 parameters="motor_current_bandwidth"
                 signals="motor1_current motor1_torque jerk"
                 description="Armature current follows its reference through the PI current loop (first order, motor_current_bandwidth); off, the current and torque follow the request instantly"/>
+        <Effect name="engine_lag" flag="effect_engine_lag"
+                parameters="engine_lag_time_constant"
+                signals="engine_torque engine_speed fuel_rate acceleration jerk"
+                description="Intake manifold filling: the engine's combustion torque follows the map through a first-order lag (0.1-0.3 s), so tip-ins and tip-outs build up over the time constant; off, the map torque acts at once"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
         </Presets>
@@ -400,6 +404,12 @@
     </ScalarVariable>
     <ScalarVariable name="motor_current_bandwidth" valueReference="109" description="Bandwidth of the armature current loop (2 pi 50 Hz; the PI zero cancels the armature pole)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="10" max="5000" start="314.1592653589793"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_engine_lag" valueReference="110" description="Effect engine_lag: the combustion torque (above the motoring torque) follows the map through a first-order manifold-filling lag of engine_lag_time_constant, and the fuel follows the lagged torque (off = the map torque at once)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_lag_time_constant" valueReference="111" description="Intake manifold filling time constant of the combustion torque (0.1-0.3 s for a port-injected SI engine)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.01" max="1" start="0.15"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,6 +1,7 @@
 //! `ParallelHev`: the plant of the parallel-HEV paper, wired to `plants::parallel_hev`.
 
 use crate::components::dc_motor::DcMotorParams;
+use crate::components::engine_lag::EngineLag;
 use crate::components::vehicle_body::GradeProfile;
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
@@ -133,6 +134,11 @@ fn params(s: &Store) -> Result<Params, String> {
         let scale = s[v::GRADE_SCALE];
         g.grade_rad.iter_mut().for_each(|x| *x *= scale);
         p.road_grade_profile = Some(g);
+    }
+    if s[v::EFFECT_ENGINE_LAG] {
+        p.effects.engine_lag = Some(EngineLag {
+            time_constant_s: s[v::ENGINE_LAG_TIME_CONSTANT_S],
+        });
     }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];

@@ -37,7 +37,8 @@ use crate::components::body::{BodyParams, CONVENTIONAL_MASS_KG, HYBRID_MASS_KG};
 use crate::components::brake::{friction_torque, BrakeParams};
 use crate::components::clutch::{Clutch, ClutchParams, ClutchPhase, ClutchState};
 use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOutput};
-use crate::components::engine_map::{Engine, EngineMap, EngineParams, EngineState};
+use crate::components::engine_lag::EngineLag;
+use crate::components::engine_map::{Engine, EngineMap, EngineOutput, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
 use crate::components::vehicle_body::GradeProfile;
@@ -82,6 +83,33 @@ pub struct Params {
     /// multiplied by its scale.
     #[serde(default)]
     pub road_grade_profile: Option<GradeProfile>,
+    /// Optional effects beyond the paper's model (all off by default).
+    #[serde(default)]
+    pub effects: PlantEffects,
+}
+
+/// The catalogue effects the paper's model does not have; `None` / `false` = off, and then the
+/// plant computes exactly what it computes without them.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PlantEffects {
+    /// Combustion torque through the manifold-filling lag.
+    pub engine_lag: Option<EngineLag>,
+}
+
+impl PlantEffects {
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(l) = &self.engine_lag {
+            l.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// State of the optional effects.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct EffectState {
+    /// Lagged combustion torque (engine torque above the motoring torque), effect engine_lag.
+    pub combustion_torque_n_m: f64,
 }
 
 impl Default for Params {
@@ -122,6 +150,7 @@ impl Params {
             internal_step_s: 1e-3,
             rev_match_gain_per_rad_s: 0.02,
             road_grade_profile: None,
+            effects: PlantEffects::default(),
         }
     }
 
@@ -133,6 +162,7 @@ impl Params {
         self.traction.validate()?;
         self.brake.validate()?;
         self.body.validate()?;
+        self.effects.validate()?;
         if !(0.0..=1.0).contains(&self.initial_soc) {
             return Err(format!(
                 "initial_soc must be in 0..=1, got {}",
@@ -275,6 +305,8 @@ pub struct State {
     pub battery: BatteryState,
     pub energy: EnergyAudit,
     pub last: StepSignals,
+    #[serde(default)]
+    pub fx: EffectState,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -585,6 +617,7 @@ impl ParallelHevPlant {
         let eng = self
             .engine
             .step(&mut self.state.engine, throttle, inp.engine_on, h);
+        let eng = self.lag_engine(eng, h);
         let te = eng.torque_n_m;
 
         // Motors and battery.
@@ -924,6 +957,31 @@ impl ParallelHevPlant {
         l.rear_limited = self.state.rear_sliding;
     }
 
+    /// Effect engine_lag: the combustion part of the engine torque (above the motoring torque)
+    /// follows the map through the manifold lag, and the fuel follows the lagged torque. A
+    /// switched-off or fuel-cut engine has no combustion at once.
+    fn lag_engine(&mut self, eng: EngineOutput, h: f64) -> EngineOutput {
+        let Some(lag) = self.params.effects.engine_lag else {
+            return eng;
+        };
+        let x = &mut self.state.fx.combustion_torque_n_m;
+        if !eng.firing {
+            *x = 0.0;
+            return eng;
+        }
+        let w = self.state.engine.speed_rad_s;
+        let tct = self.engine.map.closed_throttle_torque_n_m(w);
+        let torque = tct + lag.step(x, eng.torque_n_m - tct, h);
+        let fuel = self.engine.map.fuel_rate_kg_s(w, torque);
+        // The engine model booked the map's fuel for this step; book the lagged one instead.
+        self.state.engine.fuel_mass_kg += (fuel - eng.fuel_rate_kg_s) * h;
+        EngineOutput {
+            torque_n_m: torque,
+            fuel_rate_kg_s: fuel,
+            ..eng
+        }
+    }
+
     /// Scale a per-motor torque request so the predicted link power fits the battery limits.
     fn battery_limited_request(&self, req: f64, wm: f64, nm: usize, h: f64) -> f64 {
         let (p_dis, p_chg) = self.battery.power_limits_w(&self.state.battery, h);
@@ -1100,13 +1158,17 @@ impl ParallelHevPlant {
 }
 
 #[cfg(test)]
+#[path = "parallel_hev_effect_tests.rs"]
+mod effect_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
-    const KMH: f64 = 1.0 / 3.6;
+    pub(super) const KMH: f64 = 1.0 / 3.6;
 
     /// Synthetic 260 s drive: launch, shifts, cruise, a 2 % hill, regen braking, stops.
-    fn profile(t: f64) -> (f64, f64) {
+    pub(super) fn profile(t: f64) -> (f64, f64) {
         let ramp = |t: f64, t0: f64, t1: f64, v0: f64, v1: f64| {
             v0 + (v1 - v0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
         };
@@ -1134,13 +1196,13 @@ mod tests {
     }
 
     /// PI speed-tracking driver with speed-scheduled gears, run at `outer_dt`.
-    struct Driver {
-        integral: f64,
-        gear: i32,
+    pub(super) struct Driver {
+        pub(super) integral: f64,
+        pub(super) gear: i32,
     }
 
     impl Driver {
-        fn inputs(&mut self, plant: &ParallelHevPlant, t: f64, outer_dt: f64) -> Inputs {
+        pub(super) fn inputs(&mut self, plant: &ParallelHevPlant, t: f64, outer_dt: f64) -> Inputs {
             let (v_ref, grade) = profile(t);
             let v = plant.state().vehicle_speed_m_s;
             let err = v_ref - v;
@@ -1183,7 +1245,7 @@ mod tests {
         }
     }
 
-    fn run_drive(params: Params, secs: f64, outer_dt: f64) -> (ParallelHevPlant, f64) {
+    pub(super) fn run_drive(params: Params, secs: f64, outer_dt: f64) -> (ParallelHevPlant, f64) {
         let mut plant = ParallelHevPlant::new(params).unwrap();
         let mut d = Driver {
             integral: 0.0,
@@ -1204,7 +1266,7 @@ mod tests {
         (plant, max_err)
     }
 
-    fn hybrid_params() -> Params {
+    pub(super) fn hybrid_params() -> Params {
         Params {
             initial_soc: 0.8,
             ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
