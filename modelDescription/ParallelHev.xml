@@ -71,6 +71,10 @@
                 parameters="engine_lag_time_constant"
                 signals="engine_torque engine_speed fuel_rate acceleration jerk"
                 description="Intake manifold filling: the engine's combustion torque follows the map through a first-order lag (0.1-0.3 s), so tip-ins and tip-outs build up over the time constant; off, the map torque acts at once"/>
+        <Effect name="driveline_losses" flag="effect_driveline_losses"
+                parameters="driveline_loss_constant driveline_loss_fraction"
+                signals="acceleration vehicle_speed fuel_rate battery_current driveline_loss_torque"
+                description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting, on top of the driveline efficiency"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
         </Presets>
@@ -411,6 +415,18 @@
     <ScalarVariable name="engine_lag_time_constant" valueReference="111" description="Intake manifold filling time constant of the combustion torque (0.1-0.3 s for a port-injected SI engine)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.01" max="1" start="0.15"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_driveline_losses" valueReference="112" description="Effect driveline_losses: friction-like mesh and bearing loss torque driveline_loss_constant + driveline_loss_fraction |T_drive| at the wheels (constant split equally between the axles, fraction of each axle's drive torque), on top of the driveline efficiency (off = no extra losses)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_constant" valueReference="113" description="Load-independent loss torque at the wheels, both axles together (bearings, seals, oil churning)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="200" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_fraction" valueReference="114" description="Load-dependent loss torque as a fraction of each axle's drive torque magnitude at the wheels (gear mesh beyond the driveline efficiency)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.3" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_torque" valueReference="115" description="Driveline loss torque capacity at the wheels, both axles (effect driveline_losses; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -455,6 +471,7 @@
       <Unknown index="98"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
+      <Unknown index="115"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="60"/>
@@ -498,6 +515,7 @@
       <Unknown index="98"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
+      <Unknown index="115"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -2,7 +2,7 @@
 
 use crate::components::dc_motor::DcMotorParams;
 use crate::components::engine_lag::EngineLag;
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
@@ -138,6 +138,12 @@ fn params(s: &Store) -> Result<Params, String> {
     if s[v::EFFECT_ENGINE_LAG] {
         p.effects.engine_lag = Some(EngineLag {
             time_constant_s: s[v::ENGINE_LAG_TIME_CONSTANT_S],
+        });
+    }
+    if s[v::EFFECT_DRIVELINE_LOSSES] {
+        p.effects.driveline_losses = Some(DrivelineLosses {
+            constant_n_m: s[v::DRIVELINE_LOSS_CONSTANT_N_M],
+            fraction: s[v::DRIVELINE_LOSS_FRACTION],
         });
     }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
@@ -305,6 +311,7 @@ impl Model for ParallelHev {
         s[v::REAR_TRACTION_LIMIT_N] = o.rear_traction_limit_n;
         s[v::FRONT_TRACTION_LIMITED] = o.front_traction_limited;
         s[v::REAR_TRACTION_LIMITED] = o.rear_traction_limited;
+        s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
         let e = &o.energy;
         s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
         s[v::FUEL_ENERGY_J] = e.fuel_energy_j;

@@ -41,7 +41,7 @@ use crate::components::engine_lag::EngineLag;
 use crate::components::engine_map::{Engine, EngineMap, EngineOutput, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,12 +94,23 @@ pub struct Params {
 pub struct PlantEffects {
     /// Combustion torque through the manifold-filling lag.
     pub engine_lag: Option<EngineLag>,
+    /// Mesh and bearing losses `c0 + c1 |T|` at the wheels (c0 split equally between the axles,
+    /// c1 on each axle's drive torque), a friction element like the brakes.
+    pub driveline_losses: Option<DrivelineLosses>,
 }
 
 impl PlantEffects {
     pub fn validate(&self) -> Result<(), String> {
         if let Some(l) = &self.engine_lag {
             l.validate()?;
+        }
+        if let Some(l) = &self.driveline_losses {
+            if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
+                return Err(
+                    "driveline_loss_constant must be >= 0 and driveline_loss_fraction in [0, 1)"
+                        .into(),
+                );
+            }
         }
         Ok(())
     }
@@ -283,6 +294,9 @@ pub struct StepSignals {
     pub rear_limit_n: f64,
     pub front_limited: bool,
     pub rear_limited: bool,
+    /// Effect driveline_losses: loss torque capacity at the wheels, both axles.
+    #[serde(default)]
+    pub driveline_loss_torque_n_m: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -342,6 +356,7 @@ pub struct Outputs {
     pub rear_traction_limit_n: f64,
     pub front_traction_limited: bool,
     pub rear_traction_limited: bool,
+    pub driveline_loss_torque_n_m: f64,
     pub energy: EnergyAudit,
 }
 
@@ -353,6 +368,16 @@ pub struct ParallelHevPlant {
     motor: DcMotor,
     battery: Battery,
     state: State,
+}
+
+/// Effect driveline_losses: (front, rear) loss torque capacities at the wheels for the axles'
+/// drive torques: half the constant on each axle plus the fraction of its own drive torque.
+fn axle_losses_n_m(l: &DrivelineLosses, front_n_m: f64, rear_n_m: f64) -> (f64, f64) {
+    let c0 = 0.5 * l.constant_n_m;
+    (
+        c0 + l.fraction * front_n_m.abs(),
+        c0 + l.fraction * rear_n_m.abs(),
+    )
 }
 
 /// Plastic coupling of body A (inertia `ja`, speed `wa`) to body B (`jb`, `wb`) so that
@@ -679,7 +704,10 @@ impl ParallelHevPlant {
         let drag = body.aero_drag_n(v0);
         let grade_f = body.grade_force_n(grade);
         let roll_cap = body.rolling_resistance_n(v0, grade);
-        let (bf_cap, br_cap) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (bf_brake, br_brake) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (mut bf_cap, mut br_cap) = (bf_brake, br_brake);
+        let mut loss_f = 0.0;
+        let mut loss_r = 0.0;
         let jr = self.rear_inertia();
         let ie = self.params.engine.inertia_kg_m2;
         let eta = self.params.gearbox.efficiency;
@@ -712,6 +740,11 @@ impl ParallelHevPlant {
                     te.clamp(-cap, cap)
                 };
                 front_src = transmit(t_cl, disc, n_fd, eta);
+            }
+            if let Some(l) = &self.params.effects.driveline_losses {
+                (loss_f, loss_r) = axle_losses_n_m(l, front_src, rear_src);
+                bf_cap = bf_brake + loss_f;
+                br_cap = br_brake + loss_r;
             }
 
             // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
@@ -870,18 +903,27 @@ impl ParallelHevPlant {
             e.converter_loss_j += (b.terminal_power_w - link_supplied) * h;
             e.dc_link_shortfall_j += (link_power - link_supplied) * h;
         }
+        // Friction at the wheels: brakes plus, with driveline_losses, the loss torque, which
+        // shares the friction element in proportion to its capacity.
+        let friction_f = if self.state.front_sliding {
+            tb_f_slide * wf_avg
+        } else {
+            rho * bf_cap / r * v_avg
+        };
+        let friction_r = if self.state.rear_sliding {
+            tb_r_slide * wr_avg
+        } else {
+            rho * br_cap / r * v_avg
+        };
+        let share = |loss: f64, cap: f64| if cap > 0.0 { loss / cap } else { 0.0 };
+        let (sf, sr) = (share(loss_f, bf_cap), share(loss_r, br_cap));
         let mut brake_power = 0.0;
-        if self.state.front_sliding {
-            brake_power -= tb_f_slide * wf_avg;
-        } else {
-            brake_power -= rho * bf_cap / r * v_avg;
-        }
-        if self.state.rear_sliding {
-            brake_power -= tb_r_slide * wr_avg;
-        } else {
-            brake_power -= rho * br_cap / r * v_avg;
-        }
+        brake_power -= friction_f * (1.0 - sf);
+        brake_power -= friction_r * (1.0 - sr);
         e.brake_loss_j += brake_power * h;
+        if self.params.effects.driveline_losses.is_some() {
+            e.driveline_loss_j -= (friction_f * sf + friction_r * sr) * h;
+        }
         e.rolling_loss_j += -rho * roll_cap * v_avg * h;
         e.aero_loss_j += drag * v_avg * h;
         e.potential_j += grade_f * v_avg * h;
@@ -955,6 +997,7 @@ impl ParallelHevPlant {
         l.rear_limit_n = sol.rear_limit_n;
         l.front_limited = self.state.front_sliding;
         l.rear_limited = self.state.rear_sliding;
+        l.driveline_loss_torque_n_m = loss_f + loss_r;
     }
 
     /// Effect engine_lag: the combustion part of the engine torque (above the motoring torque)
@@ -1152,6 +1195,7 @@ impl ParallelHevPlant {
             rear_traction_limit_n: l.rear_limit_n,
             front_traction_limited: l.front_limited,
             rear_traction_limited: l.rear_limited,
+            driveline_loss_torque_n_m: l.driveline_loss_torque_n_m,
             energy: s.energy.clone(),
         }
     }

@@ -4,6 +4,7 @@
 use super::tests::{hybrid_params, run_drive, Driver};
 use super::*;
 use crate::components::engine_lag::EngineLag;
+use crate::components::vehicle_body::DrivelineLosses;
 
 /// Drive the 260 s test profile to `t_end` with the test driver; returns the plant and driver.
 fn drive_to(params: Params, t_end: f64) -> (ParallelHevPlant, Driver) {
@@ -42,6 +43,7 @@ fn engine_lag_reaches_63_percent_of_a_tip_in_at_tau() {
             engine_lag: Some(EngineLag {
                 time_constant_s: tau,
             }),
+            ..Default::default()
         },
     );
     // Cruising at 50 km/h in 4th with the clutch locked; then the throttle steps to 0.8.
@@ -99,16 +101,90 @@ fn engine_lag_reaches_63_percent_of_a_tip_in_at_tau() {
 }
 
 #[test]
+fn driveline_losses_take_c0_plus_c1_t_from_the_wheel_torque() {
+    // The electric launch of the plant's tests (neutral, engine off, 2 x 150 N m in-wheel),
+    // with losses: the front axle has no drive torque and loses c0 / 2, the rear c0 / 2 + c1 300.
+    let losses = DrivelineLosses {
+        constant_n_m: 12.0,
+        fraction: 0.04,
+    };
+    let params = Params {
+        initial_soc: 0.8,
+        initial_engine_running: false,
+        effects: PlantEffects {
+            driveline_losses: Some(losses),
+            ..Default::default()
+        },
+        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
+    };
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let inp = Inputs {
+        motor_torque_request_n_m: 150.0,
+        ..Default::default()
+    };
+    for _ in 0..500 {
+        plant.step(&inp, 1e-3).unwrap();
+    }
+    let o = plant.outputs();
+    let loss = 12.0 + 0.04 * 2.0 * o.motor_torque_n_m[0];
+    assert!((o.driveline_loss_torque_n_m - loss).abs() < 1e-9);
+    let j = 1.0 + 9.22e-4 * 4.87 * 4.87 + 1.0 + 0.1;
+    let r = 0.2876;
+    let v = o.vehicle_speed_m_s;
+    let resist = 0.01 * (1.0 + v / 44.704) * 1130.0 * 9.81 + 0.5 * 1.225 * 0.33 * 1.8 * v * v;
+    let drive = 2.0 * o.motor_torque_n_m[0];
+    let a = ((drive - loss) / r - resist) / (1130.0 + j / (r * r));
+    assert!(
+        (o.acceleration_m_s2 - a).abs() < 1e-3 * a,
+        "{} vs {a}",
+        o.acceleration_m_s2
+    );
+    // The loss is booked as driveline loss, and the ledger still closes (to the 0.2 J of the
+    // motors' current step at the start-of-step speed, which the nominal launch has too).
+    let e = &o.energy;
+    assert!(e.driveline_loss_j > 0.0 && e.brake_loss_j == 0.0);
+    assert!(e.residual_j().abs() < 1e-3 * e.battery_chemical_j, "{e:#?}");
+    // Coasting: the constant part brakes the car, c0 / r more than the road loads.
+    plant.step(&Inputs::default(), 1.0).unwrap();
+    let o = plant.outputs();
+    // The motors' drag (-0.5 N m each) is not compensated at a zero request.
+    let drive = 2.0 * o.motor_torque_n_m[0];
+    assert!(drive < 0.0 && drive > -2.0);
+    assert!((o.driveline_loss_torque_n_m - 12.0 - 0.04 * drive.abs()).abs() < 1e-9);
+    let v = o.vehicle_speed_m_s;
+    let resist = 0.01 * (1.0 + v / 44.704) * 1130.0 * 9.81 + 0.5 * 1.225 * 0.33 * 1.8 * v * v;
+    let a = ((drive - o.driveline_loss_torque_n_m) / r - resist) / (1130.0 + j / (r * r));
+    assert!(
+        (o.acceleration_m_s2 - a).abs() < 1e-3 * a.abs(),
+        "{} vs {a}",
+        o.acceleration_m_s2
+    );
+}
+
+#[test]
 fn energy_audit_closes_with_each_effect() {
     let hybrid = hybrid_params();
-    let cases: Vec<(&str, PlantEffects)> = vec![(
-        "engine_lag",
-        PlantEffects {
-            engine_lag: Some(EngineLag {
-                time_constant_s: 0.25,
-            }),
-        },
-    )];
+    let cases: Vec<(&str, PlantEffects)> = vec![
+        (
+            "engine_lag",
+            PlantEffects {
+                engine_lag: Some(EngineLag {
+                    time_constant_s: 0.25,
+                }),
+                ..Default::default()
+            },
+        ),
+        (
+            "driveline_losses",
+            PlantEffects {
+                driveline_losses: Some(DrivelineLosses {
+                    constant_n_m: 15.0,
+                    fraction: 0.05,
+                }),
+                ..Default::default()
+            },
+        ),
+    ];
     for (name, fx) in cases {
         let (rel, e) = audit(with_effects(hybrid.clone(), fx));
         assert!(
