@@ -75,6 +75,10 @@
                 parameters="driveline_loss_constant driveline_loss_fraction"
                 signals="acceleration vehicle_speed fuel_rate battery_current driveline_loss_torque"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting, on top of the driveline efficiency"/>
+        <Effect name="rotating_inertia" flag="effect_rotating_inertia"
+                parameters="extra_rotating_inertia"
+                signals="acceleration vehicle_speed engine_speed fuel_rate battery_current"
+                description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
         </Presets>
@@ -426,6 +430,12 @@
     </ScalarVariable>
     <ScalarVariable name="driveline_loss_torque" valueReference="115" description="Driveline loss torque capacity at the wheels, both axles (effect driveline_losses; 0 without)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rotating_inertia" valueReference="116" description="Effect rotating_inertia: extra_rotating_inertia at the wheels, split equally between the axles, on top of the paper's Table 1 inertias (off = Table 1 only)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extra_rotating_inertia" valueReference="117" description="Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts, CV joints), all four wheels together" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="20" start="1.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

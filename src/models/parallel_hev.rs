@@ -146,6 +146,9 @@ fn params(s: &Store) -> Result<Params, String> {
             fraction: s[v::DRIVELINE_LOSS_FRACTION],
         });
     }
+    if s[v::EFFECT_ROTATING_INERTIA] {
+        p.effects.extra_rotating_inertia_kg_m2 = s[v::EXTRA_ROTATING_INERTIA_KG_M2];
+    }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
     if s[v::EFFECT_BATTERY_RESISTANCE] {

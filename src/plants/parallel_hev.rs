@@ -97,12 +97,19 @@ pub struct PlantEffects {
     /// Mesh and bearing losses `c0 + c1 |T|` at the wheels (c0 split equally between the axles,
     /// c1 on each axle's drive torque), a friction element like the brakes.
     pub driveline_losses: Option<DrivelineLosses>,
+    /// Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts), all four
+    /// wheels, split equally between the axles like I_w; 0 = off.
+    pub extra_rotating_inertia_kg_m2: f64,
 }
 
 impl PlantEffects {
     pub fn validate(&self) -> Result<(), String> {
         if let Some(l) = &self.engine_lag {
             l.validate()?;
+        }
+        let x = self.extra_rotating_inertia_kg_m2;
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(format!("extra_rotating_inertia must be >= 0, got {x}"));
         }
         if let Some(l) = &self.driveline_losses {
             if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
@@ -476,7 +483,8 @@ impl ParallelHevPlant {
     fn front_inertia(&self, gear: usize, with_engine: bool) -> f64 {
         let g = &self.params.gearbox;
         let n = g.overall_ratio(gear);
-        let mut j = 0.5 * g.wheels_inertia_kg_m2
+        let mut j = 0.5
+            * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
             + g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
             + g.gear_inertia_kg_m2(gear) * n * n;
         if with_engine && gear != 0 {
@@ -488,7 +496,7 @@ impl ParallelHevPlant {
     fn rear_inertia(&self) -> f64 {
         let g = &self.params.gearbox;
         let jm = self.params.motor.inertia_kg_m2;
-        0.5 * g.wheels_inertia_kg_m2
+        0.5 * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
             + match self.params.configuration {
                 Configuration::Conventional => 0.0,
                 Configuration::Differential => {

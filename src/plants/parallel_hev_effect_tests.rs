@@ -162,6 +162,45 @@ fn driveline_losses_take_c0_plus_c1_t_from_the_wheel_torque() {
 }
 
 #[test]
+fn extra_rotating_inertia_adds_j_over_r2_to_the_mass() {
+    // Electric launch as above, 3 kg m2 extra at the wheels.
+    let params = Params {
+        initial_soc: 0.8,
+        initial_engine_running: false,
+        effects: PlantEffects {
+            extra_rotating_inertia_kg_m2: 3.0,
+            ..Default::default()
+        },
+        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
+    };
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let inp = Inputs {
+        motor_torque_request_n_m: 150.0,
+        ..Default::default()
+    };
+    for _ in 0..500 {
+        plant.step(&inp, 1e-3).unwrap();
+    }
+    let o = plant.outputs();
+    let j = 1.0 + 9.22e-4 * 4.87 * 4.87 + 1.0 + 0.1 + 3.0;
+    let r = 0.2876;
+    let v = o.vehicle_speed_m_s;
+    let resist = 0.01 * (1.0 + v / 44.704) * 1130.0 * 9.81 + 0.5 * 1.225 * 0.33 * 1.8 * v * v;
+    let a = (2.0 * o.motor_torque_n_m[0] / r - resist) / (1130.0 + j / (r * r));
+    assert!(
+        (o.acceleration_m_s2 - a).abs() < 1e-3 * a,
+        "{} vs {a}",
+        o.acceleration_m_s2
+    );
+    // 3 kg m2 at r = 0.2876 m is 36 kg more to accelerate: 3 % less acceleration.
+    let a_nominal = (2.0 * o.motor_torque_n_m[0] / r - resist) / (1130.0 + (j - 3.0) / (r * r));
+    assert!(a < 0.975 * a_nominal);
+    // The kinetic energy carries the extra inertia.
+    let ke = 0.5 * 1130.0 * v * v + 0.5 * j * (v / r).powi(2);
+    assert!((o.energy.kinetic_j - ke).abs() < 1e-9 * ke);
+}
+
+#[test]
 fn energy_audit_closes_with_each_effect() {
     let hybrid = hybrid_params();
     let cases: Vec<(&str, PlantEffects)> = vec![
@@ -181,6 +220,13 @@ fn energy_audit_closes_with_each_effect() {
                     constant_n_m: 15.0,
                     fraction: 0.05,
                 }),
+                ..Default::default()
+            },
+        ),
+        (
+            "rotating_inertia",
+            PlantEffects {
+                extra_rotating_inertia_kg_m2: 4.0,
                 ..Default::default()
             },
         ),
