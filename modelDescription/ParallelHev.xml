@@ -79,8 +79,12 @@
                 parameters="extra_rotating_inertia"
                 signals="acceleration vehicle_speed engine_speed fuel_rate battery_current"
                 description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift"/>
+        <Effect name="clutch_slip" flag="effect_clutch_slip"
+                parameters="shift_disengage_time shift_synchronise_time shift_engage_time"
+                signals="clutch_slip_speed clutch_phase clutch_torque engine_speed acceleration jerk vehicle_speed"
+                description="Shift dynamics of the dry clutch: capacity ramps down, the gearbox synchronises with the clutch open, the clutch slips while it re-engages: the traction interruption and the engine-speed flare of every shift; off, shifts are instantaneous and the clutch re-locks at once"/>
         <Presets>
-          <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
         </Presets>
       </Effects>
     </Tool>
@@ -436,6 +440,9 @@
     </ScalarVariable>
     <ScalarVariable name="extra_rotating_inertia" valueReference="117" description="Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts, CV joints), all four wheels together" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" min="0" max="20" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_clutch_slip" valueReference="118" description="Effect clutch_slip: gear shifts run the clutch's disengage (shift_disengage_time), synchronise (shift_synchronise_time) and slipping re-engage (shift_engage_time) phases with the traction interruption (the paper's 1 s shift); off = idealised instantaneous shift, the clutch re-locks at once (launch from rest still slips)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -149,6 +149,7 @@ fn params(s: &Store) -> Result<Params, String> {
     if s[v::EFFECT_ROTATING_INERTIA] {
         p.effects.extra_rotating_inertia_kg_m2 = s[v::EXTRA_ROTATING_INERTIA_KG_M2];
     }
+    p.effects.ideal_shift = !s[v::EFFECT_CLUTCH_SLIP];
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
     if s[v::EFFECT_BATTERY_RESISTANCE] {

@@ -100,6 +100,8 @@ pub struct PlantEffects {
     /// Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts), all four
     /// wheels, split equally between the axles like I_w; 0 = off.
     pub extra_rotating_inertia_kg_m2: f64,
+    /// Effect clutch_slip off: gear changes without the clutch's slipping shift phases.
+    pub ideal_shift: bool,
 }
 
 impl PlantEffects {
@@ -584,6 +586,9 @@ impl ParallelHevPlant {
         let idle = self.params.engine.idle_speed_rad_s;
 
         // Clutch and gear selection.
+        if self.params.effects.ideal_shift {
+            self.shift_instantly(gear_req);
+        }
         let gear_old = self.gear();
         let wf = self.front_wheel_speed();
         let disc_old = self.params.gearbox.overall_ratio(gear_old) * wf;
@@ -1030,6 +1035,30 @@ impl ParallelHevPlant {
             torque_n_m: torque,
             fuel_rate_kg_s: fuel,
             ..eng
+        }
+    }
+
+    /// Without effect clutch_slip: the gear changes at once, the synchroniser matches the new
+    /// gear's input shaft, and an engaged clutch re-locks at once (a plastic coupling of the
+    /// engine to the driveline, its energy booked as clutch loss): no disengage, synchronise and
+    /// re-engage phases, no torque interruption. Launch from rest still slips the clutch.
+    fn shift_instantly(&mut self, gear_req: usize) {
+        let c = &self.state.clutch;
+        let shifting = matches!(
+            c.phase,
+            ClutchPhase::Disengaging | ClutchPhase::Synchronising | ClutchPhase::Engaging
+        );
+        if gear_req == c.gear || shifting {
+            return;
+        }
+        let (old, engaged) = (c.gear, c.phase == ClutchPhase::Engaged);
+        self.state.clutch.gear = gear_req;
+        self.state.clutch.target_gear = gear_req;
+        self.synchronise(old, gear_req);
+        if gear_req != 0 && engaged {
+            let before = self.kinetic_energy_j();
+            self.lock_clutch(gear_req);
+            self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
         }
     }
 

@@ -200,6 +200,81 @@ fn extra_rotating_inertia_adds_j_over_r2_to_the_mass() {
     assert!((o.energy.kinetic_j - ke).abs() < 1e-9 * ke);
 }
 
+/// Full throttle in 1st to 4500 rpm with the clutch locked (conventional car).
+fn at_shift_point(params: Params) -> ParallelHevPlant {
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let inp = Inputs {
+        throttle: 1.0,
+        gear_request: 1,
+        engine_on: true,
+        ..Default::default()
+    };
+    let shift_speed = 4500.0 * std::f64::consts::PI / 30.0;
+    while plant.outputs().engine_speed_rad_s < shift_speed || !plant.outputs().clutch_locked {
+        plant.step(&inp, 1e-3).unwrap();
+        assert!(plant.state().time_s < 20.0);
+    }
+    plant
+}
+
+#[test]
+fn without_clutch_slip_the_shift_is_instantaneous() {
+    let params = Params {
+        effects: PlantEffects {
+            ideal_shift: true,
+            ..Default::default()
+        },
+        ..Params::default()
+    };
+    let mut plant = at_shift_point(params.clone());
+    let gb = &params.gearbox;
+    let (n1, n2) = (gb.overall_ratio(1), gb.overall_ratio(2));
+    let r = params.body.tyre_radius_m;
+    let o0 = plant.outputs();
+    let (we0, wf0) = (o0.engine_speed_rad_s, o0.front_wheel_speed_rad_s);
+    let loss0 = o0.energy.clutch_loss_j;
+    let inp = Inputs {
+        throttle: 1.0,
+        gear_request: 2,
+        engine_on: true,
+        ..Default::default()
+    };
+    plant.step(&inp, 1e-3).unwrap();
+    let o = plant.outputs();
+    assert_eq!(o.gear, 2);
+    assert!(o.clutch_locked && o.clutch_phase == ClutchPhase::Engaged.code());
+    assert!((o.engine_speed_rad_s - n2 * o.front_wheel_speed_rad_s).abs() < 1e-9);
+    // The lock-up is a plastic coupling of the engine (n2^2 I_e at the wheels, at we0 / n2) to
+    // the car (m r^2 plus the wheel-side inertias, at wf0): it dissipates
+    // 0.5 J1 J2 / (J1 + J2) (we0 / n2 - wf0)^2; the synchroniser adds a little for the gears.
+    let ie = params.engine.inertia_kg_m2;
+    let j1 = n2 * n2 * ie;
+    let j2 = params.body.mass_kg * r * r
+        + gb.wheels_inertia_kg_m2
+        + gb.differential_inertia_kg_m2 * gb.differential_ratio.powi(2)
+        + gb.gear_inertia_kg_m2(2) * n2 * n2;
+    let hand = 0.5 * j1 * j2 / (j1 + j2) * (we0 / n2 - wf0).powi(2);
+    let lost = o.energy.clutch_loss_j - loss0;
+    assert!(lost >= hand && lost < 1.02 * hand, "{lost} vs {hand}");
+    assert!(we0 / n1 - wf0 < 1e-9, "was locked in 1st");
+    // No torque interruption: the car keeps accelerating through the shift.
+    let mut min_accel = f64::MAX;
+    for _ in 0..1000 {
+        plant.step(&inp, 1e-3).unwrap();
+        min_accel = min_accel.min(plant.outputs().acceleration_m_s2);
+    }
+    assert!(min_accel > 0.5, "{min_accel}");
+    // With the slipping shift (the paper's) the car coasts for a good part of that second.
+    let mut nominal = at_shift_point(Params::default());
+    let mut min_nominal = f64::MAX;
+    for _ in 0..1000 {
+        nominal.step(&inp, 1e-3).unwrap();
+        min_nominal = min_nominal.min(nominal.outputs().acceleration_m_s2);
+    }
+    assert!(min_nominal < 0.0, "{min_nominal}");
+    assert!(plant.outputs().vehicle_speed_m_s > nominal.outputs().vehicle_speed_m_s + 0.3);
+}
+
 #[test]
 fn energy_audit_closes_with_each_effect() {
     let hybrid = hybrid_params();
@@ -227,6 +302,13 @@ fn energy_audit_closes_with_each_effect() {
             "rotating_inertia",
             PlantEffects {
                 extra_rotating_inertia_kg_m2: 4.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "clutch_slip off",
+            PlantEffects {
+                ideal_shift: true,
                 ..Default::default()
             },
         ),
