@@ -83,6 +83,10 @@
                 parameters="shift_disengage_time shift_synchronise_time shift_engage_time"
                 signals="clutch_slip_speed clutch_phase clutch_torque engine_speed acceleration jerk vehicle_speed"
                 description="Shift dynamics of the dry clutch: capacity ramps down, the gearbox synchronises with the clutch open, the clutch slips while it re-engages: the traction interruption and the engine-speed flare of every shift; off, shifts are instantaneous and the clutch re-locks at once"/>
+        <Effect name="engine_start_stop" flag="effect_engine_start_stop"
+                parameters="starter_torque firing_speed start_fuel"
+                signals="engine_speed fuel_rate fuel_used starter_shaft_torque clutch_phase acceleration"
+                description="Engine start and stop transients: cranking by the starter up to the firing speed with the clutch open, start enrichment fuel after firing, stall below half the firing speed; the run-down after switch-off is friction-driven as in the nominal model"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
         </Presets>
@@ -444,6 +448,24 @@
     <ScalarVariable name="effect_clutch_slip" valueReference="118" description="Effect clutch_slip: gear shifts run the clutch's disengage (shift_disengage_time), synchronise (shift_synchronise_time) and slipping re-engage (shift_engage_time) phases with the traction interruption (the paper's 1 s shift); off = idealised instantaneous shift, the clutch re-locks at once (launch from rest still slips)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_engine_start_stop" valueReference="119" description="Effect engine_start_stop: a switched-on engine below firing_speed does not fire; the starter cranks it with starter_torque (clutch open) until it fires, the start enrichment injects start_fuel over 1 s after firing, and an engine pulled below half the firing speed stalls (off = ideal starter: the engine fires at any speed, even at rest)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_torque" valueReference="120" description="Starter torque at the crankshaft while cranking (0.8-1.2 kW starters give 15-40 N m)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="5" max="100" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="firing_speed" valueReference="121" description="Engine speed from which the engine fires (150-400 rpm; 250 rpm)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="10" max="100" start="26.18"/>
+    </ScalarVariable>
+    <ScalarVariable name="start_fuel" valueReference="122" description="Start enrichment: extra fuel mass per start, injected over 1 s after firing, producing no torque (warm restart 0.1-0.5 g)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0" max="0.002" start="0.0003"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_shaft_torque" valueReference="123" description="Starter torque on the crankshaft (effect engine_start_stop; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_work" valueReference="124" description="Starter work on the crankshaft since the start, an energy source of the audit (effect engine_start_stop; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -489,6 +511,8 @@
       <Unknown index="99"/>
       <Unknown index="100"/>
       <Unknown index="115"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="60"/>
@@ -533,6 +557,8 @@
       <Unknown index="99"/>
       <Unknown index="100"/>
       <Unknown index="115"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -2,6 +2,7 @@
 
 use crate::components::dc_motor::DcMotorParams;
 use crate::components::engine_lag::EngineLag;
+use crate::components::starter::StartStop;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
@@ -150,6 +151,13 @@ fn params(s: &Store) -> Result<Params, String> {
         p.effects.extra_rotating_inertia_kg_m2 = s[v::EXTRA_ROTATING_INERTIA_KG_M2];
     }
     p.effects.ideal_shift = !s[v::EFFECT_CLUTCH_SLIP];
+    if s[v::EFFECT_ENGINE_START_STOP] {
+        p.effects.start_stop = Some(StartStop {
+            starter_torque_n_m: s[v::STARTER_TORQUE_N_M],
+            firing_speed_rad_s: s[v::FIRING_SPEED_RAD_S],
+            start_fuel_kg: s[v::START_FUEL_KG],
+        });
+    }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
     if s[v::EFFECT_BATTERY_RESISTANCE] {
@@ -316,6 +324,8 @@ impl Model for ParallelHev {
         s[v::FRONT_TRACTION_LIMITED] = o.front_traction_limited;
         s[v::REAR_TRACTION_LIMITED] = o.rear_traction_limited;
         s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
+        s[v::STARTER_SHAFT_TORQUE_N_M] = o.starter_torque_n_m;
+        s[v::STARTER_WORK_J] = o.energy.starter_work_j;
         let e = &o.energy;
         s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
         s[v::FUEL_ENERGY_J] = e.fuel_energy_j;

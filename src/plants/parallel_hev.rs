@@ -40,6 +40,7 @@ use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOut
 use crate::components::engine_lag::EngineLag;
 use crate::components::engine_map::{Engine, EngineMap, EngineOutput, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
+use crate::components::starter::{StartState, StartStep, StartStop};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
@@ -102,12 +103,17 @@ pub struct PlantEffects {
     pub extra_rotating_inertia_kg_m2: f64,
     /// Effect clutch_slip off: gear changes without the clutch's slipping shift phases.
     pub ideal_shift: bool,
+    /// Cranking by the starter, firing speed and start enrichment.
+    pub start_stop: Option<StartStop>,
 }
 
 impl PlantEffects {
     pub fn validate(&self) -> Result<(), String> {
         if let Some(l) = &self.engine_lag {
             l.validate()?;
+        }
+        if let Some(s) = &self.start_stop {
+            s.validate()?;
         }
         let x = self.extra_rotating_inertia_kg_m2;
         if !(x.is_finite() && x >= 0.0) {
@@ -130,6 +136,8 @@ impl PlantEffects {
 pub struct EffectState {
     /// Lagged combustion torque (engine torque above the motoring torque), effect engine_lag.
     pub combustion_torque_n_m: f64,
+    /// Effect engine_start_stop: whether the engine has fired, start enrichment left.
+    pub start: StartState,
 }
 
 impl Default for Params {
@@ -254,6 +262,9 @@ pub struct EnergyAudit {
     pub initial_stored_electric_j: f64,
     /// Energy the motors drew that the battery could not supply (zero unless it hit a limit).
     pub dc_link_shortfall_j: f64,
+    /// Effect engine_start_stop: the starter's work on the crankshaft (a source).
+    #[serde(default)]
+    pub starter_work_j: f64,
 }
 
 impl EnergyAudit {
@@ -270,7 +281,10 @@ impl EnergyAudit {
     }
 
     pub fn sources_j(&self) -> f64 {
-        self.engine_shaft_work_j + self.battery_chemical_j + self.dc_link_shortfall_j
+        self.engine_shaft_work_j
+            + self.battery_chemical_j
+            + self.dc_link_shortfall_j
+            + self.starter_work_j
     }
 
     /// Sources minus sinks; zero for a perfect balance.
@@ -303,6 +317,9 @@ pub struct StepSignals {
     pub rear_limit_n: f64,
     pub front_limited: bool,
     pub rear_limited: bool,
+    /// Effect engine_start_stop: starter torque on the crankshaft.
+    #[serde(default)]
+    pub starter_torque_n_m: f64,
     /// Effect driveline_losses: loss torque capacity at the wheels, both axles.
     #[serde(default)]
     pub driveline_loss_torque_n_m: f64,
@@ -366,6 +383,7 @@ pub struct Outputs {
     pub front_traction_limited: bool,
     pub rear_traction_limited: bool,
     pub driveline_loss_torque_n_m: f64,
+    pub starter_torque_n_m: f64,
     pub energy: EnergyAudit,
 }
 
@@ -419,6 +437,7 @@ impl ParallelHevPlant {
         state.clutch.phase = ClutchPhase::Open;
         if params.initial_engine_running {
             state.engine.speed_rad_s = params.engine.idle_speed_rad_s;
+            state.fx.start.fired = true;
         }
         let mut plant = Self {
             params,
@@ -589,6 +608,9 @@ impl ParallelHevPlant {
         if self.params.effects.ideal_shift {
             self.shift_instantly(gear_req);
         }
+        // Effect engine_start_stop: a switched-on engine fires only once cranked to speed.
+        let start = self.start_stop(inp.engine_on, h);
+        let engine_on = start.firing;
         let gear_old = self.gear();
         let wf = self.front_wheel_speed();
         let disc_old = self.params.gearbox.overall_ratio(gear_old) * wf;
@@ -600,7 +622,7 @@ impl ParallelHevPlant {
         let cl = self.clutch.step(
             &mut self.state.clutch,
             gear_req,
-            inp.engine_on,
+            engine_on,
             self.state.engine.speed_rad_s,
             disc_for_launch,
             idle,
@@ -654,9 +676,11 @@ impl ParallelHevPlant {
         }
         let eng = self
             .engine
-            .step(&mut self.state.engine, throttle, inp.engine_on, h);
+            .step(&mut self.state.engine, throttle, engine_on, h);
         let eng = self.lag_engine(eng, h);
-        let te = eng.torque_n_m;
+        let eng = self.add_start_fuel(eng, &start, h);
+        let t_starter = start.starter_torque_n_m;
+        let te = eng.torque_n_m + t_starter;
 
         // Motors and battery.
         let nm = self.params.motor_count();
@@ -877,10 +901,12 @@ impl ParallelHevPlant {
             we0 + (te - t_cl) / ie * h
         };
         let mut engine_work = te * 0.5 * (we0 + we1) * h;
+        let mut starter_work = t_starter * 0.5 * (we0 + we1) * h;
         if !locked && we1 < 0.0 {
             // The engine's friction stops it; its work is what removes the kinetic energy.
             we1 = 0.0;
             engine_work = -0.5 * ie * we0 * we0 + t_cl * 0.5 * we0 * h;
+            starter_work = 0.0;
         }
 
         // Energy terms with mean speeds.
@@ -889,7 +915,8 @@ impl ParallelHevPlant {
         let wr_avg = 0.5 * (wr0 + wr1);
         let we_avg = 0.5 * (we0 + we1);
         let e = &mut self.state.energy;
-        e.engine_shaft_work_j += engine_work;
+        e.engine_shaft_work_j += engine_work - starter_work;
+        e.starter_work_j += starter_work;
         e.fuel_energy_j += eng.fuel_rate_kg_s * h * self.params.engine.fuel_lhv_j_per_kg;
         if gear != 0 {
             if locked {
@@ -986,7 +1013,8 @@ impl ParallelHevPlant {
         let wf_now = self.front_wheel_speed();
         let l = &mut self.state.last;
         l.accel_m_s2 = a;
-        l.engine_torque_n_m = te;
+        l.engine_torque_n_m = eng.torque_n_m;
+        l.starter_torque_n_m = t_starter;
         l.fuel_rate_kg_s = eng.fuel_rate_kg_s;
         l.clutch_capacity_n_m = cap;
         l.clutch_torque_n_m = if gear == 0 { 0.0 } else { t_cl };
@@ -1011,6 +1039,35 @@ impl ParallelHevPlant {
         l.front_limited = self.state.front_sliding;
         l.rear_limited = self.state.rear_sliding;
         l.driveline_loss_torque_n_m = loss_f + loss_r;
+    }
+
+    /// Effect engine_start_stop: whether the engine fires over the next step, the starter torque
+    /// and the start enrichment; without the effect a switched-on engine fires at any speed.
+    fn start_stop(&mut self, engine_on: bool, h: f64) -> StartStep {
+        match &self.params.effects.start_stop {
+            None => StartStep {
+                firing: engine_on,
+                ..Default::default()
+            },
+            Some(ss) => ss.step(
+                &mut self.state.fx.start,
+                engine_on,
+                self.state.engine.speed_rad_s,
+                h,
+            ),
+        }
+    }
+
+    /// Effect engine_start_stop: the start enrichment fuel on top of the map's.
+    fn add_start_fuel(&mut self, eng: EngineOutput, start: &StartStep, h: f64) -> EngineOutput {
+        if start.extra_fuel_kg_s == 0.0 {
+            return eng;
+        }
+        self.state.engine.fuel_mass_kg += start.extra_fuel_kg_s * h;
+        EngineOutput {
+            fuel_rate_kg_s: eng.fuel_rate_kg_s + start.extra_fuel_kg_s,
+            ..eng
+        }
     }
 
     /// Effect engine_lag: the combustion part of the engine torque (above the motoring torque)
@@ -1233,6 +1290,7 @@ impl ParallelHevPlant {
             front_traction_limited: l.front_limited,
             rear_traction_limited: l.rear_limited,
             driveline_loss_torque_n_m: l.driveline_loss_torque_n_m,
+            starter_torque_n_m: l.starter_torque_n_m,
             energy: s.energy.clone(),
         }
     }

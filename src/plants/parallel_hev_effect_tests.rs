@@ -4,6 +4,7 @@
 use super::tests::{hybrid_params, run_drive, Driver};
 use super::*;
 use crate::components::engine_lag::EngineLag;
+use crate::components::starter::StartStop;
 use crate::components::vehicle_body::DrivelineLosses;
 
 /// Drive the 260 s test profile to `t_end` with the test driver; returns the plant and driver.
@@ -273,6 +274,126 @@ fn without_clutch_slip_the_shift_is_instantaneous() {
     }
     assert!(min_nominal < 0.0, "{min_nominal}");
     assert!(plant.outputs().vehicle_speed_m_s > nominal.outputs().vehicle_speed_m_s + 0.3);
+}
+
+fn start_stop() -> StartStop {
+    StartStop {
+        starter_torque_n_m: 20.0,
+        firing_speed_rad_s: 26.18,
+        start_fuel_kg: 3e-4,
+    }
+}
+
+#[test]
+fn start_stop_cranks_for_the_hand_computed_time_then_enriches() {
+    let params = Params {
+        initial_engine_running: false,
+        effects: PlantEffects {
+            start_stop: Some(start_stop()),
+            ..Default::default()
+        },
+        ..Params::default()
+    };
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let inp = Inputs {
+        gear_request: 0,
+        engine_on: true,
+        ..Default::default()
+    };
+    // Cranking against the motoring friction held below the map's lowest speed (9.399 N m):
+    // (20 - 9.399) / 0.1367 = 77.55 rad/s2, so 26.18 rad/s after 0.3376 s.
+    let alpha = (20.0 - 9.399) / 0.1367;
+    let t_fire = 26.18 / alpha;
+    let mut fired_at = None;
+    let map = EngineMap::geo_metro_1l().unwrap();
+    let mut extra_seen = 0.0f64;
+    for k in 1..=3000 {
+        plant.step(&inp, 1e-3).unwrap();
+        let o = plant.outputs();
+        let t = k as f64 * 1e-3;
+        if k == 200 {
+            assert!(
+                (o.engine_speed_rad_s - alpha * t).abs() < 0.1,
+                "{}",
+                o.engine_speed_rad_s
+            );
+            assert_eq!(o.starter_torque_n_m, 20.0);
+            assert_eq!(o.fuel_used_ml, 0.0);
+            assert_eq!(o.clutch_phase, ClutchPhase::Open.code());
+        }
+        if fired_at.is_none() && o.starter_torque_n_m == 0.0 {
+            fired_at = Some(t);
+        }
+        if let Some(tf) = fired_at {
+            if t > tf + 0.01 && t < tf + 0.9 {
+                // The enrichment rides on the map's fuel rate: 0.3 g over 1 s.
+                let w = plant.state().engine.speed_rad_s;
+                let extra = o.fuel_rate_kg_s - map.fuel_rate_kg_s(w, o.engine_torque_n_m);
+                extra_seen = extra_seen.max(extra);
+            }
+        }
+    }
+    let tf = fired_at.expect("never fired");
+    assert!((tf - t_fire).abs() < 2e-3, "{tf} vs {t_fire}");
+    assert!((extra_seen - 3e-4).abs() < 2e-5, "{extra_seen}");
+    let o = plant.outputs();
+    let idle = plant.params().engine.idle_speed_rad_s;
+    assert!((o.engine_speed_rad_s - idle).abs() < 0.05 * idle);
+    // Starter work: 20 N m over the 26.18 rad / 2 * t_fire of crank angle.
+    let crank_angle = 0.5 * 26.18 * t_fire;
+    let e = &o.energy;
+    assert!((e.starter_work_j - 20.0 * crank_angle).abs() < 0.01 * 20.0 * crank_angle);
+    assert!(e.residual_j().abs() < 1e-6 * e.fuel_energy_j, "{e:#?}");
+
+    // The ideal starter of the nominal model: fires at once, never cranks.
+    let mut ideal = ParallelHevPlant::new(Params {
+        initial_engine_running: false,
+        ..Params::default()
+    })
+    .unwrap();
+    ideal.step(&inp, 0.1).unwrap();
+    let o = ideal.outputs();
+    assert!(o.fuel_rate_kg_s > 0.0 && o.starter_torque_n_m == 0.0);
+    // It runs up under its own torque, three times faster than the starter cranks.
+    assert!(
+        o.engine_speed_rad_s > 3.0 * alpha * 0.1,
+        "{}",
+        o.engine_speed_rad_s
+    );
+}
+
+#[test]
+fn start_stop_audit_closes_through_stops_and_flying_restarts() {
+    let params = Params {
+        effects: PlantEffects {
+            start_stop: Some(start_stop()),
+            ..Default::default()
+        },
+        ..hybrid_params()
+    };
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let mut d = Driver {
+        integral: 0.0,
+        gear: 0,
+    };
+    let dt = 0.01;
+    let mut cranked = 0.0;
+    for k in 0..26_000 {
+        let t = k as f64 * dt;
+        let mut inp = d.inputs(&plant, t, dt);
+        // Off while braking and standing, restarted while the motors launch the car.
+        inp.engine_on = !(150.0..205.0).contains(&t);
+        plant.step(&inp, dt).unwrap();
+        if plant.outputs().starter_torque_n_m > 0.0 {
+            cranked += dt;
+        }
+    }
+    let e = plant.outputs().energy;
+    let scale = e.engine_shaft_work_j.abs() + e.battery_chemical_j.abs();
+    assert!(e.residual_j().abs() < 1e-4 * scale, "{e:#?}");
+    assert!(e.starter_work_j > 0.0);
+    // One restart from rest (the engine ran down while off): cranked about 0.34 s.
+    assert!((0.3..0.4).contains(&cranked), "{cranked}");
 }
 
 #[test]
