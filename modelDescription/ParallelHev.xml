@@ -15,6 +15,8 @@
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="V.s/rad"><BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/></Unit>
@@ -87,6 +89,10 @@
                 parameters="starter_torque firing_speed start_fuel"
                 signals="engine_speed fuel_rate fuel_used starter_shaft_torque clutch_phase acceleration"
                 description="Engine start and stop transients: cranking by the starter up to the firing speed with the clutch open, start enrichment fuel after firing, stall below half the firing speed; the run-down after switch-off is friction-driven as in the nominal model"/>
+        <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+                parameters="driveline_stiffness driveline_damping"
+                signals="acceleration jerk engine_speed front_wheel_speed front_shaft_torque front_shaft_twist"
+                description="Half-shaft torsional stiffness and damping between the front driveline and the front wheels: the shuffle oscillation after tip-ins, shifts and clutch lock-ups, behind the jerk"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
         </Presets>
@@ -466,6 +472,21 @@
     <ScalarVariable name="starter_work" valueReference="124" description="Starter work on the crankshaft since the start, an energy source of the audit (effect engine_start_stop; 0 without)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_driveline_compliance" valueReference="125" description="Effect driveline_compliance: the front driveline (differential, gearbox, and the engine with the clutch locked) drives the front wheels through half-shafts of driveline_stiffness and driveline_damping, a torsional degree of freedom integrated implicitly (off = rigid half-shafts)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_stiffness" valueReference="126" description="Torsional stiffness of both front half-shafts together at the wheels (5-50 kN m/rad per shaft pair for a small car); shuffle frequency about sqrt(k / J_driveline): 2.5 Hz in 1st, 13 Hz in 5th at 15 kN m/rad" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="1000" max="100000" start="15000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_damping" valueReference="127" description="Torsional damping of the front half-shafts together (decay rate c / (2 J_driveline))" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" max="2000" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_shaft_torque" valueReference="128" description="Torque in the front half-shafts at the wheels (rigid: the driveline torque less what accelerates the driveline's own inertia)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_shaft_twist" valueReference="129" description="Front half-shaft twist, driveline minus wheel angle (effect driveline_compliance; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -513,6 +534,8 @@
       <Unknown index="115"/>
       <Unknown index="123"/>
       <Unknown index="124"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="60"/>
@@ -559,6 +582,8 @@
       <Unknown index="115"/>
       <Unknown index="123"/>
       <Unknown index="124"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

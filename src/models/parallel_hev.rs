@@ -2,6 +2,7 @@
 
 use crate::components::dc_motor::DcMotorParams;
 use crate::components::engine_lag::EngineLag;
+use crate::components::half_shaft::HalfShaft;
 use crate::components::starter::StartStop;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::parallel_hev::{v, INFO};
@@ -156,6 +157,12 @@ fn params(s: &Store) -> Result<Params, String> {
             starter_torque_n_m: s[v::STARTER_TORQUE_N_M],
             firing_speed_rad_s: s[v::FIRING_SPEED_RAD_S],
             start_fuel_kg: s[v::START_FUEL_KG],
+        });
+    }
+    if s[v::EFFECT_DRIVELINE_COMPLIANCE] {
+        p.effects.compliance = Some(HalfShaft {
+            stiffness_n_m_per_rad: s[v::DRIVELINE_STIFFNESS_N_M_RAD],
+            damping_n_m_s_per_rad: s[v::DRIVELINE_DAMPING_N_M_S_RAD],
         });
     }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
@@ -326,6 +333,8 @@ impl Model for ParallelHev {
         s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
         s[v::STARTER_SHAFT_TORQUE_N_M] = o.starter_torque_n_m;
         s[v::STARTER_WORK_J] = o.energy.starter_work_j;
+        s[v::FRONT_SHAFT_TORQUE_N_M] = o.front_shaft_torque_n_m;
+        s[v::FRONT_SHAFT_TWIST_RAD] = o.front_shaft_twist_rad;
         let e = &o.energy;
         s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
         s[v::FUEL_ENERGY_J] = e.fuel_energy_j;

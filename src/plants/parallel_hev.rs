@@ -40,6 +40,7 @@ use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOut
 use crate::components::engine_lag::EngineLag;
 use crate::components::engine_map::{Engine, EngineMap, EngineOutput, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
+use crate::components::half_shaft::{HalfShaft, ShaftTorque};
 use crate::components::starter::{StartState, StartStep, StartStop};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
@@ -105,6 +106,8 @@ pub struct PlantEffects {
     pub ideal_shift: bool,
     /// Cranking by the starter, firing speed and start enrichment.
     pub start_stop: Option<StartStop>,
+    /// Compliant front half-shafts between the driveline and the front wheels.
+    pub compliance: Option<HalfShaft>,
 }
 
 impl PlantEffects {
@@ -114,6 +117,9 @@ impl PlantEffects {
         }
         if let Some(s) = &self.start_stop {
             s.validate()?;
+        }
+        if let Some(c) = &self.compliance {
+            c.validate()?;
         }
         let x = self.extra_rotating_inertia_kg_m2;
         if !(x.is_finite() && x >= 0.0) {
@@ -138,6 +144,12 @@ pub struct EffectState {
     pub combustion_torque_n_m: f64,
     /// Effect engine_start_stop: whether the engine has fired, start enrichment left.
     pub start: StartState,
+    /// Effect driveline_compliance: speed of the front driveline (differential side of the
+    /// half-shafts, wheel-referred) and the half-shafts' twist.
+    pub front_driveline_speed_rad_s: f64,
+    pub front_shaft_twist_rad: f64,
+    /// Mean half-shaft torque of the last step.
+    pub front_shaft_torque_n_m: f64,
 }
 
 impl Default for Params {
@@ -203,6 +215,12 @@ impl Params {
                 self.internal_step_s
             ));
         }
+        if self.effects.compliance.is_some() && self.gearbox.differential_inertia_kg_m2 <= 0.0 {
+            return Err(
+                "effect_driveline_compliance needs a driveline inertia: differential_inertia > 0"
+                    .into(),
+            );
+        }
         // A sliding axle is its own degree of freedom and needs an inertia to integrate.
         if self.gearbox.wheels_inertia_kg_m2 <= 0.0 {
             return Err("gearbox wheels_inertia_kg_m2 must be positive in the plant".into());
@@ -265,6 +283,9 @@ pub struct EnergyAudit {
     /// Effect engine_start_stop: the starter's work on the crankshaft (a source).
     #[serde(default)]
     pub starter_work_j: f64,
+    /// Effect driveline_compliance: elastic energy in the twisted half-shafts.
+    #[serde(default)]
+    pub shaft_spring_j: f64,
 }
 
 impl EnergyAudit {
@@ -294,6 +315,7 @@ impl EnergyAudit {
             - (self.kinetic_j - self.initial_kinetic_j)
             - self.potential_j
             - (self.stored_electric_j - self.initial_stored_electric_j)
+            - self.shaft_spring_j
     }
 }
 
@@ -317,6 +339,11 @@ pub struct StepSignals {
     pub rear_limit_n: f64,
     pub front_limited: bool,
     pub rear_limited: bool,
+    /// Torque in the front half-shafts and their twist (twist 0 without compliance).
+    #[serde(default)]
+    pub front_shaft_torque_n_m: f64,
+    #[serde(default)]
+    pub front_shaft_twist_rad: f64,
     /// Effect engine_start_stop: starter torque on the crankshaft.
     #[serde(default)]
     pub starter_torque_n_m: f64,
@@ -384,6 +411,8 @@ pub struct Outputs {
     pub rear_traction_limited: bool,
     pub driveline_loss_torque_n_m: f64,
     pub starter_torque_n_m: f64,
+    pub front_shaft_torque_n_m: f64,
+    pub front_shaft_twist_rad: f64,
     pub energy: EnergyAudit,
 }
 
@@ -514,6 +543,34 @@ impl ParallelHevPlant {
         j
     }
 
+    /// With compliance: the front wheels' own inertia (the wheel side of the half-shafts).
+    fn front_wheel_side_inertia(&self) -> f64 {
+        0.5 * (self.params.gearbox.wheels_inertia_kg_m2
+            + self.params.effects.extra_rotating_inertia_kg_m2)
+    }
+
+    /// With compliance: the driveline side of the half-shafts (differential, gearbox and, when
+    /// locked, the engine), wheel-referred.
+    fn front_driveline_inertia(&self, gear: usize, with_engine: bool) -> f64 {
+        let g = &self.params.gearbox;
+        let n = g.overall_ratio(gear);
+        let mut j = g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
+            + g.gear_inertia_kg_m2(gear) * n * n;
+        if with_engine && gear != 0 {
+            j += self.params.engine.inertia_kg_m2 * n * n;
+        }
+        j
+    }
+
+    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid.
+    fn front_driveline_speed(&self) -> f64 {
+        if self.params.effects.compliance.is_some() {
+            self.state.fx.front_driveline_speed_rad_s
+        } else {
+            self.front_wheel_speed()
+        }
+    }
+
     fn rear_inertia(&self) -> f64 {
         let g = &self.params.gearbox;
         let jm = self.params.motor.inertia_kg_m2;
@@ -542,6 +599,19 @@ impl ParallelHevPlant {
         let (wf, wr) = (self.front_wheel_speed(), self.rear_wheel_speed());
         let gear = self.gear();
         let locked = s.clutch_locked && gear != 0;
+        if self.params.effects.compliance.is_some() {
+            let wd = s.fx.front_driveline_speed_rad_s;
+            let we = if locked {
+                self.params.gearbox.overall_ratio(gear) * wd
+            } else {
+                s.engine.speed_rad_s
+            };
+            return 0.5 * self.params.body.mass_kg * s.vehicle_speed_m_s.powi(2)
+                + 0.5 * self.front_wheel_side_inertia() * wf * wf
+                + 0.5 * self.front_driveline_inertia(gear, false) * wd * wd
+                + 0.5 * self.rear_inertia() * wr * wr
+                + 0.5 * self.params.engine.inertia_kg_m2 * we * we;
+        }
         let mut ke = 0.5 * self.params.body.mass_kg * s.vehicle_speed_m_s.powi(2)
             + 0.5 * self.front_inertia(gear, false) * wf * wf
             + 0.5 * self.rear_inertia() * wr * wr;
@@ -612,8 +682,8 @@ impl ParallelHevPlant {
         let start = self.start_stop(inp.engine_on, h);
         let engine_on = start.firing;
         let gear_old = self.gear();
-        let wf = self.front_wheel_speed();
-        let disc_old = self.params.gearbox.overall_ratio(gear_old) * wf;
+        let wd = self.front_driveline_speed();
+        let disc_old = self.params.gearbox.overall_ratio(gear_old) * wd;
         let disc_for_launch = if gear_old == 0 {
             self.state.engine.speed_rad_s
         } else {
@@ -665,7 +735,7 @@ impl ParallelHevPlant {
             } else {
                 let target_gear = self.state.clutch.target_gear.max(1);
                 let target = (self.params.gearbox.overall_ratio(target_gear)
-                    * self.front_wheel_speed())
+                    * self.front_driveline_speed())
                 .max(idle);
                 let tct = self.engine.map.closed_throttle_torque_n_m(we);
                 let twot = self.engine.map.wot_torque_n_m(we);
@@ -758,12 +828,19 @@ impl ParallelHevPlant {
         let mut tb_f_slide = 0.0;
         let mut tb_r_slide = 0.0;
         let mut rho = 0.0;
+        // The torque the front wheels get from the driveline: the driveline's own torque when it
+        // is rigid (its inertia then rides in jf); with compliance the half-shafts' mean torque
+        // `shaft`, linear in the wheels' acceleration, whose slope rides in jf.
+        let mut t_axle = 0.0;
+        let mut shaft = ShaftTorque::default();
+        let mut jd = 0.0;
+        let compliance = self.params.effects.compliance;
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
             let wf = self.front_wheel_speed();
             let we = self.state.engine.speed_rad_s;
-            let disc = n_fd * wf;
+            let disc = n_fd * self.front_driveline_speed();
             if gear == 0 {
                 t_cl = 0.0;
                 front_src = 0.0;
@@ -783,6 +860,21 @@ impl ParallelHevPlant {
                 bf_cap = bf_brake + loss_f;
                 br_cap = br_brake + loss_r;
             }
+            t_axle = front_src;
+            if let Some(c) = &compliance {
+                jd = self.front_driveline_inertia(gear, locked);
+                let fx = &self.state.fx;
+                shaft = c.torque(
+                    fx.front_shaft_twist_rad,
+                    fx.front_driveline_speed_rad_s,
+                    jd,
+                    front_src,
+                    wf,
+                    h,
+                );
+                t_axle = shaft.s0_n_m;
+                jf = self.front_wheel_side_inertia() + shaft.s1_kg_m2;
+            }
 
             // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
             let a_prev = self.state.last.accel_m_s2;
@@ -796,10 +888,10 @@ impl ParallelHevPlant {
             let mut fric_cap = roll_cap;
             if self.state.front_sliding {
                 f_other += f_f_est;
-                tb_f_slide = friction_torque(bf_cap, wf, front_src - f_f_est * r, jf, h);
+                tb_f_slide = friction_torque(bf_cap, wf, t_axle - f_f_est * r, jf, h);
             } else {
                 m_eq += jf / (r * r);
-                f_other += front_src / r;
+                f_other += t_axle / r;
                 fric_cap += bf_cap / r;
             }
             if self.state.rear_sliding {
@@ -824,7 +916,7 @@ impl ParallelHevPlant {
                 }
             } else {
                 AxleMode::Rolling {
-                    force_n: (front_src + rho * bf_cap) / r,
+                    force_n: (t_axle + rho * bf_cap) / r,
                     inertia_kg: jf / (r * r),
                 }
             };
@@ -863,11 +955,15 @@ impl ParallelHevPlant {
                 continue;
             }
             if locked {
-                let alpha_f = if self.state.front_sliding {
-                    (front_src + tb_f_slide - sol.front_force_n * r) / jf
+                let mut alpha_f = if self.state.front_sliding {
+                    (t_axle + tb_f_slide - sol.front_force_n * r) / jf
                 } else {
                     sol.accel_m_s2 / r
                 };
+                if compliance.is_some() {
+                    // The engine turns with the driveline, not with the wheels.
+                    alpha_f = (front_src - shaft.at(alpha_f)) / jd;
+                }
                 let t_req = te - ie * n_fd * alpha_f;
                 if t_req.abs() > cap {
                     self.state.clutch_locked = false;
@@ -886,9 +982,36 @@ impl ParallelHevPlant {
         let we0 = self.state.engine.speed_rad_s;
         let v1 = v0 + a * h;
         let wf1 = if self.state.front_sliding {
-            wf0 + (front_src + tb_f_slide - sol.front_force_n * r) / jf * h
+            wf0 + (t_axle + tb_f_slide - sol.front_force_n * r) / jf * h
         } else {
             v1 / r
+        };
+        let wd0 = self.front_driveline_speed();
+        let mut shaft_damping_j = 0.0;
+        if let Some(c) = &compliance {
+            let alpha_w = if self.state.front_sliding {
+                (wf1 - wf0) / h
+            } else {
+                a / r
+            };
+            let t_s = shaft.at(alpha_w);
+            let fx = &mut self.state.fx;
+            shaft_damping_j = c.advance(
+                &mut fx.front_shaft_twist_rad,
+                &mut fx.front_driveline_speed_rad_s,
+                jd,
+                front_src,
+                t_s,
+                wf0,
+                wf1,
+                h,
+            );
+            fx.front_shaft_torque_n_m = t_s;
+        }
+        let wd1 = if compliance.is_some() {
+            self.state.fx.front_driveline_speed_rad_s
+        } else {
+            wf1
         };
         let wr1 = if self.state.rear_sliding {
             wr0 + (rear_src + tb_r_slide - sol.rear_force_n * r) / jr * h
@@ -896,7 +1019,7 @@ impl ParallelHevPlant {
             v1 / r
         };
         let mut we1 = if locked {
-            n_fd * wf1
+            n_fd * wd1
         } else {
             we0 + (te - t_cl) / ie * h
         };
@@ -912,6 +1035,7 @@ impl ParallelHevPlant {
         // Energy terms with mean speeds.
         let v_avg = 0.5 * (v0 + v1);
         let wf_avg = 0.5 * (wf0 + wf1);
+        let wd_avg = 0.5 * (wd0 + wd1);
         let wr_avg = 0.5 * (wr0 + wr1);
         let we_avg = 0.5 * (we0 + we1);
         let e = &mut self.state.energy;
@@ -922,7 +1046,7 @@ impl ParallelHevPlant {
             if locked {
                 e.driveline_loss_j += mesh_loss_w(te, we_avg, n_fd, eta) * h;
             } else {
-                let disc_avg = n_fd * wf_avg;
+                let disc_avg = n_fd * wd_avg;
                 e.driveline_loss_j += mesh_loss_w(t_cl, disc_avg, n_fd, eta) * h;
                 e.clutch_loss_j += t_cl * (we_avg - disc_avg) * h;
             }
@@ -931,6 +1055,10 @@ impl ParallelHevPlant {
             let tm_total: f64 = motor_out.iter().take(nm).map(|o| o.torque_n_m).sum();
             let nd = self.params.gearbox.differential_ratio;
             e.driveline_loss_j += mesh_loss_w(tm_total, nd * wr_avg, nd, eta) * h;
+        }
+        if let Some(c) = &compliance {
+            e.driveline_loss_j += shaft_damping_j;
+            e.shaft_spring_j = c.spring_energy_j(self.state.fx.front_shaft_twist_rad);
         }
         // Motor: electric in = shaft out + losses + magnetic; shaft out at the mean speed.
         e.motor_loss_j += motor_loss * h;
@@ -994,11 +1122,17 @@ impl ParallelHevPlant {
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
         if gear != 0 && !locked && cap > 0.0 {
-            let wf_now = self.front_wheel_speed();
-            let slip0 = we0 - n_fd * wf0;
-            let slip1 = we1 - n_fd * wf_now;
-            let alpha_f = if self.state.front_sliding {
-                (wf_now - wf0) / h
+            let wd_now = self.front_driveline_speed();
+            let slip0 = we0 - n_fd * wd0;
+            let slip1 = we1 - n_fd * wd_now;
+            let alpha_f = if compliance.is_some() {
+                // Locked, engine and driveline would turn together against the shaft torque
+                // (the slipping driveline alone is far lighter and faster).
+                let t_in = transmit(te, we1, n_fd, eta);
+                (t_in - self.state.fx.front_shaft_torque_n_m)
+                    / self.front_driveline_inertia(gear, true)
+            } else if self.state.front_sliding {
+                (wd_now - wd0) / h
             } else {
                 a / r
             };
@@ -1010,7 +1144,14 @@ impl ParallelHevPlant {
         }
 
         // Signals.
-        let wf_now = self.front_wheel_speed();
+        let wf_now = self.front_driveline_speed();
+        let shaft_torque = if compliance.is_some() {
+            self.state.fx.front_shaft_torque_n_m
+        } else {
+            // Rigid: what the driveline delivers after accelerating its own inertia.
+            let locked_now = self.state.clutch_locked && gear != 0;
+            front_src - self.front_driveline_inertia(gear, locked_now) * (wf1 - wf0) / h
+        };
         let l = &mut self.state.last;
         l.accel_m_s2 = a;
         l.engine_torque_n_m = eng.torque_n_m;
@@ -1039,6 +1180,8 @@ impl ParallelHevPlant {
         l.front_limited = self.state.front_sliding;
         l.rear_limited = self.state.rear_sliding;
         l.driveline_loss_torque_n_m = loss_f + loss_r;
+        l.front_shaft_torque_n_m = shaft_torque;
+        l.front_shaft_twist_rad = self.state.fx.front_shaft_twist_rad;
     }
 
     /// Effect engine_start_stop: whether the engine fires over the next step, the starter torque
@@ -1156,8 +1299,18 @@ impl ParallelHevPlant {
             gb.gear_inertia_kg_m2(gear_old),
             gb.gear_inertia_kg_m2(gear_new),
         );
-        let base = self.front_inertia(0, false);
         let r = self.r();
+        if self.params.effects.compliance.is_some() {
+            // The half-shafts decouple the driveline: the synchroniser meets the differential.
+            let j_rest = self.front_driveline_inertia(0, false);
+            let wd = self.state.fx.front_driveline_speed_rad_s;
+            self.state.fx.front_driveline_speed_rad_s =
+                (j_rest * wd + n_new * it_old * n_old * wd) / (j_rest + it_new * n_new * n_new);
+            self.state.clutch.gear = gear_new;
+            self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
+            return;
+        }
+        let base = self.front_inertia(0, false);
         let wf = self.front_wheel_speed();
         let j_rest = if self.state.front_sliding {
             base
@@ -1181,6 +1334,16 @@ impl ParallelHevPlant {
     fn lock_clutch(&mut self, gear: usize) {
         let n = self.params.gearbox.overall_ratio(gear);
         let ie = self.params.engine.inertia_kg_m2;
+        if self.params.effects.compliance.is_some() {
+            // The engine locks to the driveline side of the half-shafts.
+            let jd = self.front_driveline_inertia(gear, false);
+            let wd = self.state.fx.front_driveline_speed_rad_s;
+            let w_b = couple(ie, self.state.engine.speed_rad_s, n, jd, wd);
+            self.state.fx.front_driveline_speed_rad_s = w_b;
+            self.state.engine.speed_rad_s = n * w_b;
+            self.state.clutch_locked = true;
+            return;
+        }
         let r = self.r();
         let wf = self.front_wheel_speed();
         let jf = self.front_inertia(gear, false);
@@ -1207,11 +1370,15 @@ impl ParallelHevPlant {
         let r = self.r();
         let gear = self.gear();
         let locked = self.state.clutch_locked && gear != 0;
+        let compliant = self.params.effects.compliance.is_some();
+        // With compliance the front wheels re-lock alone; the driveline stays behind the shafts.
+        let j_front = if compliant {
+            self.front_wheel_side_inertia()
+        } else {
+            self.front_inertia(gear, locked)
+        };
         let (j_axle, w_axle) = if front {
-            (
-                self.front_inertia(gear, locked),
-                self.state.front_wheel_speed_rad_s,
-            )
+            (j_front, self.state.front_wheel_speed_rad_s)
         } else {
             (self.rear_inertia(), self.state.rear_wheel_speed_rad_s)
         };
@@ -1220,7 +1387,7 @@ impl ParallelHevPlant {
             j_rest += self.rear_inertia();
         }
         if !front && !self.state.front_sliding {
-            j_rest += self.front_inertia(gear, locked);
+            j_rest += j_front;
         }
         let w = couple(
             j_axle,
@@ -1235,7 +1402,7 @@ impl ParallelHevPlant {
         } else {
             self.state.rear_sliding = false;
         }
-        if locked {
+        if locked && !compliant {
             let n = self.params.gearbox.overall_ratio(gear);
             self.state.engine.speed_rad_s = n * self.front_wheel_speed();
         }
@@ -1291,6 +1458,8 @@ impl ParallelHevPlant {
             rear_traction_limited: l.rear_limited,
             driveline_loss_torque_n_m: l.driveline_loss_torque_n_m,
             starter_torque_n_m: l.starter_torque_n_m,
+            front_shaft_torque_n_m: l.front_shaft_torque_n_m,
+            front_shaft_twist_rad: l.front_shaft_twist_rad,
             energy: s.energy.clone(),
         }
     }

@@ -4,6 +4,7 @@
 use super::tests::{hybrid_params, run_drive, Driver};
 use super::*;
 use crate::components::engine_lag::EngineLag;
+use crate::components::half_shaft::HalfShaft;
 use crate::components::starter::StartStop;
 use crate::components::vehicle_body::DrivelineLosses;
 
@@ -396,6 +397,122 @@ fn start_stop_audit_closes_through_stops_and_flying_restarts() {
     assert!((0.3..0.4).contains(&cranked), "{cranked}");
 }
 
+fn shafts(k: f64, c: f64) -> Option<HalfShaft> {
+    Some(HalfShaft {
+        stiffness_n_m_per_rad: k,
+        damping_n_m_s_per_rad: c,
+    })
+}
+
+/// Tip-in in 4th at 50 km/h with compliant half-shafts: the twist after a throttle step.
+fn tip_in(k: f64, c: f64) -> (ParallelHevPlant, Vec<f64>) {
+    let params = Params {
+        effects: PlantEffects {
+            compliance: shafts(k, c),
+            ..Default::default()
+        },
+        ..Params::default()
+    };
+    let (mut plant, d) = drive_to(params, 40.0);
+    assert_eq!(plant.gear(), 4);
+    let hold = Inputs {
+        throttle: 0.3,
+        gear_request: d.gear,
+        engine_on: true,
+        ..Default::default()
+    };
+    plant.step(&hold, 2.0).unwrap();
+    let step = Inputs {
+        throttle: 0.45,
+        ..hold
+    };
+    let mut twist = Vec::new();
+    for _ in 0..1500 {
+        plant.step(&step, 1e-3).unwrap();
+        assert!(plant.outputs().clutch_locked);
+        twist.push(plant.outputs().front_shaft_twist_rad);
+    }
+    (plant, twist)
+}
+
+#[test]
+fn compliant_shafts_shuffle_at_the_two_inertia_frequency() {
+    let (k, h) = (15_000.0, 1e-3);
+    let (plant, twist) = tip_in(k, 0.0);
+    // Two inertias on the shaft: the driveline with the engine in 4th and the car with its
+    // wheels, all at the wheels: w = sqrt(k (1 / J_d + 1 / J_v)).
+    let p = plant.params();
+    let gb = &p.gearbox;
+    let n4 = gb.overall_ratio(4);
+    let jd = (p.engine.inertia_kg_m2 + gb.gear_inertia_kg_m2(4)) * n4 * n4
+        + gb.differential_inertia_kg_m2 * gb.differential_ratio.powi(2);
+    let r = p.body.tyre_radius_m;
+    let jv = p.body.mass_kg * r * r + gb.wheels_inertia_kg_m2;
+    let w = (k * (1.0 / jd + 1.0 / jv)).sqrt();
+    let period = 2.0 * std::f64::consts::PI / w;
+    // Oscillation about the slowly drifting static twist: take crossings of the local mean
+    // (a moving average over one hand-computed period).
+    let m = (period / h).round() as usize;
+    let mean = |i: usize| twist[i - m / 2..i + m / 2].iter().sum::<f64>() / m as f64;
+    let ups: Vec<f64> = (m..twist.len() - m)
+        .filter(|&i| twist[i - 1] < mean(i - 1) && twist[i] >= mean(i))
+        .map(|i| i as f64 * h)
+        .collect();
+    assert!(ups.len() >= 5, "{ups:?}");
+    let measured = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    assert!(
+        (measured / period - 1.0).abs() < 0.02,
+        "{measured} vs {period}"
+    );
+}
+
+#[test]
+fn shaft_damping_decays_the_shuffle() {
+    // Decay rate (c / 2) (1 / J_d + 1 / J_v), about 5.7 / s in 4th with c = 40 N m s/rad, plus
+    // the engine's own damping: its torque falls with speed at part throttle (-dT/dw at the
+    // engine, n^2 eta at the wheels), acting on the driveline side.
+    let (k, c, h) = (15_000.0, 40.0, 1e-3);
+    let (plant, twist) = tip_in(k, c);
+    let p = plant.params();
+    let gb = &p.gearbox;
+    let n4 = gb.overall_ratio(4);
+    let jd = (p.engine.inertia_kg_m2 + gb.gear_inertia_kg_m2(4)) * n4 * n4
+        + gb.differential_inertia_kg_m2 * gb.differential_ratio.powi(2);
+    let r = p.body.tyre_radius_m;
+    let jv = p.body.mass_kg * r * r + gb.wheels_inertia_kg_m2;
+    let map = EngineMap::geo_metro_1l().unwrap();
+    let we = plant.outputs().engine_speed_rad_s;
+    let c_engine =
+        -(map.torque_n_m(we + 1.0, 0.45) - map.torque_n_m(we - 1.0, 0.45)) / 2.0 * n4 * n4 * 0.95;
+    assert!(c_engine > 0.0 && c_engine < 0.1 * c, "{c_engine}");
+    let rate = 0.5 * c * (1.0 / jd + 1.0 / jv) + 0.5 * c_engine / jd * jv / (jd + jv);
+    let period = 2.0 * std::f64::consts::PI / (k * (1.0 / jd + 1.0 / jv)).sqrt();
+    let m = (period / h).round() as usize;
+    let swing = |t0: f64| {
+        let i0 = (t0 / h) as usize;
+        let w = &twist[i0..i0 + m];
+        w.iter().cloned().fold(f64::MIN, f64::max) - w.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    // Least-squares slope of ln(swing) over 0.05 .. 0.45 s.
+    let pts: Vec<(f64, f64)> = (1..=9)
+        .map(|i| {
+            let t = 0.05 * i as f64;
+            (t, swing(t).ln())
+        })
+        .collect();
+    let n = pts.len() as f64;
+    let (st, sy) = pts.iter().fold((0.0, 0.0), |(a, b), (t, y)| (a + t, b + y));
+    let (tm, ym) = (st / n, sy / n);
+    let slope = pts.iter().map(|(t, y)| (t - tm) * (y - ym)).sum::<f64>()
+        / pts.iter().map(|(t, _)| (t - tm).powi(2)).sum::<f64>();
+    // Within 10 %: the road loads and the motoring torque's own speed dependence add a little.
+    assert!(
+        (-slope / rate - 1.0).abs() < 0.1,
+        "decay {} vs {rate}",
+        -slope
+    );
+}
+
 #[test]
 fn energy_audit_closes_with_each_effect() {
     let hybrid = hybrid_params();
@@ -430,6 +547,27 @@ fn energy_audit_closes_with_each_effect() {
             "clutch_slip off",
             PlantEffects {
                 ideal_shift: true,
+                ..Default::default()
+            },
+        ),
+        (
+            "driveline_compliance",
+            PlantEffects {
+                compliance: shafts(15_000.0, 100.0),
+                ..Default::default()
+            },
+        ),
+        (
+            "driveline_compliance stiff undamped",
+            PlantEffects {
+                compliance: shafts(1e5, 0.0),
+                ..Default::default()
+            },
+        ),
+        (
+            "driveline_compliance soft",
+            PlantEffects {
+                compliance: shafts(1000.0, 20.0),
                 ..Default::default()
             },
         ),
