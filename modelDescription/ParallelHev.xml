@@ -95,6 +95,9 @@
                 description="Half-shaft torsional stiffness and damping between the front driveline and the front wheels: the shuffle oscillation after tip-ins, shifts and clutch lock-ups, behind the jerk"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
+          <Preset name="rigid_minimal" effects=""/>
+          <Preset name="drivability" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_compliance"/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence road_grade regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_losses rotating_inertia driveline_compliance"/>
         </Presets>
       </Effects>
     </Tool>

@@ -370,6 +370,19 @@ impl Model for ParallelHev {
                 ("effect_battery_resistance", 0.0),
                 ("effect_motor_current_dynamics", 0.0),
             ],
+            // Every effect beyond the paper on, the slipping shift off.
+            vec![
+                ("configuration", 1.0),
+                ("initial_soc", 0.7),
+                ("throttle", 0.4),
+                ("motor_torque_request", 30.0),
+                ("effect_engine_lag", 1.0),
+                ("effect_engine_start_stop", 1.0),
+                ("effect_clutch_slip", 0.0),
+                ("effect_driveline_losses", 1.0),
+                ("effect_rotating_inertia", 1.0),
+                ("effect_driveline_compliance", 1.0),
+            ],
         ]
     }
 }
@@ -423,6 +436,35 @@ mod effect_tests {
             r.speed.push(s[v::VEHICLE_SPEED_M_S]);
         }
         r
+    }
+
+    #[test]
+    fn new_effect_flags_reach_the_plant_parameters() {
+        let mut s = Store::with_start_values(&INFO);
+        let p = params(&s).unwrap();
+        // Off by default (clutch_slip on): the paper's plant.
+        assert_eq!(
+            p.effects,
+            crate::plants::parallel_hev::PlantEffects::default()
+        );
+        s[v::EFFECT_ENGINE_LAG] = true;
+        s[v::ENGINE_LAG_TIME_CONSTANT_S] = 0.25;
+        s[v::EFFECT_ENGINE_START_STOP] = true;
+        s[v::STARTER_TORQUE_N_M] = 30.0;
+        s[v::EFFECT_CLUTCH_SLIP] = false;
+        s[v::EFFECT_DRIVELINE_LOSSES] = true;
+        s[v::DRIVELINE_LOSS_CONSTANT_N_M] = 7.0;
+        s[v::EFFECT_ROTATING_INERTIA] = true;
+        s[v::EXTRA_ROTATING_INERTIA_KG_M2] = 2.5;
+        s[v::EFFECT_DRIVELINE_COMPLIANCE] = true;
+        s[v::DRIVELINE_STIFFNESS_N_M_RAD] = 20_000.0;
+        let fx = params(&s).unwrap().effects;
+        assert_eq!(fx.engine_lag.unwrap().time_constant_s, 0.25);
+        assert_eq!(fx.start_stop.unwrap().starter_torque_n_m, 30.0);
+        assert!(fx.ideal_shift);
+        assert_eq!(fx.driveline_losses.unwrap().constant_n_m, 7.0);
+        assert_eq!(fx.extra_rotating_inertia_kg_m2, 2.5);
+        assert_eq!(fx.compliance.unwrap().stiffness_n_m_per_rad, 20_000.0);
     }
 
     #[test]
