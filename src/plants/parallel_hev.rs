@@ -26,6 +26,13 @@
 //!   still cannot supply is booked as `dc_link_shortfall_j` (a source, normally zero).
 //! - Aerodynamic lift and the drag's pitch moment are ignored in the weight transfer.
 //!
+//! Optional effects ([`PlantEffects`], all off by default, in their own components and small
+//! functions): engine torque lag, starter cranking and start enrichment, an instantaneous shift
+//! instead of the slipping one, friction-like driveline losses at the wheels, extra rotating
+//! inertia, and compliant front half-shafts (the driveline then has its own speed and twist; see
+//! `components::half_shaft` for the implicit coupling). With every effect off the arithmetic is
+//! the paper model's, bit for bit.
+//!
 //! During a gear shift the engine management follows the automated-manual pattern: while the
 //! clutch disengages the throttle is ramped with the clutch capacity, and until the clutch has
 //! re-locked the throttle is set by a rev-matching controller aiming at the new gear's input
