@@ -15,6 +15,8 @@
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="V.s/rad"><BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/></Unit>
@@ -67,8 +69,35 @@
                 parameters="motor_current_bandwidth"
                 signals="motor1_current motor1_torque jerk"
                 description="Armature current follows its reference through the PI current loop (first order, motor_current_bandwidth); off, the current and torque follow the request instantly"/>
+        <Effect name="engine_lag" flag="effect_engine_lag"
+                parameters="engine_lag_time_constant"
+                signals="engine_torque engine_speed fuel_rate acceleration jerk"
+                description="Intake manifold filling: the engine's combustion torque follows the map through a first-order lag (0.1-0.3 s), so tip-ins and tip-outs build up over the time constant; off, the map torque acts at once"/>
+        <Effect name="driveline_losses" flag="effect_driveline_losses"
+                parameters="driveline_loss_constant driveline_loss_fraction"
+                signals="acceleration vehicle_speed fuel_rate battery_current driveline_loss_torque"
+                description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting, on top of the driveline efficiency"/>
+        <Effect name="rotating_inertia" flag="effect_rotating_inertia"
+                parameters="extra_rotating_inertia"
+                signals="acceleration vehicle_speed engine_speed fuel_rate battery_current"
+                description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift"/>
+        <Effect name="clutch_slip" flag="effect_clutch_slip"
+                parameters="shift_disengage_time shift_synchronise_time shift_engage_time"
+                signals="clutch_slip_speed clutch_phase clutch_torque engine_speed acceleration jerk vehicle_speed"
+                description="Shift dynamics of the dry clutch: capacity ramps down, the gearbox synchronises with the clutch open, the clutch slips while it re-engages: the traction interruption and the engine-speed flare of every shift; off, shifts are instantaneous and the clutch re-locks at once"/>
+        <Effect name="engine_start_stop" flag="effect_engine_start_stop"
+                parameters="starter_torque firing_speed start_fuel"
+                signals="engine_speed fuel_rate fuel_used starter_shaft_torque clutch_phase acceleration"
+                description="Engine start and stop transients: cranking by the starter up to the firing speed with the clutch open, start enrichment fuel after firing, stall below half the firing speed; the run-down after switch-off is friction-driven as in the nominal model"/>
+        <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+                parameters="driveline_stiffness driveline_damping"
+                signals="acceleration jerk engine_speed front_wheel_speed front_shaft_torque front_shaft_twist"
+                description="Half-shaft torsional stiffness and damping between the front driveline and the front wheels: the shuffle oscillation after tip-ins, shifts and clutch lock-ups, behind the jerk"/>
         <Presets>
-          <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics"/>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
+          <Preset name="rigid_minimal" effects=""/>
+          <Preset name="drivability" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_compliance"/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence road_grade regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_losses rotating_inertia driveline_compliance"/>
         </Presets>
       </Effects>
     </Tool>
@@ -401,6 +430,66 @@
     <ScalarVariable name="motor_current_bandwidth" valueReference="109" description="Bandwidth of the armature current loop (2 pi 50 Hz; the PI zero cancels the armature pole)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" min="10" max="5000" start="314.1592653589793"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_engine_lag" valueReference="110" description="Effect engine_lag: the combustion torque (above the motoring torque) follows the map through a first-order manifold-filling lag of engine_lag_time_constant, and the fuel follows the lagged torque (off = the map torque at once)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_lag_time_constant" valueReference="111" description="Intake manifold filling time constant of the combustion torque (0.1-0.3 s for a port-injected SI engine)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.01" max="1" start="0.15"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_losses" valueReference="112" description="Effect driveline_losses: friction-like mesh and bearing loss torque driveline_loss_constant + driveline_loss_fraction |T_drive| at the wheels (constant split equally between the axles, fraction of each axle's drive torque), on top of the driveline efficiency (off = no extra losses)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_constant" valueReference="113" description="Load-independent loss torque at the wheels, both axles together (bearings, seals, oil churning)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="200" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_fraction" valueReference="114" description="Load-dependent loss torque as a fraction of each axle's drive torque magnitude at the wheels (gear mesh beyond the driveline efficiency)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.3" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_torque" valueReference="115" description="Driveline loss torque capacity at the wheels, both axles (effect driveline_losses; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rotating_inertia" valueReference="116" description="Effect rotating_inertia: extra_rotating_inertia at the wheels, split equally between the axles, on top of the paper's Table 1 inertias (off = Table 1 only)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extra_rotating_inertia" valueReference="117" description="Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts, CV joints), all four wheels together" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="20" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_clutch_slip" valueReference="118" description="Effect clutch_slip: gear shifts run the clutch's disengage (shift_disengage_time), synchronise (shift_synchronise_time) and slipping re-engage (shift_engage_time) phases with the traction interruption (the paper's 1 s shift); off = idealised instantaneous shift, the clutch re-locks at once (launch from rest still slips)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_engine_start_stop" valueReference="119" description="Effect engine_start_stop: a switched-on engine below firing_speed does not fire; the starter cranks it with starter_torque (clutch open) until it fires, the start enrichment injects start_fuel over 1 s after firing, and an engine pulled below half the firing speed stalls (off = ideal starter: the engine fires at any speed, even at rest)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_torque" valueReference="120" description="Starter torque at the crankshaft while cranking (0.8-1.2 kW starters give 15-40 N m)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="5" max="100" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="firing_speed" valueReference="121" description="Engine speed from which the engine fires (150-400 rpm; 250 rpm)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="10" max="100" start="26.18"/>
+    </ScalarVariable>
+    <ScalarVariable name="start_fuel" valueReference="122" description="Start enrichment: extra fuel mass per start, injected over 1 s after firing, producing no torque (warm restart 0.1-0.5 g)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0" max="0.002" start="0.0003"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_shaft_torque" valueReference="123" description="Starter torque on the crankshaft (effect engine_start_stop; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="starter_work" valueReference="124" description="Starter work on the crankshaft since the start, an energy source of the audit (effect engine_start_stop; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_compliance" valueReference="125" description="Effect driveline_compliance: the front driveline (differential, gearbox, and the engine with the clutch locked) drives the front wheels through half-shafts of driveline_stiffness and driveline_damping, a torsional degree of freedom integrated implicitly (off = rigid half-shafts)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_stiffness" valueReference="126" description="Torsional stiffness of both front half-shafts together at the wheels (5-50 kN m/rad per shaft pair for a small car); shuffle frequency about sqrt(k / J_driveline): 2.5 Hz in 1st, 13 Hz in 5th at 15 kN m/rad" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="1000" max="100000" start="15000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_damping" valueReference="127" description="Torsional damping of the front half-shafts together (decay rate c / (2 J_driveline))" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" max="2000" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_shaft_torque" valueReference="128" description="Torque in the front half-shafts at the wheels (rigid: the driveline torque less what accelerates the driveline's own inertia)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_shaft_twist" valueReference="129" description="Front half-shaft twist, driveline minus wheel angle (effect driveline_compliance; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -445,6 +534,11 @@
       <Unknown index="98"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
+      <Unknown index="115"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="60"/>
@@ -488,6 +582,11 @@
       <Unknown index="98"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
+      <Unknown index="115"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

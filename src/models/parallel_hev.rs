@@ -1,7 +1,10 @@
 //! `ParallelHev`: the plant of the parallel-HEV paper, wired to `plants::parallel_hev`.
 
 use crate::components::dc_motor::DcMotorParams;
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::engine_lag::EngineLag;
+use crate::components::half_shaft::HalfShaft;
+use crate::components::starter::StartStop;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::parallel_hev::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
@@ -133,6 +136,34 @@ fn params(s: &Store) -> Result<Params, String> {
         let scale = s[v::GRADE_SCALE];
         g.grade_rad.iter_mut().for_each(|x| *x *= scale);
         p.road_grade_profile = Some(g);
+    }
+    if s[v::EFFECT_ENGINE_LAG] {
+        p.effects.engine_lag = Some(EngineLag {
+            time_constant_s: s[v::ENGINE_LAG_TIME_CONSTANT_S],
+        });
+    }
+    if s[v::EFFECT_DRIVELINE_LOSSES] {
+        p.effects.driveline_losses = Some(DrivelineLosses {
+            constant_n_m: s[v::DRIVELINE_LOSS_CONSTANT_N_M],
+            fraction: s[v::DRIVELINE_LOSS_FRACTION],
+        });
+    }
+    if s[v::EFFECT_ROTATING_INERTIA] {
+        p.effects.extra_rotating_inertia_kg_m2 = s[v::EXTRA_ROTATING_INERTIA_KG_M2];
+    }
+    p.effects.ideal_shift = !s[v::EFFECT_CLUTCH_SLIP];
+    if s[v::EFFECT_ENGINE_START_STOP] {
+        p.effects.start_stop = Some(StartStop {
+            starter_torque_n_m: s[v::STARTER_TORQUE_N_M],
+            firing_speed_rad_s: s[v::FIRING_SPEED_RAD_S],
+            start_fuel_kg: s[v::START_FUEL_KG],
+        });
+    }
+    if s[v::EFFECT_DRIVELINE_COMPLIANCE] {
+        p.effects.compliance = Some(HalfShaft {
+            stiffness_n_m_per_rad: s[v::DRIVELINE_STIFFNESS_N_M_RAD],
+            damping_n_m_s_per_rad: s[v::DRIVELINE_DAMPING_N_M_S_RAD],
+        });
     }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     p.battery.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
@@ -299,6 +330,11 @@ impl Model for ParallelHev {
         s[v::REAR_TRACTION_LIMIT_N] = o.rear_traction_limit_n;
         s[v::FRONT_TRACTION_LIMITED] = o.front_traction_limited;
         s[v::REAR_TRACTION_LIMITED] = o.rear_traction_limited;
+        s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
+        s[v::STARTER_SHAFT_TORQUE_N_M] = o.starter_torque_n_m;
+        s[v::STARTER_WORK_J] = o.energy.starter_work_j;
+        s[v::FRONT_SHAFT_TORQUE_N_M] = o.front_shaft_torque_n_m;
+        s[v::FRONT_SHAFT_TWIST_RAD] = o.front_shaft_twist_rad;
         let e = &o.energy;
         s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
         s[v::FUEL_ENERGY_J] = e.fuel_energy_j;
@@ -333,6 +369,19 @@ impl Model for ParallelHev {
                 ("effect_regen_limit", 0.0),
                 ("effect_battery_resistance", 0.0),
                 ("effect_motor_current_dynamics", 0.0),
+            ],
+            // Every effect beyond the paper on, the slipping shift off.
+            vec![
+                ("configuration", 1.0),
+                ("initial_soc", 0.7),
+                ("throttle", 0.4),
+                ("motor_torque_request", 30.0),
+                ("effect_engine_lag", 1.0),
+                ("effect_engine_start_stop", 1.0),
+                ("effect_clutch_slip", 0.0),
+                ("effect_driveline_losses", 1.0),
+                ("effect_rotating_inertia", 1.0),
+                ("effect_driveline_compliance", 1.0),
             ],
         ]
     }
@@ -387,6 +436,35 @@ mod effect_tests {
             r.speed.push(s[v::VEHICLE_SPEED_M_S]);
         }
         r
+    }
+
+    #[test]
+    fn new_effect_flags_reach_the_plant_parameters() {
+        let mut s = Store::with_start_values(&INFO);
+        let p = params(&s).unwrap();
+        // Off by default (clutch_slip on): the paper's plant.
+        assert_eq!(
+            p.effects,
+            crate::plants::parallel_hev::PlantEffects::default()
+        );
+        s[v::EFFECT_ENGINE_LAG] = true;
+        s[v::ENGINE_LAG_TIME_CONSTANT_S] = 0.25;
+        s[v::EFFECT_ENGINE_START_STOP] = true;
+        s[v::STARTER_TORQUE_N_M] = 30.0;
+        s[v::EFFECT_CLUTCH_SLIP] = false;
+        s[v::EFFECT_DRIVELINE_LOSSES] = true;
+        s[v::DRIVELINE_LOSS_CONSTANT_N_M] = 7.0;
+        s[v::EFFECT_ROTATING_INERTIA] = true;
+        s[v::EXTRA_ROTATING_INERTIA_KG_M2] = 2.5;
+        s[v::EFFECT_DRIVELINE_COMPLIANCE] = true;
+        s[v::DRIVELINE_STIFFNESS_N_M_RAD] = 20_000.0;
+        let fx = params(&s).unwrap().effects;
+        assert_eq!(fx.engine_lag.unwrap().time_constant_s, 0.25);
+        assert_eq!(fx.start_stop.unwrap().starter_torque_n_m, 30.0);
+        assert!(fx.ideal_shift);
+        assert_eq!(fx.driveline_losses.unwrap().constant_n_m, 7.0);
+        assert_eq!(fx.extra_rotating_inertia_kg_m2, 2.5);
+        assert_eq!(fx.compliance.unwrap().stiffness_n_m_per_rad, 20_000.0);
     }
 
     #[test]

@@ -26,6 +26,13 @@
 //!   still cannot supply is booked as `dc_link_shortfall_j` (a source, normally zero).
 //! - Aerodynamic lift and the drag's pitch moment are ignored in the weight transfer.
 //!
+//! Optional effects ([`PlantEffects`], all off by default, in their own components and small
+//! functions): engine torque lag, starter cranking and start enrichment, an instantaneous shift
+//! instead of the slipping one, friction-like driveline losses at the wheels, extra rotating
+//! inertia, and compliant front half-shafts (the driveline then has its own speed and twist; see
+//! `components::half_shaft` for the implicit coupling). With every effect off the arithmetic is
+//! the paper model's, bit for bit.
+//!
 //! During a gear shift the engine management follows the automated-manual pattern: while the
 //! clutch disengages the throttle is ramped with the clutch capacity, and until the clutch has
 //! re-locked the throttle is set by a rev-matching controller aiming at the new gear's input
@@ -37,10 +44,13 @@ use crate::components::body::{BodyParams, CONVENTIONAL_MASS_KG, HYBRID_MASS_KG};
 use crate::components::brake::{friction_torque, BrakeParams};
 use crate::components::clutch::{Clutch, ClutchParams, ClutchPhase, ClutchState};
 use crate::components::dc_motor::{DcMotor, DcMotorParams, DcMotorState, MotorOutput};
-use crate::components::engine_map::{Engine, EngineMap, EngineParams, EngineState};
+use crate::components::engine_lag::EngineLag;
+use crate::components::engine_map::{Engine, EngineMap, EngineOutput, EngineParams, EngineState};
 use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
+use crate::components::half_shaft::{HalfShaft, ShaftTorque};
+use crate::components::starter::{StartState, StartStep, StartStop};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -82,6 +92,71 @@ pub struct Params {
     /// multiplied by its scale.
     #[serde(default)]
     pub road_grade_profile: Option<GradeProfile>,
+    /// Optional effects beyond the paper's model (all off by default).
+    #[serde(default)]
+    pub effects: PlantEffects,
+}
+
+/// The catalogue effects the paper's model does not have; `None` / `false` = off, and then the
+/// plant computes exactly what it computes without them.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PlantEffects {
+    /// Combustion torque through the manifold-filling lag.
+    pub engine_lag: Option<EngineLag>,
+    /// Mesh and bearing losses `c0 + c1 |T|` at the wheels (c0 split equally between the axles,
+    /// c1 on each axle's drive torque), a friction element like the brakes.
+    pub driveline_losses: Option<DrivelineLosses>,
+    /// Rotating inertia at the wheels beyond Table 1 (brake discs, hubs, half-shafts), all four
+    /// wheels, split equally between the axles like I_w; 0 = off.
+    pub extra_rotating_inertia_kg_m2: f64,
+    /// Effect clutch_slip off: gear changes without the clutch's slipping shift phases.
+    pub ideal_shift: bool,
+    /// Cranking by the starter, firing speed and start enrichment.
+    pub start_stop: Option<StartStop>,
+    /// Compliant front half-shafts between the driveline and the front wheels.
+    pub compliance: Option<HalfShaft>,
+}
+
+impl PlantEffects {
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(l) = &self.engine_lag {
+            l.validate()?;
+        }
+        if let Some(s) = &self.start_stop {
+            s.validate()?;
+        }
+        if let Some(c) = &self.compliance {
+            c.validate()?;
+        }
+        let x = self.extra_rotating_inertia_kg_m2;
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(format!("extra_rotating_inertia must be >= 0, got {x}"));
+        }
+        if let Some(l) = &self.driveline_losses {
+            if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
+                return Err(
+                    "driveline_loss_constant must be >= 0 and driveline_loss_fraction in [0, 1)"
+                        .into(),
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// State of the optional effects.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct EffectState {
+    /// Lagged combustion torque (engine torque above the motoring torque), effect engine_lag.
+    pub combustion_torque_n_m: f64,
+    /// Effect engine_start_stop: whether the engine has fired, start enrichment left.
+    pub start: StartState,
+    /// Effect driveline_compliance: speed of the front driveline (differential side of the
+    /// half-shafts, wheel-referred) and the half-shafts' twist.
+    pub front_driveline_speed_rad_s: f64,
+    pub front_shaft_twist_rad: f64,
+    /// Mean half-shaft torque of the last step.
+    pub front_shaft_torque_n_m: f64,
 }
 
 impl Default for Params {
@@ -122,6 +197,7 @@ impl Params {
             internal_step_s: 1e-3,
             rev_match_gain_per_rad_s: 0.02,
             road_grade_profile: None,
+            effects: PlantEffects::default(),
         }
     }
 
@@ -133,6 +209,7 @@ impl Params {
         self.traction.validate()?;
         self.brake.validate()?;
         self.body.validate()?;
+        self.effects.validate()?;
         if !(0.0..=1.0).contains(&self.initial_soc) {
             return Err(format!(
                 "initial_soc must be in 0..=1, got {}",
@@ -144,6 +221,12 @@ impl Params {
                 "internal_step_s must be in (0, 1e-3], got {}",
                 self.internal_step_s
             ));
+        }
+        if self.effects.compliance.is_some() && self.gearbox.differential_inertia_kg_m2 <= 0.0 {
+            return Err(
+                "effect_driveline_compliance needs a driveline inertia: differential_inertia > 0"
+                    .into(),
+            );
         }
         // A sliding axle is its own degree of freedom and needs an inertia to integrate.
         if self.gearbox.wheels_inertia_kg_m2 <= 0.0 {
@@ -204,6 +287,12 @@ pub struct EnergyAudit {
     pub initial_stored_electric_j: f64,
     /// Energy the motors drew that the battery could not supply (zero unless it hit a limit).
     pub dc_link_shortfall_j: f64,
+    /// Effect engine_start_stop: the starter's work on the crankshaft (a source).
+    #[serde(default)]
+    pub starter_work_j: f64,
+    /// Effect driveline_compliance: elastic energy in the twisted half-shafts.
+    #[serde(default)]
+    pub shaft_spring_j: f64,
 }
 
 impl EnergyAudit {
@@ -220,7 +309,10 @@ impl EnergyAudit {
     }
 
     pub fn sources_j(&self) -> f64 {
-        self.engine_shaft_work_j + self.battery_chemical_j + self.dc_link_shortfall_j
+        self.engine_shaft_work_j
+            + self.battery_chemical_j
+            + self.dc_link_shortfall_j
+            + self.starter_work_j
     }
 
     /// Sources minus sinks; zero for a perfect balance.
@@ -230,6 +322,7 @@ impl EnergyAudit {
             - (self.kinetic_j - self.initial_kinetic_j)
             - self.potential_j
             - (self.stored_electric_j - self.initial_stored_electric_j)
+            - self.shaft_spring_j
     }
 }
 
@@ -253,6 +346,17 @@ pub struct StepSignals {
     pub rear_limit_n: f64,
     pub front_limited: bool,
     pub rear_limited: bool,
+    /// Torque in the front half-shafts and their twist (twist 0 without compliance).
+    #[serde(default)]
+    pub front_shaft_torque_n_m: f64,
+    #[serde(default)]
+    pub front_shaft_twist_rad: f64,
+    /// Effect engine_start_stop: starter torque on the crankshaft.
+    #[serde(default)]
+    pub starter_torque_n_m: f64,
+    /// Effect driveline_losses: loss torque capacity at the wheels, both axles.
+    #[serde(default)]
+    pub driveline_loss_torque_n_m: f64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -275,6 +379,8 @@ pub struct State {
     pub battery: BatteryState,
     pub energy: EnergyAudit,
     pub last: StepSignals,
+    #[serde(default)]
+    pub fx: EffectState,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -310,6 +416,10 @@ pub struct Outputs {
     pub rear_traction_limit_n: f64,
     pub front_traction_limited: bool,
     pub rear_traction_limited: bool,
+    pub driveline_loss_torque_n_m: f64,
+    pub starter_torque_n_m: f64,
+    pub front_shaft_torque_n_m: f64,
+    pub front_shaft_twist_rad: f64,
     pub energy: EnergyAudit,
 }
 
@@ -321,6 +431,16 @@ pub struct ParallelHevPlant {
     motor: DcMotor,
     battery: Battery,
     state: State,
+}
+
+/// Effect driveline_losses: (front, rear) loss torque capacities at the wheels for the axles'
+/// drive torques: half the constant on each axle plus the fraction of its own drive torque.
+fn axle_losses_n_m(l: &DrivelineLosses, front_n_m: f64, rear_n_m: f64) -> (f64, f64) {
+    let c0 = 0.5 * l.constant_n_m;
+    (
+        c0 + l.fraction * front_n_m.abs(),
+        c0 + l.fraction * rear_n_m.abs(),
+    )
 }
 
 /// Plastic coupling of body A (inertia `ja`, speed `wa`) to body B (`jb`, `wb`) so that
@@ -353,6 +473,7 @@ impl ParallelHevPlant {
         state.clutch.phase = ClutchPhase::Open;
         if params.initial_engine_running {
             state.engine.speed_rad_s = params.engine.idle_speed_rad_s;
+            state.fx.start.fired = true;
         }
         let mut plant = Self {
             params,
@@ -419,7 +540,8 @@ impl ParallelHevPlant {
     fn front_inertia(&self, gear: usize, with_engine: bool) -> f64 {
         let g = &self.params.gearbox;
         let n = g.overall_ratio(gear);
-        let mut j = 0.5 * g.wheels_inertia_kg_m2
+        let mut j = 0.5
+            * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
             + g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
             + g.gear_inertia_kg_m2(gear) * n * n;
         if with_engine && gear != 0 {
@@ -428,10 +550,38 @@ impl ParallelHevPlant {
         j
     }
 
+    /// With compliance: the front wheels' own inertia (the wheel side of the half-shafts).
+    fn front_wheel_side_inertia(&self) -> f64 {
+        0.5 * (self.params.gearbox.wheels_inertia_kg_m2
+            + self.params.effects.extra_rotating_inertia_kg_m2)
+    }
+
+    /// With compliance: the driveline side of the half-shafts (differential, gearbox and, when
+    /// locked, the engine), wheel-referred.
+    fn front_driveline_inertia(&self, gear: usize, with_engine: bool) -> f64 {
+        let g = &self.params.gearbox;
+        let n = g.overall_ratio(gear);
+        let mut j = g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
+            + g.gear_inertia_kg_m2(gear) * n * n;
+        if with_engine && gear != 0 {
+            j += self.params.engine.inertia_kg_m2 * n * n;
+        }
+        j
+    }
+
+    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid.
+    fn front_driveline_speed(&self) -> f64 {
+        if self.params.effects.compliance.is_some() {
+            self.state.fx.front_driveline_speed_rad_s
+        } else {
+            self.front_wheel_speed()
+        }
+    }
+
     fn rear_inertia(&self) -> f64 {
         let g = &self.params.gearbox;
         let jm = self.params.motor.inertia_kg_m2;
-        0.5 * g.wheels_inertia_kg_m2
+        0.5 * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
             + match self.params.configuration {
                 Configuration::Conventional => 0.0,
                 Configuration::Differential => {
@@ -456,6 +606,19 @@ impl ParallelHevPlant {
         let (wf, wr) = (self.front_wheel_speed(), self.rear_wheel_speed());
         let gear = self.gear();
         let locked = s.clutch_locked && gear != 0;
+        if self.params.effects.compliance.is_some() {
+            let wd = s.fx.front_driveline_speed_rad_s;
+            let we = if locked {
+                self.params.gearbox.overall_ratio(gear) * wd
+            } else {
+                s.engine.speed_rad_s
+            };
+            return 0.5 * self.params.body.mass_kg * s.vehicle_speed_m_s.powi(2)
+                + 0.5 * self.front_wheel_side_inertia() * wf * wf
+                + 0.5 * self.front_driveline_inertia(gear, false) * wd * wd
+                + 0.5 * self.rear_inertia() * wr * wr
+                + 0.5 * self.params.engine.inertia_kg_m2 * we * we;
+        }
         let mut ke = 0.5 * self.params.body.mass_kg * s.vehicle_speed_m_s.powi(2)
             + 0.5 * self.front_inertia(gear, false) * wf * wf
             + 0.5 * self.rear_inertia() * wr * wr;
@@ -519,9 +682,15 @@ impl ParallelHevPlant {
         let idle = self.params.engine.idle_speed_rad_s;
 
         // Clutch and gear selection.
+        if self.params.effects.ideal_shift {
+            self.shift_instantly(gear_req);
+        }
+        // Effect engine_start_stop: a switched-on engine fires only once cranked to speed.
+        let start = self.start_stop(inp.engine_on, h);
+        let engine_on = start.firing;
         let gear_old = self.gear();
-        let wf = self.front_wheel_speed();
-        let disc_old = self.params.gearbox.overall_ratio(gear_old) * wf;
+        let wd = self.front_driveline_speed();
+        let disc_old = self.params.gearbox.overall_ratio(gear_old) * wd;
         let disc_for_launch = if gear_old == 0 {
             self.state.engine.speed_rad_s
         } else {
@@ -530,7 +699,7 @@ impl ParallelHevPlant {
         let cl = self.clutch.step(
             &mut self.state.clutch,
             gear_req,
-            inp.engine_on,
+            engine_on,
             self.state.engine.speed_rad_s,
             disc_for_launch,
             idle,
@@ -573,7 +742,7 @@ impl ParallelHevPlant {
             } else {
                 let target_gear = self.state.clutch.target_gear.max(1);
                 let target = (self.params.gearbox.overall_ratio(target_gear)
-                    * self.front_wheel_speed())
+                    * self.front_driveline_speed())
                 .max(idle);
                 let tct = self.engine.map.closed_throttle_torque_n_m(we);
                 let twot = self.engine.map.wot_torque_n_m(we);
@@ -584,8 +753,11 @@ impl ParallelHevPlant {
         }
         let eng = self
             .engine
-            .step(&mut self.state.engine, throttle, inp.engine_on, h);
-        let te = eng.torque_n_m;
+            .step(&mut self.state.engine, throttle, engine_on, h);
+        let eng = self.lag_engine(eng, h);
+        let eng = self.add_start_fuel(eng, &start, h);
+        let t_starter = start.starter_torque_n_m;
+        let te = eng.torque_n_m + t_starter;
 
         // Motors and battery.
         let nm = self.params.motor_count();
@@ -646,7 +818,10 @@ impl ParallelHevPlant {
         let drag = body.aero_drag_n(v0);
         let grade_f = body.grade_force_n(grade);
         let roll_cap = body.rolling_resistance_n(v0, grade);
-        let (bf_cap, br_cap) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (bf_brake, br_brake) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (mut bf_cap, mut br_cap) = (bf_brake, br_brake);
+        let mut loss_f = 0.0;
+        let mut loss_r = 0.0;
         let jr = self.rear_inertia();
         let ie = self.params.engine.inertia_kg_m2;
         let eta = self.params.gearbox.efficiency;
@@ -660,12 +835,19 @@ impl ParallelHevPlant {
         let mut tb_f_slide = 0.0;
         let mut tb_r_slide = 0.0;
         let mut rho = 0.0;
+        // The torque the front wheels get from the driveline: the driveline's own torque when it
+        // is rigid (its inertia then rides in jf); with compliance the half-shafts' mean torque
+        // `shaft`, linear in the wheels' acceleration, whose slope rides in jf.
+        let mut t_axle = 0.0;
+        let mut shaft = ShaftTorque::default();
+        let mut jd = 0.0;
+        let compliance = self.params.effects.compliance;
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
             let wf = self.front_wheel_speed();
             let we = self.state.engine.speed_rad_s;
-            let disc = n_fd * wf;
+            let disc = n_fd * self.front_driveline_speed();
             if gear == 0 {
                 t_cl = 0.0;
                 front_src = 0.0;
@@ -680,6 +862,26 @@ impl ParallelHevPlant {
                 };
                 front_src = transmit(t_cl, disc, n_fd, eta);
             }
+            if let Some(l) = &self.params.effects.driveline_losses {
+                (loss_f, loss_r) = axle_losses_n_m(l, front_src, rear_src);
+                bf_cap = bf_brake + loss_f;
+                br_cap = br_brake + loss_r;
+            }
+            t_axle = front_src;
+            if let Some(c) = &compliance {
+                jd = self.front_driveline_inertia(gear, locked);
+                let fx = &self.state.fx;
+                shaft = c.torque(
+                    fx.front_shaft_twist_rad,
+                    fx.front_driveline_speed_rad_s,
+                    jd,
+                    front_src,
+                    wf,
+                    h,
+                );
+                t_axle = shaft.s0_n_m;
+                jf = self.front_wheel_side_inertia() + shaft.s1_kg_m2;
+            }
 
             // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
             let a_prev = self.state.last.accel_m_s2;
@@ -693,10 +895,10 @@ impl ParallelHevPlant {
             let mut fric_cap = roll_cap;
             if self.state.front_sliding {
                 f_other += f_f_est;
-                tb_f_slide = friction_torque(bf_cap, wf, front_src - f_f_est * r, jf, h);
+                tb_f_slide = friction_torque(bf_cap, wf, t_axle - f_f_est * r, jf, h);
             } else {
                 m_eq += jf / (r * r);
-                f_other += front_src / r;
+                f_other += t_axle / r;
                 fric_cap += bf_cap / r;
             }
             if self.state.rear_sliding {
@@ -721,7 +923,7 @@ impl ParallelHevPlant {
                 }
             } else {
                 AxleMode::Rolling {
-                    force_n: (front_src + rho * bf_cap) / r,
+                    force_n: (t_axle + rho * bf_cap) / r,
                     inertia_kg: jf / (r * r),
                 }
             };
@@ -760,11 +962,15 @@ impl ParallelHevPlant {
                 continue;
             }
             if locked {
-                let alpha_f = if self.state.front_sliding {
-                    (front_src + tb_f_slide - sol.front_force_n * r) / jf
+                let mut alpha_f = if self.state.front_sliding {
+                    (t_axle + tb_f_slide - sol.front_force_n * r) / jf
                 } else {
                     sol.accel_m_s2 / r
                 };
+                if compliance.is_some() {
+                    // The engine turns with the driveline, not with the wheels.
+                    alpha_f = (front_src - shaft.at(alpha_f)) / jd;
+                }
                 let t_req = te - ie * n_fd * alpha_f;
                 if t_req.abs() > cap {
                     self.state.clutch_locked = false;
@@ -783,9 +989,36 @@ impl ParallelHevPlant {
         let we0 = self.state.engine.speed_rad_s;
         let v1 = v0 + a * h;
         let wf1 = if self.state.front_sliding {
-            wf0 + (front_src + tb_f_slide - sol.front_force_n * r) / jf * h
+            wf0 + (t_axle + tb_f_slide - sol.front_force_n * r) / jf * h
         } else {
             v1 / r
+        };
+        let wd0 = self.front_driveline_speed();
+        let mut shaft_damping_j = 0.0;
+        if let Some(c) = &compliance {
+            let alpha_w = if self.state.front_sliding {
+                (wf1 - wf0) / h
+            } else {
+                a / r
+            };
+            let t_s = shaft.at(alpha_w);
+            let fx = &mut self.state.fx;
+            shaft_damping_j = c.advance(
+                &mut fx.front_shaft_twist_rad,
+                &mut fx.front_driveline_speed_rad_s,
+                jd,
+                front_src,
+                t_s,
+                wf0,
+                wf1,
+                h,
+            );
+            fx.front_shaft_torque_n_m = t_s;
+        }
+        let wd1 = if compliance.is_some() {
+            self.state.fx.front_driveline_speed_rad_s
+        } else {
+            wf1
         };
         let wr1 = if self.state.rear_sliding {
             wr0 + (rear_src + tb_r_slide - sol.rear_force_n * r) / jr * h
@@ -793,30 +1026,34 @@ impl ParallelHevPlant {
             v1 / r
         };
         let mut we1 = if locked {
-            n_fd * wf1
+            n_fd * wd1
         } else {
             we0 + (te - t_cl) / ie * h
         };
         let mut engine_work = te * 0.5 * (we0 + we1) * h;
+        let mut starter_work = t_starter * 0.5 * (we0 + we1) * h;
         if !locked && we1 < 0.0 {
             // The engine's friction stops it; its work is what removes the kinetic energy.
             we1 = 0.0;
             engine_work = -0.5 * ie * we0 * we0 + t_cl * 0.5 * we0 * h;
+            starter_work = 0.0;
         }
 
         // Energy terms with mean speeds.
         let v_avg = 0.5 * (v0 + v1);
         let wf_avg = 0.5 * (wf0 + wf1);
+        let wd_avg = 0.5 * (wd0 + wd1);
         let wr_avg = 0.5 * (wr0 + wr1);
         let we_avg = 0.5 * (we0 + we1);
         let e = &mut self.state.energy;
-        e.engine_shaft_work_j += engine_work;
+        e.engine_shaft_work_j += engine_work - starter_work;
+        e.starter_work_j += starter_work;
         e.fuel_energy_j += eng.fuel_rate_kg_s * h * self.params.engine.fuel_lhv_j_per_kg;
         if gear != 0 {
             if locked {
                 e.driveline_loss_j += mesh_loss_w(te, we_avg, n_fd, eta) * h;
             } else {
-                let disc_avg = n_fd * wf_avg;
+                let disc_avg = n_fd * wd_avg;
                 e.driveline_loss_j += mesh_loss_w(t_cl, disc_avg, n_fd, eta) * h;
                 e.clutch_loss_j += t_cl * (we_avg - disc_avg) * h;
             }
@@ -825,6 +1062,10 @@ impl ParallelHevPlant {
             let tm_total: f64 = motor_out.iter().take(nm).map(|o| o.torque_n_m).sum();
             let nd = self.params.gearbox.differential_ratio;
             e.driveline_loss_j += mesh_loss_w(tm_total, nd * wr_avg, nd, eta) * h;
+        }
+        if let Some(c) = &compliance {
+            e.driveline_loss_j += shaft_damping_j;
+            e.shaft_spring_j = c.spring_energy_j(self.state.fx.front_shaft_twist_rad);
         }
         // Motor: electric in = shaft out + losses + magnetic; shaft out at the mean speed.
         e.motor_loss_j += motor_loss * h;
@@ -837,18 +1078,27 @@ impl ParallelHevPlant {
             e.converter_loss_j += (b.terminal_power_w - link_supplied) * h;
             e.dc_link_shortfall_j += (link_power - link_supplied) * h;
         }
+        // Friction at the wheels: brakes plus, with driveline_losses, the loss torque, which
+        // shares the friction element in proportion to its capacity.
+        let friction_f = if self.state.front_sliding {
+            tb_f_slide * wf_avg
+        } else {
+            rho * bf_cap / r * v_avg
+        };
+        let friction_r = if self.state.rear_sliding {
+            tb_r_slide * wr_avg
+        } else {
+            rho * br_cap / r * v_avg
+        };
+        let share = |loss: f64, cap: f64| if cap > 0.0 { loss / cap } else { 0.0 };
+        let (sf, sr) = (share(loss_f, bf_cap), share(loss_r, br_cap));
         let mut brake_power = 0.0;
-        if self.state.front_sliding {
-            brake_power -= tb_f_slide * wf_avg;
-        } else {
-            brake_power -= rho * bf_cap / r * v_avg;
-        }
-        if self.state.rear_sliding {
-            brake_power -= tb_r_slide * wr_avg;
-        } else {
-            brake_power -= rho * br_cap / r * v_avg;
-        }
+        brake_power -= friction_f * (1.0 - sf);
+        brake_power -= friction_r * (1.0 - sr);
         e.brake_loss_j += brake_power * h;
+        if self.params.effects.driveline_losses.is_some() {
+            e.driveline_loss_j -= (friction_f * sf + friction_r * sr) * h;
+        }
         e.rolling_loss_j += -rho * roll_cap * v_avg * h;
         e.aero_loss_j += drag * v_avg * h;
         e.potential_j += grade_f * v_avg * h;
@@ -879,11 +1129,17 @@ impl ParallelHevPlant {
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
         if gear != 0 && !locked && cap > 0.0 {
-            let wf_now = self.front_wheel_speed();
-            let slip0 = we0 - n_fd * wf0;
-            let slip1 = we1 - n_fd * wf_now;
-            let alpha_f = if self.state.front_sliding {
-                (wf_now - wf0) / h
+            let wd_now = self.front_driveline_speed();
+            let slip0 = we0 - n_fd * wd0;
+            let slip1 = we1 - n_fd * wd_now;
+            let alpha_f = if compliance.is_some() {
+                // Locked, engine and driveline would turn together against the shaft torque
+                // (the slipping driveline alone is far lighter and faster).
+                let t_in = transmit(te, we1, n_fd, eta);
+                (t_in - self.state.fx.front_shaft_torque_n_m)
+                    / self.front_driveline_inertia(gear, true)
+            } else if self.state.front_sliding {
+                (wd_now - wd0) / h
             } else {
                 a / r
             };
@@ -895,10 +1151,18 @@ impl ParallelHevPlant {
         }
 
         // Signals.
-        let wf_now = self.front_wheel_speed();
+        let wf_now = self.front_driveline_speed();
+        let shaft_torque = if compliance.is_some() {
+            self.state.fx.front_shaft_torque_n_m
+        } else {
+            // Rigid: what the driveline delivers after accelerating its own inertia.
+            let locked_now = self.state.clutch_locked && gear != 0;
+            front_src - self.front_driveline_inertia(gear, locked_now) * (wf1 - wf0) / h
+        };
         let l = &mut self.state.last;
         l.accel_m_s2 = a;
-        l.engine_torque_n_m = te;
+        l.engine_torque_n_m = eng.torque_n_m;
+        l.starter_torque_n_m = t_starter;
         l.fuel_rate_kg_s = eng.fuel_rate_kg_s;
         l.clutch_capacity_n_m = cap;
         l.clutch_torque_n_m = if gear == 0 { 0.0 } else { t_cl };
@@ -922,6 +1186,87 @@ impl ParallelHevPlant {
         l.rear_limit_n = sol.rear_limit_n;
         l.front_limited = self.state.front_sliding;
         l.rear_limited = self.state.rear_sliding;
+        l.driveline_loss_torque_n_m = loss_f + loss_r;
+        l.front_shaft_torque_n_m = shaft_torque;
+        l.front_shaft_twist_rad = self.state.fx.front_shaft_twist_rad;
+    }
+
+    /// Effect engine_start_stop: whether the engine fires over the next step, the starter torque
+    /// and the start enrichment; without the effect a switched-on engine fires at any speed.
+    fn start_stop(&mut self, engine_on: bool, h: f64) -> StartStep {
+        match &self.params.effects.start_stop {
+            None => StartStep {
+                firing: engine_on,
+                ..Default::default()
+            },
+            Some(ss) => ss.step(
+                &mut self.state.fx.start,
+                engine_on,
+                self.state.engine.speed_rad_s,
+                h,
+            ),
+        }
+    }
+
+    /// Effect engine_start_stop: the start enrichment fuel on top of the map's.
+    fn add_start_fuel(&mut self, eng: EngineOutput, start: &StartStep, h: f64) -> EngineOutput {
+        if start.extra_fuel_kg_s == 0.0 {
+            return eng;
+        }
+        self.state.engine.fuel_mass_kg += start.extra_fuel_kg_s * h;
+        EngineOutput {
+            fuel_rate_kg_s: eng.fuel_rate_kg_s + start.extra_fuel_kg_s,
+            ..eng
+        }
+    }
+
+    /// Effect engine_lag: the combustion part of the engine torque (above the motoring torque)
+    /// follows the map through the manifold lag, and the fuel follows the lagged torque. A
+    /// switched-off or fuel-cut engine has no combustion at once.
+    fn lag_engine(&mut self, eng: EngineOutput, h: f64) -> EngineOutput {
+        let Some(lag) = self.params.effects.engine_lag else {
+            return eng;
+        };
+        let x = &mut self.state.fx.combustion_torque_n_m;
+        if !eng.firing {
+            *x = 0.0;
+            return eng;
+        }
+        let w = self.state.engine.speed_rad_s;
+        let tct = self.engine.map.closed_throttle_torque_n_m(w);
+        let torque = tct + lag.step(x, eng.torque_n_m - tct, h);
+        let fuel = self.engine.map.fuel_rate_kg_s(w, torque);
+        // The engine model booked the map's fuel for this step; book the lagged one instead.
+        self.state.engine.fuel_mass_kg += (fuel - eng.fuel_rate_kg_s) * h;
+        EngineOutput {
+            torque_n_m: torque,
+            fuel_rate_kg_s: fuel,
+            ..eng
+        }
+    }
+
+    /// Without effect clutch_slip: the gear changes at once, the synchroniser matches the new
+    /// gear's input shaft, and an engaged clutch re-locks at once (a plastic coupling of the
+    /// engine to the driveline, its energy booked as clutch loss): no disengage, synchronise and
+    /// re-engage phases, no torque interruption. Launch from rest still slips the clutch.
+    fn shift_instantly(&mut self, gear_req: usize) {
+        let c = &self.state.clutch;
+        let shifting = matches!(
+            c.phase,
+            ClutchPhase::Disengaging | ClutchPhase::Synchronising | ClutchPhase::Engaging
+        );
+        if gear_req == c.gear || shifting {
+            return;
+        }
+        let (old, engaged) = (c.gear, c.phase == ClutchPhase::Engaged);
+        self.state.clutch.gear = gear_req;
+        self.state.clutch.target_gear = gear_req;
+        self.synchronise(old, gear_req);
+        if gear_req != 0 && engaged {
+            let before = self.kinetic_energy_j();
+            self.lock_clutch(gear_req);
+            self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
+        }
     }
 
     /// Scale a per-motor torque request so the predicted link power fits the battery limits.
@@ -961,8 +1306,18 @@ impl ParallelHevPlant {
             gb.gear_inertia_kg_m2(gear_old),
             gb.gear_inertia_kg_m2(gear_new),
         );
-        let base = self.front_inertia(0, false);
         let r = self.r();
+        if self.params.effects.compliance.is_some() {
+            // The half-shafts decouple the driveline: the synchroniser meets the differential.
+            let j_rest = self.front_driveline_inertia(0, false);
+            let wd = self.state.fx.front_driveline_speed_rad_s;
+            self.state.fx.front_driveline_speed_rad_s =
+                (j_rest * wd + n_new * it_old * n_old * wd) / (j_rest + it_new * n_new * n_new);
+            self.state.clutch.gear = gear_new;
+            self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
+            return;
+        }
+        let base = self.front_inertia(0, false);
         let wf = self.front_wheel_speed();
         let j_rest = if self.state.front_sliding {
             base
@@ -986,6 +1341,16 @@ impl ParallelHevPlant {
     fn lock_clutch(&mut self, gear: usize) {
         let n = self.params.gearbox.overall_ratio(gear);
         let ie = self.params.engine.inertia_kg_m2;
+        if self.params.effects.compliance.is_some() {
+            // The engine locks to the driveline side of the half-shafts.
+            let jd = self.front_driveline_inertia(gear, false);
+            let wd = self.state.fx.front_driveline_speed_rad_s;
+            let w_b = couple(ie, self.state.engine.speed_rad_s, n, jd, wd);
+            self.state.fx.front_driveline_speed_rad_s = w_b;
+            self.state.engine.speed_rad_s = n * w_b;
+            self.state.clutch_locked = true;
+            return;
+        }
         let r = self.r();
         let wf = self.front_wheel_speed();
         let jf = self.front_inertia(gear, false);
@@ -1012,11 +1377,15 @@ impl ParallelHevPlant {
         let r = self.r();
         let gear = self.gear();
         let locked = self.state.clutch_locked && gear != 0;
+        let compliant = self.params.effects.compliance.is_some();
+        // With compliance the front wheels re-lock alone; the driveline stays behind the shafts.
+        let j_front = if compliant {
+            self.front_wheel_side_inertia()
+        } else {
+            self.front_inertia(gear, locked)
+        };
         let (j_axle, w_axle) = if front {
-            (
-                self.front_inertia(gear, locked),
-                self.state.front_wheel_speed_rad_s,
-            )
+            (j_front, self.state.front_wheel_speed_rad_s)
         } else {
             (self.rear_inertia(), self.state.rear_wheel_speed_rad_s)
         };
@@ -1025,7 +1394,7 @@ impl ParallelHevPlant {
             j_rest += self.rear_inertia();
         }
         if !front && !self.state.front_sliding {
-            j_rest += self.front_inertia(gear, locked);
+            j_rest += j_front;
         }
         let w = couple(
             j_axle,
@@ -1040,7 +1409,7 @@ impl ParallelHevPlant {
         } else {
             self.state.rear_sliding = false;
         }
-        if locked {
+        if locked && !compliant {
             let n = self.params.gearbox.overall_ratio(gear);
             self.state.engine.speed_rad_s = n * self.front_wheel_speed();
         }
@@ -1094,19 +1463,27 @@ impl ParallelHevPlant {
             rear_traction_limit_n: l.rear_limit_n,
             front_traction_limited: l.front_limited,
             rear_traction_limited: l.rear_limited,
+            driveline_loss_torque_n_m: l.driveline_loss_torque_n_m,
+            starter_torque_n_m: l.starter_torque_n_m,
+            front_shaft_torque_n_m: l.front_shaft_torque_n_m,
+            front_shaft_twist_rad: l.front_shaft_twist_rad,
             energy: s.energy.clone(),
         }
     }
 }
 
 #[cfg(test)]
+#[path = "parallel_hev_effect_tests.rs"]
+mod effect_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
-    const KMH: f64 = 1.0 / 3.6;
+    pub(super) const KMH: f64 = 1.0 / 3.6;
 
     /// Synthetic 260 s drive: launch, shifts, cruise, a 2 % hill, regen braking, stops.
-    fn profile(t: f64) -> (f64, f64) {
+    pub(super) fn profile(t: f64) -> (f64, f64) {
         let ramp = |t: f64, t0: f64, t1: f64, v0: f64, v1: f64| {
             v0 + (v1 - v0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
         };
@@ -1134,13 +1511,13 @@ mod tests {
     }
 
     /// PI speed-tracking driver with speed-scheduled gears, run at `outer_dt`.
-    struct Driver {
-        integral: f64,
-        gear: i32,
+    pub(super) struct Driver {
+        pub(super) integral: f64,
+        pub(super) gear: i32,
     }
 
     impl Driver {
-        fn inputs(&mut self, plant: &ParallelHevPlant, t: f64, outer_dt: f64) -> Inputs {
+        pub(super) fn inputs(&mut self, plant: &ParallelHevPlant, t: f64, outer_dt: f64) -> Inputs {
             let (v_ref, grade) = profile(t);
             let v = plant.state().vehicle_speed_m_s;
             let err = v_ref - v;
@@ -1183,7 +1560,7 @@ mod tests {
         }
     }
 
-    fn run_drive(params: Params, secs: f64, outer_dt: f64) -> (ParallelHevPlant, f64) {
+    pub(super) fn run_drive(params: Params, secs: f64, outer_dt: f64) -> (ParallelHevPlant, f64) {
         let mut plant = ParallelHevPlant::new(params).unwrap();
         let mut d = Driver {
             integral: 0.0,
@@ -1204,7 +1581,7 @@ mod tests {
         (plant, max_err)
     }
 
-    fn hybrid_params() -> Params {
+    pub(super) fn hybrid_params() -> Params {
         Params {
             initial_soc: 0.8,
             ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
