@@ -40,9 +40,11 @@ pub fn run(
         step_size: 0.01,
         progress: false,
         profile: true,
+        format_results: false,
         ..Options::default()
     };
     let mut sys = System::load(system, &opts)?;
+    // Nothing is written (format_results is off); the sink only satisfies the signature.
     let mut sink = std::io::sink();
     let t0 = Instant::now();
     let stats = sys.run(&opts, &mut sink).map_err(|e| e.to_string())?;
@@ -80,7 +82,7 @@ pub fn run(
         wall_s: wall,
         realtime_factor: simulated / wall,
         ns_per_internal_step: wall * 1e9 / internal.max(1) as f64,
-        runner_share: (1.0 - stats.fmu_step_ns as f64 * 1e-9 / wall).max(0.0),
+        runner_share: stats.runner_share(),
         fmpy_wall_s: fmpy_wall,
         speedup_vs_fmpy: fmpy_wall.map(|f| f / wall),
         communication_steps: stats.steps,

@@ -536,6 +536,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 progress: !quiet,
                 logging_on: verbose,
                 profile: false,
+                format_results: true,
             };
             simulate(system, out, opts)
         }

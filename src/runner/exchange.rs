@@ -27,6 +27,11 @@ pub struct Exchange {
     writes: Vec<Plan>,
     /// Per FMU: recorded variables, and where each goes in the row.
     records: Vec<Plan>,
+    /// Per FMU: the recorded variables that are not connection sources (`record` fetches only
+    /// these; the rest are the values `read_from` already fetched after the FMU's step).
+    records_unconnected: Vec<Plan>,
+    /// Recorded columns that are connection sources: (column, slot, is_real).
+    records_from_slots: Vec<(usize, usize, bool)>,
     /// Recorded row (reals and integers alike as f64), in column order.
     pub row: Vec<f64>,
     scratch_f: Vec<f64>,
@@ -75,10 +80,20 @@ impl Exchange {
             b.slots.push(slot);
         }
         let mut records = vec![Plan::default(); n_fmus];
+        let mut records_unconnected = vec![Plan::default(); n_fmus];
+        let mut records_from_slots = Vec::new();
         for (col, &(i, vr, ty)) in columns.iter().enumerate() {
             let b = batch_of(&mut records[i], ty);
             b.vrs.push(vr);
             b.slots.push(col);
+            match sources.iter().position(|s| *s == (i, vr, ty)) {
+                Some(k) => records_from_slots.push((col, source_slot[k], ty == VarType::Real)),
+                None => {
+                    let b = batch_of(&mut records_unconnected[i], ty);
+                    b.vrs.push(vr);
+                    b.slots.push(col);
+                }
+            }
         }
         let widest = reads
             .iter()
@@ -93,6 +108,8 @@ impl Exchange {
             reads,
             writes,
             records,
+            records_unconnected,
+            records_from_slots,
             row: vec![0.0; columns.len()],
             scratch_f: vec![0.0; widest],
             scratch_i: vec![0; widest],
@@ -155,29 +172,66 @@ impl Exchange {
         Ok(())
     }
 
-    /// Read every recorded variable into `row`.
+    /// Read every recorded variable into `row` from the FMUs (before the first step: in
+    /// Jacobi mode the connection slots are not filled yet).
+    pub fn record_all(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
+        Self::fetch(
+            &self.records,
+            fmus,
+            &mut self.row,
+            &mut self.scratch_f,
+            &mut self.scratch_i,
+        )
+    }
+
+    /// Fill `row` after a communication step, once every FMU has stepped and its connected
+    /// outputs have been read: those are copied from their slots (nothing has been set on that
+    /// FMU since, so fetching them again would return the same values), the rest are fetched.
     pub fn record(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
-        for (i, p) in self.records.iter().enumerate() {
+        for &(col, slot, is_real) in &self.records_from_slots {
+            self.row[col] = if is_real {
+                self.reals[slot]
+            } else {
+                self.ints[slot] as f64
+            };
+        }
+        Self::fetch(
+            &self.records_unconnected,
+            fmus,
+            &mut self.row,
+            &mut self.scratch_f,
+            &mut self.scratch_i,
+        )
+    }
+
+    fn fetch(
+        plans: &[Plan],
+        fmus: &[Fmu],
+        row: &mut [f64],
+        scratch_f: &mut [f64],
+        scratch_i: &mut [i32],
+    ) -> Result<(), CallError> {
+        for (i, p) in plans.iter().enumerate() {
             let f = &fmus[i];
             if !p.real.vrs.is_empty() {
-                let buf = &mut self.scratch_f[..p.real.vrs.len()];
+                let buf = &mut scratch_f[..p.real.vrs.len()];
                 f.get_real(&p.real.vrs, buf)?;
                 for (k, &c) in p.real.slots.iter().enumerate() {
-                    self.row[c] = buf[k];
+                    row[c] = buf[k];
                 }
             }
             for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
                 if b.vrs.is_empty() {
                     continue;
                 }
-                let buf = &mut self.scratch_i[..b.vrs.len()];
+                let buf = &mut scratch_i[..b.vrs.len()];
                 if boolean {
                     f.get_boolean(&b.vrs, buf)?;
                 } else {
                     f.get_integer(&b.vrs, buf)?;
                 }
                 for (k, &c) in b.slots.iter().enumerate() {
-                    self.row[c] = buf[k] as f64;
+                    row[c] = buf[k] as f64;
                 }
             }
         }

@@ -27,6 +27,9 @@ pub struct Options {
     pub progress: bool,
     /// Measure the time spent inside the FMUs' fmi2DoStep (for `hevfmu bench`).
     pub profile: bool,
+    /// Format the results as CSV rows. Off, the values are still recorded every step but no
+    /// text is made (`hevfmu bench` measures the simulation, not float formatting).
+    pub format_results: bool,
     pub logging_on: bool,
 }
 
@@ -41,6 +44,7 @@ impl Default for Options {
             record: Vec::new(),
             progress: true,
             profile: false,
+            format_results: true,
             logging_on: false,
         }
     }
@@ -379,8 +383,10 @@ impl System {
         let header: Vec<String> = std::iter::once("time".to_string())
             .chain(self.column_names())
             .collect();
-        writeln!(out, "{}", header.join(","))
-            .map_err(|x| e(format!("cannot write results: {x}")))?;
+        if opts.format_results {
+            writeln!(out, "{}", header.join(","))
+                .map_err(|x| e(format!("cannot write results: {x}")))?;
+        }
 
         let n_steps = ((stop - start) / h - 1e-9).ceil() as u64;
         let bar = if opts.progress {
@@ -412,6 +418,7 @@ impl System {
         let mut x = Exchange::new(self.fmus.len(), &specs, &cols);
         let mut row = String::with_capacity(24 * (self.columns.len() + 1));
         let mut stats = RunStats::default();
+        let run_start = ticks();
         let exchange_err =
             |fmus: &[Fmu], i: usize, t: f64, err: CallError| call_err(&fmus[i], t, err);
         if opts.algorithm == Algorithm::GaussSeidel {
@@ -422,13 +429,15 @@ impl System {
                     .map_err(|err| e(exchange_err(&self.fmus, i, start, err)))?;
             }
         }
-        x.record(&self.fmus).map_err(|err| {
+        x.record_all(&self.fmus).map_err(|err| {
             e(format!(
                 "recording at t = {start} s: {}",
                 status_name(err.status)
             ))
         })?;
-        write_row(start, &x.row, &mut row, out).map_err(e)?;
+        if opts.format_results {
+            write_row(start, &x.row, &mut row, out).map_err(e)?;
+        }
         let mut last_written = start;
         for step in 0..n_steps {
             let t = start + step as f64 * h;
@@ -443,11 +452,14 @@ impl System {
                         let i = self.order[oi];
                         x.write_to(&mut self.fmus, i)
                             .map_err(|err| fail(exchange_err(&self.fmus, i, t, err)))?;
-                        let t0 = opts.profile.then(std::time::Instant::now);
-                        let r = self.fmus[i].do_step(t, hh);
-                        if let Some(t0) = t0 {
-                            stats.fmu_step_ns += t0.elapsed().as_nanos() as u64;
-                        }
+                        let r = if opts.profile {
+                            let t0 = ticks();
+                            let r = self.fmus[i].do_step(t, hh);
+                            stats.fmu_step_ticks += ticks().wrapping_sub(t0);
+                            r
+                        } else {
+                            self.fmus[i].do_step(t, hh)
+                        };
                         if let Err(err) = r {
                             return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
@@ -461,11 +473,14 @@ impl System {
                             .map_err(|err| fail(exchange_err(&self.fmus, j, t, err)))?;
                     }
                     for i in 0..self.fmus.len() {
-                        let t0 = opts.profile.then(std::time::Instant::now);
-                        let r = self.fmus[i].do_step(t, hh);
-                        if let Some(t0) = t0 {
-                            stats.fmu_step_ns += t0.elapsed().as_nanos() as u64;
-                        }
+                        let r = if opts.profile {
+                            let t0 = ticks();
+                            let r = self.fmus[i].do_step(t, hh);
+                            stats.fmu_step_ticks += ticks().wrapping_sub(t0);
+                            r
+                        } else {
+                            self.fmus[i].do_step(t, hh)
+                        };
                         if let Err(err) = r {
                             return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
@@ -484,7 +499,9 @@ impl System {
                     status_name(err.status)
                 ))
             })?;
-            write_row(t_next, &x.row, &mut row, out).map_err(fail)?;
+            if opts.format_results {
+                write_row(t_next, &x.row, &mut row, out).map_err(fail)?;
+            }
             last_written = t_next;
             if let Some(b) = &bar {
                 if step % 256 == 0 {
@@ -501,6 +518,7 @@ impl System {
             let _ = f.terminate();
         }
         stats.stop_time = last_written;
+        stats.run_ticks = ticks().wrapping_sub(run_start);
         Ok(stats)
     }
 }
@@ -544,7 +562,41 @@ fn var_name(f: &Fmu, vr: u32) -> String {
 #[derive(Clone, Debug, Default)]
 pub struct RunStats {
     pub steps: u64,
-    /// Time inside fmi2DoStep over the run (only with `Options::profile`).
-    pub fmu_step_ns: u64,
+    /// Ticks of `ticks()` inside fmi2DoStep over the run (only with `Options::profile`).
+    pub fmu_step_ticks: u64,
+    /// Ticks of `ticks()` over the whole of `System::run`.
+    pub run_ticks: u64,
     pub stop_time: f64,
+}
+
+impl RunStats {
+    /// Share of the run spent outside the FMUs' fmi2DoStep: exchange, recording, the loop
+    /// (needs `Options::profile`).
+    pub fn runner_share(&self) -> f64 {
+        if self.run_ticks == 0 {
+            return 0.0;
+        }
+        (1.0 - self.fmu_step_ticks as f64 / self.run_ticks as f64).clamp(0.0, 1.0)
+    }
+}
+
+/// A cheap monotonic counter for the profile. Reading the clock (`Instant::now`, a vDSO
+/// clock_gettime) around each of the three fmi2DoStep calls of a communication step cost
+/// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
+/// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
+#[inline(always)]
+fn ticks() -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: RDTSC has no preconditions; it only reads the counter.
+        #[allow(unused_unsafe)]
+        unsafe {
+            core::arch::x86_64::_rdtsc()
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+        START.get_or_init(std::time::Instant::now).elapsed().as_nanos() as u64
+    }
 }
