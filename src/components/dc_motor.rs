@@ -12,9 +12,18 @@
 //! cancels the armature pole `r_a / L_a`, leaving a first-order loop of bandwidth `wc`, and the EMF
 //! feed-forward keeps the speed from appearing as a disturbance. `V_t` is limited to +-V_dc (a
 //! four-quadrant chopper on the DC link); the integrator stops while the limit is active.
-//! The armature ODE is integrated exactly over sub-steps of at most 0.25 ms with `V_t` held, so
-//! the electric energy `V_t int(I)` and the copper loss `(V_t - E) int(I) - delta(L I^2 / 2)` close
-//! the circuit's energy balance exactly.
+//!
+//! Integration. Within a step the loop is linear with constant coefficients: with the error
+//! `e = I_ref - I` and `w = x - r_a I` (x the integrator voltage), `dw/dt = -w / tau_a`
+//! (`tau_a = L_a / r_a`, the cancelled pole, excited only by initial conditions and by
+//! saturation) and `de/dt = -wc e - w / L_a`. So over a step where the voltage stays inside the
+//! limit, `e(t) = A exp(-wc t) + B exp(-t / tau_a)` exactly, and the charge `int(I)` and
+//! `int(I^2)` are closed-form too: no sub-steps, and the exponentials depend on the step only
+//! (cached). The copper loss is `r_a int(I^2)` and the electric energy
+//! `E int(I) + r_a int(I^2) + delta(L I^2 / 2)`, which closes the circuit's energy balance.
+//! When the voltage could reach the limit within the step (bounded conservatively), the step
+//! falls back to sub-steps of at most 0.25 ms with `V_t` held and clamped, the armature ODE
+//! integrated exactly in each, with the same energy bookkeeping.
 //!
 //! Iron and friction losses are a drag torque `c0 sign(w) + c1 w` on the shaft, compensated by the
 //! current command so the delivered torque is what was asked for. With copper loss growing with
@@ -24,7 +33,11 @@
 //! Electric power is `V_t I` at the armature terminals (the chopper is taken as lossless; the
 //! DC-link converter loss is in the battery model).
 
+use super::step_cache::StepCache;
 use serde::{Deserialize, Serialize};
+
+/// Sub-step of the saturated current loop: 0.25 ms keeps wc h below 0.08 for the 50 Hz loop.
+const SUBSTEP_S: f64 = 2.5e-4;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DcMotorParams {
@@ -162,12 +175,51 @@ pub struct MotorOutput {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DcMotor {
     pub params: DcMotorParams,
+    /// Current-loop exponentials for the last (step, tau_a, wc).
+    #[serde(skip)]
+    loop_factors: StepCache<(f64, f64, f64), LoopFactors>,
+}
+
+/// Integrals over one step `h` of the loop's two modes, `beta = exp(-wc t)` and
+/// `alpha = exp(-t / tau_a)`.
+#[derive(Clone, Copy, Debug)]
+struct LoopFactors {
+    alpha_h: f64,
+    beta_h: f64,
+    int_alpha: f64,
+    int_beta: f64,
+    int_alpha2: f64,
+    int_beta2: f64,
+    int_alpha_beta: f64,
+    /// `wc - 1 / tau_a`; at zero (a loop bandwidth equal to the armature pole) the two modes
+    /// coincide and the step uses the sub-steps instead.
+    mode_gap: f64,
+}
+
+impl LoopFactors {
+    fn new(h: f64, tau: f64, wc: f64) -> Self {
+        let alpha_h = (-h / tau).exp();
+        let beta_h = (-wc * h).exp();
+        Self {
+            alpha_h,
+            beta_h,
+            int_alpha: tau * (1.0 - alpha_h),
+            int_beta: (1.0 - beta_h) / wc,
+            int_alpha2: 0.5 * tau * (1.0 - alpha_h * alpha_h),
+            int_beta2: (1.0 - beta_h * beta_h) / (2.0 * wc),
+            int_alpha_beta: (1.0 - alpha_h * beta_h) / (wc + 1.0 / tau),
+            mode_gap: wc - 1.0 / tau,
+        }
+    }
 }
 
 impl DcMotor {
     pub fn new(params: DcMotorParams) -> Result<Self, String> {
         params.validate()?;
-        Ok(Self { params })
+        Ok(Self {
+            params,
+            loop_factors: StepCache::default(),
+        })
     }
 
     /// Flux constant after field weakening.
@@ -255,8 +307,8 @@ impl DcMotor {
         let i_max = p.max_current_a();
         let i_ref = (t_em / k).clamp(-i_max, i_max);
         let emf = k * w;
-        let (r, l) = (p.armature_resistance_ohm, p.armature_inductance_h);
         if p.ideal_current {
+            let r = p.armature_resistance_ohm;
             // The current is the reference, unless the chopper voltage cannot drive it.
             let i = i_ref.clamp((-v_lim - emf) / r, (v_lim - emf) / r);
             let v = emf + r * i;
@@ -271,15 +323,93 @@ impl DcMotor {
                 magnetic_power_w: 0.0,
             };
         }
+        let e_l0 = self.inductor_energy_j(state);
+        let (e_el, e_cu, charge, v) = match self.step_closed_form(state, i_ref, emf, v_lim, dt_s) {
+            Some(r) => r,
+            None => self.step_substeps(state, i_ref, emf, v_lim, dt_s, SUBSTEP_S),
+        };
+        let e_l1 = self.inductor_energy_j(state);
+        let t_avg = k * charge / dt_s - drag;
+        MotorOutput {
+            torque_n_m: t_avg,
+            current_a: state.current_a,
+            voltage_v: v,
+            electric_power_w: e_el / dt_s,
+            losses_w: e_cu / dt_s + drag * w,
+            magnetic_power_w: (e_l1 - e_l0) / dt_s,
+        }
+    }
+
+    /// The exact solution of the unsaturated loop over `h` (see the module notes), or None
+    /// when the terminal voltage might reach the limit within the step. Returns the electric
+    /// energy, copper loss, charge and the terminal voltage at the end of the step.
+    fn step_closed_form(
+        &self,
+        state: &mut DcMotorState,
+        i_ref: f64,
+        emf: f64,
+        v_lim: f64,
+        h: f64,
+    ) -> Option<(f64, f64, f64, f64)> {
+        let p = &self.params;
+        let (r, l, wc) = (
+            p.armature_resistance_ohm,
+            p.armature_inductance_h,
+            p.current_bandwidth_rad_s,
+        );
+        let tau = l / r;
+        let f = self
+            .loop_factors
+            .get((h, tau, wc), || LoopFactors::new(h, tau, wc));
+        if f.mode_gap.abs() <= 1e-9 * wc {
+            return None;
+        }
+        let i0 = state.current_a;
+        let w0 = state.integrator_v - r * i0;
+        // e(t) = A beta + B alpha.
+        let c = w0 / (l * f.mode_gap);
+        let (a, b) = (i_ref - i0 + c, -c);
+        // V(t) = E + r I_ref + (L wc - r) e + w = v_inf + P beta + Q alpha: within the limit for
+        // the whole step if it is with both modes at full amplitude.
+        let v_inf = emf + r * i_ref;
+        let g = l * wc - r;
+        let (pp, qq) = (g * a, g * b + w0);
+        if v_inf.abs() + pp.abs() + qq.abs() > v_lim {
+            return None;
+        }
+        let e1 = a * f.beta_h + b * f.alpha_h;
+        let i1 = i_ref - e1;
+        let int_e = a * f.int_beta + b * f.int_alpha;
+        let int_e2 =
+            a * a * f.int_beta2 + 2.0 * a * b * f.int_alpha_beta + b * b * f.int_alpha2;
+        let charge = i_ref * h - int_e;
+        let e_cu = r * (i_ref * i_ref * h - 2.0 * i_ref * int_e + int_e2);
+        let e_el = emf * charge + e_cu + 0.5 * l * (i1 * i1 - i0 * i0);
+        state.current_a = i1;
+        state.integrator_v = w0 * f.alpha_h + r * i1;
+        Some((e_el, e_cu, charge, v_inf + pp * f.beta_h + qq * f.alpha_h))
+    }
+
+    /// Sub-steps of at most `max_substep_s` with the terminal voltage held and clamped to the
+    /// limit, the integrator stopped while the clamp pushes against it.
+    fn step_substeps(
+        &self,
+        state: &mut DcMotorState,
+        i_ref: f64,
+        emf: f64,
+        v_lim: f64,
+        dt_s: f64,
+        max_substep_s: f64,
+    ) -> (f64, f64, f64, f64) {
+        let p = &self.params;
+        let (r, l) = (p.armature_resistance_ohm, p.armature_inductance_h);
         let kp = l * p.current_bandwidth_rad_s;
         let ki = r * p.current_bandwidth_rad_s;
         let tau = l / r;
-        // Sub-steps of 0.25 ms keep wc h below 0.08 for the 50 Hz current loop.
-        let n = (dt_s / 2.5e-4).ceil().clamp(1.0, 1e6) as usize;
+        let n = (dt_s / max_substep_s).ceil().clamp(1.0, 1e7) as usize;
         let h = dt_s / n as f64;
         let decay = (-h / tau).exp();
         let (mut e_el, mut e_cu, mut charge) = (0.0, 0.0, 0.0);
-        let e_l0 = self.inductor_energy_j(state);
         let mut v = 0.0;
         for _ in 0..n {
             let err = i_ref - state.current_a;
@@ -298,16 +428,7 @@ impl DcMotor {
             charge += q;
             state.current_a = i1;
         }
-        let e_l1 = self.inductor_energy_j(state);
-        let t_avg = k * charge / dt_s - drag;
-        MotorOutput {
-            torque_n_m: t_avg,
-            current_a: state.current_a,
-            voltage_v: v,
-            electric_power_w: e_el / dt_s,
-            losses_w: e_cu / dt_s + drag * w,
-            magnetic_power_w: (e_l1 - e_l0) / dt_s,
-        }
+        (e_el, e_cu, charge, v)
     }
 }
 
@@ -400,6 +521,40 @@ mod tests {
             e5 < 0.6 && e30 > e5 + 0.2 && e140 > 0.88,
             "{e5} {e30} {e140}"
         );
+    }
+
+    #[test]
+    fn closed_form_matches_the_held_voltage_loop_in_the_fine_step_limit() {
+        // The sub-stepped loop with the voltage held converges to the continuous loop as its
+        // sub-step shrinks; the closed form must land on that limit, from an inconsistent
+        // start (integrator not at r I, so both modes are excited) and through a reversal.
+        let m = DcMotor::new(DcMotorParams::kw12()).unwrap();
+        let (emf, v_lim, dt) = (60.0, 400.0, 1e-3);
+        for (i0, x0, i_ref) in [(0.0, 0.0, 80.0), (50.0, 20.0, -30.0), (-20.0, -5.0, 100.0)] {
+            let mut a = DcMotorState {
+                current_a: i0,
+                integrator_v: x0,
+            };
+            let mut b = a.clone();
+            let (el_a, cu_a, q_a, v_a) = m.step_closed_form(&mut a, i_ref, emf, v_lim, dt).unwrap();
+            let (el_b, cu_b, q_b, v_b) = m.step_substeps(&mut b, i_ref, emf, v_lim, dt, 1e-8);
+            let close = |x: f64, y: f64, what: &str| {
+                assert!(
+                    (x - y).abs() <= 1e-5 * y.abs().max(1.0),
+                    "{what}: closed form {x}, fine steps {y} (start {i0} A {x0} V, ref {i_ref} A)"
+                );
+            };
+            close(a.current_a, b.current_a, "current");
+            close(a.integrator_v, b.integrator_v, "integrator");
+            close(q_a, q_b, "charge");
+            close(el_a, el_b, "electric energy");
+            close(cu_a, cu_b, "copper loss");
+            close(v_a, v_b, "terminal voltage");
+            assert!(cu_a > 0.0);
+        }
+        // With 80 V the voltage would have to exceed the link: the closed form declines.
+        let mut s = DcMotorState::default();
+        assert!(m.step_closed_form(&mut s, 150.0, 77.0, 80.0, dt).is_none());
     }
 
     #[test]

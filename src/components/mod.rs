@@ -12,5 +12,6 @@ pub mod gearbox;
 pub mod interp;
 pub mod mg_table;
 pub mod planetary;
+pub mod step_cache;
 pub mod traction;
 pub mod vehicle_body;
