@@ -19,6 +19,7 @@
 //! Power limits come from the current limits and from the cell voltage window (3.0-4.2 V).
 
 use super::interp::Table1d;
+use super::step_cache::StepCache;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -103,6 +104,12 @@ pub struct BatteryOutput {
 pub struct Battery {
     pub params: BatteryParams,
     ocv: Table1d,
+    /// (k, exp(-dt / tau)) for the last (dt, tau).
+    #[serde(skip)]
+    rc_factors: StepCache<(f64, f64), (f64, f64)>,
+    /// Pack OCV at the last SoC (a plant asks for the power limits and then steps, at one SoC).
+    #[serde(skip)]
+    ocv_at_soc: StepCache<f64, f64>,
 }
 
 impl Battery {
@@ -149,7 +156,12 @@ impl Battery {
         if params.ocv_soc[0] > 0.0 || params.ocv_soc[params.ocv_soc.len() - 1] < 1.0 {
             return Err("battery OCV table must cover SoC 0..1".into());
         }
-        Ok(Self { params, ocv })
+        Ok(Self {
+            params,
+            ocv,
+            rc_factors: StepCache::default(),
+            ocv_at_soc: StepCache::default(),
+        })
     }
 
     fn n(&self) -> f64 {
@@ -176,19 +188,30 @@ impl Battery {
         0.5 * self.c1_pack_f() * state.polarisation_v * state.polarisation_v
     }
 
-    /// (E', R') of the step-averaged terminal voltage `E' - R' I`.
-    fn thevenin(&self, state: &BatteryState, dt_s: f64) -> (f64, f64, f64) {
+    /// `k` and the RC decay `exp(-dt / tau)` over a step (they depend on the step only).
+    fn rc_factors(&self, dt_s: f64) -> (f64, f64) {
         let tau = self.r1_pack_ohm() * self.c1_pack_f();
-        let x = dt_s / tau;
-        // k = (1 - e^-x) / x, evaluated without cancellation for tiny x.
-        let k = if x < 1e-6 {
-            1.0 - 0.5 * x
-        } else {
-            -(-x).exp_m1() / x
-        };
-        let e = self.ocv_pack_v(state.soc) - k * state.polarisation_v;
+        self.rc_factors.get((dt_s, tau), || {
+            let x = dt_s / tau;
+            // k = (1 - e^-x) / x, evaluated without cancellation for tiny x.
+            let k = if x < 1e-6 {
+                1.0 - 0.5 * x
+            } else {
+                -(-x).exp_m1() / x
+            };
+            (k, (-dt_s / tau).exp())
+        })
+    }
+
+    /// (E', R', k, OCV) of the step-averaged terminal voltage `E' - R' I`.
+    fn thevenin(&self, state: &BatteryState, dt_s: f64) -> (f64, f64, f64, f64) {
+        let (k, _) = self.rc_factors(dt_s);
+        let ocv = self
+            .ocv_at_soc
+            .get(state.soc, || self.ocv_pack_v(state.soc));
+        let e = ocv - k * state.polarisation_v;
         let r = self.r0_pack_ohm() + self.r1_pack_ohm() * (1.0 - k);
-        (e, r, k)
+        (e, r, k, ocv)
     }
 
     /// Current window [-charge, +discharge] from current and cell-voltage limits.
@@ -204,7 +227,7 @@ impl Battery {
 
     /// Terminal power limits (max discharge >= 0, max charge >= 0) for a step of `dt_s`.
     pub fn power_limits_w(&self, state: &BatteryState, dt_s: f64) -> (f64, f64) {
-        let (e, r, _) = self.thevenin(state, dt_s);
+        let (e, r, _, _) = self.thevenin(state, dt_s);
         let (i_chg, i_dis) = self.current_window(e, r);
         ((e - r * i_dis) * i_dis, (e + r * i_chg) * i_chg)
     }
@@ -248,7 +271,7 @@ impl Battery {
                 ..Default::default()
             };
         }
-        let (e, r, k) = self.thevenin(state, dt_s);
+        let (e, r, k, ocv) = self.thevenin(state, dt_s);
         let disc = e * e - 4.0 * r * p_req;
         let mut i = if disc >= 0.0 {
             // 2P / (E + sqrt(.)) is the small root without cancellation.
@@ -262,11 +285,9 @@ impl Battery {
         i = i_clamped;
 
         let eta_c = self.params.coulombic_efficiency;
-        let ocv = self.ocv_pack_v(state.soc);
-        let c = self.c1_pack_f();
         let e_c0 = self.capacitor_energy_j(state);
         let v0 = state.polarisation_v;
-        let decay = (-dt_s / (self.r1_pack_ohm() * c)).exp();
+        let (_, decay) = self.rc_factors(dt_s);
         state.polarisation_v = v0 * decay + self.r1_pack_ohm() * i * (1.0 - decay);
         let e_c1 = self.capacitor_energy_j(state);
         // Step average of V_1 is k V_0 + R1 (1 - k) I.

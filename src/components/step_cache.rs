@@ -1,7 +1,8 @@
 //! Factors that depend only on the step size and a few parameters (exponentials of a time
 //! constant over the step), kept for the last key they were computed for. A plant steps with
 //! one fixed internal step, so after the first step these cost a comparison instead of an
-//! `exp` per component per step.
+//! `exp` per component per step. (Also any other pure function of a key that is asked for
+//! repeatedly with the same key.)
 //!
 //! The cache is not part of a component's state or parameters: cloning carries it along,
 //! serialization skips it, and a fresh one simply recomputes on first use.
