@@ -199,8 +199,11 @@ impl EngineMap {
     /// `T_ct + u (T_wot - T_ct)`, `u` clamped to 0..=1.
     pub fn torque_n_m(&self, speed_rad_s: f64, throttle: f64) -> f64 {
         let u = clamp01(throttle);
-        let tc = self.closed_throttle_torque_n_m(speed_rad_s);
-        tc + u * (self.wot_torque_n_m(speed_rad_s) - tc)
+        // Both curves come from the full-load CSV's one speed column.
+        let (twot, tc) = self
+            .wot_torque
+            .eval_pair(&self.closed_throttle_torque, speed_rad_s);
+        tc + u * (twot - tc)
     }
 
     pub fn bsfc_g_per_kwh(&self, speed_rad_s: f64, torque_n_m: f64) -> f64 {

@@ -32,7 +32,9 @@ fn check_axis(name: &str, axis: &[f64]) -> Result<(), String> {
 }
 
 /// Index `i` of the segment [axis[i], axis[i+1]] holding `x`, and the fraction along it, clamped.
-fn locate(axis: &[f64], x: f64) -> (usize, f64) {
+/// `index` (built from this axis, or empty) turns the search into a direct look-up.
+#[inline]
+fn locate(axis: &[f64], index: &AxisIndex, x: f64) -> (usize, f64) {
     let n = axis.len();
     // NaN compares false everywhere; mapping it to the lower edge keeps outputs finite.
     if x.is_nan() || x <= axis[0] {
@@ -41,11 +43,72 @@ fn locate(axis: &[f64], x: f64) -> (usize, f64) {
     if x >= axis[n - 1] {
         return (n - 2, 1.0);
     }
-    // First index with axis[k] > x; the segment starts one before it.
-    let k = axis.partition_point(|&a| a <= x);
-    let i = k - 1;
+    let i = index.segment(axis, x);
     let t = (x - axis[i]) / (axis[i + 1] - axis[i]);
     (i, t)
+}
+
+/// Uniform buckets over an axis, each naming the segment that holds its lower edge. The
+/// bucket width is the narrowest segment (capped in count), so `x`'s bucket gives its segment
+/// directly or one or two segments short of it; a short scan from there finds the same segment
+/// the binary search would, in a few instructions instead of a search over the axis.
+#[derive(Clone, Debug, Default)]
+struct AxisIndex {
+    x0: f64,
+    buckets_per_unit: f64,
+    segment_at: Vec<u32>,
+}
+
+/// Derived from the axis (or absent after deserialization): tables are equal when their data is.
+impl PartialEq for AxisIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl AxisIndex {
+    const MAX_BUCKETS: usize = 4096;
+
+    fn new(axis: &[f64]) -> Self {
+        let n = axis.len();
+        let span = axis[n - 1] - axis[0];
+        let narrowest = axis
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let count = ((span / narrowest).ceil() as usize).clamp(1, Self::MAX_BUCKETS);
+        let segment_at = (0..count)
+            .map(|b| {
+                let edge = axis[0] + span * b as f64 / count as f64;
+                let k = axis.partition_point(|&a| a <= edge);
+                k.saturating_sub(1).min(n - 2) as u32
+            })
+            .collect();
+        Self {
+            x0: axis[0],
+            buckets_per_unit: count as f64 / span,
+            segment_at,
+        }
+    }
+
+    /// The `i` with `axis[i] <= x < axis[i + 1]`, for `axis[0] < x < axis[n - 1]`.
+    #[inline]
+    fn segment(&self, axis: &[f64], x: f64) -> usize {
+        if self.segment_at.is_empty() {
+            // A table deserialized without its index: search.
+            return axis.partition_point(|&a| a <= x) - 1;
+        }
+        let b = (((x - self.x0) * self.buckets_per_unit) as usize).min(self.segment_at.len() - 1);
+        let mut i = self.segment_at[b] as usize;
+        // Rounding of the bucket edges may put the guess one segment off either way.
+        while axis[i + 1] <= x {
+            i += 1;
+        }
+        while axis[i] > x {
+            i -= 1;
+        }
+        i
+    }
 }
 
 /// 1-D piecewise-linear table y(x).
@@ -53,6 +116,8 @@ fn locate(axis: &[f64], x: f64) -> (usize, f64) {
 pub struct Table1d {
     x: Vec<f64>,
     y: Vec<f64>,
+    #[serde(skip)]
+    x_index: AxisIndex,
 }
 
 impl Table1d {
@@ -68,12 +133,27 @@ impl Table1d {
         if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(format!("y value {i} is not finite ({v})"));
         }
-        Ok(Self { x, y })
+        let x_index = AxisIndex::new(&x);
+        Ok(Self { x, y, x_index })
     }
 
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, t) = locate(&self.x, x);
+        let (i, t) = locate(&self.x, &self.x_index, x);
         self.y[i] + t * (self.y[i + 1] - self.y[i])
+    }
+
+    /// `(self.eval(x), other.eval(x))` with one look-up, for a table `other` on the same x axis
+    /// (checked by length only; the caller built both from one axis).
+    pub fn eval_pair(&self, other: &Table1d, x: f64) -> (f64, f64) {
+        debug_assert_eq!(self.x, other.x);
+        if other.y.len() != self.y.len() {
+            return (self.eval(x), other.eval(x));
+        }
+        let (i, t) = locate(&self.x, &self.x_index, x);
+        (
+            self.y[i] + t * (self.y[i + 1] - self.y[i]),
+            other.y[i] + t * (other.y[i + 1] - other.y[i]),
+        )
     }
 
     pub fn x_min(&self) -> f64 {
@@ -99,6 +179,10 @@ pub struct Grid2d {
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
+    #[serde(skip)]
+    x_index: AxisIndex,
+    #[serde(skip)]
+    y_index: AxisIndex,
 }
 
 impl Grid2d {
@@ -121,7 +205,14 @@ impl Grid2d {
                 i % y.len()
             ));
         }
-        Ok(Self { x, y, z })
+        let (x_index, y_index) = (AxisIndex::new(&x), AxisIndex::new(&y));
+        Ok(Self {
+            x,
+            y,
+            z,
+            x_index,
+            y_index,
+        })
     }
 
     fn at(&self, i: usize, j: usize) -> f64 {
@@ -129,8 +220,8 @@ impl Grid2d {
     }
 
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let (i, tx) = locate(&self.x, x);
-        let (j, ty) = locate(&self.y, y);
+        let (i, tx) = locate(&self.x, &self.x_index, x);
+        let (j, ty) = locate(&self.y, &self.y_index, y);
         let z0 = self.at(i, j) + ty * (self.at(i, j + 1) - self.at(i, j));
         let z1 = self.at(i + 1, j) + ty * (self.at(i + 1, j + 1) - self.at(i + 1, j));
         z0 + tx * (z1 - z0)
@@ -159,6 +250,40 @@ mod tests {
         assert_eq!(t.eval(-5.0), 10.0);
         assert_eq!(t.eval(99.0), 0.0);
         assert_eq!(t.eval(f64::NAN), 10.0);
+    }
+
+    #[test]
+    fn indexed_look_up_finds_the_searched_segment() {
+        // Uneven axes (one narrow segment among wide ones, and a long uniform one): every
+        // point, including each breakpoint and its neighbours, lands where the binary search
+        // puts it; a deserialized table (no index) gives the same values.
+        let axes = [
+            vec![0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+            vec![104.5, 149.2, 220.9, 292.5, 364.2, 435.9, 507.6, 579.2, 650.9],
+            vec![-3.0, -2.999, 0.0, 1e-9, 7.0, 1000.0],
+            (0..1371).map(|k| k as f64).collect(),
+        ];
+        for axis in axes {
+            let index = AxisIndex::new(&axis);
+            let searched = |x: f64| axis.partition_point(|&a| a <= x) - 1;
+            let (lo, hi) = (axis[0], axis[axis.len() - 1]);
+            let mut probes: Vec<f64> = (0..5000)
+                .map(|k| lo + (hi - lo) * k as f64 / 4999.0)
+                .collect();
+            for &a in &axis {
+                probes.extend([a, a.next_down(), a.next_up()]);
+            }
+            for x in probes.into_iter().filter(|&x| x > lo && x < hi) {
+                assert_eq!(index.segment(&axis, x), searched(x), "x = {x}");
+            }
+            let ys: Vec<f64> = axis.iter().map(|a| a * a).collect();
+            let t = Table1d::new(axis.clone(), ys).unwrap();
+            let bare: Table1d = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+            for k in 0..=100 {
+                let x = lo + (hi - lo) * k as f64 / 100.0;
+                assert_eq!(t.eval(x).to_bits(), bare.eval(x).to_bits());
+            }
+        }
     }
 
     #[test]
