@@ -24,6 +24,17 @@ pub struct BodyParams {
 pub const CONVENTIONAL_MASS_KG: f64 = 980.0;
 pub const HYBRID_MASS_KG: f64 = 1130.0;
 
+/// `(sin, cos)` of a road grade. A level road, the usual case, skips the libm call (three per
+/// plant step); `sin(+-0) = +-0` and `cos(0) = 1` exactly, so nothing changes.
+#[inline]
+pub fn grade_sin_cos(grade_rad: f64) -> (f64, f64) {
+    if grade_rad == 0.0 {
+        (grade_rad, 1.0)
+    } else {
+        grade_rad.sin_cos()
+    }
+}
+
 impl Default for BodyParams {
     fn default() -> Self {
         Self {
@@ -71,7 +82,7 @@ impl BodyParams {
             * (1.0 + self.rolling_f1_s_per_m * speed_m_s.abs())
             * self.mass_kg
             * self.gravity_m_per_s2
-            * grade_rad.cos().max(0.0)
+            * grade_sin_cos(grade_rad).1.max(0.0)
     }
 
     /// Signed drag, positive when resisting forward motion.
@@ -85,7 +96,7 @@ impl BodyParams {
 
     /// Downhill-pulling weight component, positive on an uphill grade.
     pub fn grade_force_n(&self, grade_rad: f64) -> f64 {
-        self.mass_kg * self.gravity_m_per_s2 * grade_rad.sin()
+        self.mass_kg * self.gravity_m_per_s2 * grade_sin_cos(grade_rad).0
     }
 }
 

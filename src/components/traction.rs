@@ -100,7 +100,7 @@ impl TractionParams {
 
     fn load_coefficients(&self, mass_kg: f64, g: f64, grade_rad: f64) -> (f64, f64, f64) {
         let l = self.wheelbase_m;
-        let (s, c) = grade_rad.sin_cos();
+        let (s, c) = super::body::grade_sin_cos(grade_rad);
         let wf0 = mass_kg * g * (self.cg_to_rear_axle_m * c - self.cg_height_m * s) / l;
         let wr0 = mass_kg * g * (self.cg_to_front_axle_m * c + self.cg_height_m * s) / l;
         (wf0, wr0, mass_kg * self.cg_height_m / l)
