@@ -345,14 +345,21 @@ pub struct ParallelHevPms {
     /// The decision of the last sample: a sampled controller holds its outputs between samples
     /// (no direct feedthrough when the host sets new inputs).
     held: Option<Decision>,
+    /// The parameters as read at initialization (none is tunable, so they cannot change
+    /// afterwards); absent after deserialization, when they are read from the store again.
+    #[serde(skip)]
+    params: Option<Params>,
 }
 
 impl ParallelHevPms {
     /// The rules applied to the present inputs (the parameters were validated at
     /// initialization; they are fixed afterwards).
     fn decide(&self, s: &Store) -> Result<Decision, String> {
-        let p = read_params(s)?;
-        Ok(p.decide(&self.map, &self.state, &read_inputs(s)))
+        let inputs = read_inputs(s);
+        match &self.params {
+            Some(p) => Ok(p.decide(&self.map, &self.state, &inputs)),
+            None => Ok(read_params(s)?.decide(&self.map, &self.state, &inputs)),
+        }
     }
 }
 
@@ -374,6 +381,7 @@ impl Model for ParallelHevPms {
             },
             last_mode: None,
             held: None,
+            params: None,
         })
     }
 
@@ -385,6 +393,7 @@ impl Model for ParallelHevPms {
             battery_disabled: u.soc <= p.soc_min,
         };
         self.last_mode = None;
+        self.params = Some(p);
         self.held = Some(self.decide(s)?);
         self.update_outputs(s, log);
         Ok(())
