@@ -16,6 +16,7 @@ use fmi_sys::fmi2::*;
 use std::collections::HashSet;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 static LIVE_INSTANCES: Mutex<Option<HashSet<usize>>> = Mutex::new(None);
@@ -31,27 +32,28 @@ fn registry_contains(reg: &Mutex<Option<HashSet<usize>>>, p: usize) -> bool {
 }
 fn registry_remove(reg: &Mutex<Option<HashSet<usize>>>, p: usize) -> bool {
     let mut g = reg.lock().unwrap_or_else(|e| e.into_inner());
-    // Any free invalidates every thread's cached "last live instance".
-    INSTANCE_GENERATION.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    if std::ptr::eq(reg, &LIVE_INSTANCES) {
+        // Forget the remembered instance under the same lock that frees it (see LAST_LIVE).
+        let _ = LAST_LIVE.compare_exchange(p, 0, Ordering::SeqCst, Ordering::SeqCst);
+    }
     g.as_mut().map(|s| s.remove(&p)).unwrap_or(false)
 }
 
-/// Bumped on every free, so a thread may remember the last instance it found live without
-/// taking the registry lock on every call (a host calls the same instance many times per step).
-static INSTANCE_GENERATION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-thread_local! {
-    static LAST_LIVE: std::cell::Cell<(usize, u64)> = const { std::cell::Cell::new((0, u64::MAX)) };
-}
+/// The instance most recently found in the registry, so that the many calls a host makes on
+/// the same instance per step need neither the registry lock nor a hash look-up. It is only
+/// set while holding the registry lock after the pointer was found there, and cleared under
+/// that lock when the pointer is freed, so it never names a freed instance. (A thread-local
+/// cache cost a `__tls_get_addr` call per FMI call in a dynamically loaded library.)
+static LAST_LIVE: AtomicUsize = AtomicUsize::new(0);
 
 fn instance_is_live(p: usize) -> bool {
-    let generation = INSTANCE_GENERATION.load(std::sync::atomic::Ordering::SeqCst);
-    if LAST_LIVE.with(|c| c.get()) == (p, generation) {
+    if p != 0 && LAST_LIVE.load(Ordering::Acquire) == p {
         return true;
     }
-    let live = registry_contains(&LIVE_INSTANCES, p);
+    let g = LIVE_INSTANCES.lock().unwrap_or_else(|e| e.into_inner());
+    let live = g.as_ref().map(|s| s.contains(&p)).unwrap_or(false);
     if live {
-        LAST_LIVE.with(|c| c.set((p, generation)));
+        LAST_LIVE.store(p, Ordering::Release);
     }
     live
 }

@@ -209,6 +209,9 @@ pub const STATE_FORMAT_VERSION: u32 = 1;
 
 pub struct Instance {
     pub name: String,
+    /// The model's variable table (kept here: asking the boxed slave costs a virtual call
+    /// per value in every get and set).
+    info: &'static ModelInfo,
     pub state: State,
     pub logger: Logger,
     pub slave: Box<dyn SlaveOps>,
@@ -222,6 +225,37 @@ pub struct Instance {
     pub string_buffers: Vec<std::ffi::CString>,
 }
 
+/// No NaN or infinity in `xs`. `x * 0` is 0 for a finite `x` and NaN otherwise, and NaN
+/// survives addition: four independent sums without an early exit make a short vector loop.
+fn all_finite(xs: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for &x in rest {
+        acc[0] += x * 0.0;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+}
+
+/// `v` may be set in `state` to `x` (finite, and within the range of a parameter); the checks
+/// of `Instance::check_settable` and `check_range` without their messages.
+#[inline]
+fn settable_fast(state: State, v: &VariableInfo, x: f64) -> bool {
+    let settable = match state {
+        State::Instantiated | State::InitializationMode => v.settable_before_init(),
+        State::StepComplete => v.settable_between_steps(),
+        _ => false,
+    };
+    let in_range = v.causality != Causality::Parameter
+        || !(v.min.map(|m| x < m).unwrap_or(false) || v.max.map(|m| x > m).unwrap_or(false));
+    settable && x.is_finite() && in_range
+}
+
 /// Relative tolerance on `currentCommunicationPoint`: a host that accumulates `t += h` drifts by
 /// a few ulps per step, which must not count as a wrong time.
 const TIME_TOLERANCE: f64 = 1e-8;
@@ -232,6 +266,7 @@ impl Instance {
     pub fn new(name: &str, logger: Logger, slave: Box<dyn SlaveOps>) -> Instance {
         Instance {
             name: name.to_string(),
+            info: slave.info(),
             state: State::Instantiated,
             logger,
             slave,
@@ -245,7 +280,7 @@ impl Instance {
     }
 
     pub fn info(&self) -> &'static ModelInfo {
-        self.slave.info()
+        self.info
     }
 
     fn fail(&mut self, fname: &str, msg: &str) -> Status {
@@ -396,61 +431,89 @@ impl Instance {
         Ok(())
     }
 
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        const F: &str = "fmi2SetReal";
-        for (&vr, &x) in vrs.iter().zip(values) {
-            let v = match self.lookup(F, vr, Kind::Real) {
+    /// Set `values` at `vrs` through `write`. The values are checked and written in one pass
+    /// that formats nothing; from the first one that fails on, each is checked again by
+    /// `lookup`, `check_settable` and `check_range`, which report why.
+    fn set_values<T: Copy>(
+        &mut self,
+        fname: &str,
+        kind: Kind,
+        vrs: &[u32],
+        values: &[T],
+        as_f64: impl Fn(T) -> f64,
+        write: impl Fn(&mut Store, usize, T),
+    ) -> Status {
+        let n = vrs.len().min(values.len());
+        let info = self.info;
+        let state = self.state;
+        let mut done = 0;
+        {
+            let store = self.slave.store_mut();
+            while done < n {
+                let x = values[done];
+                match info.variable_by_vr(vrs[done]) {
+                    Some(v) if v.kind == kind && settable_fast(state, v, as_f64(x)) => {
+                        write(store, v.slot, x)
+                    }
+                    _ => break,
+                }
+                done += 1;
+            }
+        }
+        for k in done..n {
+            let (vr, x) = (vrs[k], values[k]);
+            let xf = as_f64(x);
+            let v = match self.lookup(fname, vr, kind) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            if let Err(s) = self.check_settable(F, v) {
+            if let Err(s) = self.check_settable(fname, v) {
                 return s;
             }
-            if !x.is_finite() {
-                return self.fail(F, &format!("`{}` = {x} is not a finite number", v.name));
+            if !xf.is_finite() {
+                return self.fail(fname, &format!("`{}` = {xf} is not a finite number", v.name));
             }
-            if let Err(s) = self.check_range(F, v, x) {
+            if let Err(s) = self.check_range(fname, v, xf) {
                 return s;
             }
-            self.slave.store_mut().real[v.slot] = x;
+            write(self.slave.store_mut(), v.slot, x);
         }
         self.dirty = true;
         Status::Ok
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.set_values(
+            "fmi2SetReal",
+            Kind::Real,
+            vrs,
+            values,
+            |x| x,
+            |st, slot, x| st.real[slot] = x,
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        const F: &str = "fmi2SetInteger";
-        for (&vr, &x) in vrs.iter().zip(values) {
-            let v = match self.lookup(F, vr, Kind::Integer) {
-                Ok(v) => v,
-                Err(s) => return s,
-            };
-            if let Err(s) = self.check_settable(F, v) {
-                return s;
-            }
-            if let Err(s) = self.check_range(F, v, x as f64) {
-                return s;
-            }
-            self.slave.store_mut().integer[v.slot] = x;
-        }
-        self.dirty = true;
-        Status::Ok
+        self.set_values(
+            "fmi2SetInteger",
+            Kind::Integer,
+            vrs,
+            values,
+            |x| x as f64,
+            |st, slot, x| st.integer[slot] = x,
+        )
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        const F: &str = "fmi2SetBoolean";
-        for (&vr, &x) in vrs.iter().zip(values) {
-            let v = match self.lookup(F, vr, Kind::Boolean) {
-                Ok(v) => v,
-                Err(s) => return s,
-            };
-            if let Err(s) = self.check_settable(F, v) {
-                return s;
-            }
-            self.slave.store_mut().boolean[v.slot] = x != 0;
-        }
-        self.dirty = true;
-        Status::Ok
+        // Booleans have no range; 0.0 keeps the shared check's range test out of the way.
+        self.set_values(
+            "fmi2SetBoolean",
+            Kind::Boolean,
+            vrs,
+            values,
+            |_| 0.0,
+            |st, slot, x| st.boolean[slot] = x != 0,
+        )
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<String>]) -> Status {
@@ -472,49 +535,45 @@ impl Instance {
         Status::Ok
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        let s = self.ensure_initialized_values(F);
+    /// Copy the values at `vrs` out through `read`, after bringing the outputs up to date; an
+    /// unknown or wrongly typed reference is reported by `lookup`.
+    fn get_values<T>(
+        &mut self,
+        fname: &str,
+        kind: Kind,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&Store, usize) -> T,
+    ) -> Status {
+        let s = self.ensure_initialized_values(fname);
         if s != Status::Ok {
             return s;
         }
+        let info = self.info;
+        let store = self.slave.store();
         for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.lookup(F, vr, Kind::Real) {
-                Ok(v) => *o = self.slave.store().real[v.slot],
-                Err(s) => return s,
+            match info.variable_by_vr(vr) {
+                Some(v) if v.kind == kind => *o = read(store, v.slot),
+                _ => return self.lookup(fname, vr, kind).err().unwrap_or(Status::Error),
             }
         }
         Status::Ok
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        self.get_values("fmi2GetReal", Kind::Real, vrs, out, |st, slot| st.real[slot])
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        let s = self.ensure_initialized_values(F);
-        if s != Status::Ok {
-            return s;
-        }
-        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.lookup(F, vr, Kind::Integer) {
-                Ok(v) => *o = self.slave.store().integer[v.slot],
-                Err(s) => return s,
-            }
-        }
-        Status::Ok
+        self.get_values("fmi2GetInteger", Kind::Integer, vrs, out, |st, slot| {
+            st.integer[slot]
+        })
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetBoolean";
-        let s = self.ensure_initialized_values(F);
-        if s != Status::Ok {
-            return s;
-        }
-        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.lookup(F, vr, Kind::Boolean) {
-                Ok(v) => *o = self.slave.store().boolean[v.slot] as i32,
-                Err(s) => return s,
-            }
-        }
-        Status::Ok
+        self.get_values("fmi2GetBoolean", Kind::Boolean, vrs, out, |st, slot| {
+            st.boolean[slot] as i32
+        })
     }
 
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Status> {
@@ -618,6 +677,11 @@ impl Instance {
 
     fn first_non_finite(&self) -> Option<&'static str> {
         let store = self.slave.store();
+        // Every Real slot belongs to a Real variable: one pass over the values settles the
+        // common case without touching the variable table.
+        if all_finite(&store.real) {
+            return None;
+        }
         self.info()
             .variables
             .iter()
@@ -794,4 +858,26 @@ fn parse_state_blob<'a>(bytes: &'a [u8], guid: &str) -> Result<ParsedState<'a>, 
 /// Build an instance of model `M` (used by the exports and by Rust tests).
 pub fn new_slave<M: Model>(resources: &Resources) -> Result<Box<dyn SlaveOps>, String> {
     Ok(Box::new(Slave::new(M::instantiate(resources)?)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_any_nan_or_infinity_at_any_position() {
+        for n in 0..11 {
+            let mut xs: Vec<f64> = (0..n).map(|k| k as f64 - 3.5).collect();
+            xs.iter_mut().take(1).for_each(|x| *x = -0.0);
+            assert!(all_finite(&xs), "{xs:?}");
+            for k in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut ys = xs.clone();
+                    ys[k] = bad;
+                    assert!(!all_finite(&ys), "{ys:?}");
+                }
+            }
+        }
+        assert!(all_finite(&[f64::MAX, f64::MIN_POSITIVE, -f64::MAX]));
+    }
 }
