@@ -170,7 +170,24 @@ impl SampleClock {
 
 /// An input clamped to its validity range [lo, hi], with a warning once per input (`key`);
 /// NaN (which fmi2SetReal refuses, but a plant may compute) becomes 0 clamped into the range.
+#[inline]
 pub fn clamp_input(
+    log: &mut dyn Log,
+    key: &'static str,
+    x: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> f64 {
+    if x >= lo && x <= hi {
+        return x;
+    }
+    clamp_input_and_warn(log, key, x, lo, hi, unit)
+}
+
+#[cold]
+#[inline(never)]
+fn clamp_input_and_warn(
     log: &mut dyn Log,
     key: &'static str,
     x: f64,
@@ -182,9 +199,6 @@ pub fn clamp_input(
         log.warn_once(key, &format!("{key} is NaN; using 0"));
         return 0.0_f64.clamp(lo, hi);
     }
-    if x < lo || x > hi {
-        log.warn_once(key, &format!("{key} {x} {unit} clamped to {lo}..{hi}"));
-        return x.clamp(lo, hi);
-    }
-    x
+    log.warn_once(key, &format!("{key} {x} {unit} clamped to {lo}..{hi}"));
+    x.clamp(lo, hi)
 }
