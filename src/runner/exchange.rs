@@ -1,6 +1,10 @@
 //! Batched data exchange between FMUs: every connection's source value lives in one slot; reads
 //! and writes are grouped per FMU and type so each exchange is one fmi2Get/Set call per FMU and
 //! type, not one per connection (the FFI calls, not the copying, are what costs).
+//!
+//! A batch of inputs whose values are all bit-identical to what was last set is not set again:
+//! an FMU keeps its inputs until they are set (FMI 2.0, section 2.1.7), so the call would change
+//! nothing. Gear and engine-on signals, and every input while the car stands, mostly repeat.
 
 use super::fmu::{CallError, Fmu, VarType};
 
@@ -9,6 +13,10 @@ use super::fmu::{CallError, Fmu, VarType};
 struct Batch {
     vrs: Vec<u32>,
     slots: Vec<usize>,
+    /// Writes only: the values last set (Real or Integer/Boolean), once `set_once` is true.
+    last_f: Vec<f64>,
+    last_i: Vec<i32>,
+    set_once: bool,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -79,6 +87,11 @@ impl Exchange {
             b.vrs.push(l.to_vr);
             b.slots.push(slot);
         }
+        for p in writes.iter_mut() {
+            p.real.last_f = vec![0.0; p.real.vrs.len()];
+            p.int.last_i = vec![0; p.int.vrs.len()];
+            p.boolean.last_i = vec![0; p.boolean.vrs.len()];
+        }
         let mut records = vec![Plan::default(); n_fmus];
         let mut records_unconnected = vec![Plan::default(); n_fmus];
         let mut records_from_slots = Vec::new();
@@ -144,29 +157,41 @@ impl Exchange {
         Ok(())
     }
 
-    /// Write the connected inputs of FMU `j` from the latest source values.
+    /// Write the connected inputs of FMU `j` from the latest source values (a batch that
+    /// repeats the values last set is skipped).
     pub fn write_to(&mut self, fmus: &mut [Fmu], j: usize) -> Result<(), CallError> {
-        let p = &self.writes[j];
+        let p = &mut self.writes[j];
         let f = &mut fmus[j];
-        if !p.real.vrs.is_empty() {
-            let buf = &mut self.scratch_f[..p.real.vrs.len()];
-            for (k, &s) in p.real.slots.iter().enumerate() {
-                buf[k] = self.reals[s];
+        let b = &mut p.real;
+        if !b.vrs.is_empty() {
+            let mut changed = !b.set_once;
+            for (k, &s) in b.slots.iter().enumerate() {
+                let x = self.reals[s];
+                changed |= x.to_bits() != b.last_f[k].to_bits();
+                b.last_f[k] = x;
             }
-            f.set_real(&p.real.vrs, buf)?;
+            if changed {
+                f.set_real(&b.vrs, &b.last_f)?;
+                b.set_once = true;
+            }
         }
-        for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
+        for (b, boolean) in [(&mut p.int, false), (&mut p.boolean, true)] {
             if b.vrs.is_empty() {
                 continue;
             }
-            let buf = &mut self.scratch_i[..b.vrs.len()];
+            let mut changed = !b.set_once;
             for (k, &s) in b.slots.iter().enumerate() {
-                buf[k] = self.ints[s];
+                let x = self.ints[s];
+                changed |= x != b.last_i[k];
+                b.last_i[k] = x;
             }
-            if boolean {
-                f.set_boolean(&b.vrs, buf)?;
-            } else {
-                f.set_integer(&b.vrs, buf)?;
+            if changed {
+                if boolean {
+                    f.set_boolean(&b.vrs, &b.last_i)?;
+                } else {
+                    f.set_integer(&b.vrs, &b.last_i)?;
+                }
+                b.set_once = true;
             }
         }
         Ok(())
