@@ -482,12 +482,17 @@ impl ParallelHevPlant {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(format!("step size must be positive and finite, got {dt_s}"));
         }
-        let n = (dt_s / self.params.internal_step_s - 1e-9).ceil().max(1.0);
+        // The FMU steps the plant at its internal step: one sub-step, no division or ceil.
+        let n = if dt_s == self.params.internal_step_s {
+            1.0
+        } else {
+            (dt_s / self.params.internal_step_s - 1e-9).ceil().max(1.0)
+        };
         if n > 1e8 {
             return Err(format!("step size {dt_s} s is too large"));
         }
         let n = n as u64;
-        let h = dt_s / n as f64;
+        let h = if n == 1 { dt_s } else { dt_s / n as f64 };
         let a0 = self.state.last.accel_m_s2;
         for _ in 0..n {
             self.substep(inputs, h);
