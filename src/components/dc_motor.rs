@@ -299,7 +299,8 @@ impl DcMotor {
                 ..Default::default()
             };
         }
-        let t_cmd = req.clamp(-self.regen_limit_n_m(w), self.max_torque_n_m(w));
+        let t_max = self.max_torque_n_m(w);
+        let t_cmd = req.clamp(-p.regen_fraction * t_max, t_max);
         let k = self.flux_constant(w);
         let drag = self.drag_torque_n_m(w);
         // Only ask for drag compensation when the machine is delivering torque at all.
