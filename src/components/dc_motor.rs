@@ -381,8 +381,7 @@ impl DcMotor {
         let e1 = a * f.beta_h + b * f.alpha_h;
         let i1 = i_ref - e1;
         let int_e = a * f.int_beta + b * f.int_alpha;
-        let int_e2 =
-            a * a * f.int_beta2 + 2.0 * a * b * f.int_alpha_beta + b * b * f.int_alpha2;
+        let int_e2 = a * a * f.int_beta2 + 2.0 * a * b * f.int_alpha_beta + b * b * f.int_alpha2;
         let charge = i_ref * h - int_e;
         let e_cu = r * (i_ref * i_ref * h - 2.0 * i_ref * int_e + int_e2);
         let e_el = emf * charge + e_cu + 0.5 * l * (i1 * i1 - i0 * i0);

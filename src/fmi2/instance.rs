@@ -471,7 +471,10 @@ impl Instance {
                 return s;
             }
             if !xf.is_finite() {
-                return self.fail(fname, &format!("`{}` = {xf} is not a finite number", v.name));
+                return self.fail(
+                    fname,
+                    &format!("`{}` = {xf} is not a finite number", v.name),
+                );
             }
             if let Err(s) = self.check_range(fname, v, xf) {
                 return s;
@@ -561,7 +564,9 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_values("fmi2GetReal", Kind::Real, vrs, out, |st, slot| st.real[slot])
+        self.get_values("fmi2GetReal", Kind::Real, vrs, out, |st, slot| {
+            st.real[slot]
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
