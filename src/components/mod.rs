@@ -15,5 +15,6 @@ pub mod interp;
 pub mod mg_table;
 pub mod planetary;
 pub mod starter;
+pub mod step_cache;
 pub mod traction;
 pub mod vehicle_body;

@@ -1,6 +1,10 @@
 //! Batched data exchange between FMUs: every connection's source value lives in one slot; reads
 //! and writes are grouped per FMU and type so each exchange is one fmi2Get/Set call per FMU and
 //! type, not one per connection (the FFI calls, not the copying, are what costs).
+//!
+//! A batch of inputs whose values are all bit-identical to what was last set is not set again:
+//! an FMU keeps its inputs until they are set (FMI 2.0, section 2.1.7), so the call would change
+//! nothing. Gear and engine-on signals, and every input while the car stands, mostly repeat.
 
 use super::fmu::{CallError, Fmu, VarType};
 
@@ -9,6 +13,10 @@ use super::fmu::{CallError, Fmu, VarType};
 struct Batch {
     vrs: Vec<u32>,
     slots: Vec<usize>,
+    /// Writes only: the values last set (Real or Integer/Boolean), once `set_once` is true.
+    last_f: Vec<f64>,
+    last_i: Vec<i32>,
+    set_once: bool,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -27,6 +35,11 @@ pub struct Exchange {
     writes: Vec<Plan>,
     /// Per FMU: recorded variables, and where each goes in the row.
     records: Vec<Plan>,
+    /// Per FMU: the recorded variables that are not connection sources (`record` fetches only
+    /// these; the rest are the values `read_from` already fetched after the FMU's step).
+    records_unconnected: Vec<Plan>,
+    /// Recorded columns that are connection sources: (column, slot, is_real).
+    records_from_slots: Vec<(usize, usize, bool)>,
     /// Recorded row (reals and integers alike as f64), in column order.
     pub row: Vec<f64>,
     scratch_f: Vec<f64>,
@@ -74,11 +87,26 @@ impl Exchange {
             b.vrs.push(l.to_vr);
             b.slots.push(slot);
         }
+        for p in writes.iter_mut() {
+            p.real.last_f = vec![0.0; p.real.vrs.len()];
+            p.int.last_i = vec![0; p.int.vrs.len()];
+            p.boolean.last_i = vec![0; p.boolean.vrs.len()];
+        }
         let mut records = vec![Plan::default(); n_fmus];
+        let mut records_unconnected = vec![Plan::default(); n_fmus];
+        let mut records_from_slots = Vec::new();
         for (col, &(i, vr, ty)) in columns.iter().enumerate() {
             let b = batch_of(&mut records[i], ty);
             b.vrs.push(vr);
             b.slots.push(col);
+            match sources.iter().position(|s| *s == (i, vr, ty)) {
+                Some(k) => records_from_slots.push((col, source_slot[k], ty == VarType::Real)),
+                None => {
+                    let b = batch_of(&mut records_unconnected[i], ty);
+                    b.vrs.push(vr);
+                    b.slots.push(col);
+                }
+            }
         }
         let widest = reads
             .iter()
@@ -93,6 +121,8 @@ impl Exchange {
             reads,
             writes,
             records,
+            records_unconnected,
+            records_from_slots,
             row: vec![0.0; columns.len()],
             scratch_f: vec![0.0; widest],
             scratch_i: vec![0; widest],
@@ -127,57 +157,106 @@ impl Exchange {
         Ok(())
     }
 
-    /// Write the connected inputs of FMU `j` from the latest source values.
+    /// Write the connected inputs of FMU `j` from the latest source values (a batch that
+    /// repeats the values last set is skipped).
     pub fn write_to(&mut self, fmus: &mut [Fmu], j: usize) -> Result<(), CallError> {
-        let p = &self.writes[j];
+        let p = &mut self.writes[j];
         let f = &mut fmus[j];
-        if !p.real.vrs.is_empty() {
-            let buf = &mut self.scratch_f[..p.real.vrs.len()];
-            for (k, &s) in p.real.slots.iter().enumerate() {
-                buf[k] = self.reals[s];
+        let b = &mut p.real;
+        if !b.vrs.is_empty() {
+            let mut changed = !b.set_once;
+            for (k, &s) in b.slots.iter().enumerate() {
+                let x = self.reals[s];
+                changed |= x.to_bits() != b.last_f[k].to_bits();
+                b.last_f[k] = x;
             }
-            f.set_real(&p.real.vrs, buf)?;
+            if changed {
+                f.set_real(&b.vrs, &b.last_f)?;
+                b.set_once = true;
+            }
         }
-        for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
+        for (b, boolean) in [(&mut p.int, false), (&mut p.boolean, true)] {
             if b.vrs.is_empty() {
                 continue;
             }
-            let buf = &mut self.scratch_i[..b.vrs.len()];
+            let mut changed = !b.set_once;
             for (k, &s) in b.slots.iter().enumerate() {
-                buf[k] = self.ints[s];
+                let x = self.ints[s];
+                changed |= x != b.last_i[k];
+                b.last_i[k] = x;
             }
-            if boolean {
-                f.set_boolean(&b.vrs, buf)?;
-            } else {
-                f.set_integer(&b.vrs, buf)?;
+            if changed {
+                if boolean {
+                    f.set_boolean(&b.vrs, &b.last_i)?;
+                } else {
+                    f.set_integer(&b.vrs, &b.last_i)?;
+                }
+                b.set_once = true;
             }
         }
         Ok(())
     }
 
-    /// Read every recorded variable into `row`.
+    /// Read every recorded variable into `row` from the FMUs (before the first step: in
+    /// Jacobi mode the connection slots are not filled yet).
+    pub fn record_all(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
+        Self::fetch(
+            &self.records,
+            fmus,
+            &mut self.row,
+            &mut self.scratch_f,
+            &mut self.scratch_i,
+        )
+    }
+
+    /// Fill `row` after a communication step, once every FMU has stepped and its connected
+    /// outputs have been read: those are copied from their slots (nothing has been set on that
+    /// FMU since, so fetching them again would return the same values), the rest are fetched.
     pub fn record(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
-        for (i, p) in self.records.iter().enumerate() {
+        for &(col, slot, is_real) in &self.records_from_slots {
+            self.row[col] = if is_real {
+                self.reals[slot]
+            } else {
+                self.ints[slot] as f64
+            };
+        }
+        Self::fetch(
+            &self.records_unconnected,
+            fmus,
+            &mut self.row,
+            &mut self.scratch_f,
+            &mut self.scratch_i,
+        )
+    }
+
+    fn fetch(
+        plans: &[Plan],
+        fmus: &[Fmu],
+        row: &mut [f64],
+        scratch_f: &mut [f64],
+        scratch_i: &mut [i32],
+    ) -> Result<(), CallError> {
+        for (i, p) in plans.iter().enumerate() {
             let f = &fmus[i];
             if !p.real.vrs.is_empty() {
-                let buf = &mut self.scratch_f[..p.real.vrs.len()];
+                let buf = &mut scratch_f[..p.real.vrs.len()];
                 f.get_real(&p.real.vrs, buf)?;
                 for (k, &c) in p.real.slots.iter().enumerate() {
-                    self.row[c] = buf[k];
+                    row[c] = buf[k];
                 }
             }
             for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
                 if b.vrs.is_empty() {
                     continue;
                 }
-                let buf = &mut self.scratch_i[..b.vrs.len()];
+                let buf = &mut scratch_i[..b.vrs.len()];
                 if boolean {
                     f.get_boolean(&b.vrs, buf)?;
                 } else {
                     f.get_integer(&b.vrs, buf)?;
                 }
                 for (k, &c) in b.slots.iter().enumerate() {
-                    self.row[c] = buf[k] as f64;
+                    row[c] = buf[k] as f64;
                 }
             }
         }
