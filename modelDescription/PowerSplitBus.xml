@@ -31,6 +31,8 @@
     <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
     <Unit name="rad/s3"><BaseUnit rad="1" s="-3"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
@@ -39,6 +41,36 @@
     <Category name="logAll" description="Everything, including debug detail"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="hevfmu">
+      <Effects>
+        <Effect name="aero_drag" flag="effect_aero_drag"
+                parameters="drag_coefficient"
+                signals="vehicle_speed acceleration aero_drag_force mg2_torque"
+                description="Aerodynamic drag 0.5 rho C_D A v^2 (paper eq. 12, tabulated): grows with the square of the speed"/>
+        <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
+                parameters="rolling_speed_coefficient"
+                signals="vehicle_speed acceleration rolling_resistance_force"
+                description="Speed dependence of the rolling-resistance coefficient f_r = C_h (0.0041 + c v) (paper eq. 11, Gillespie's truck-radial correlation): a resistance linear in speed on top of the constant part"/>
+        <Effect name="rotating_inertia" flag="effect_rotating_inertia"
+                parameters="tyre_inertia"
+                signals="acceleration vehicle_speed jerk kinetic_energy"
+                description="Rotating inertia of the four wheels with tyres (I_t in I'_o, eq. 16): adds 4 I_t / R_t^2 to the translating mass in every acceleration and deceleration"/>
+        <Effect name="battery_resistance" flag="effect_battery_resistance"
+                parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
+                signals="battery_voltage battery_current battery_soc battery_polarisation_voltage"
+                description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
+        <Effect name="road_grade" flag="effect_road_grade"
+                parameters="grade_scale"
+                signals="acceleration vehicle_speed grade_force potential_energy mg2_torque"
+                description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
+        <Presets>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
+          <Preset name="rigid_minimal" effects=""/>
+        </Presets>
+      </Effects>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <ScalarVariable name="mass" valueReference="1" description="Gross vehicle mass m (Table 1)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="1000" max="40000" start="12000.0"/>
@@ -256,6 +288,45 @@
     <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_aero_drag" valueReference="73" description="Effect aero_drag: aerodynamic drag table 0.5 rho C_D A v^2 from drag_coefficient, frontal_area and air_density (off = no drag)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="aero_drag_force" valueReference="74" description="Aerodynamic drag force at the present speed, positive against forward motion; 0 without effect_aero_drag" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rolling_speed_dependence" valueReference="75" description="Effect rolling_speed_dependence: the rolling-resistance coefficient grows with speed, f_r = C_h (0.0041 + rolling_speed_coefficient v) (off = rolling_speed_coefficient treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_speed_coefficient" valueReference="76" description="Speed term of the rolling-resistance coefficient f_r = C_h (0.0041 + c v): Gillespie's 0.000041 per mph for truck radials is 9.1714e-5 s/m" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s/m" min="0" max="0.001" start="9.17143879742305e-05"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_resistance_force" valueReference="77" description="Rolling-resistance force m g f_r(v) at the present speed, positive against forward motion" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rotating_inertia" valueReference="78" description="Effect rotating_inertia: the wheels' inertia (tyre_inertia per wheel, 4 wheels) adds to the output inertia I'_o (off = tyre_inertia treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_battery_resistance" valueReference="79" description="Effect battery_resistance: ohmic R0 and polarisation R1-C1 of the cells (off = R0 and R1 zero, terminal voltage = OCV)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_polarisation_voltage" valueReference="80" description="Voltage across the pack's R1-C1 polarisation pair (positive while discharging); 0 without effect_battery_resistance" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_road_grade" valueReference="81" description="Effect road_grade: grade_scale times the grade_table profile at the distance travelled is added to the road_grade input (off = table ignored)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_table" valueReference="82" description="Road grade versus distance, distance_m:grade_rad pairs separated by commas, distances increasing; piecewise linear, constant beyond the ends (used with effect_road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <String start="0:0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_scale" valueReference="83" description="Factor on the grade_table profile (the fit parameter of road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="-3" max="3" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_force" valueReference="84" description="Slope force m g sin(theta) at the wheels, theta = road_grade input + profile, clamped to +-0.3 rad; positive uphill" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="potential_energy" valueReference="85" description="Potential energy relative to the start (m g times the height gained)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -289,6 +360,11 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="74"/>
+      <Unknown index="77"/>
+      <Unknown index="80"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -321,6 +397,11 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="74"/>
+      <Unknown index="77"/>
+      <Unknown index="80"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

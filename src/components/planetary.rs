@@ -208,6 +208,13 @@ pub struct RelativeTorqueRates {
     pub u3: f64,
 }
 
+/// Road-load forces at the wheels (see [`PowerSplit::road_load_forces_n`]).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RoadLoad {
+    pub rolling_n: f64,
+    pub aero_n: f64,
+}
+
 /// The power-split model; construct with [`PowerSplit::new`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PowerSplit {
@@ -394,6 +401,21 @@ impl PowerSplit {
         let tf = sgn * mag;
         let dtf_dv = dsgn * mag + sgn * dmag_dv;
         (tf, dtf_dv * dv_dwr)
+    }
+
+    /// The rolling-resistance and aerodynamic parts of `T_f / R_t` (N, positive against forward
+    /// motion, with the same sign regularisation).
+    pub fn road_load_forces_n(&self, ring_speed_rad_s: f64) -> RoadLoad {
+        let p = &self.params;
+        let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio;
+        let a = v.abs();
+        let (fr, _) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
+        let (fw, _) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
+        let sgn = (v / V_REG_M_S).tanh();
+        RoadLoad {
+            rolling_n: sgn * p.mass_kg * p.gravity_m_s2 * fr,
+            aero_n: sgn * fw,
+        }
     }
 
     /// Generalised forces of the 2-DOF equations.

@@ -1,6 +1,7 @@
 //! `PowerSplitBus`: the power-split hybrid bus plant, wired to `plants::power_split_bus`.
 
 use crate::components::engine_ann::EngineAnn;
+use crate::components::vehicle_body::GradeProfile;
 use crate::fmi2::generated::power_split_bus::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
@@ -60,7 +61,7 @@ impl<'de> Deserialize<'de> for PowerSplitBus {
     }
 }
 
-fn params(s: &Store) -> Params {
+fn params(s: &Store) -> Result<Params, String> {
     let mut p = Params::default();
     let sp = &mut p.split;
     sp.mass_kg = s[v::MASS_KG];
@@ -76,15 +77,26 @@ fn params(s: &Store) -> Params {
     sp.carrier1_inertia_kg_m2 = s[v::CARRIER1_INERTIA_KG_M2];
     sp.sun2_inertia_kg_m2 = s[v::SUN2_INERTIA_KG_M2];
     sp.carrier2_inertia_kg_m2 = s[v::CARRIER2_INERTIA_KG_M2];
-    sp.tyre_inertia_kg_m2 = s[v::TYRE_INERTIA_KG_M2];
+    // An effect that is off contributes nothing: its parameter is treated as 0 and not read.
+    sp.tyre_inertia_kg_m2 = if s[v::EFFECT_ROTATING_INERTIA] {
+        s[v::TYRE_INERTIA_KG_M2]
+    } else {
+        0.0
+    };
     sp.carrier_hold_capacity_n_m = s[v::CARRIER_HOLD_CAPACITY_N_M];
     // Road-load tables from Cd, A, rho and C_h (planetary module defaults, re-tabulated).
-    let (cd, area, rho) = (
-        s[v::DRAG_COEFFICIENT],
-        s[v::FRONTAL_AREA_M2],
-        s[v::AIR_DENSITY_KG_M3],
-    );
+    let cd = if s[v::EFFECT_AERO_DRAG] {
+        s[v::DRAG_COEFFICIENT]
+    } else {
+        0.0
+    };
+    let (area, rho) = (s[v::FRONTAL_AREA_M2], s[v::AIR_DENSITY_KG_M3]);
     let ch = s[v::ROLLING_COEFFICIENT_SCALE];
+    let speed_term_s_m = if s[v::EFFECT_ROLLING_SPEED_DEPENDENCE] {
+        s[v::ROLLING_SPEED_COEFFICIENT_S_M]
+    } else {
+        0.0
+    };
     sp.aero_table_force_n = sp
         .aero_table_speed_m_s
         .iter()
@@ -93,7 +105,7 @@ fn params(s: &Store) -> Params {
     sp.rolling_table_coefficient = sp
         .rolling_table_speed_m_s
         .iter()
-        .map(|v| ch * (0.0041 + 0.000041 * v * 3.6 / 1.609_344))
+        .map(|v| ch * (0.0041 + speed_term_s_m * v))
         .collect();
     p.mg1.inertia_kg_m2 = sp.mg1_inertia_kg_m2;
     p.mg2.inertia_kg_m2 = sp.mg2_inertia_kg_m2;
@@ -104,9 +116,14 @@ fn params(s: &Store) -> Params {
     let b = &mut p.battery;
     b.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
     b.cells_in_series = s[v::BATTERY_CELLS_IN_SERIES];
-    b.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
-    b.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
-    b.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    if s[v::EFFECT_BATTERY_RESISTANCE] {
+        b.r0_cell_ohm = s[v::BATTERY_R0_CELL_OHM];
+        b.r1_cell_ohm = s[v::BATTERY_R1_CELL_OHM];
+        b.c1_cell_f = s[v::BATTERY_C1_CELL_F];
+    } else {
+        b.r0_cell_ohm = 0.0;
+        b.r1_cell_ohm = 0.0;
+    }
     b.max_discharge_current_a = s[v::BATTERY_MAX_DISCHARGE_CURRENT_A];
     b.max_charge_current_a = s[v::BATTERY_MAX_CHARGE_CURRENT_A];
     b.converter_efficiency = s[v::CONVERTER_EFFICIENCY];
@@ -114,7 +131,14 @@ fn params(s: &Store) -> Params {
     p.initial_engine_speed_rad_s = s[v::INITIAL_ENGINE_SPEED_RAD_S];
     p.initial_vehicle_speed_m_s = s[v::INITIAL_VEHICLE_SPEED_M_S];
     p.internal_step_s = s[v::INTERNAL_STEP_S];
-    p
+    if s[v::EFFECT_ROAD_GRADE] {
+        let mut g =
+            GradeProfile::parse(s.str(v::GRADE_TABLE)).map_err(|e| format!("grade_table: {e}"))?;
+        let scale = s[v::GRADE_SCALE];
+        g.grade_rad.iter_mut().for_each(|x| *x *= scale);
+        p.effects.grade_profile = Some(g);
+    }
+    Ok(p)
 }
 
 /// Inputs clamped to their ranges (a warning once per input).
@@ -184,7 +208,7 @@ impl Model for PowerSplitBus {
 
     fn initialize(&mut self, s: &mut Store, log: &mut dyn Log) -> Result<(), String> {
         let ann = load_ann(s, &self.shipped_ann, "resources/engine_ann.json")?;
-        let mut plant = PowerSplitBusPlant::new(params(s), ann)?;
+        let mut plant = PowerSplitBusPlant::new(params(s)?, ann)?;
         let u = inputs(s, log);
         plant.refresh(&u);
         self.plant = Some(plant);
@@ -281,6 +305,11 @@ impl Model for PowerSplitBus {
         s[v::BRAKE_ENERGY_J] = e.brake_j;
         s[v::KINETIC_ENERGY_J] = e.kinetic_j;
         s[v::ENERGY_RESIDUAL_J] = e.mechanical_residual_j;
+        s[v::AERO_DRAG_FORCE_N] = o.aero_drag_force_n;
+        s[v::ROLLING_RESISTANCE_FORCE_N] = o.rolling_resistance_force_n;
+        s[v::BATTERY_POLARISATION_VOLTAGE_V] = st.battery.polarisation_v;
+        s[v::GRADE_FORCE_N] = o.grade_force_n;
+        s[v::POTENTIAL_ENERGY_J] = e.potential_j;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -293,6 +322,19 @@ impl Model for PowerSplitBus {
                 ("road_grade", 0.02),
             ],
             vec![("initial_vehicle_speed", 5.0), ("brake_pressure", 2e5)],
+            // Every effect on (the grade table keeps its start value).
+            vec![
+                ("initial_engine_speed", 120.0),
+                ("initial_vehicle_speed", 5.0),
+                ("fuel_rate_command", 0.006),
+                ("mg1_load", -0.3),
+                ("mg2_load", -0.3),
+                ("effect_aero_drag", 1.0),
+                ("effect_rolling_speed_dependence", 1.0),
+                ("effect_rotating_inertia", 1.0),
+                ("effect_battery_resistance", 1.0),
+                ("effect_road_grade", 1.0),
+            ],
         ]
     }
 }
@@ -301,10 +343,287 @@ impl Model for PowerSplitBus {
 mod tests {
     use super::*;
     use crate::fmi2::instance::new_slave;
+    use crate::fmi2::vars::Kind;
     use crate::model::NullLog;
 
     fn res() -> Resources {
         Resources::embedded(&PowerSplitBus::resource_files())
+    }
+
+    /// Open-loop actuation of the lone plant, 24 s: EV launch on MG2 (0-8 s), engine cranked by
+    /// MG1 (8-9 s) and fuelled (9-12 s), EVT drive with MG1 generating (12-19 s), fuel cut, engine
+    /// braked to rest by MG1, MG2 regenerating and the friction brake (19-24 s).
+    pub(crate) fn open_loop_inputs(t: f64) -> [f64; 5] {
+        // [fuel_rate_command, mg1_load, mg2_load, brake_pressure, road_grade]
+        if t < 8.0 {
+            [0.0, 0.0, 0.5, 0.0, 0.0]
+        } else if t < 9.0 {
+            [0.0, 0.5, 0.3, 0.0, 0.0]
+        } else if t < 12.0 {
+            [0.004, -0.2, 0.3, 0.0, 0.0]
+        } else if t < 19.0 {
+            [0.006, -0.45, 0.3, 0.0, 0.0]
+        } else if t < 21.0 {
+            [0.0, -0.3, -0.4, 1.5e5, 0.0]
+        } else {
+            [0.0, 0.0, -0.4, 1.5e5, 0.0]
+        }
+    }
+
+    /// Runs the open-loop profile with some variables set (Real, or Boolean as 0/1) and the
+    /// optional grade table; returns the named outputs every 0.1 s.
+    pub(crate) fn run(
+        set: &[(&str, f64)],
+        grade_table: Option<&str>,
+        outputs: &[&str],
+    ) -> Vec<Vec<f64>> {
+        let mut slave = new_slave::<PowerSplitBus>(&res()).unwrap();
+        let s = slave.store_mut();
+        for (name, x) in set {
+            let var = INFO.variable_by_name(name).unwrap();
+            match var.kind {
+                Kind::Real => s.real[var.slot] = *x,
+                Kind::Boolean => s.boolean[var.slot] = *x != 0.0,
+                _ => unreachable!(),
+            }
+        }
+        if let Some(t) = grade_table {
+            s.set_str(v::GRADE_TABLE, t);
+        }
+        let mut log = NullLog::default();
+        slave.initialize(&mut log).unwrap();
+        let vars: Vec<_> = outputs
+            .iter()
+            .map(|n| INFO.variable_by_name(n).unwrap())
+            .collect();
+        let mut out = Vec::new();
+        for k in 0..240 {
+            let t = k as f64 * 0.1;
+            let u = open_loop_inputs(t);
+            let s = slave.store_mut();
+            s[v::FUEL_RATE_COMMAND_KG_S] = u[0];
+            s[v::MG1_LOAD] = u[1];
+            s[v::MG2_LOAD] = u[2];
+            s[v::BRAKE_PRESSURE_PA] = u[3];
+            s[v::ROAD_GRADE_RAD] = u[4];
+            for i in 0..100 {
+                slave.step(t + i as f64 * 1e-3, 1e-3, &mut log).unwrap();
+            }
+            slave.update_outputs(&mut log);
+            let s = slave.store();
+            out.push(
+                vars.iter()
+                    .map(|var| match var.kind {
+                        Kind::Real => s.real[var.slot],
+                        Kind::Boolean => f64::from(u8::from(s.boolean[var.slot])),
+                        _ => unreachable!(),
+                    })
+                    .collect(),
+            );
+        }
+        out
+    }
+
+    fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>], k: usize) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x[k] - y[k]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    const TRACE: &[&str] = &[
+        "vehicle_speed",
+        "acceleration",
+        "jerk",
+        "engine_speed",
+        "engine_torque",
+        "battery_voltage",
+        "battery_current",
+        "aero_drag_force",
+        "rolling_resistance_force",
+        "battery_polarisation_voltage",
+        "energy_residual",
+        "engine_work",
+        "mg2_torque",
+        "mg1_torque",
+        "fuel_rate",
+        "carrier_held",
+    ];
+
+    #[test]
+    #[ignore]
+    fn print_open_loop_trace() {
+        let r = run(&[], None, TRACE);
+        for (k, row) in r.iter().enumerate().step_by(5) {
+            eprintln!(
+                "{:5.1} {:?}",
+                k as f64 * 0.1 + 0.1,
+                row.iter()
+                    .map(|x| (x * 1000.0).round() / 1000.0)
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn an_effect_switched_off_is_its_parameter_at_zero() {
+        for (flag, params) in [
+            ("effect_aero_drag", &["drag_coefficient"][..]),
+            (
+                "effect_rolling_speed_dependence",
+                &["rolling_speed_coefficient"],
+            ),
+            ("effect_rotating_inertia", &["tyre_inertia"]),
+            (
+                "effect_battery_resistance",
+                &["battery_r0_cell", "battery_r1_cell"],
+            ),
+        ] {
+            let off = run(&[(flag, 0.0)], None, TRACE);
+            let zero: Vec<(&str, f64)> = params.iter().map(|p| (*p, 0.0)).collect();
+            let zero = run(&zero, None, TRACE);
+            assert_eq!(off, zero, "{flag}");
+            let nominal = run(&[], None, TRACE);
+            assert!(
+                max_diff(&off, &nominal, 0) > 1e-3 || max_diff(&off, &nominal, 5) > 1.0,
+                "{flag} changes nothing"
+            );
+        }
+    }
+
+    #[test]
+    fn road_load_outputs_match_the_hand_calculation() {
+        // At the end of the EV launch (about 7 m/s): drag 0.5 rho A C_D v^2 and rolling
+        // m g C_h (0.0041 + c v), with C_h = 1.2, c = 0.000041 per mph = 9.1714e-5 s/m. Both
+        // tables are linear between their points (aero every 1 m/s: the chord error of v^2 is
+        // at most 0.25 m2/s2 x 2.16 N s2/m2).
+        let r = run(&[], None, TRACE);
+        let nominal_drag = 0.5 * 1.2 * 9.0 * 0.4;
+        for row in &r[10..80] {
+            let v = row[0];
+            assert!(
+                (row[7] - nominal_drag * v * v).abs() <= 0.25 * nominal_drag + 1e-9,
+                "{row:?}"
+            );
+            let fr = 12000.0 * 9.81 * 1.2 * (0.0041 + 0.000041 * v * 3.6 / 1.609_344);
+            assert!((row[8] - fr).abs() < 1e-9 * fr, "{} vs {fr}", row[8]);
+        }
+        let off = run(
+            &[
+                ("effect_aero_drag", 0.0),
+                ("effect_rolling_speed_dependence", 0.0),
+            ],
+            None,
+            TRACE,
+        );
+        for row in &off[10..80] {
+            assert_eq!(row[7], 0.0);
+            assert!((row[8] - 12000.0 * 9.81 * 1.2 * 0.0041).abs() < 1e-9);
+        }
+        // Less resistance, faster bus.
+        assert!(off[79][0] > r[79][0]);
+    }
+
+    #[test]
+    fn battery_resistance_is_the_thevenin_drop() {
+        // On: V = OCV(SoC) - R0 I - V1 with V1 relaxing towards R1 I (tau = R1 C1 = 0.081 Ohm x
+        // 246.9 F = 20 s at pack level); off: V = OCV, V1 = 0.
+        let r = run(&[], None, TRACE);
+        let off = run(&[("effect_battery_resistance", 0.0)], None, TRACE);
+        let (r0, r1) = (162.0 * 1e-3, 162.0 * 0.5e-3);
+        for (on, of) in r.iter().zip(&off).skip(15).take(60) {
+            let (i, v1) = (on[6], on[9]);
+            assert!(i > 50.0, "discharging on MG2: {i}");
+            assert!(v1 > 0.0 && v1 < r1 * i, "{v1} vs {}", r1 * i);
+            assert_eq!(of[9], 0.0);
+            // Same SoC trajectory to first order: the drop is R0 I + V1 within 1 %.
+            let drop = of[5] - on[5];
+            assert!(
+                (drop - (r0 * i + v1)).abs() < 0.02 * drop + 0.5,
+                "{drop} vs {}",
+                r0 * i + v1
+            );
+        }
+        // After 7.5 s of nearly steady current V1 has reached about 1 - exp(-7.5/20) = 31 % of R1 I.
+        let row = &r[74];
+        let frac = row[9] / (r1 * row[6]);
+        assert!(frac > 0.2 && frac < 0.45, "{frac}");
+    }
+
+    #[test]
+    fn rotating_inertia_adds_four_wheels_to_the_output_inertia() {
+        // The same driving torque on a heavier output inertia: the EV-launch acceleration scales
+        // with the inverse of M_22 = I'_o / i0 + k1^2 I'_g, I'_o gaining 4 I_t / i0.
+        let on = run(&[], None, TRACE);
+        let off = run(&[("effect_rotating_inertia", 0.0)], None, TRACE);
+        let p = crate::components::planetary::PowerSplitParams::default();
+        let ps = crate::components::planetary::PowerSplit::new(p.clone()).unwrap();
+        let m22_on = ps.mass_matrix()[(1, 1)];
+        let m22_off = m22_on - 4.0 * 15.0 / (p.final_drive_ratio * p.final_drive_ratio);
+        // First sample: speed ~0.1 m/s, resistance nearly equal in both.
+        let ratio = on[0][1] / off[0][1];
+        assert!(
+            (ratio - m22_off / m22_on).abs() < 2e-3,
+            "{ratio} vs {}",
+            m22_off / m22_on
+        );
+        assert!(off[79][0] > on[79][0]);
+    }
+
+    #[test]
+    fn road_grade_profile_is_tied_to_distance() {
+        // A 4 % ramp (0.04 rad) from 20 m on: the slope force is m g sin(0.04) = 4705 N there and
+        // 0 before, whatever the time; the profile adds to the road_grade input; scale 0.5
+        // halves it; off, the table is ignored.
+        let outs = &[
+            "distance",
+            "grade_force",
+            "vehicle_speed",
+            "potential_energy",
+        ];
+        let table = "0:0,20:0,21:0.04";
+        let on = run(&[("effect_road_grade", 1.0)], Some(table), outs);
+        let half = run(
+            &[("effect_road_grade", 1.0), ("grade_scale", 0.5)],
+            Some(table),
+            outs,
+        );
+        let off = run(&[], Some(table), outs);
+        let full = 12000.0 * 9.81 * 0.04f64.sin();
+        let half_force = 12000.0 * 9.81 * 0.02f64.sin();
+        let mut seen = 0;
+        for ((a, b), c) in on.iter().zip(&half).zip(&off) {
+            assert_eq!(c[1], 0.0);
+            if a[0] < 19.9 {
+                assert_eq!(a[1], 0.0);
+            } else if a[0] > 21.0 {
+                assert!((a[1] - full).abs() < 1e-6 * full, "{a:?}");
+                seen += 1;
+            }
+            if b[0] > 21.0 {
+                assert!((b[1] - half_force).abs() < 1e-6 * full, "{b:?}");
+            }
+        }
+        assert!(seen > 100, "the bus reached the ramp");
+        assert!(on[200][2] < half[200][2] && half[200][2] < off[200][2]);
+        // Potential energy: m g sin(theta) integrated over the distance on the ramp.
+        let last = on.last().unwrap();
+        let climbed = full * (last[0] - 21.0) + 0.5 * full * 1.0;
+        assert!(
+            (last[3] - climbed).abs() < 2e-3 * climbed,
+            "{} vs {climbed}",
+            last[3]
+        );
+    }
+
+    #[test]
+    fn bad_grade_table_fails_initialize() {
+        let mut slave = new_slave::<PowerSplitBus>(&res()).unwrap();
+        let s = slave.store_mut();
+        s[v::EFFECT_ROAD_GRADE] = true;
+        s.set_str(v::GRADE_TABLE, "0:0,oops");
+        let e = slave.initialize(&mut NullLog::default()).unwrap_err();
+        assert!(e.contains("grade_table"), "{e}");
     }
 
     #[test]

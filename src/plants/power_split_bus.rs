@@ -67,6 +67,7 @@ use crate::components::planetary::{
     TorqueRates,
 };
 use crate::components::traction::TractionParams;
+use crate::components::vehicle_body::GradeProfile;
 use serde::{Deserialize, Serialize};
 
 /// Bus pack (see module docs).
@@ -123,6 +124,22 @@ pub struct Params {
     pub initial_vehicle_speed_m_s: f64,
     /// Fixed internal step, at most 1 ms.
     pub internal_step_s: f64,
+    /// Effects beyond the paper's model (all off by default).
+    #[serde(default)]
+    pub effects: BusEffects,
+}
+
+/// Steepest road the plant accepts (input and grade profile together): the rolling resistance
+/// keeps `m g` (cos theta ~ 1).
+pub const MAX_GRADE_RAD: f64 = 0.3;
+
+/// The optional effects of the catalogue that are not simply a parameter at zero (see the
+/// modelDescription's VendorAnnotations). `None` = off.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct BusEffects {
+    /// Road grade over the distance travelled (already multiplied by its scale), added to the
+    /// road_grade input.
+    pub grade_profile: Option<GradeProfile>,
 }
 
 impl Default for Params {
@@ -142,6 +159,7 @@ impl Default for Params {
             initial_engine_speed_rad_s: 0.0,
             initial_vehicle_speed_m_s: 0.0,
             internal_step_s: 1e-3,
+            effects: BusEffects::default(),
         }
     }
 }
@@ -249,6 +267,12 @@ pub struct Outputs {
     pub traction_limited: bool,
     pub rear_axle_force_n: f64,
     pub rear_axle_limit_n: f64,
+    /// Aerodynamic drag and rolling resistance at the present speed, positive against forward
+    /// motion (the parts of `T_f / R_t` without the brake).
+    pub aero_drag_force_n: f64,
+    pub rolling_resistance_force_n: f64,
+    /// Slope force `m g sin(theta)` with the grade profile included (positive uphill).
+    pub grade_force_n: f64,
 }
 
 /// Source torques and related values at one state and input.
@@ -480,6 +504,7 @@ impl PowerSplitBusPlant {
         // Traction check.
         let v = ps.vehicle_speed_m_s(&s);
         let (tf_nobrake, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
+        let road = ps.road_load_forces_n(s.ring_speed_rad_s);
         let grade_force = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin();
         let tyre_force = sp.mass_kg * a_v + tf_nobrake / sp.wheel_radius_m + grade_force;
         let brake_force = (v / 0.05).tanh() * src.brake_n_m / sp.wheel_radius_m;
@@ -513,6 +538,9 @@ impl PowerSplitBusPlant {
             traction_limited: rear.abs() > lim_r || front.abs() > lim_f,
             rear_axle_force_n: rear,
             rear_axle_limit_n: lim_r,
+            aero_drag_force_n: road.aero_n,
+            rolling_resistance_force_n: road.rolling_n,
+            grade_force_n: grade_force,
         };
         self.state.evaluated = true;
     }
@@ -521,7 +549,8 @@ impl PowerSplitBusPlant {
     /// an input change at a communication point). Keeps the finite-difference history.
     pub fn refresh(&mut self, u: &Inputs) {
         if !self.state.evaluated {
-            self.evaluate(u, 0.0);
+            let u = self.with_grade_profile(u);
+            self.evaluate(&u, 0.0);
         }
     }
 
@@ -547,8 +576,43 @@ impl PowerSplitBusPlant {
         self.state.interval_means
     }
 
-    /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held.
+    /// The inputs with the grade profile at the present distance added (the inputs themselves
+    /// without the effect).
+    fn with_grade_profile(&self, u: &Inputs) -> Inputs {
+        match &self.params.effects.grade_profile {
+            Some(g) => Inputs {
+                road_grade_rad: (u.road_grade_rad + g.eval(self.state.distance_m))
+                    .clamp(-MAX_GRADE_RAD, MAX_GRADE_RAD),
+                ..*u
+            },
+            None => *u,
+        }
+    }
+
+    /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held (the grade profile
+    /// is taken at the distance at the start of the step).
     pub fn step(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
+        let u_now = self.with_grade_profile(u);
+        self.step_effective(&u_now, dt_s)?;
+        let u_next = self.with_grade_profile(u);
+        self.evaluate(&u_next, dt_s);
+        let o = &self.state.out;
+        let values = [
+            o.jerk_m_s3,
+            o.jerk_numeric_m_s3,
+            o.u.u1,
+            o.u.u2,
+            o.u.u3,
+            1.0,
+        ];
+        for (sum, x) in self.state.interval_sums.iter_mut().zip(values) {
+            *sum += x * dt_s;
+        }
+        Ok(())
+    }
+
+    /// The step proper with the effective inputs; leaves the outputs to the caller.
+    fn step_effective(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
         if !(dt_s > 0.0 && dt_s <= self.params.internal_step_s * (1.0 + 1e-9)) {
             return Err(format!(
                 "step {dt_s} s outside (0, internal_step = {} s]",
@@ -618,19 +682,6 @@ impl PowerSplitBusPlant {
             voltage_v: bo.terminal_voltage_v,
             limited: bo.limited,
         };
-        self.evaluate(u, dt_s);
-        let o = &self.state.out;
-        let values = [
-            o.jerk_m_s3,
-            o.jerk_numeric_m_s3,
-            o.u.u1,
-            o.u.u2,
-            o.u.u3,
-            1.0,
-        ];
-        for (sum, x) in self.state.interval_sums.iter_mut().zip(values) {
-            *sum += x * dt_s;
-        }
         Ok(())
     }
 }
