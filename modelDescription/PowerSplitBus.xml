@@ -64,6 +64,10 @@
                 parameters="grade_scale"
                 signals="acceleration vehicle_speed grade_force potential_energy mg2_torque"
                 description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
+        <Effect name="regen_limit" flag="effect_regen_limit"
+                parameters="regen_fraction"
+                signals="mg2_torque battery_current battery_soc acceleration vehicle_speed"
+                description="MG2's regenerative torque limited to regen_fraction of its generating envelope: less recuperation, the same brake pressure decelerates less"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
@@ -326,6 +330,12 @@
     </ScalarVariable>
     <ScalarVariable name="potential_energy" valueReference="85" description="Potential energy relative to the start (m g times the height gained)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_regen_limit" valueReference="86" description="Effect regen_limit: MG2's regenerative torque limited to regen_fraction of its generating envelope (off = full envelope)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="regen_fraction" valueReference="87" description="Share of MG2's generating envelope available for regenerative braking (the pack's charge acceptance, the ABS/ESC blending of a bus); used with effect_regen_limit" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.5"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -138,6 +138,9 @@ fn params(s: &Store) -> Result<Params, String> {
         g.grade_rad.iter_mut().for_each(|x| *x *= scale);
         p.effects.grade_profile = Some(g);
     }
+    if s[v::EFFECT_REGEN_LIMIT] {
+        p.effects.regen_fraction = Some(s[v::REGEN_FRACTION]);
+    }
     Ok(p)
 }
 
@@ -334,6 +337,7 @@ impl Model for PowerSplitBus {
                 ("effect_rotating_inertia", 1.0),
                 ("effect_battery_resistance", 1.0),
                 ("effect_road_grade", 1.0),
+                ("effect_regen_limit", 1.0),
             ],
         ]
     }
@@ -614,6 +618,44 @@ mod tests {
             "{} vs {climbed}",
             last[3]
         );
+    }
+
+    #[test]
+    fn regen_limit_caps_mg2_generating_torque() {
+        // In the braking phase MG2 asks for 40 % of its generating envelope: with the limit at
+        // 25 % its torque is 25/40 of the unlimited one at the same speed (the envelope is
+        // power-capped, so compare at the first braking sample, same state); motoring is
+        // untouched, and less is recuperated.
+        let outs = &[
+            "mg2_torque",
+            "mg2_speed",
+            "battery_current",
+            "vehicle_speed",
+        ];
+        let full = run(&[], None, outs);
+        let lim = run(
+            &[("effect_regen_limit", 1.0), ("regen_fraction", 0.25)],
+            None,
+            outs,
+        );
+        for k in 0..190 {
+            assert_eq!(full[k], lim[k], "no regeneration before 19 s");
+        }
+        let mut generating = 0;
+        for (a, b) in full.iter().zip(&lim).skip(190) {
+            assert!(a[0] < 0.0 && b[0] < 0.0);
+            // Same speed-dependent envelope T_min(w): T = 0.4 T_min vs 0.25 T_min.
+            let mg2 = crate::components::mg_table::MgTable::bus_mg2();
+            assert!((a[0] - 0.4 * mg2.min_torque_n_m(a[1])).abs() < 1e-9);
+            assert!((b[0] - 0.25 * mg2.min_torque_n_m(b[1])).abs() < 1e-9);
+            generating += 1;
+        }
+        assert!(generating > 40);
+        assert!(
+            lim[239][2] > full[239][2],
+            "less charge current while regenerating"
+        );
+        assert!(lim[239][3] > full[239][3], "less deceleration");
     }
 
     #[test]

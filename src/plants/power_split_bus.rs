@@ -140,6 +140,8 @@ pub struct BusEffects {
     /// Road grade over the distance travelled (already multiplied by its scale), added to the
     /// road_grade input.
     pub grade_profile: Option<GradeProfile>,
+    /// MG2's generating torque limited to this share of its generating envelope.
+    pub regen_fraction: Option<f64>,
 }
 
 impl Default for Params {
@@ -340,6 +342,11 @@ impl PowerSplitBusPlant {
             return Err("`initial_vehicle_speed` must be finite".into());
         }
         p.traction.validate()?;
+        if let Some(f) = p.effects.regen_fraction {
+            if !(0.0..=1.0).contains(&f) {
+                return Err(format!("`regen_fraction` must be in 0..1, got {f}"));
+            }
+        }
         let split = PowerSplit::new(p.split.clone())?;
         let mg1 = MgTable::new(p.mg1.clone())?;
         let mg2 = MgTable::new(p.mg2.clone())?;
@@ -433,7 +440,10 @@ impl PowerSplitBusPlant {
             0.0
         };
         let mg1 = self.mg1.operate(self.split.mg1_speed_rad_s(s), u.mg1_load);
-        let mg2 = self.mg2.operate(self.split.mg2_speed_rad_s(s), u.mg2_load);
+        let w_m = self.split.mg2_speed_rad_s(s);
+        let mg2 = self
+            .mg2
+            .operate(w_m, self.mg2_load_with_regen_limit(w_m, u.mg2_load));
         let sp = &p.split;
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
         Sources {
@@ -443,6 +453,16 @@ impl PowerSplitBusPlant {
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
             grade_mg2_n_m: -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2)),
+        }
+    }
+
+    /// MG2's load signal with the regen limit: generating (load against the rotation) is capped
+    /// at `regen_fraction` of the envelope, motoring is untouched.
+    fn mg2_load_with_regen_limit(&self, mg2_speed_rad_s: f64, load: f64) -> f64 {
+        match self.params.effects.regen_fraction {
+            Some(f) if mg2_speed_rad_s >= 0.0 => load.max(-f),
+            Some(f) => load.min(f),
+            None => load,
         }
     }
 
