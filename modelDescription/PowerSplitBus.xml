@@ -68,6 +68,10 @@
                 parameters="regen_fraction"
                 signals="mg2_torque battery_current battery_soc acceleration vehicle_speed"
                 description="MG2's regenerative torque limited to regen_fraction of its generating envelope: less recuperation, the same brake pressure decelerates less"/>
+        <Effect name="engine_lag" flag="effect_engine_lag"
+                parameters="engine_torque_time_constant"
+                signals="engine_torque engine_speed mg1_speed acceleration jerk u3"
+                description="First-order lag of the engine torque behind the static ANN torque (combustion and turbocharger lag): torque builds up and decays with a time constant after every fuel change"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
@@ -337,6 +341,15 @@
     <ScalarVariable name="regen_fraction" valueReference="87" description="Share of MG2's generating envelope available for regenerative braking (the pack's charge acceptance, the ABS/ESC blending of a bus); used with effect_regen_limit" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0" max="1" start="0.5"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_engine_lag" valueReference="88" description="Effect engine_lag: the engine torque follows the ANN's static torque through a first-order lag of engine_torque_time_constant (off = instantly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque_time_constant" valueReference="89" description="Time constant of the engine torque's first-order lag behind the ANN torque (combustion and turbocharger lag of the diesel); used with effect_engine_lag" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.005" max="3" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque_static" valueReference="90" description="ANN torque at the present engine speed and delivered fuel rate: what engine_torque follows with effect_engine_lag, equal to it without" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -375,6 +388,7 @@
       <Unknown index="80"/>
       <Unknown index="84"/>
       <Unknown index="85"/>
+      <Unknown index="90"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -412,6 +426,7 @@
       <Unknown index="80"/>
       <Unknown index="84"/>
       <Unknown index="85"/>
+      <Unknown index="90"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

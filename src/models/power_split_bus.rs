@@ -141,6 +141,9 @@ fn params(s: &Store) -> Result<Params, String> {
     if s[v::EFFECT_REGEN_LIMIT] {
         p.effects.regen_fraction = Some(s[v::REGEN_FRACTION]);
     }
+    if s[v::EFFECT_ENGINE_LAG] {
+        p.effects.engine_lag_time_constant_s = Some(s[v::ENGINE_TORQUE_TIME_CONSTANT_S]);
+    }
     Ok(p)
 }
 
@@ -313,6 +316,7 @@ impl Model for PowerSplitBus {
         s[v::BATTERY_POLARISATION_VOLTAGE_V] = st.battery.polarisation_v;
         s[v::GRADE_FORCE_N] = o.grade_force_n;
         s[v::POTENTIAL_ENERGY_J] = e.potential_j;
+        s[v::ENGINE_TORQUE_STATIC_N_M] = o.engine_torque_static_n_m;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -338,6 +342,7 @@ impl Model for PowerSplitBus {
                 ("effect_battery_resistance", 1.0),
                 ("effect_road_grade", 1.0),
                 ("effect_regen_limit", 1.0),
+                ("effect_engine_lag", 1.0),
             ],
         ]
     }
@@ -656,6 +661,52 @@ mod tests {
             "less charge current while regenerating"
         );
         assert!(lim[239][3] > full[239][3], "less deceleration");
+    }
+
+    #[test]
+    fn engine_lag_is_a_first_order_response_to_the_ann_torque() {
+        // Sampled every 0.1 s: with the lag, T(t + 0.1) - T_s ~ (T(t) - T_s) exp(-0.1 / tau)
+        // wherever the ANN torque T_s is nearly steady; without, T = T_s.
+        let outs = &[
+            "engine_torque",
+            "engine_torque_static",
+            "engine_speed",
+            "energy_residual",
+            "engine_work",
+        ];
+        let nominal = run(&[], None, outs);
+        for row in &nominal {
+            assert_eq!(row[0], row[1]);
+        }
+        let tau = 0.3;
+        let lag = run(
+            &[
+                ("effect_engine_lag", 1.0),
+                ("engine_torque_time_constant", tau),
+            ],
+            None,
+            outs,
+        );
+        let k = (-0.1f64 / tau).exp();
+        let mut checked = 0;
+        for w in lag.windows(3) {
+            let (a, b, c) = (&w[0], &w[1], &w[2]);
+            let steady = (a[1] - b[1]).abs() < 2.0 && (b[1] - c[1]).abs() < 2.0;
+            if steady && (a[0] - a[1]).abs() > 20.0 {
+                let predicted = b[1] + (a[0] - b[1]) * k;
+                assert!(
+                    (b[0] - predicted).abs() < 0.05 * (a[0] - a[1]).abs() + 3.0,
+                    "{a:?} -> {b:?}: predicted {predicted}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked >= 3, "{checked} lag transients checked");
+        // The lag shows in the outputs: torque differs from the static one after fuel changes.
+        assert!(max_diff(&lag, &nominal, 0) > 100.0);
+        // The ledger still closes (delivered torque times speed is the engine work).
+        let last = lag.last().unwrap();
+        assert!(last[3].abs() < 1e-4 * last[4], "{last:?}");
     }
 
     #[test]

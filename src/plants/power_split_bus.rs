@@ -142,6 +142,8 @@ pub struct BusEffects {
     pub grade_profile: Option<GradeProfile>,
     /// MG2's generating torque limited to this share of its generating envelope.
     pub regen_fraction: Option<f64>,
+    /// Time constant of the engine torque's first-order lag behind the ANN torque.
+    pub engine_lag_time_constant_s: Option<f64>,
 }
 
 impl Default for Params {
@@ -224,6 +226,9 @@ pub struct State {
     pub interval_sums: [f64; 6],
     /// Means returned by the last `take_interval_means` with a non-empty interval.
     pub interval_means: IntervalMeans,
+    /// Engine torque delivered through the lag (effect engine_lag only).
+    #[serde(default)]
+    pub engine_lag_torque_n_m: f64,
 }
 
 /// Means over a communication interval (see [`PowerSplitBusPlant::take_interval_means`]).
@@ -250,6 +255,8 @@ pub struct Outputs {
     pub mg2_speed_rad_s: f64,
     pub ring_speed_rad_s: f64,
     pub engine_torque_n_m: f64,
+    /// The ANN's torque at the present speed and fuel (engine_torque without the lag).
+    pub engine_torque_static_n_m: f64,
     pub mg1_torque_n_m: f64,
     pub mg2_torque_n_m: f64,
     pub brake_torque_n_m: f64,
@@ -282,6 +289,7 @@ pub struct Outputs {
 struct Sources {
     fuel_kg_s: f64,
     engine_n_m: f64,
+    engine_static_n_m: f64,
     mg1: MgOutput,
     mg2: MgOutput,
     brake_n_m: f64,
@@ -342,6 +350,9 @@ impl PowerSplitBusPlant {
             return Err("`initial_vehicle_speed` must be finite".into());
         }
         p.traction.validate()?;
+        if let Some(tau) = p.effects.engine_lag_time_constant_s {
+            positive("engine_torque_time_constant", tau)?;
+        }
         if let Some(f) = p.effects.regen_fraction {
             if !(0.0..=1.0).contains(&f) {
                 return Err(format!("`regen_fraction` must be in 0..1, got {f}"));
@@ -424,9 +435,8 @@ impl PowerSplitBusPlant {
         }
     }
 
-    fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
-        let p = &self.params;
-        let we = s.engine_speed_rad_s;
+    /// The fuel the injectors deliver at engine speed `we` for the command in `u`.
+    fn injected_fuel_kg_s(&self, we: f64, u: &Inputs) -> f64 {
         // The governor injects only between the firing speed and the top of the engine's data
         // range (the rated speed of the 8.5 L diesel): above it the fuel is cut, as every diesel
         // governor does, and the engine cannot be driven where its model knows nothing.
@@ -434,11 +444,17 @@ impl PowerSplitBusPlant {
         // chatter at the limit and inject a torque square wave into the driveline).
         let top = self.ann.input_range().1[0];
         let droop = ((top - we) / GOVERNOR_DROOP_RAD_S).clamp(0.0, 1.0);
-        let fuel = if we >= p.min_injection_speed_rad_s {
+        if we >= self.params.min_injection_speed_rad_s {
             u.fuel_rate_command_kg_s.max(0.0) * droop
         } else {
             0.0
-        };
+        }
+    }
+
+    fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
+        let p = &self.params;
+        let we = s.engine_speed_rad_s;
+        let fuel = self.injected_fuel_kg_s(we, u);
         let mg1 = self.mg1.operate(self.split.mg1_speed_rad_s(s), u.mg1_load);
         let w_m = self.split.mg2_speed_rad_s(s);
         let mg2 = self
@@ -446,9 +462,14 @@ impl PowerSplitBusPlant {
             .operate(w_m, self.mg2_load_with_regen_limit(w_m, u.mg2_load));
         let sp = &p.split;
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
+        let engine_static_n_m = self.engine_torque_n_m(we, fuel);
         Sources {
             fuel_kg_s: fuel,
-            engine_n_m: self.engine_torque_n_m(we, fuel),
+            engine_n_m: match p.effects.engine_lag_time_constant_s {
+                Some(_) => self.state.engine_lag_torque_n_m,
+                None => engine_static_n_m,
+            },
+            engine_static_n_m,
             mg1,
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
@@ -479,6 +500,12 @@ impl PowerSplitBusPlant {
     /// evaluation over `dt_s` (no differences when `dt_s` is 0 or nothing was evaluated yet).
     fn evaluate(&mut self, u: &Inputs, dt_s: f64) {
         let s = self.state.split;
+        if !self.state.evaluated {
+            // The lagged torque starts in equilibrium with the initial operating point.
+            let we = s.engine_speed_rad_s;
+            self.state.engine_lag_torque_n_m =
+                self.engine_torque_n_m(we, self.injected_fuel_kg_s(we, u));
+        }
         let src = self.sources(&s, u);
         let pin = Self::split_inputs(&src);
         let ps = &self.split;
@@ -540,6 +567,7 @@ impl PowerSplitBusPlant {
             mg2_speed_rad_s: ps.mg2_speed_rad_s(&s),
             ring_speed_rad_s: s.ring_speed_rad_s,
             engine_torque_n_m: src.engine_n_m,
+            engine_torque_static_n_m: src.engine_static_n_m,
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m,
             brake_torque_n_m: src.brake_n_m,
@@ -693,6 +721,11 @@ impl PowerSplitBusPlant {
             - e.grade_work_j
             - e.resistance_j
             - e.brake_j;
+        if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
+            // Exact first-order response to the ANN torque held over the step.
+            let t = &mut self.state.engine_lag_torque_n_m;
+            *t += (src.engine_static_n_m - *t) * -(-dt_s / tau).exp_m1();
+        }
         self.state.split = s1;
         self.state.distance_m += dx;
         self.state.fuel_used_kg += src.fuel_kg_s * dt_s;
