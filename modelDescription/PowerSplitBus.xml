@@ -72,6 +72,10 @@
                 parameters="engine_torque_time_constant"
                 signals="engine_torque engine_speed mg1_speed acceleration jerk u3"
                 description="First-order lag of the engine torque behind the static ANN torque (combustion and turbocharger lag): torque builds up and decays with a time constant after every fuel change"/>
+        <Effect name="driveline_losses" flag="effect_driveline_losses"
+                parameters="driveline_loss_constant driveline_loss_fraction"
+                signals="acceleration vehicle_speed driveline_loss_torque energy_residual"
+                description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting or regenerating"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
@@ -350,6 +354,18 @@
     <ScalarVariable name="engine_torque_static" valueReference="90" description="ANN torque at the present engine speed and delivered fuel rate: what engine_torque follows with effect_engine_lag, equal to it without" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_driveline_losses" valueReference="91" description="Effect driveline_losses: friction-like loss torque driveline_loss_constant + driveline_loss_fraction |T_drive| at the wheels, T_drive = i0 ((1 + k2) T_m - k1 T_g) (off = lossless gears)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_constant" valueReference="92" description="Load-independent driveline loss torque at the wheels (bearings, oil churning of PG1, PG2 and the final drive)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="2000" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_fraction" valueReference="93" description="Load-dependent driveline loss as a fraction of the drive torque magnitude at the wheels (gear mesh)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.3" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_torque" valueReference="94" description="Driveline loss torque magnitude at the wheels; 0 without effect_driveline_losses" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -389,6 +405,7 @@
       <Unknown index="84"/>
       <Unknown index="85"/>
       <Unknown index="90"/>
+      <Unknown index="94"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -427,6 +444,7 @@
       <Unknown index="84"/>
       <Unknown index="85"/>
       <Unknown index="90"/>
+      <Unknown index="94"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

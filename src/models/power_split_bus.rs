@@ -1,7 +1,7 @@
 //! `PowerSplitBus`: the power-split hybrid bus plant, wired to `plants::power_split_bus`.
 
 use crate::components::engine_ann::EngineAnn;
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::power_split_bus::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
@@ -143,6 +143,12 @@ fn params(s: &Store) -> Result<Params, String> {
     }
     if s[v::EFFECT_ENGINE_LAG] {
         p.effects.engine_lag_time_constant_s = Some(s[v::ENGINE_TORQUE_TIME_CONSTANT_S]);
+    }
+    if s[v::EFFECT_DRIVELINE_LOSSES] {
+        p.effects.driveline_losses = Some(DrivelineLosses {
+            constant_n_m: s[v::DRIVELINE_LOSS_CONSTANT_N_M],
+            fraction: s[v::DRIVELINE_LOSS_FRACTION],
+        });
     }
     Ok(p)
 }
@@ -317,6 +323,7 @@ impl Model for PowerSplitBus {
         s[v::GRADE_FORCE_N] = o.grade_force_n;
         s[v::POTENTIAL_ENERGY_J] = e.potential_j;
         s[v::ENGINE_TORQUE_STATIC_N_M] = o.engine_torque_static_n_m;
+        s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -343,6 +350,7 @@ impl Model for PowerSplitBus {
                 ("effect_road_grade", 1.0),
                 ("effect_regen_limit", 1.0),
                 ("effect_engine_lag", 1.0),
+                ("effect_driveline_losses", 1.0),
             ],
         ]
     }
@@ -707,6 +715,48 @@ mod tests {
         // The ledger still closes (delivered torque times speed is the engine work).
         let last = lag.last().unwrap();
         assert!(last[3].abs() < 1e-4 * last[4], "{last:?}");
+    }
+
+    #[test]
+    fn driveline_losses_follow_the_drive_torque_and_close_the_ledger() {
+        // T_loss = c0 + c1 |i0 ((1 + k2) T_m - k1 T_g)| at the wheels; the bus is slower with
+        // it, and the mechanical ledger books the loss (residual stays at the level without).
+        let outs = &[
+            "driveline_loss_torque",
+            "mg2_torque",
+            "mg1_torque",
+            "vehicle_speed",
+            "energy_residual",
+            "engine_work",
+        ];
+        let nominal = run(&[], None, outs);
+        let (c0, c1) = (150.0, 0.04);
+        let lossy = run(
+            &[
+                ("effect_driveline_losses", 1.0),
+                ("driveline_loss_constant", c0),
+                ("driveline_loss_fraction", c1),
+            ],
+            None,
+            outs,
+        );
+        for row in &nominal {
+            assert_eq!(row[0], 0.0);
+        }
+        for row in &lossy {
+            let drive = 4.88 * (3.11 * row[1] - 2.63 * row[2]);
+            let expected = c0 + c1 * drive.abs();
+            assert!(
+                (row[0] - expected).abs() < 1e-9 * expected,
+                "{row:?}: {expected}"
+            );
+        }
+        // EV launch at 500 N m on MG2: 15.2 kN m at the wheels, 4 % + 150 N m lost = 757 N m,
+        // 5 % of the drive: the speed after 8 s falls by about that share.
+        let ratio = lossy[79][3] / nominal[79][3];
+        assert!(ratio > 0.93 && ratio < 0.96, "{ratio}");
+        let last = lossy.last().unwrap();
+        assert!(last[4].abs() < 1e-4 * last[5] + 10.0, "{last:?}");
     }
 
     #[test]

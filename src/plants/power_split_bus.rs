@@ -67,7 +67,7 @@ use crate::components::planetary::{
     TorqueRates,
 };
 use crate::components::traction::TractionParams;
-use crate::components::vehicle_body::GradeProfile;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
 
 /// Bus pack (see module docs).
@@ -144,6 +144,8 @@ pub struct BusEffects {
     pub regen_fraction: Option<f64>,
     /// Time constant of the engine torque's first-order lag behind the ANN torque.
     pub engine_lag_time_constant_s: Option<f64>,
+    /// Mesh and bearing losses at the wheels.
+    pub driveline_losses: Option<DrivelineLosses>,
 }
 
 impl Default for Params {
@@ -197,6 +199,9 @@ pub struct Energy {
     /// DC energy the pack could not supply or absorb (its limits).
     pub electrical_shortfall_j: f64,
     pub brake_j: f64,
+    /// Dissipated by the driveline losses.
+    #[serde(default)]
+    pub driveline_loss_j: f64,
     pub resistance_j: f64,
     pub kinetic_j: f64,
     pub potential_j: f64,
@@ -260,6 +265,8 @@ pub struct Outputs {
     pub mg1_torque_n_m: f64,
     pub mg2_torque_n_m: f64,
     pub brake_torque_n_m: f64,
+    /// Driveline loss torque magnitude at the wheels (friction-like, like the brake).
+    pub driveline_loss_torque_n_m: f64,
     /// Equivalent MG2-shaft torque of the road slope (see module docs).
     pub grade_torque_mg2_n_m: f64,
     pub vehicle_speed_m_s: f64,
@@ -293,6 +300,7 @@ struct Sources {
     mg1: MgOutput,
     mg2: MgOutput,
     brake_n_m: f64,
+    loss_n_m: f64,
     grade_mg2_n_m: f64,
 }
 
@@ -352,6 +360,14 @@ impl PowerSplitBusPlant {
         p.traction.validate()?;
         if let Some(tau) = p.effects.engine_lag_time_constant_s {
             positive("engine_torque_time_constant", tau)?;
+        }
+        if let Some(l) = p.effects.driveline_losses {
+            if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
+                return Err(
+                    "`driveline_loss_constant` must be >= 0 and `driveline_loss_fraction` in [0, 1)"
+                        .into(),
+                );
+            }
         }
         if let Some(f) = p.effects.regen_fraction {
             if !(0.0..=1.0).contains(&f) {
@@ -461,6 +477,12 @@ impl PowerSplitBusPlant {
             .mg2
             .operate(w_m, self.mg2_load_with_regen_limit(w_m, u.mg2_load));
         let sp = &p.split;
+        let loss_n_m = match p.effects.driveline_losses {
+            Some(l) => l.torque_n_m(
+                sp.final_drive_ratio * ((1.0 + sp.k2) * mg2.torque_n_m - sp.k1 * mg1.torque_n_m),
+            ),
+            None => 0.0,
+        };
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
         let engine_static_n_m = self.engine_torque_n_m(we, fuel);
         Sources {
@@ -473,6 +495,7 @@ impl PowerSplitBusPlant {
             mg1,
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
+            loss_n_m,
             grade_mg2_n_m: -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2)),
         }
     }
@@ -492,7 +515,7 @@ impl PowerSplitBusPlant {
             engine_torque_n_m: src.engine_n_m,
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m + src.grade_mg2_n_m,
-            brake_torque_n_m: src.brake_n_m,
+            brake_torque_n_m: src.brake_n_m + src.loss_n_m,
         }
     }
 
@@ -526,7 +549,10 @@ impl PowerSplitBusPlant {
             engine_n_m_s: rate(src.engine_n_m, prev.engine_torque_n_m),
             mg1_n_m_s: rate(src.mg1.torque_n_m, prev.mg1_torque_n_m),
             mg2_n_m_s: rate(src.mg2.torque_n_m, prev.mg2_torque_n_m),
-            brake_n_m_s: rate(src.brake_n_m, prev.brake_torque_n_m),
+            brake_n_m_s: rate(
+                src.brake_n_m + src.loss_n_m,
+                prev.brake_torque_n_m + prev.driveline_loss_torque_n_m,
+            ),
         };
         let effective = TorqueRates {
             mg2_n_m_s: rate(
@@ -571,6 +597,7 @@ impl PowerSplitBusPlant {
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m,
             brake_torque_n_m: src.brake_n_m,
+            driveline_loss_torque_n_m: src.loss_n_m,
             grade_torque_mg2_n_m: src.grade_mg2_n_m,
             vehicle_speed_m_s: v,
             acceleration_m_s2: a_v,
@@ -695,8 +722,19 @@ impl PowerSplitBusPlant {
         let wheel = |s: &PowerSplitState| ps.wheel_speed_rad_s(s);
         let (tf0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, 0.0);
         let (tf1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, 0.0);
-        let (tb0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, src.brake_n_m);
-        let (tb1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, src.brake_n_m);
+        let (tb0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, pin.brake_torque_n_m);
+        let (tb1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, pin.brake_torque_n_m);
+        // The loss part of the friction-like torque (exactly T_f without it when there is none).
+        let (tl0, tl1) = if src.loss_n_m > 0.0 {
+            (
+                ps.resistance_torque_n_m(s0.ring_speed_rad_s, src.loss_n_m)
+                    .0,
+                ps.resistance_torque_n_m(s1.ring_speed_rad_s, src.loss_n_m)
+                    .0,
+            )
+        } else {
+            (tf0, tf1)
+        };
         let (ww0, ww1) = (wheel(&s0), wheel(&s1));
         let v0 = ps.vehicle_speed_m_s(&s0);
         let v1 = ps.vehicle_speed_m_s(&s1);
@@ -712,7 +750,8 @@ impl PowerSplitBusPlant {
         e.electrical_shortfall_j +=
             (p_link - self.battery.link_power_for_terminal_w(bo.terminal_power_w)) * dt_s;
         e.resistance_j += 0.5 * (tf0 * ww0 + tf1 * ww1) * dt_s;
-        e.brake_j += 0.5 * ((tb0 - tf0) * ww0 + (tb1 - tf1) * ww1) * dt_s;
+        e.brake_j += 0.5 * ((tb0 - tl0) * ww0 + (tb1 - tl1) * ww1) * dt_s;
+        e.driveline_loss_j += 0.5 * ((tl0 - tf0) * ww0 + (tl1 - tf1) * ww1) * dt_s;
         e.grade_work_j += -src.grade_mg2_n_m * w_m * dt_s;
         e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
         e.kinetic_j = ps.kinetic_energy_j(&s1);
@@ -720,7 +759,8 @@ impl PowerSplitBusPlant {
             - (e.kinetic_j - self.state.initial_kinetic_j)
             - e.grade_work_j
             - e.resistance_j
-            - e.brake_j;
+            - e.brake_j
+            - e.driveline_loss_j;
         if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
             // Exact first-order response to the ANN torque held over the step.
             let t = &mut self.state.engine_lag_torque_n_m;
