@@ -76,6 +76,10 @@
                 parameters="driveline_loss_constant driveline_loss_fraction"
                 signals="acceleration vehicle_speed driveline_loss_torque energy_residual"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting or regenerating"/>
+        <Effect name="engine_start_stop" flag="effect_engine_start_stop"
+                parameters="engine_compression_torque"
+                signals="engine_torque engine_speed mg1_speed acceleration jerk"
+                description="Cranking and shut-down transients: the unfired engine's compression pulsation (two per revolution) on top of the mean ANN torque, felt through PG1 as a torque ripple on the ring while MG1 cranks the engine or it runs down"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
@@ -366,6 +370,15 @@
     <ScalarVariable name="driveline_loss_torque" valueReference="94" description="Driveline loss torque magnitude at the wheels; 0 without effect_driveline_losses" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_engine_start_stop" valueReference="95" description="Effect engine_start_stop: while the engine turns unfired (cranking, shut-down, fuel cut) its cylinders' compression and expansion add -engine_compression_torque sin(2 theta) to the mean ANN torque, theta the crank angle (off = mean torque only)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_compression_torque" valueReference="96" description="Amplitude of the unfired engine's gas torque pulsation, two compressions per revolution (4-cylinder four-stroke); used with effect_engine_start_stop" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="1500" start="300.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_crank_angle" valueReference="97" description="Crank angle of the engine modulo pi (the period of the compression pulsation); 0 without effect_engine_start_stop" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -406,6 +419,7 @@
       <Unknown index="85"/>
       <Unknown index="90"/>
       <Unknown index="94"/>
+      <Unknown index="97"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -445,6 +459,7 @@
       <Unknown index="85"/>
       <Unknown index="90"/>
       <Unknown index="94"/>
+      <Unknown index="97"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -150,6 +150,9 @@ fn params(s: &Store) -> Result<Params, String> {
             fraction: s[v::DRIVELINE_LOSS_FRACTION],
         });
     }
+    if s[v::EFFECT_ENGINE_START_STOP] {
+        p.effects.engine_compression_torque_n_m = Some(s[v::ENGINE_COMPRESSION_TORQUE_N_M]);
+    }
     Ok(p)
 }
 
@@ -324,6 +327,7 @@ impl Model for PowerSplitBus {
         s[v::POTENTIAL_ENERGY_J] = e.potential_j;
         s[v::ENGINE_TORQUE_STATIC_N_M] = o.engine_torque_static_n_m;
         s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
+        s[v::ENGINE_CRANK_ANGLE_RAD] = st.engine_crank_angle_rad;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -351,6 +355,7 @@ impl Model for PowerSplitBus {
                 ("effect_regen_limit", 1.0),
                 ("effect_engine_lag", 1.0),
                 ("effect_driveline_losses", 1.0),
+                ("effect_engine_start_stop", 1.0),
             ],
         ]
     }

@@ -146,7 +146,12 @@ pub struct BusEffects {
     pub engine_lag_time_constant_s: Option<f64>,
     /// Mesh and bearing losses at the wheels.
     pub driveline_losses: Option<DrivelineLosses>,
+    /// Amplitude of the unfired engine's compression pulsation.
+    pub engine_compression_torque_n_m: Option<f64>,
 }
+
+/// Compression strokes per crank revolution of the 4-cylinder four-stroke diesel.
+pub const COMPRESSIONS_PER_REVOLUTION: f64 = 2.0;
 
 impl Default for Params {
     fn default() -> Self {
@@ -234,6 +239,9 @@ pub struct State {
     /// Engine torque delivered through the lag (effect engine_lag only).
     #[serde(default)]
     pub engine_lag_torque_n_m: f64,
+    /// Crank angle modulo the pulsation period (effect engine_start_stop only).
+    #[serde(default)]
+    pub engine_crank_angle_rad: f64,
 }
 
 /// Means over a communication interval (see [`PowerSplitBusPlant::take_interval_means`]).
@@ -369,6 +377,11 @@ impl PowerSplitBusPlant {
                 );
             }
         }
+        if let Some(a) = p.effects.engine_compression_torque_n_m {
+            if !(a.is_finite() && a >= 0.0) {
+                return Err(format!("`engine_compression_torque` must be >= 0, got {a}"));
+            }
+        }
         if let Some(f) = p.effects.regen_fraction {
             if !(0.0..=1.0).contains(&f) {
                 return Err(format!("`regen_fraction` must be in 0..1, got {f}"));
@@ -485,11 +498,19 @@ impl PowerSplitBusPlant {
         };
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
         let engine_static_n_m = self.engine_torque_n_m(we, fuel);
+        let mean_n_m = match p.effects.engine_lag_time_constant_s {
+            Some(_) => self.state.engine_lag_torque_n_m,
+            None => engine_static_n_m,
+        };
         Sources {
             fuel_kg_s: fuel,
-            engine_n_m: match p.effects.engine_lag_time_constant_s {
-                Some(_) => self.state.engine_lag_torque_n_m,
-                None => engine_static_n_m,
+            engine_n_m: match p.effects.engine_compression_torque_n_m {
+                Some(a) if fuel == 0.0 && we > 0.0 => {
+                    mean_n_m
+                        - a * (COMPRESSIONS_PER_REVOLUTION * self.state.engine_crank_angle_rad)
+                            .sin()
+                }
+                _ => mean_n_m,
             },
             engine_static_n_m,
             mg1,
@@ -766,6 +787,11 @@ impl PowerSplitBusPlant {
             let t = &mut self.state.engine_lag_torque_n_m;
             *t += (src.engine_static_n_m - *t) * -(-dt_s / tau).exp_m1();
         }
+        if self.params.effects.engine_compression_torque_n_m.is_some() {
+            let period = std::f64::consts::TAU / COMPRESSIONS_PER_REVOLUTION;
+            self.state.engine_crank_angle_rad =
+                (self.state.engine_crank_angle_rad + w_e * dt_s).rem_euclid(period);
+        }
         self.state.split = s1;
         self.state.distance_m += dx;
         self.state.fuel_used_kg += src.fuel_kg_s * dt_s;
@@ -1003,6 +1029,78 @@ mod tests {
             "{j} vs {jn}"
         );
         assert_eq!(b.take_interval_means(), m);
+    }
+
+    #[test]
+    fn engine_start_stop_adds_the_compression_pulsation_while_unfired() {
+        // MG1 cranks the stopped engine from EV drive at 5 m/s: unfired, the engine torque is
+        // the mean (ANN) torque minus A sin(2 theta), theta the integrated crank angle; fired,
+        // the mean torque alone. The ripple shows in the vehicle jerk.
+        let a = 400.0;
+        let p = Params {
+            initial_vehicle_speed_m_s: 5.0,
+            effects: BusEffects {
+                engine_compression_torque_n_m: Some(a),
+                ..Default::default()
+            },
+            ..Params::default()
+        };
+        let mut b = PowerSplitBusPlant::new(p.clone(), ann()).unwrap();
+        let mut nominal = PowerSplitBusPlant::new(
+            Params {
+                effects: BusEffects::default(),
+                ..p
+            },
+            ann(),
+        )
+        .unwrap();
+        let crank = Inputs {
+            mg1_load: 0.4,
+            mg2_load: 0.2,
+            ..Default::default()
+        };
+        let (mut theta, mut prev_we) = (0.0f64, 0.0f64);
+        let (mut jerk_sq, mut jerk_sq_nominal, mut unfired) = (0.0, 0.0, 0);
+        for k in 0..1200 {
+            let fire = k >= 900;
+            let u = Inputs {
+                fuel_rate_command_kg_s: if fire { 0.004 } else { 0.0 },
+                ..crank
+            };
+            b.step(&u, 1e-3).unwrap();
+            nominal.step(&u, 1e-3).unwrap();
+            let o = *b.outputs();
+            let we = o.engine_speed_rad_s;
+            theta += 0.5 * (prev_we + we) * 1e-3;
+            prev_we = we;
+            let mean = b.engine_torque_n_m(we, o.fuel_rate_kg_s);
+            assert_eq!(o.engine_torque_static_n_m, mean);
+            if o.fuel_rate_kg_s == 0.0 && we > 0.0 {
+                let expected = mean - a * (2.0 * theta).sin();
+                assert!(
+                    (o.engine_torque_n_m - expected).abs() < 1e-6 * a,
+                    "k {k}: {} vs {expected}",
+                    o.engine_torque_n_m
+                );
+                unfired += 1;
+                if k > 5 {
+                    jerk_sq += o.jerk_numeric_m_s3.powi(2);
+                    jerk_sq_nominal += nominal.outputs().jerk_numeric_m_s3.powi(2);
+                }
+            } else {
+                assert_eq!(o.engine_torque_n_m, mean, "k {k}");
+            }
+        }
+        assert!(unfired > 300, "{unfired} unfired steps");
+        assert!(b.outputs().fuel_rate_kg_s > 0.0, "the engine fired");
+        assert!(theta > 10.0, "the engine turned {theta} rad");
+        // Ripple of +-400 N m on the carrier: the ring feels it through PG1.
+        assert!(
+            jerk_sq > 4.0 * jerk_sq_nominal,
+            "{jerk_sq} vs {jerk_sq_nominal}"
+        );
+        let e = b.state().energy;
+        assert!(e.mechanical_residual_j.abs() < 1e-6 * e.kinetic_j, "{e:?}");
     }
 
     #[test]
