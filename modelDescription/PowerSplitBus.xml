@@ -33,6 +33,8 @@
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
@@ -80,6 +82,10 @@
                 parameters="engine_compression_torque"
                 signals="engine_torque engine_speed mg1_speed acceleration jerk"
                 description="Cranking and shut-down transients: the unfired engine's compression pulsation (two per revolution) on top of the mean ANN torque, felt through PG1 as a torque ripple on the ring while MG1 cranks the engine or it runs down"/>
+        <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+                parameters="driveline_stiffness driveline_damping"
+                signals="acceleration jerk jerk_numeric vehicle_speed wheel_speed driveline_twist driveline_shaft_torque"
+                description="Half-shaft torsional stiffness and damping between the final drive and the wheels: every torque step excites the driveline's shuffle mode, the oscillation behind jerk"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
@@ -379,6 +385,24 @@
     <ScalarVariable name="engine_crank_angle" valueReference="97" description="Crank angle of the engine modulo pi (the period of the compression pulsation); 0 without effect_engine_start_stop" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_driveline_compliance" valueReference="98" description="Effect driveline_compliance: the final drive drives the wheels through half-shafts of driveline_stiffness and driveline_damping, a third degree of freedom (wheel speed) and the twist (off = rigid, the paper's model)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_stiffness" valueReference="99" description="Torsional stiffness of the half-shafts, both driven wheels together, at the wheels (1e5 N.m/rad: a 5.4 Hz shuffle mode against the ring side's ~90 kg.m2 at the wheels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="10000" max="2000000" start="100000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_damping" valueReference="100" description="Torsional damping of the half-shafts at the wheels (500 N.m.s/rad: damping ratio about 0.08)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" max="20000" start="500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheel_speed" valueReference="101" description="Wheel angular speed (ring_speed / i0 without compliance)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_twist" valueReference="102" description="Half-shaft twist, final-drive side minus wheel angle; 0 without compliance" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_shaft_torque" valueReference="103" description="Torque the half-shafts carry at the wheels (rigid: what accelerates the wheel side and overcomes the road load)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -420,6 +444,9 @@
       <Unknown index="90"/>
       <Unknown index="94"/>
       <Unknown index="97"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -460,6 +487,9 @@
       <Unknown index="90"/>
       <Unknown index="94"/>
       <Unknown index="97"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -105,6 +105,22 @@ pub struct PowerSplitParams {
     /// Holding torque the stopped engine's static friction can give the carrier in EV mode
     /// (default 250 N m, about twice the 8.5 L diesel's motoring friction near standstill).
     pub carrier_hold_capacity_n_m: f64,
+    /// Half-shaft compliance between the final drive and the wheels (None: rigid, the paper's
+    /// model). See [`ShaftCompliance`].
+    pub shaft_compliance: Option<ShaftCompliance>,
+}
+
+/// Torsional compliance of the half-shafts (both driven wheels together, referred to the
+/// wheels): the shaft torque `T_s = k phi + c (w_r / i0 - w_w)` with the twist
+/// `phi = integral (w_r / i0 - w_w) dt` couples the ring side (gear sets, machines, engine) to
+/// the wheel side `J_w = R_t^2 m + n_t I_t` (vehicle and tyres), which adds a third degree of
+/// freedom `w_w` and the twist: the driveline's torsional ("shuffle") mode behind jerk.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ShaftCompliance {
+    /// `k`, N m/rad at the wheels.
+    pub stiffness_n_m_per_rad: f64,
+    /// `c`, N m s/rad at the wheels.
+    pub damping_n_m_s_per_rad: f64,
 }
 
 impl Default for PowerSplitParams {
@@ -142,6 +158,7 @@ impl Default for PowerSplitParams {
             aero_table_speed_m_s,
             aero_table_force_n,
             carrier_hold_capacity_n_m: 250.0,
+            shaft_compliance: None,
         }
     }
 }
@@ -153,6 +170,12 @@ pub struct PowerSplitState {
     pub engine_speed_rad_s: f64,
     /// PG1 ring = PG2 carrier speed.
     pub ring_speed_rad_s: f64,
+    /// Wheel speed (with shaft compliance only; rigid, the wheels turn at `w_r / i0`).
+    #[serde(default)]
+    pub wheel_speed_rad_s: f64,
+    /// Half-shaft twist, final-drive side minus wheel angle (with shaft compliance only).
+    #[serde(default)]
+    pub twist_rad: f64,
 }
 
 /// Torque inputs (motor convention, see module docs).
@@ -166,6 +189,10 @@ pub struct PowerSplitInputs {
     pub mg2_torque_n_m: f64,
     /// Mechanical brake torque at the wheels (>= 0, opposes motion).
     pub brake_torque_n_m: f64,
+    /// Signed load torque at the wheels (the road slope: positive uphill), acting on the wheel
+    /// side of a compliant shaft.
+    #[serde(default)]
+    pub wheel_load_torque_n_m: f64,
 }
 
 /// Time derivatives of the torque inputs, for the analytic jerk.
@@ -194,6 +221,10 @@ pub struct PowerSplitAccel {
     pub carrier_hold_torque_n_m: f64,
     /// Whether the carrier is held at rest (EV mode).
     pub carrier_held: bool,
+    /// dw_w/dt (the ring's `dw_r/dt / i0` when rigid).
+    pub wheel_rad_s2: f64,
+    /// Half-shaft torque at the wheels (the torque the rigid shaft transmits without compliance).
+    pub shaft_torque_n_m: f64,
 }
 
 /// Relative torque changing rates, eqs. (17)-(19), in rad/s^3 (contributions to
@@ -341,7 +372,30 @@ impl PowerSplit {
             + p.carrier2_inertia_kg_m2 * i0
     }
 
-    /// The symmetric 2 x 2 mass matrix for `(w_e, w_r)`.
+    /// Wheel-side inertia behind a compliant shaft, at the wheels: `J_w = R_t^2 m + n_t I_t`
+    /// (`i0` times its share of `I'_o`).
+    pub fn wheel_side_inertia(&self) -> f64 {
+        let p = &self.params;
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg + p.wheel_count * p.tyre_inertia_kg_m2
+    }
+
+    /// The part of `I'_o` in the ring's equation: all of it when rigid, the gear sets and MG2
+    /// only (`I'_o - J_w / i0`) behind a compliant shaft.
+    fn ring_row_output_inertia(&self) -> f64 {
+        let p = &self.params;
+        match p.shaft_compliance {
+            None => self.output_inertia(),
+            Some(_) => {
+                let i0 = p.final_drive_ratio;
+                p.ring1_inertia_kg_m2 * i0
+                    + (p.mg2_inertia_kg_m2 + p.sun2_inertia_kg_m2) * (1.0 + p.k2).powi(2) * i0
+                    + p.carrier2_inertia_kg_m2 * i0
+            }
+        }
+    }
+
+    /// The symmetric 2 x 2 mass matrix for `(w_e, w_r)` (behind a compliant shaft: without the
+    /// wheel side, which has its own equation).
     pub fn mass_matrix(&self) -> Matrix2<f64> {
         let k1 = self.params.k1;
         let ig = self.mg1_side_inertia();
@@ -350,8 +404,25 @@ impl PowerSplit {
             self.engine_side_inertia() + (1.0 + k1).powi(2) * ig,
             off,
             off,
-            self.output_inertia() / self.params.final_drive_ratio + k1 * k1 * ig,
+            self.ring_row_output_inertia() / self.params.final_drive_ratio + k1 * k1 * ig,
         )
+    }
+
+    /// Half-shaft torque at the wheels of a compliant shaft (None when rigid).
+    pub fn compliant_shaft_torque_n_m(&self, s: &PowerSplitState) -> Option<f64> {
+        self.params.shaft_compliance.map(|c| {
+            c.stiffness_n_m_per_rad * s.twist_rad
+                + c.damping_n_m_s_per_rad
+                    * (s.ring_speed_rad_s / self.params.final_drive_ratio - s.wheel_speed_rad_s)
+        })
+    }
+
+    /// The ring speed the road load sees (`i0 w_w` behind a compliant shaft).
+    pub fn load_ring_speed_rad_s(&self, s: &PowerSplitState) -> f64 {
+        match self.params.shaft_compliance {
+            None => s.ring_speed_rad_s,
+            Some(_) => s.wheel_speed_rad_s * self.params.final_drive_ratio,
+        }
     }
 
     /// MG1 speed from eq. (6).
@@ -366,7 +437,10 @@ impl PowerSplit {
 
     /// Wheel speed.
     pub fn wheel_speed_rad_s(&self, s: &PowerSplitState) -> f64 {
-        s.ring_speed_rad_s / self.params.final_drive_ratio
+        match self.params.shaft_compliance {
+            None => s.ring_speed_rad_s / self.params.final_drive_ratio,
+            Some(_) => s.wheel_speed_rad_s,
+        }
     }
 
     /// Vehicle speed `v = w_r R_t / i0`.
@@ -419,13 +493,33 @@ impl PowerSplit {
     }
 
     /// Generalised forces of the 2-DOF equations.
+    /// Behind a compliant shaft the ring row is loaded by the shaft torque instead of the road.
     pub fn generalized_forces(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> Vector2<f64> {
+        self.forces_with_ring_load(u, self.ring_load_torque_n_m(s, u))
+    }
+
+    fn forces_with_ring_load(&self, u: &PowerSplitInputs, tf: f64) -> Vector2<f64> {
         let p = &self.params;
-        let (tf, _) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
         Vector2::new(
             u.engine_torque_n_m + (1.0 + p.k1) * u.mg1_torque_n_m,
             (1.0 + p.k2) * u.mg2_torque_n_m - p.k1 * u.mg1_torque_n_m - tf / p.final_drive_ratio,
         )
+    }
+
+    /// Wheel-level torque loading the ring row: `T_f` plus the wheel load when rigid, the shaft
+    /// torque behind a compliant shaft.
+    fn ring_load_torque_n_m(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> f64 {
+        match self.compliant_shaft_torque_n_m(s) {
+            Some(ts) => ts,
+            None => {
+                let (tf, _) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
+                if u.wheel_load_torque_n_m == 0.0 {
+                    tf
+                } else {
+                    tf + u.wheel_load_torque_n_m
+                }
+            }
+        }
     }
 
     /// Free-carrier accelerations `(dw_e/dt, dw_r/dt)` for given source torques and wheel-level
@@ -454,38 +548,85 @@ impl PowerSplit {
     /// Accelerations, with the EV-mode carrier hold when the engine is at rest.
     pub fn accelerations(&self, s: &PowerSplitState, u: &PowerSplitInputs) -> PowerSplitAccel {
         let m = self.mass_matrix();
-        let q = self.generalized_forces(s, u);
+        let load = self.ring_load_torque_n_m(s, u);
+        let q = self.forces_with_ring_load(u, load);
         let k1 = self.params.k1;
         if s.engine_speed_rad_s == 0.0 {
             // Held carrier: row 2 alone gives the ring; row 1 gives the holding torque.
             let ar = q[1] / m[(1, 1)];
             let hold = m[(0, 1)] * ar - q[0];
             if hold.abs() <= self.params.carrier_hold_capacity_n_m {
+                let (aw, ts) = self.wheel_side(s, u, ar, load);
                 return PowerSplitAccel {
                     engine_rad_s2: 0.0,
                     ring_rad_s2: ar,
                     mg1_rad_s2: -k1 * ar,
                     carrier_hold_torque_n_m: hold,
                     carrier_held: true,
+                    wheel_rad_s2: aw,
+                    shaft_torque_n_m: ts,
                 };
             }
         }
-        let (tf, _) = self.resistance_torque_n_m(s.ring_speed_rad_s, u.brake_torque_n_m);
-        let (ae, ar) =
-            self.solve_accelerations(u.engine_torque_n_m, u.mg1_torque_n_m, u.mg2_torque_n_m, tf);
+        let (ae, ar) = self.solve_accelerations(
+            u.engine_torque_n_m,
+            u.mg1_torque_n_m,
+            u.mg2_torque_n_m,
+            load,
+        );
+        let (aw, ts) = self.wheel_side(s, u, ar, load);
         PowerSplitAccel {
             engine_rad_s2: ae,
             ring_rad_s2: ar,
             mg1_rad_s2: (1.0 + k1) * ae - k1 * ar,
             carrier_hold_torque_n_m: 0.0,
             carrier_held: false,
+            wheel_rad_s2: aw,
+            shaft_torque_n_m: ts,
+        }
+    }
+
+    /// Wheel acceleration and shaft torque: behind a compliant shaft from the wheel equation
+    /// `J_w dw_w/dt = T_s - T_f(w_w) - T_load`; rigid, the wheels follow the ring and the shaft
+    /// carries what accelerates them and overcomes the road.
+    /// `ring_load` is what loads the ring row (see `ring_load_torque_n_m`).
+    fn wheel_side(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        ring_rad_s2: f64,
+        ring_load: f64,
+    ) -> (f64, f64) {
+        let i0 = self.params.final_drive_ratio;
+        match self.params.shaft_compliance {
+            Some(_) => {
+                let ts = ring_load;
+                let (tf, _) =
+                    self.resistance_torque_n_m(s.wheel_speed_rad_s * i0, u.brake_torque_n_m);
+                (
+                    (ts - tf - u.wheel_load_torque_n_m) / self.wheel_side_inertia(),
+                    ts,
+                )
+            }
+            None => {
+                let aw = ring_rad_s2 / i0;
+                (aw, self.wheel_side_inertia() * aw + ring_load)
+            }
         }
     }
 
     /// Kinetic energy of all rotating and translating masses.
+    /// Behind a compliant shaft, plus the wheel side's kinetic and the shaft's spring energy.
     pub fn kinetic_energy_j(&self, s: &PowerSplitState) -> f64 {
         let x = Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
-        0.5 * (x.transpose() * self.mass_matrix() * x)[0]
+        let e = 0.5 * (x.transpose() * self.mass_matrix() * x)[0];
+        match self.params.shaft_compliance {
+            None => e,
+            Some(c) => {
+                e + 0.5 * self.wheel_side_inertia() * s.wheel_speed_rad_s * s.wheel_speed_rad_s
+                    + 0.5 * c.stiffness_n_m_per_rad * s.twist_rad * s.twist_rad
+            }
+        }
     }
 
     /// Advances the state by `dt_s` with classical RK4, inputs held over the step. Allocation-free.
@@ -496,6 +637,9 @@ impl PowerSplit {
         u: &PowerSplitInputs,
         dt_s: f64,
     ) -> PowerSplitAccel {
+        if self.params.shaft_compliance.is_some() {
+            return self.step_compliant(s, u, dt_s);
+        }
         let f = |x: &PowerSplitState| {
             let a = self.accelerations(x, u);
             (a.engine_rad_s2, a.ring_rad_s2)
@@ -503,6 +647,7 @@ impl PowerSplit {
         let add = |x: &PowerSplitState, k: (f64, f64), h: f64| PowerSplitState {
             engine_speed_rad_s: x.engine_speed_rad_s + h * k.0,
             ring_speed_rad_s: x.ring_speed_rad_s + h * k.1,
+            ..*x
         };
         let a0 = self.accelerations(s, u);
         let k1 = (a0.engine_rad_s2, a0.ring_rad_s2);
@@ -522,6 +667,84 @@ impl PowerSplit {
             };
         }
         a0
+    }
+
+    /// RK4 over `(w_e, w_r, w_w, phi)` with a compliant shaft, inputs held; the carrier hold and
+    /// the engine's no-reverse rule as in the rigid step. The torsional mode
+    /// `sqrt(k (1/J_ring + 1/J_w))` is at most about 150 rad/s over the documented parameter
+    /// ranges (J_ring ~ 90-130 kg m2 at the wheels), so `|lambda h| < 0.3` at the 1 ms step, deep
+    /// inside RK4's stability region: no sub-steps.
+    fn step_compliant(
+        &self,
+        s: &mut PowerSplitState,
+        u: &PowerSplitInputs,
+        dt_s: f64,
+    ) -> PowerSplitAccel {
+        let i0 = self.params.final_drive_ratio;
+        let rates = |x: &PowerSplitState, held: bool| {
+            let a = self.accelerations(x, u);
+            [
+                if held { 0.0 } else { a.engine_rad_s2 },
+                a.ring_rad_s2,
+                a.wheel_rad_s2,
+                x.ring_speed_rad_s / i0 - x.wheel_speed_rad_s,
+            ]
+        };
+        let add = |x: &PowerSplitState, k: &[f64; 4], h: f64| PowerSplitState {
+            engine_speed_rad_s: x.engine_speed_rad_s + h * k[0],
+            ring_speed_rad_s: x.ring_speed_rad_s + h * k[1],
+            wheel_speed_rad_s: x.wheel_speed_rad_s + h * k[2],
+            twist_rad: x.twist_rad + h * k[3],
+        };
+        let a0 = self.accelerations(s, u);
+        let held = a0.carrier_held;
+        let k1 = [
+            a0.engine_rad_s2,
+            a0.ring_rad_s2,
+            a0.wheel_rad_s2,
+            s.ring_speed_rad_s / i0 - s.wheel_speed_rad_s,
+        ];
+        let k2 = rates(&add(s, &k1, 0.5 * dt_s), held);
+        let k3 = rates(&add(s, &k2, 0.5 * dt_s), held);
+        let k4 = rates(&add(s, &k3, dt_s), held);
+        let inc = |i: usize| dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        s.ring_speed_rad_s += inc(1);
+        s.wheel_speed_rad_s += inc(2);
+        s.twist_rad += inc(3);
+        if held {
+            s.engine_speed_rad_s = 0.0;
+        } else {
+            let we = s.engine_speed_rad_s + inc(0);
+            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 {
+                0.0
+            } else {
+                we
+            };
+        }
+        a0
+    }
+
+    /// Vehicle jerk behind a compliant shaft, from the wheel equation:
+    /// `j = R_t / J_w (dT_s/dt - dT_f/dt - dT_load/dt)` with
+    /// `dT_s/dt = k (w_r / i0 - w_w) + c (dw_r/dt / i0 - dw_w/dt)` (None when rigid);
+    /// `wheel_load_rate_n_m_s` is the rate of `PowerSplitInputs::wheel_load_torque_n_m`.
+    pub fn vehicle_jerk_compliant_m_s3(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+        wheel_load_rate_n_m_s: f64,
+    ) -> Option<f64> {
+        let c = self.params.shaft_compliance?;
+        let p = &self.params;
+        let i0 = p.final_drive_ratio;
+        let a = self.accelerations(s, u);
+        let dts = c.stiffness_n_m_per_rad * (s.ring_speed_rad_s / i0 - s.wheel_speed_rad_s)
+            + c.damping_n_m_s_per_rad * (a.ring_rad_s2 / i0 - a.wheel_rad_s2);
+        let (_, dtf_dwr) = self.resistance_torque_n_m(s.wheel_speed_rad_s * i0, u.brake_torque_n_m);
+        let v = s.wheel_speed_rad_s * p.wheel_radius_m;
+        let dtf = dtf_dwr * a.wheel_rad_s2 * i0 + (v / V_REG_M_S).tanh() * r.brake_n_m_s;
+        Some(p.wheel_radius_m * (dts - dtf - wheel_load_rate_n_m_s) / self.wheel_side_inertia())
     }
 
     /// Coefficient of `d^2 w_r/dt^2` on the left of eq. (16) (ERRATA form).
@@ -626,6 +849,7 @@ mod tests {
             mg1_torque_n_m: -160.0 - 50.0 * (w2 * t).cos(),
             mg2_torque_n_m: 300.0 + 250.0 * (0.9 * t).sin(),
             brake_torque_n_m: 0.0,
+            ..Default::default()
         };
         let r = TorqueRates {
             engine_n_m_s: 200.0 * w * (w * t).cos(),
@@ -645,6 +869,7 @@ mod tests {
         let s = PowerSplitState {
             engine_speed_rad_s: 150.0,
             ring_speed_rad_s: 80.0,
+            ..Default::default()
         };
         let (u, _) = evt_inputs(0.3);
         let a = ps.accelerations(&s, &u);
@@ -674,6 +899,7 @@ mod tests {
         let mut s = PowerSplitState {
             engine_speed_rad_s: 120.0,
             ring_speed_rad_s: 50.0,
+            ..Default::default()
         };
         let dt = 1e-3;
         let mut t = 0.0;
@@ -715,12 +941,14 @@ mod tests {
         let mut s = PowerSplitState {
             engine_speed_rad_s: 100.0,
             ring_speed_rad_s: 30.0,
+            ..Default::default()
         };
         let u = PowerSplitInputs {
             engine_torque_n_m: 500.0,
             mg1_torque_n_m: -120.0,
             mg2_torque_n_m: 200.0,
             brake_torque_n_m: 0.0,
+            ..Default::default()
         };
         let e0 = ps.kinetic_energy_j(&s);
         let (mut work, dt) = (0.0, 1e-3);
@@ -805,6 +1033,7 @@ mod tests {
         let s = PowerSplitState {
             engine_speed_rad_s: 0.0,
             ring_speed_rad_s: 20.0,
+            ..Default::default()
         };
         // MG1 motoring hard with the engine dead: its reaction on the carrier exceeds the engine's
         // static friction, so the engine is spun up (this is how MG1 cranks it).
@@ -827,6 +1056,7 @@ mod tests {
         let mut s = PowerSplitState {
             engine_speed_rad_s: 140.0,
             ring_speed_rad_s: 60.0,
+            ..Default::default()
         };
         let dt = 1e-4;
         let mut t = 0.0;
@@ -844,6 +1074,7 @@ mod tests {
                         engine_speed_rad_s: s.engine_speed_rad_s
                             - 0.5 * dt * ps.accelerations(&s, &u).engine_rad_s2,
                         ring_speed_rad_s: s.ring_speed_rad_s - 0.5 * dt * acc,
+                        ..Default::default()
                     };
                     let eq16 = ps.ring_jerk_eq16_rad_s3(&mid, &um, &rm);
                     let gen = ps.ring_jerk_rad_s3(&mid, &um, &rm);
@@ -871,6 +1102,136 @@ mod tests {
             brake_n_m_s: 0.0,
         });
         assert!(uu.u2 > uu.u3 && uu.u1 < 0.0);
+    }
+
+    fn compliant(k: f64, c: f64) -> PowerSplit {
+        PowerSplit::new(PowerSplitParams {
+            shaft_compliance: Some(ShaftCompliance {
+                stiffness_n_m_per_rad: k,
+                damping_n_m_s_per_rad: c,
+            }),
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn compliant_shaft_oscillates_at_the_two_inertia_frequency() {
+        // EV mode (carrier held: 100 N m keeps the carrier's reaction below the hold capacity even
+        // on the light ring side), no road load, undamped: a step of MG2 torque from rest
+        // excites the two-inertia mode w_n = sqrt(k (1/J_r + 1/J_w)) with J_r = i0^2 M_22 (the
+        // ring side at the wheels) and J_w = R_t^2 m + 4 I_t. The twist oscillates about its
+        // mean T J_w / (J_r + J_w) / k with that period, and the energy is conserved.
+        let mut p = PowerSplitParams::default();
+        p.rolling_table_coefficient
+            .iter_mut()
+            .for_each(|c| *c = 0.0);
+        p.aero_table_force_n.iter_mut().for_each(|c| *c = 0.0);
+        let k = 1.0e5;
+        p.shaft_compliance = Some(ShaftCompliance {
+            stiffness_n_m_per_rad: k,
+            damping_n_m_s_per_rad: 0.0,
+        });
+        let ps = PowerSplit::new(p.clone()).unwrap();
+        let i0 = p.final_drive_ratio;
+        let jr = i0 * i0 * ps.mass_matrix()[(1, 1)];
+        let jw = ps.wheel_side_inertia();
+        assert!((jw - (0.51f64.powi(2) * 12000.0 + 60.0)).abs() < 1e-9);
+        let wn = (k * (1.0 / jr + 1.0 / jw)).sqrt();
+        let u = PowerSplitInputs {
+            mg2_torque_n_m: 100.0,
+            ..Default::default()
+        };
+        let t_wheel = 100.0 * (1.0 + p.k2) * i0;
+        let mean_twist = t_wheel * jw / (jr + jw) / k;
+        let mut s = PowerSplitState::default();
+        let dt = 1e-3;
+        let mut work = 0.0;
+        let mut crossings = Vec::new();
+        let mut prev = -mean_twist;
+        for n in 1..=3000 {
+            let w0 = ps.mg2_speed_rad_s(&s);
+            let a = ps.step(&mut s, &u, dt);
+            assert!(a.carrier_held);
+            work += 100.0 * 0.5 * (w0 + ps.mg2_speed_rad_s(&s)) * dt;
+            let d = s.twist_rad - mean_twist;
+            if prev < 0.0 && d >= 0.0 {
+                crossings.push(n as f64 * dt - dt * d / (d - prev));
+            }
+            prev = d;
+            assert!(s.twist_rad >= -1e-12 && s.twist_rad <= 2.0 * mean_twist * (1.0 + 1e-6));
+        }
+        let periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
+        let period = periods.iter().sum::<f64>() / periods.len() as f64;
+        let expected = std::f64::consts::TAU / wn;
+        assert!(
+            (period - expected).abs() < 1e-3 * expected,
+            "{period} vs {expected} ({} periods)",
+            periods.len()
+        );
+        // Spring plus kinetic energy equals the work of MG2 (RK4 at 1 ms, lossless).
+        let e = ps.kinetic_energy_j(&s);
+        assert!((e - work).abs() < 1e-6 * work, "{e} vs {work}");
+        // The wheels gain the mean acceleration T / (J_r + J_w).
+        let v = ps.vehicle_speed_m_s(&s);
+        let v_mean = t_wheel / (jr + jw) * 3.0 * 0.51;
+        assert!((v - v_mean).abs() < 0.01 * v_mean, "{v} vs {v_mean}");
+    }
+
+    #[test]
+    fn damped_compliant_shaft_settles_to_the_rigid_solution() {
+        // With damping the shuffle decays (log decrement ~ 2 pi zeta) and the vehicle then
+        // accelerates like the rigid driveline; the analytic jerk matches the numeric one.
+        let rigid = PowerSplit::bus_default();
+        let ps = compliant(1.0e5, 2000.0);
+        let u = PowerSplitInputs {
+            engine_torque_n_m: 500.0,
+            mg1_torque_n_m: -140.0,
+            mg2_torque_n_m: 300.0,
+            ..Default::default()
+        };
+        let mut s = PowerSplitState {
+            engine_speed_rad_s: 120.0,
+            ring_speed_rad_s: 50.0,
+            wheel_speed_rad_s: 50.0 / 4.88,
+            twist_rad: 0.0,
+            ..Default::default()
+        };
+        let mut sr = s;
+        let dt = 1e-3;
+        let mut prev_acc = ps.vehicle_speed_m_s(&s);
+        let mut worst = 0.0f64;
+        for n in 0..3000 {
+            let a = ps.accelerations(&s, &u);
+            let acc = a.wheel_rad_s2 * 0.51;
+            if n > 0 && n % 50 == 0 {
+                // Midpoint derivative against the analytic jerk at the same state.
+                let mut ahead = s;
+                ps.step(&mut ahead, &u, 1e-6);
+                let num = (ps.accelerations(&ahead, &u).wheel_rad_s2 * 0.51 - acc) / 1e-6;
+                let an = ps
+                    .vehicle_jerk_compliant_m_s3(&s, &u, &TorqueRates::default(), 0.0)
+                    .unwrap();
+                worst = worst.max((num - an).abs() / an.abs().max(0.1));
+            }
+            prev_acc = acc;
+            ps.step(&mut s, &u, dt);
+            rigid.step(&mut sr, &u, dt);
+        }
+        let _ = prev_acc;
+        assert!(worst < 1e-3, "analytic vs numeric jerk: {worst}");
+        let (ac, ar) = (
+            ps.accelerations(&s, &u).wheel_rad_s2 * 0.51,
+            rigid.accelerations(&sr, &u).ring_rad_s2 * 0.51 / 4.88,
+        );
+        assert!((ac - ar).abs() < 1e-3 * ar.abs(), "{ac} vs {ar}");
+        let (vc, vr) = (ps.vehicle_speed_m_s(&s), rigid.vehicle_speed_m_s(&sr));
+        assert!((vc - vr).abs() < 2e-3 * vr, "{vc} vs {vr}");
+        // The shaft then carries what the rigid driveline transmits.
+        let ts_c = ps.accelerations(&s, &u).shaft_torque_n_m;
+        let ts_r = rigid.accelerations(&sr, &u).shaft_torque_n_m;
+        assert!((ts_c - ts_r).abs() < 2e-3 * ts_r.abs(), "{ts_c} vs {ts_r}");
+        assert_eq!(rigid.compliant_shaft_torque_n_m(&sr), None);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! `PowerSplitBus`: the power-split hybrid bus plant, wired to `plants::power_split_bus`.
 
 use crate::components::engine_ann::EngineAnn;
+use crate::components::planetary::ShaftCompliance;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::power_split_bus::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
@@ -152,6 +153,12 @@ fn params(s: &Store) -> Result<Params, String> {
     }
     if s[v::EFFECT_ENGINE_START_STOP] {
         p.effects.engine_compression_torque_n_m = Some(s[v::ENGINE_COMPRESSION_TORQUE_N_M]);
+    }
+    if s[v::EFFECT_DRIVELINE_COMPLIANCE] {
+        p.split.shaft_compliance = Some(ShaftCompliance {
+            stiffness_n_m_per_rad: s[v::DRIVELINE_STIFFNESS_N_M_RAD],
+            damping_n_m_s_per_rad: s[v::DRIVELINE_DAMPING_N_M_S_RAD],
+        });
     }
     Ok(p)
 }
@@ -328,6 +335,9 @@ impl Model for PowerSplitBus {
         s[v::ENGINE_TORQUE_STATIC_N_M] = o.engine_torque_static_n_m;
         s[v::DRIVELINE_LOSS_TORQUE_N_M] = o.driveline_loss_torque_n_m;
         s[v::ENGINE_CRANK_ANGLE_RAD] = st.engine_crank_angle_rad;
+        s[v::WHEEL_SPEED_RAD_S] = o.wheel_speed_rad_s;
+        s[v::DRIVELINE_TWIST_RAD] = o.driveline_twist_rad;
+        s[v::DRIVELINE_SHAFT_TORQUE_N_M] = o.driveline_shaft_torque_n_m;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -356,6 +366,7 @@ impl Model for PowerSplitBus {
                 ("effect_engine_lag", 1.0),
                 ("effect_driveline_losses", 1.0),
                 ("effect_engine_start_stop", 1.0),
+                ("effect_driveline_compliance", 1.0),
             ],
         ]
     }

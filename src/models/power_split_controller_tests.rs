@@ -591,6 +591,7 @@ fn closed_loop(tcrl: bool) -> Vec<(f64, f64, f64, i32)> {
                 mg1_torque_n_m: mg1.torque_n_m(split.mg1_speed_rad_s(&x), s[v::MG1_LOAD]),
                 mg2_torque_n_m: mg2.torque_n_m(split.mg2_speed_rad_s(&x), s[v::MG2_LOAD]),
                 brake_torque_n_m: 0.05 * s[v::BRAKE_PRESSURE_PA],
+                ..Default::default()
             };
             engine.step(&mut est, s[v::FUEL_RATE_COMMAND_KG_S], 0.0, h);
             acc = split.step(&mut x, &u, h).ring_rad_s2 * RT / I0;

@@ -207,6 +207,9 @@ pub struct Energy {
     /// Dissipated by the driveline losses.
     #[serde(default)]
     pub driveline_loss_j: f64,
+    /// Dissipated in the half-shafts' damping (effect driveline_compliance).
+    #[serde(default)]
+    pub shaft_damping_j: f64,
     pub resistance_j: f64,
     pub kinetic_j: f64,
     pub potential_j: f64,
@@ -275,8 +278,14 @@ pub struct Outputs {
     pub brake_torque_n_m: f64,
     /// Driveline loss torque magnitude at the wheels (friction-like, like the brake).
     pub driveline_loss_torque_n_m: f64,
-    /// Equivalent MG2-shaft torque of the road slope (see module docs).
+    /// Equivalent MG2-shaft torque of the road slope (see module docs); 0 with a compliant
+    /// shaft, where the slope acts on the wheel side as `grade_torque_wheel_n_m`.
     pub grade_torque_mg2_n_m: f64,
+    pub grade_torque_wheel_n_m: f64,
+    pub wheel_speed_rad_s: f64,
+    /// Half-shaft twist and torque (twist 0 when rigid).
+    pub driveline_twist_rad: f64,
+    pub driveline_shaft_torque_n_m: f64,
     pub vehicle_speed_m_s: f64,
     pub acceleration_m_s2: f64,
     pub ring_acceleration_rad_s2: f64,
@@ -310,6 +319,9 @@ struct Sources {
     brake_n_m: f64,
     loss_n_m: f64,
     grade_mg2_n_m: f64,
+    /// The slope's torque at the wheels when it acts behind a compliant shaft (else 0: it is in
+    /// `grade_mg2_n_m`).
+    grade_wheel_n_m: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -391,9 +403,12 @@ impl PowerSplitBusPlant {
         let mg1 = MgTable::new(p.mg1.clone())?;
         let mg2 = MgTable::new(p.mg2.clone())?;
         let battery = Battery::new(p.battery.clone())?;
+        let ring = split.ring_speed_for_vehicle_speed(p.initial_vehicle_speed_m_s);
         let st = PowerSplitState {
             engine_speed_rad_s: p.initial_engine_speed_rad_s,
-            ring_speed_rad_s: split.ring_speed_for_vehicle_speed(p.initial_vehicle_speed_m_s),
+            ring_speed_rad_s: ring,
+            wheel_speed_rad_s: ring / p.split.final_drive_ratio,
+            twist_rad: 0.0,
         };
         let ke = split.kinetic_energy_j(&st);
         let state = State {
@@ -517,7 +532,16 @@ impl PowerSplitBusPlant {
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
             loss_n_m,
-            grade_mg2_n_m: -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2)),
+            grade_mg2_n_m: if sp.shaft_compliance.is_some() {
+                0.0
+            } else {
+                -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2))
+            },
+            grade_wheel_n_m: if sp.shaft_compliance.is_some() {
+                grade_wheel
+            } else {
+                0.0
+            },
         }
     }
 
@@ -537,6 +561,7 @@ impl PowerSplitBusPlant {
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m + src.grade_mg2_n_m,
             brake_torque_n_m: src.brake_n_m + src.loss_n_m,
+            wheel_load_torque_n_m: src.grade_wheel_n_m,
         }
     }
 
@@ -556,7 +581,10 @@ impl PowerSplitBusPlant {
         let acc = ps.accelerations(&s, &pin);
         let sp = &self.params.split;
         let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio;
-        let a_v = acc.ring_rad_s2 * r_over_i0;
+        let a_v = match sp.shaft_compliance {
+            None => acc.ring_rad_s2 * r_over_i0,
+            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m,
+        };
         let prev = self.state.out;
         let have_prev = self.state.evaluated && dt_s > 0.0;
         let rate = |now: f64, before: f64| {
@@ -583,22 +611,28 @@ impl PowerSplitBusPlant {
             ..real
         };
         let (jerk, jerk_num) = if have_prev {
-            let ring_jerk = if acc.carrier_held {
-                ps.ring_jerk_rad_s3(&s, &pin, &effective)
-            } else {
-                ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)
+            let compliant = ps.vehicle_jerk_compliant_m_s3(
+                &s,
+                &pin,
+                &real,
+                rate(src.grade_wheel_n_m, prev.grade_torque_wheel_n_m),
+            );
+            let jerk = match compliant {
+                Some(j) => j,
+                None if acc.carrier_held => {
+                    ps.vehicle_jerk_m_s3(ps.ring_jerk_rad_s3(&s, &pin, &effective))
+                }
+                None => ps.vehicle_jerk_m_s3(ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)),
             };
-            (
-                ps.vehicle_jerk_m_s3(ring_jerk),
-                (a_v - prev.acceleration_m_s2) / dt_s,
-            )
+            (jerk, (a_v - prev.acceleration_m_s2) / dt_s)
         } else {
             (0.0, 0.0)
         };
         // Traction check.
         let v = ps.vehicle_speed_m_s(&s);
-        let (tf_nobrake, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
-        let road = ps.road_load_forces_n(s.ring_speed_rad_s);
+        let load_ring_speed = ps.load_ring_speed_rad_s(&s);
+        let (tf_nobrake, _) = ps.resistance_torque_n_m(load_ring_speed, 0.0);
+        let road = ps.road_load_forces_n(load_ring_speed);
         let grade_force = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin();
         let tyre_force = sp.mass_kg * a_v + tf_nobrake / sp.wheel_radius_m + grade_force;
         let brake_force = (v / 0.05).tanh() * src.brake_n_m / sp.wheel_radius_m;
@@ -620,6 +654,10 @@ impl PowerSplitBusPlant {
             brake_torque_n_m: src.brake_n_m,
             driveline_loss_torque_n_m: src.loss_n_m,
             grade_torque_mg2_n_m: src.grade_mg2_n_m,
+            grade_torque_wheel_n_m: src.grade_wheel_n_m,
+            wheel_speed_rad_s: ps.wheel_speed_rad_s(&s),
+            driveline_twist_rad: s.twist_rad,
+            driveline_shaft_torque_n_m: acc.shaft_torque_n_m,
             vehicle_speed_m_s: v,
             acceleration_m_s2: a_v,
             ring_acceleration_rad_s2: acc.ring_rad_s2,
@@ -741,17 +779,16 @@ impl PowerSplitBusPlant {
             .step_power(&mut self.state.battery, p_term, dt_s);
         // Mechanical bookkeeping (trapezoidal in the speeds; torques held).
         let wheel = |s: &PowerSplitState| ps.wheel_speed_rad_s(s);
-        let (tf0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, 0.0);
-        let (tf1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, 0.0);
-        let (tb0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, pin.brake_torque_n_m);
-        let (tb1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, pin.brake_torque_n_m);
+        let (wr0, wr1) = (ps.load_ring_speed_rad_s(&s0), ps.load_ring_speed_rad_s(&s1));
+        let (tf0, _) = ps.resistance_torque_n_m(wr0, 0.0);
+        let (tf1, _) = ps.resistance_torque_n_m(wr1, 0.0);
+        let (tb0, _) = ps.resistance_torque_n_m(wr0, pin.brake_torque_n_m);
+        let (tb1, _) = ps.resistance_torque_n_m(wr1, pin.brake_torque_n_m);
         // The loss part of the friction-like torque (exactly T_f without it when there is none).
         let (tl0, tl1) = if src.loss_n_m > 0.0 {
             (
-                ps.resistance_torque_n_m(s0.ring_speed_rad_s, src.loss_n_m)
-                    .0,
-                ps.resistance_torque_n_m(s1.ring_speed_rad_s, src.loss_n_m)
-                    .0,
+                ps.resistance_torque_n_m(wr0, src.loss_n_m).0,
+                ps.resistance_torque_n_m(wr1, src.loss_n_m).0,
             )
         } else {
             (tf0, tf1)
@@ -774,6 +811,14 @@ impl PowerSplitBusPlant {
         e.brake_j += 0.5 * ((tb0 - tl0) * ww0 + (tb1 - tl1) * ww1) * dt_s;
         e.driveline_loss_j += 0.5 * ((tl0 - tf0) * ww0 + (tl1 - tf1) * ww1) * dt_s;
         e.grade_work_j += -src.grade_mg2_n_m * w_m * dt_s;
+        if let Some(c) = sp.shaft_compliance {
+            e.grade_work_j += src.grade_wheel_n_m * 0.5 * (ww0 + ww1) * dt_s;
+            let slip = |s: &PowerSplitState| {
+                s.ring_speed_rad_s / sp.final_drive_ratio - s.wheel_speed_rad_s
+            };
+            let (d0, d1) = (slip(&s0), slip(&s1));
+            e.shaft_damping_j += c.damping_n_m_s_per_rad * 0.5 * (d0 * d0 + d1 * d1) * dt_s;
+        }
         e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
         e.kinetic_j = ps.kinetic_energy_j(&s1);
         e.mechanical_residual_j = e.engine_work_j + e.mg1_work_j + e.mg2_work_j
@@ -781,7 +826,8 @@ impl PowerSplitBusPlant {
             - e.grade_work_j
             - e.resistance_j
             - e.brake_j
-            - e.driveline_loss_j;
+            - e.driveline_loss_j
+            - e.shaft_damping_j;
         if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
             // Exact first-order response to the ANN torque held over the step.
             let t = &mut self.state.engine_lag_torque_n_m;
@@ -809,6 +855,7 @@ impl PowerSplitBusPlant {
 mod tests {
     use super::*;
     use crate::ann::engine_cmd::SHIPPED_ENGINE_ANN;
+    use crate::components::planetary::ShaftCompliance;
 
     fn ann() -> EngineAnn {
         EngineAnn::from_json_str(SHIPPED_ENGINE_ANN).unwrap()
@@ -885,6 +932,7 @@ mod tests {
                 mg1_torque_n_m: o.mg1_torque_n_m,
                 mg2_torque_n_m: o.mg2_torque_n_m,
                 brake_torque_n_m: 0.0,
+                ..Default::default()
             };
             let a = ps.accelerations(&s, &pin);
             let x = nalgebra::Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
@@ -1101,6 +1149,88 @@ mod tests {
         );
         let e = b.state().energy;
         assert!(e.mechanical_residual_j.abs() < 1e-6 * e.kinetic_j, "{e:?}");
+    }
+
+    #[test]
+    fn driveline_compliance_rings_after_a_torque_step_and_the_ledger_closes() {
+        // EVT drive at 5 m/s on a 2 % slope, then a step of MG2 load: rigid, the jerk is one
+        // spike; compliant, the driveline's shuffle mode rings at about
+        // sqrt(k (1/J_r + 1/J_w)) / 2 pi and decays. The analytic (wheel-equation) jerk agrees
+        // with the differenced acceleration, and the mechanical ledger, with the spring energy
+        // and the damper's dissipation, closes.
+        let base = Params {
+            initial_engine_speed_rad_s: 120.0,
+            initial_vehicle_speed_m_s: 5.0,
+            ..Params::default()
+        };
+        let mut p = base.clone();
+        p.split.shaft_compliance = Some(ShaftCompliance {
+            stiffness_n_m_per_rad: 1.0e5,
+            damping_n_m_s_per_rad: 500.0,
+        });
+        let mut b = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let mut rigid = PowerSplitBusPlant::new(base, ann()).unwrap();
+        let u0 = Inputs {
+            fuel_rate_command_kg_s: 0.005,
+            mg1_load: -0.35,
+            mg2_load: 0.2,
+            road_grade_rad: 0.02,
+            ..Default::default()
+        };
+        let u1 = Inputs {
+            mg2_load: 0.4,
+            ..u0
+        };
+        let (mut worst, mut amplitude) = (0.0f64, 0.0f64);
+        let mut sign_changes = 0;
+        let mut last_sign = 0.0;
+        let mut late_max = 0.0f64;
+        for k in 0..3000 {
+            let u = if k < 1000 { u0 } else { u1 };
+            b.step(&u, 1e-3).unwrap();
+            rigid.step(&u, 1e-3).unwrap();
+            let o = b.outputs();
+            assert!(!o.carrier_held);
+            if k > 1005 {
+                let (j, jn) = (o.jerk_m_s3, o.jerk_numeric_m_s3);
+                worst = worst.max((j - jn).abs());
+                amplitude = amplitude.max(jn.abs());
+                let s = jn.signum();
+                if s != last_sign && jn.abs() > 0.2 {
+                    sign_changes += 1;
+                    last_sign = s;
+                }
+                if k > 2500 {
+                    late_max = late_max.max(jn.abs());
+                }
+            }
+            let r = rigid.outputs();
+            assert_eq!(r.driveline_twist_rad, 0.0);
+            assert_eq!(r.wheel_speed_rad_s, r.ring_speed_rad_s / 4.88);
+        }
+        // The backward difference lags the instantaneous jerk by half a step: at ~34 rad/s
+        // that is a mismatch of about 0.017 of the amplitude.
+        assert!(
+            worst < 0.03 * amplitude,
+            "analytic vs numeric jerk: {worst} of {amplitude}"
+        );
+        // 1.5 s at ~5.4 Hz: several swings, decaying (zeta ~ 0.08: e^-(2 pi 5.4 0.08 1.5) ~ 2 %).
+        assert!(sign_changes >= 8, "{sign_changes} swings");
+        assert!(late_max < 1.0, "decayed: {late_max}");
+        // The shaft carries the slope and the drive: twist k phi ~ shaft torque.
+        let o = b.outputs();
+        assert!(o.driveline_twist_rad > 0.0);
+        assert!(
+            (o.driveline_shaft_torque_n_m - 1.0e5 * o.driveline_twist_rad).abs()
+                < 0.05 * o.driveline_shaft_torque_n_m
+        );
+        // The same mean motion as the rigid driveline.
+        let (vc, vr) = (o.vehicle_speed_m_s, rigid.outputs().vehicle_speed_m_s);
+        assert!((vc - vr).abs() < 0.01 * vr, "{vc} vs {vr}");
+        let e = b.state().energy;
+        assert!(e.shaft_damping_j > 0.0);
+        let work = e.engine_work_j + e.mg1_work_j + e.mg2_work_j;
+        assert!(e.mechanical_residual_j.abs() < 1e-5 * work.abs(), "{e:?}");
     }
 
     #[test]
