@@ -89,6 +89,7 @@
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance road_grade regen_limit engine_lag driveline_losses engine_start_stop driveline_compliance"/>
         </Presets>
       </Effects>
     </Tool>
@@ -232,7 +233,7 @@
     <ScalarVariable name="ring_speed" valueReference="46" description="PG1 ring speed" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="engine_torque" valueReference="47" description="Engine brake torque from the ANN" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="engine_torque" valueReference="47" description="Engine brake torque delivered to the carrier: the ANN torque (through the lag with effect_engine_lag, plus the compression pulsation with effect_engine_start_stop)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="mg1_torque" valueReference="48" description="MG1 torque (motor convention; negative while generating at positive speed)" causality="output" variability="continuous" initial="calculated">
@@ -247,7 +248,7 @@
     <ScalarVariable name="acceleration" valueReference="51" description="Vehicle acceleration" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates (with effect_driveline_compliance from the wheel equation), mean over the last communication step" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s3"/>
     </ScalarVariable>
     <ScalarVariable name="jerk_numeric" valueReference="53" description="Vehicle jerk by differencing the acceleration over the internal steps, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
@@ -304,10 +305,10 @@
     <ScalarVariable name="brake_energy" valueReference="70" description="Energy dissipated by the friction brakes" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <ScalarVariable name="kinetic_energy" valueReference="71" description="Kinetic energy of bus and drivetrain" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="kinetic_energy" valueReference="71" description="Kinetic energy of bus and drivetrain (with effect_driveline_compliance plus the half-shafts' spring energy)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation in road load, brakes, driveline losses and shaft damping)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
     <ScalarVariable name="effect_aero_drag" valueReference="73" description="Effect aero_drag: aerodynamic drag table 0.5 rho C_D A v^2 from drag_coefficient, frontal_area and air_density (off = no drag)" causality="parameter" variability="fixed" initial="exact">

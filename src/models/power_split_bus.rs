@@ -484,21 +484,6 @@ mod tests {
     ];
 
     #[test]
-    #[ignore]
-    fn print_open_loop_trace() {
-        let r = run(&[], None, TRACE);
-        for (k, row) in r.iter().enumerate().step_by(5) {
-            eprintln!(
-                "{:5.1} {:?}",
-                k as f64 * 0.1 + 0.1,
-                row.iter()
-                    .map(|x| (x * 1000.0).round() / 1000.0)
-                    .collect::<Vec<_>>()
-            );
-        }
-    }
-
-    #[test]
     fn an_effect_switched_off_is_its_parameter_at_zero() {
         for (flag, params) in [
             ("effect_aero_drag", &["drag_coefficient"][..]),
@@ -773,6 +758,96 @@ mod tests {
         assert!(ratio > 0.93 && ratio < 0.96, "{ratio}");
         let last = lossy.last().unwrap();
         assert!(last[4].abs() < 1e-4 * last[5] + 10.0, "{last:?}");
+    }
+
+    /// The paper preset is the nominal model (exactly the effects whose flag starts true), and
+    /// the catalogue has every effect of the issue that applies to the bus.
+    #[test]
+    fn paper_preset_is_the_nominal_model_and_the_catalogue_is_complete() {
+        let paper = INFO.preset("paper").unwrap();
+        for e in INFO.effects {
+            let on = matches!(
+                INFO.variable_by_name(e.flag).unwrap().start,
+                crate::fmi2::vars::Start::Boolean(true)
+            );
+            assert_eq!(paper.effects.contains(&e.name), on, "{}", e.name);
+        }
+        let all = INFO.preset("all").unwrap();
+        assert_eq!(all.effects.len(), INFO.effects.len());
+        for n in [
+            "aero_drag",
+            "rolling_speed_dependence",
+            "road_grade",
+            "rotating_inertia",
+            "driveline_losses",
+            "battery_resistance",
+            "engine_start_stop",
+            "engine_lag",
+            "driveline_compliance",
+            "regen_limit",
+        ] {
+            assert!(INFO.effects.iter().any(|e| e.name == n), "{n}");
+        }
+    }
+
+    /// Every effect that is off by default changes its signals when switched on, and changing
+    /// its parameters with the flag off changes nothing.
+    #[test]
+    fn every_optional_effect_changes_its_signals_and_nothing_when_off() {
+        let nominal = run(&[], None, TRACE);
+        let untouched = run(
+            &[
+                ("grade_scale", 2.0),
+                ("regen_fraction", 0.1),
+                ("engine_torque_time_constant", 1.0),
+                ("driveline_loss_constant", 500.0),
+                ("engine_compression_torque", 900.0),
+                ("driveline_stiffness", 2e4),
+            ],
+            Some("0:0.05"),
+            TRACE,
+        );
+        assert_eq!(nominal, untouched);
+        let names: Vec<&str> = TRACE.to_vec();
+        let col = |n: &str| names.iter().position(|x| *x == n).unwrap();
+        for (flag, set, signal, at_least) in [
+            (
+                "effect_regen_limit",
+                ("regen_fraction", 0.2),
+                "mg2_torque",
+                50.0,
+            ),
+            (
+                "effect_engine_lag",
+                ("engine_torque_time_constant", 0.3),
+                "engine_torque",
+                50.0,
+            ),
+            (
+                "effect_driveline_losses",
+                ("driveline_loss_constant", 100.0),
+                "vehicle_speed",
+                0.2,
+            ),
+            (
+                "effect_engine_start_stop",
+                ("engine_compression_torque", 300.0),
+                "engine_torque",
+                100.0,
+            ),
+            (
+                "effect_driveline_compliance",
+                ("driveline_stiffness", 1e5),
+                "jerk",
+                0.5,
+            ),
+        ] {
+            let on = run(&[(flag, 1.0), set], None, TRACE);
+            let d = max_diff(&on, &nominal, col(signal));
+            assert!(d > at_least, "{flag}: {signal} moves by {d}");
+        }
+        let grade = run(&[("effect_road_grade", 1.0)], Some("0:0,10:0.03"), TRACE);
+        assert!(max_diff(&grade, &nominal, col("vehicle_speed")) > 0.3);
     }
 
     #[test]
