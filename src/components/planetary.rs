@@ -1195,11 +1195,9 @@ mod tests {
             ring_speed_rad_s: 50.0,
             wheel_speed_rad_s: 50.0 / 4.88,
             twist_rad: 0.0,
-            ..Default::default()
         };
         let mut sr = s;
         let dt = 1e-3;
-        let mut prev_acc = ps.vehicle_speed_m_s(&s);
         let mut worst = 0.0f64;
         for n in 0..3000 {
             let a = ps.accelerations(&s, &u);
@@ -1214,11 +1212,9 @@ mod tests {
                     .unwrap();
                 worst = worst.max((num - an).abs() / an.abs().max(0.1));
             }
-            prev_acc = acc;
             ps.step(&mut s, &u, dt);
             rigid.step(&mut sr, &u, dt);
         }
-        let _ = prev_acc;
         assert!(worst < 1e-3, "analytic vs numeric jerk: {worst}");
         let (ac, ar) = (
             ps.accelerations(&s, &u).wheel_rad_s2 * 0.51,

@@ -57,6 +57,26 @@
 //! brake and driving-resistance dissipation, kinetic and potential energy, and the mechanical
 //! residual `sources - (dE_kin + dE_pot + dissipated)`.
 //!
+//! # Effects (the catalogue of the modelDescription)
+//! The paper's model is the nominal one. Effects that are a parameter at zero when off
+//! (aero_drag, rolling_speed_dependence, rotating_inertia, battery_resistance) are set by the FMU
+//! layer; the others live in [`BusEffects`] and `PowerSplitParams::shaft_compliance`:
+//! * road grade profile over distance, added to the grade input (taken at the distance at the
+//!   start of each step);
+//! * regen limit: MG2's generating load capped at a share of its envelope;
+//! * engine lag: `tau dT_e/dt = T_ANN - T_e`, stepped exactly for the ANN torque held over the
+//!   step (the lagged torque starts in equilibrium);
+//! * driveline losses `c0 + c1 |i0 ((1 + k2) T_m - k1 T_g)|`, friction-like at the wheels like
+//!   the brake, booked separately in the ledger;
+//! * engine start/stop: the unfired engine's compression pulsation `-A sin(2 theta)` with a crank
+//!   angle state, added to the mean torque while it turns without fuel;
+//! * driveline compliance: half-shafts between the final drive and the wheels (see the planetary
+//!   module); the slope then acts on the wheel side, the jerk comes from the wheel equation, the
+//!   spring energy is in the kinetic energy and the damper's dissipation in the ledger.
+//!
+//! With every effect at its nominal setting the arithmetic is exactly that of the plant without
+//! the catalogue (the bus study's outputs are byte-identical).
+//!
 //! The step does not allocate.
 
 use crate::components::battery::{Battery, BatteryOutput, BatteryParams, BatteryState};
