@@ -31,6 +31,10 @@
     <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
     <Unit name="rad/s3"><BaseUnit rad="1" s="-3"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="s/m"><BaseUnit s="1" m="-1"/></Unit>
+    <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
+    <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events: shifts, mode changes, held at rest"/>
@@ -39,6 +43,57 @@
     <Category name="logAll" description="Everything, including debug detail"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="hevfmu">
+      <Effects>
+        <Effect name="aero_drag" flag="effect_aero_drag"
+                parameters="drag_coefficient"
+                signals="vehicle_speed acceleration aero_drag_force mg2_torque"
+                description="Aerodynamic drag 0.5 rho C_D A v^2 (paper eq. 12, tabulated): grows with the square of the speed"/>
+        <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
+                parameters="rolling_speed_coefficient"
+                signals="vehicle_speed acceleration rolling_resistance_force"
+                description="Speed dependence of the rolling-resistance coefficient f_r = C_h (0.0041 + c v) (paper eq. 11, Gillespie's truck-radial correlation): a resistance linear in speed on top of the constant part"/>
+        <Effect name="rotating_inertia" flag="effect_rotating_inertia"
+                parameters="tyre_inertia"
+                signals="acceleration vehicle_speed jerk kinetic_energy"
+                description="Rotating inertia of the four wheels with tyres (I_t in I'_o, eq. 16): adds 4 I_t / R_t^2 to the translating mass in every acceleration and deceleration"/>
+        <Effect name="battery_resistance" flag="effect_battery_resistance"
+                parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
+                signals="battery_voltage battery_current battery_soc battery_polarisation_voltage"
+                description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
+        <Effect name="road_grade" flag="effect_road_grade"
+                parameters="grade_scale"
+                signals="acceleration vehicle_speed grade_force potential_energy mg2_torque"
+                description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
+        <Effect name="regen_limit" flag="effect_regen_limit"
+                parameters="regen_fraction"
+                signals="mg2_torque battery_current battery_soc acceleration vehicle_speed"
+                description="MG2's regenerative torque limited to regen_fraction of its generating envelope: less recuperation, the same brake pressure decelerates less"/>
+        <Effect name="engine_lag" flag="effect_engine_lag"
+                parameters="engine_torque_time_constant"
+                signals="engine_torque engine_speed mg1_speed acceleration jerk u3"
+                description="First-order lag of the engine torque behind the static ANN torque (combustion and turbocharger lag): torque builds up and decays with a time constant after every fuel change"/>
+        <Effect name="driveline_losses" flag="effect_driveline_losses"
+                parameters="driveline_loss_constant driveline_loss_fraction"
+                signals="acceleration vehicle_speed driveline_loss_torque energy_residual"
+                description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting or regenerating"/>
+        <Effect name="engine_start_stop" flag="effect_engine_start_stop"
+                parameters="engine_compression_torque"
+                signals="engine_torque engine_speed mg1_speed acceleration jerk"
+                description="Cranking and shut-down transients: the unfired engine's compression pulsation (two per revolution) on top of the mean ANN torque, felt through PG1 as a torque ripple on the ring while MG1 cranks the engine or it runs down"/>
+        <Effect name="driveline_compliance" flag="effect_driveline_compliance"
+                parameters="driveline_stiffness driveline_damping"
+                signals="acceleration jerk jerk_numeric vehicle_speed wheel_speed driveline_twist driveline_shaft_torque"
+                description="Half-shaft torsional stiffness and damping between the final drive and the wheels: every torque step excites the driveline's shuffle mode, the oscillation behind jerk"/>
+        <Presets>
+          <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
+          <Preset name="rigid_minimal" effects=""/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance road_grade regen_limit engine_lag driveline_losses engine_start_stop driveline_compliance"/>
+        </Presets>
+      </Effects>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <ScalarVariable name="mass" valueReference="1" description="Gross vehicle mass m (Table 1)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="1000" max="40000" start="12000.0"/>
@@ -178,7 +233,7 @@
     <ScalarVariable name="ring_speed" valueReference="46" description="PG1 ring speed" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="engine_torque" valueReference="47" description="Engine brake torque from the ANN" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="engine_torque" valueReference="47" description="Engine brake torque delivered to the carrier: the ANN torque (through the lag with effect_engine_lag, plus the compression pulsation with effect_engine_start_stop)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="mg1_torque" valueReference="48" description="MG1 torque (motor convention; negative while generating at positive speed)" causality="output" variability="continuous" initial="calculated">
@@ -193,7 +248,7 @@
     <ScalarVariable name="acceleration" valueReference="51" description="Vehicle acceleration" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="jerk" valueReference="52" description="Vehicle jerk from eq. 16 (ERRATA form) with finite-difference torque rates (with effect_driveline_compliance from the wheel equation), mean over the last communication step" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s3"/>
     </ScalarVariable>
     <ScalarVariable name="jerk_numeric" valueReference="53" description="Vehicle jerk by differencing the acceleration over the internal steps, mean over the last communication step" causality="output" variability="continuous" initial="calculated">
@@ -250,11 +305,104 @@
     <ScalarVariable name="brake_energy" valueReference="70" description="Energy dissipated by the friction brakes" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <ScalarVariable name="kinetic_energy" valueReference="71" description="Kinetic energy of bus and drivetrain" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="kinetic_energy" valueReference="71" description="Kinetic energy of bus and drivetrain (with effect_driveline_compliance plus the half-shafts' spring energy)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="energy_residual" valueReference="72" description="Mechanical ledger residual: source work - (kinetic + potential change + dissipation in road load, brakes, driveline losses and shaft damping)" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_aero_drag" valueReference="73" description="Effect aero_drag: aerodynamic drag table 0.5 rho C_D A v^2 from drag_coefficient, frontal_area and air_density (off = no drag)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="aero_drag_force" valueReference="74" description="Aerodynamic drag force at the present speed, positive against forward motion; 0 without effect_aero_drag" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rolling_speed_dependence" valueReference="75" description="Effect rolling_speed_dependence: the rolling-resistance coefficient grows with speed, f_r = C_h (0.0041 + rolling_speed_coefficient v) (off = rolling_speed_coefficient treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_speed_coefficient" valueReference="76" description="Speed term of the rolling-resistance coefficient f_r = C_h (0.0041 + c v): Gillespie's 0.000041 per mph for truck radials is 9.1714e-5 s/m" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s/m" min="0" max="0.001" start="9.17143879742305e-05"/>
+    </ScalarVariable>
+    <ScalarVariable name="rolling_resistance_force" valueReference="77" description="Rolling-resistance force m g f_r(v) at the present speed, positive against forward motion" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_rotating_inertia" valueReference="78" description="Effect rotating_inertia: the wheels' inertia (tyre_inertia per wheel, 4 wheels) adds to the output inertia I'_o (off = tyre_inertia treated as 0)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_battery_resistance" valueReference="79" description="Effect battery_resistance: ohmic R0 and polarisation R1-C1 of the cells (off = R0 and R1 zero, terminal voltage = OCV)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="battery_polarisation_voltage" valueReference="80" description="Voltage across the pack's R1-C1 polarisation pair (positive while discharging); 0 without effect_battery_resistance" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_road_grade" valueReference="81" description="Effect road_grade: grade_scale times the grade_table profile at the distance travelled is added to the road_grade input (off = table ignored)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_table" valueReference="82" description="Road grade versus distance, distance_m:grade_rad pairs separated by commas, distances increasing; piecewise linear, constant beyond the ends (used with effect_road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <String start="0:0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_scale" valueReference="83" description="Factor on the grade_table profile (the fit parameter of road_grade)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="-3" max="3" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="grade_force" valueReference="84" description="Slope force m g sin(theta) at the wheels, theta = road_grade input + profile, clamped to +-0.3 rad; positive uphill" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="potential_energy" valueReference="85" description="Potential energy relative to the start (m g times the height gained)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_regen_limit" valueReference="86" description="Effect regen_limit: MG2's regenerative torque limited to regen_fraction of its generating envelope (off = full envelope)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="regen_fraction" valueReference="87" description="Share of MG2's generating envelope available for regenerative braking (the pack's charge acceptance, the ABS/ESC blending of a bus); used with effect_regen_limit" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_engine_lag" valueReference="88" description="Effect engine_lag: the engine torque follows the ANN's static torque through a first-order lag of engine_torque_time_constant (off = instantly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque_time_constant" valueReference="89" description="Time constant of the engine torque's first-order lag behind the ANN torque (combustion and turbocharger lag of the diesel); used with effect_engine_lag" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.005" max="3" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_torque_static" valueReference="90" description="ANN torque at the present engine speed and delivered fuel rate: what engine_torque follows with effect_engine_lag, equal to it without" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_losses" valueReference="91" description="Effect driveline_losses: friction-like loss torque driveline_loss_constant + driveline_loss_fraction |T_drive| at the wheels, T_drive = i0 ((1 + k2) T_m - k1 T_g) (off = lossless gears)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_constant" valueReference="92" description="Load-independent driveline loss torque at the wheels (bearings, oil churning of PG1, PG2 and the final drive)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="2000" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_fraction" valueReference="93" description="Load-dependent driveline loss as a fraction of the drive torque magnitude at the wheels (gear mesh)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="0.3" start="0.03"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_loss_torque" valueReference="94" description="Driveline loss torque magnitude at the wheels; 0 without effect_driveline_losses" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_engine_start_stop" valueReference="95" description="Effect engine_start_stop: while the engine turns unfired (cranking, shut-down, fuel cut) its cylinders' compression and expansion add -engine_compression_torque sin(2 theta) to the mean ANN torque, theta the crank angle (off = mean torque only)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_compression_torque" valueReference="96" description="Amplitude of the unfired engine's gas torque pulsation, two compressions per revolution (4-cylinder four-stroke); used with effect_engine_start_stop" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="1500" start="300.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="engine_crank_angle" valueReference="97" description="Crank angle of the engine modulo pi (the period of the compression pulsation); 0 without effect_engine_start_stop" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="effect_driveline_compliance" valueReference="98" description="Effect driveline_compliance: the final drive drives the wheels through half-shafts of driveline_stiffness and driveline_damping, a third degree of freedom (wheel speed) and the twist (off = rigid, the paper's model)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_stiffness" valueReference="99" description="Torsional stiffness of the half-shafts, both driven wheels together, at the wheels (1e5 N.m/rad: a 5.4 Hz shuffle mode against the ring side's ~90 kg.m2 at the wheels)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="10000" max="2000000" start="100000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_damping" valueReference="100" description="Torsional damping of the half-shafts at the wheels (500 N.m.s/rad: damping ratio about 0.08)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" max="20000" start="500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wheel_speed" valueReference="101" description="Wheel angular speed (ring_speed / i0 without compliance)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_twist" valueReference="102" description="Half-shaft twist, final-drive side minus wheel angle; 0 without compliance" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="driveline_shaft_torque" valueReference="103" description="Torque the half-shafts carry at the wheels (rigid: what accelerates the wheel side and overcomes the road load)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -289,6 +437,17 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="74"/>
+      <Unknown index="77"/>
+      <Unknown index="80"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="90"/>
+      <Unknown index="94"/>
+      <Unknown index="97"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -321,6 +480,17 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="74"/>
+      <Unknown index="77"/>
+      <Unknown index="80"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="90"/>
+      <Unknown index="94"/>
+      <Unknown index="97"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -57,6 +57,26 @@
 //! brake and driving-resistance dissipation, kinetic and potential energy, and the mechanical
 //! residual `sources - (dE_kin + dE_pot + dissipated)`.
 //!
+//! # Effects (the catalogue of the modelDescription)
+//! The paper's model is the nominal one. Effects that are a parameter at zero when off
+//! (aero_drag, rolling_speed_dependence, rotating_inertia, battery_resistance) are set by the FMU
+//! layer; the others live in [`BusEffects`] and `PowerSplitParams::shaft_compliance`:
+//! * road grade profile over distance, added to the grade input (taken at the distance at the
+//!   start of each step);
+//! * regen limit: MG2's generating load capped at a share of its envelope;
+//! * engine lag: `tau dT_e/dt = T_ANN - T_e`, stepped exactly for the ANN torque held over the
+//!   step (the lagged torque starts in equilibrium);
+//! * driveline losses `c0 + c1 |i0 ((1 + k2) T_m - k1 T_g)|`, friction-like at the wheels like
+//!   the brake, booked separately in the ledger;
+//! * engine start/stop: the unfired engine's compression pulsation `-A sin(2 theta)` with a crank
+//!   angle state, added to the mean torque while it turns without fuel;
+//! * driveline compliance: half-shafts between the final drive and the wheels (see the planetary
+//!   module); the slope then acts on the wheel side, the jerk comes from the wheel equation, the
+//!   spring energy is in the kinetic energy and the damper's dissipation in the ledger.
+//!
+//! With every effect at its nominal setting the arithmetic is exactly that of the plant without
+//! the catalogue (the bus study's outputs are byte-identical).
+//!
 //! The step does not allocate.
 
 use crate::components::battery::{Battery, BatteryOutput, BatteryParams, BatteryState};
@@ -67,6 +87,7 @@ use crate::components::planetary::{
     TorqueRates,
 };
 use crate::components::traction::TractionParams;
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
 
 /// Bus pack (see module docs).
@@ -123,7 +144,34 @@ pub struct Params {
     pub initial_vehicle_speed_m_s: f64,
     /// Fixed internal step, at most 1 ms.
     pub internal_step_s: f64,
+    /// Effects beyond the paper's model (all off by default).
+    #[serde(default)]
+    pub effects: BusEffects,
 }
+
+/// Steepest road the plant accepts (input and grade profile together): the rolling resistance
+/// keeps `m g` (cos theta ~ 1).
+pub const MAX_GRADE_RAD: f64 = 0.3;
+
+/// The optional effects of the catalogue that are not simply a parameter at zero (see the
+/// modelDescription's VendorAnnotations). `None` = off.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct BusEffects {
+    /// Road grade over the distance travelled (already multiplied by its scale), added to the
+    /// road_grade input.
+    pub grade_profile: Option<GradeProfile>,
+    /// MG2's generating torque limited to this share of its generating envelope.
+    pub regen_fraction: Option<f64>,
+    /// Time constant of the engine torque's first-order lag behind the ANN torque.
+    pub engine_lag_time_constant_s: Option<f64>,
+    /// Mesh and bearing losses at the wheels.
+    pub driveline_losses: Option<DrivelineLosses>,
+    /// Amplitude of the unfired engine's compression pulsation.
+    pub engine_compression_torque_n_m: Option<f64>,
+}
+
+/// Compression strokes per crank revolution of the 4-cylinder four-stroke diesel.
+pub const COMPRESSIONS_PER_REVOLUTION: f64 = 2.0;
 
 impl Default for Params {
     fn default() -> Self {
@@ -142,6 +190,7 @@ impl Default for Params {
             initial_engine_speed_rad_s: 0.0,
             initial_vehicle_speed_m_s: 0.0,
             internal_step_s: 1e-3,
+            effects: BusEffects::default(),
         }
     }
 }
@@ -175,6 +224,12 @@ pub struct Energy {
     /// DC energy the pack could not supply or absorb (its limits).
     pub electrical_shortfall_j: f64,
     pub brake_j: f64,
+    /// Dissipated by the driveline losses.
+    #[serde(default)]
+    pub driveline_loss_j: f64,
+    /// Dissipated in the half-shafts' damping (effect driveline_compliance).
+    #[serde(default)]
+    pub shaft_damping_j: f64,
     pub resistance_j: f64,
     pub kinetic_j: f64,
     pub potential_j: f64,
@@ -204,6 +259,12 @@ pub struct State {
     pub interval_sums: [f64; 6],
     /// Means returned by the last `take_interval_means` with a non-empty interval.
     pub interval_means: IntervalMeans,
+    /// Engine torque delivered through the lag (effect engine_lag only).
+    #[serde(default)]
+    pub engine_lag_torque_n_m: f64,
+    /// Crank angle modulo the pulsation period (effect engine_start_stop only).
+    #[serde(default)]
+    pub engine_crank_angle_rad: f64,
 }
 
 /// Means over a communication interval (see [`PowerSplitBusPlant::take_interval_means`]).
@@ -230,11 +291,21 @@ pub struct Outputs {
     pub mg2_speed_rad_s: f64,
     pub ring_speed_rad_s: f64,
     pub engine_torque_n_m: f64,
+    /// The ANN's torque at the present speed and fuel (engine_torque without the lag).
+    pub engine_torque_static_n_m: f64,
     pub mg1_torque_n_m: f64,
     pub mg2_torque_n_m: f64,
     pub brake_torque_n_m: f64,
-    /// Equivalent MG2-shaft torque of the road slope (see module docs).
+    /// Driveline loss torque magnitude at the wheels (friction-like, like the brake).
+    pub driveline_loss_torque_n_m: f64,
+    /// Equivalent MG2-shaft torque of the road slope (see module docs); 0 with a compliant
+    /// shaft, where the slope acts on the wheel side as `grade_torque_wheel_n_m`.
     pub grade_torque_mg2_n_m: f64,
+    pub grade_torque_wheel_n_m: f64,
+    pub wheel_speed_rad_s: f64,
+    /// Half-shaft twist and torque (twist 0 when rigid).
+    pub driveline_twist_rad: f64,
+    pub driveline_shaft_torque_n_m: f64,
     pub vehicle_speed_m_s: f64,
     pub acceleration_m_s2: f64,
     pub ring_acceleration_rad_s2: f64,
@@ -249,6 +320,12 @@ pub struct Outputs {
     pub traction_limited: bool,
     pub rear_axle_force_n: f64,
     pub rear_axle_limit_n: f64,
+    /// Aerodynamic drag and rolling resistance at the present speed, positive against forward
+    /// motion (the parts of `T_f / R_t` without the brake).
+    pub aero_drag_force_n: f64,
+    pub rolling_resistance_force_n: f64,
+    /// Slope force `m g sin(theta)` with the grade profile included (positive uphill).
+    pub grade_force_n: f64,
 }
 
 /// Source torques and related values at one state and input.
@@ -256,10 +333,15 @@ pub struct Outputs {
 struct Sources {
     fuel_kg_s: f64,
     engine_n_m: f64,
+    engine_static_n_m: f64,
     mg1: MgOutput,
     mg2: MgOutput,
     brake_n_m: f64,
+    loss_n_m: f64,
     grade_mg2_n_m: f64,
+    /// The slope's torque at the wheels when it acts behind a compliant shaft (else 0: it is in
+    /// `grade_mg2_n_m`).
+    grade_wheel_n_m: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -316,13 +398,37 @@ impl PowerSplitBusPlant {
             return Err("`initial_vehicle_speed` must be finite".into());
         }
         p.traction.validate()?;
+        if let Some(tau) = p.effects.engine_lag_time_constant_s {
+            positive("engine_torque_time_constant", tau)?;
+        }
+        if let Some(l) = p.effects.driveline_losses {
+            if !(l.constant_n_m >= 0.0 && l.fraction >= 0.0 && l.fraction < 1.0) {
+                return Err(
+                    "`driveline_loss_constant` must be >= 0 and `driveline_loss_fraction` in [0, 1)"
+                        .into(),
+                );
+            }
+        }
+        if let Some(a) = p.effects.engine_compression_torque_n_m {
+            if !(a.is_finite() && a >= 0.0) {
+                return Err(format!("`engine_compression_torque` must be >= 0, got {a}"));
+            }
+        }
+        if let Some(f) = p.effects.regen_fraction {
+            if !(0.0..=1.0).contains(&f) {
+                return Err(format!("`regen_fraction` must be in 0..1, got {f}"));
+            }
+        }
         let split = PowerSplit::new(p.split.clone())?;
         let mg1 = MgTable::new(p.mg1.clone())?;
         let mg2 = MgTable::new(p.mg2.clone())?;
         let battery = Battery::new(p.battery.clone())?;
+        let ring = split.ring_speed_for_vehicle_speed(p.initial_vehicle_speed_m_s);
         let st = PowerSplitState {
             engine_speed_rad_s: p.initial_engine_speed_rad_s,
-            ring_speed_rad_s: split.ring_speed_for_vehicle_speed(p.initial_vehicle_speed_m_s),
+            ring_speed_rad_s: ring,
+            wheel_speed_rad_s: ring / p.split.final_drive_ratio,
+            twist_rad: 0.0,
         };
         let ke = split.kinetic_energy_j(&st);
         let state = State {
@@ -393,9 +499,8 @@ impl PowerSplitBusPlant {
         }
     }
 
-    fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
-        let p = &self.params;
-        let we = s.engine_speed_rad_s;
+    /// The fuel the injectors deliver at engine speed `we` for the command in `u`.
+    fn injected_fuel_kg_s(&self, we: f64, u: &Inputs) -> f64 {
         // The governor injects only between the firing speed and the top of the engine's data
         // range (the rated speed of the 8.5 L diesel): above it the fuel is cut, as every diesel
         // governor does, and the engine cannot be driven where its model knows nothing.
@@ -403,22 +508,70 @@ impl PowerSplitBusPlant {
         // chatter at the limit and inject a torque square wave into the driveline).
         let top = self.ann.input_range().1[0];
         let droop = ((top - we) / GOVERNOR_DROOP_RAD_S).clamp(0.0, 1.0);
-        let fuel = if we >= p.min_injection_speed_rad_s {
+        if we >= self.params.min_injection_speed_rad_s {
             u.fuel_rate_command_kg_s.max(0.0) * droop
         } else {
             0.0
-        };
+        }
+    }
+
+    fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
+        let p = &self.params;
+        let we = s.engine_speed_rad_s;
+        let fuel = self.injected_fuel_kg_s(we, u);
         let mg1 = self.mg1.operate(self.split.mg1_speed_rad_s(s), u.mg1_load);
-        let mg2 = self.mg2.operate(self.split.mg2_speed_rad_s(s), u.mg2_load);
+        let w_m = self.split.mg2_speed_rad_s(s);
+        let mg2 = self
+            .mg2
+            .operate(w_m, self.mg2_load_with_regen_limit(w_m, u.mg2_load));
         let sp = &p.split;
+        let loss_n_m = match p.effects.driveline_losses {
+            Some(l) => l.torque_n_m(
+                sp.final_drive_ratio * ((1.0 + sp.k2) * mg2.torque_n_m - sp.k1 * mg1.torque_n_m),
+            ),
+            None => 0.0,
+        };
         let grade_wheel = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * sp.wheel_radius_m;
+        let engine_static_n_m = self.engine_torque_n_m(we, fuel);
+        let mean_n_m = match p.effects.engine_lag_time_constant_s {
+            Some(_) => self.state.engine_lag_torque_n_m,
+            None => engine_static_n_m,
+        };
         Sources {
             fuel_kg_s: fuel,
-            engine_n_m: self.engine_torque_n_m(we, fuel),
+            engine_n_m: match p.effects.engine_compression_torque_n_m {
+                Some(a) if fuel == 0.0 && we > 0.0 => {
+                    mean_n_m
+                        - a * (COMPRESSIONS_PER_REVOLUTION * self.state.engine_crank_angle_rad)
+                            .sin()
+                }
+                _ => mean_n_m,
+            },
+            engine_static_n_m,
             mg1,
             mg2,
             brake_n_m: p.brake_gain_n_m_per_pa * u.brake_pressure_pa.max(0.0),
-            grade_mg2_n_m: -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2)),
+            loss_n_m,
+            grade_mg2_n_m: if sp.shaft_compliance.is_some() {
+                0.0
+            } else {
+                -grade_wheel / (sp.final_drive_ratio * (1.0 + sp.k2))
+            },
+            grade_wheel_n_m: if sp.shaft_compliance.is_some() {
+                grade_wheel
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// MG2's load signal with the regen limit: generating (load against the rotation) is capped
+    /// at `regen_fraction` of the envelope, motoring is untouched.
+    fn mg2_load_with_regen_limit(&self, mg2_speed_rad_s: f64, load: f64) -> f64 {
+        match self.params.effects.regen_fraction {
+            Some(f) if mg2_speed_rad_s >= 0.0 => load.max(-f),
+            Some(f) => load.min(f),
+            None => load,
         }
     }
 
@@ -427,7 +580,8 @@ impl PowerSplitBusPlant {
             engine_torque_n_m: src.engine_n_m,
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m + src.grade_mg2_n_m,
-            brake_torque_n_m: src.brake_n_m,
+            brake_torque_n_m: src.brake_n_m + src.loss_n_m,
+            wheel_load_torque_n_m: src.grade_wheel_n_m,
         }
     }
 
@@ -435,13 +589,22 @@ impl PowerSplitBusPlant {
     /// evaluation over `dt_s` (no differences when `dt_s` is 0 or nothing was evaluated yet).
     fn evaluate(&mut self, u: &Inputs, dt_s: f64) {
         let s = self.state.split;
+        if !self.state.evaluated {
+            // The lagged torque starts in equilibrium with the initial operating point.
+            let we = s.engine_speed_rad_s;
+            self.state.engine_lag_torque_n_m =
+                self.engine_torque_n_m(we, self.injected_fuel_kg_s(we, u));
+        }
         let src = self.sources(&s, u);
         let pin = Self::split_inputs(&src);
         let ps = &self.split;
         let acc = ps.accelerations(&s, &pin);
         let sp = &self.params.split;
         let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio;
-        let a_v = acc.ring_rad_s2 * r_over_i0;
+        let a_v = match sp.shaft_compliance {
+            None => acc.ring_rad_s2 * r_over_i0,
+            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m,
+        };
         let prev = self.state.out;
         let have_prev = self.state.evaluated && dt_s > 0.0;
         let rate = |now: f64, before: f64| {
@@ -455,7 +618,10 @@ impl PowerSplitBusPlant {
             engine_n_m_s: rate(src.engine_n_m, prev.engine_torque_n_m),
             mg1_n_m_s: rate(src.mg1.torque_n_m, prev.mg1_torque_n_m),
             mg2_n_m_s: rate(src.mg2.torque_n_m, prev.mg2_torque_n_m),
-            brake_n_m_s: rate(src.brake_n_m, prev.brake_torque_n_m),
+            brake_n_m_s: rate(
+                src.brake_n_m + src.loss_n_m,
+                prev.brake_torque_n_m + prev.driveline_loss_torque_n_m,
+            ),
         };
         let effective = TorqueRates {
             mg2_n_m_s: rate(
@@ -465,21 +631,28 @@ impl PowerSplitBusPlant {
             ..real
         };
         let (jerk, jerk_num) = if have_prev {
-            let ring_jerk = if acc.carrier_held {
-                ps.ring_jerk_rad_s3(&s, &pin, &effective)
-            } else {
-                ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)
+            let compliant = ps.vehicle_jerk_compliant_m_s3(
+                &s,
+                &pin,
+                &real,
+                rate(src.grade_wheel_n_m, prev.grade_torque_wheel_n_m),
+            );
+            let jerk = match compliant {
+                Some(j) => j,
+                None if acc.carrier_held => {
+                    ps.vehicle_jerk_m_s3(ps.ring_jerk_rad_s3(&s, &pin, &effective))
+                }
+                None => ps.vehicle_jerk_m_s3(ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)),
             };
-            (
-                ps.vehicle_jerk_m_s3(ring_jerk),
-                (a_v - prev.acceleration_m_s2) / dt_s,
-            )
+            (jerk, (a_v - prev.acceleration_m_s2) / dt_s)
         } else {
             (0.0, 0.0)
         };
         // Traction check.
         let v = ps.vehicle_speed_m_s(&s);
-        let (tf_nobrake, _) = ps.resistance_torque_n_m(s.ring_speed_rad_s, 0.0);
+        let load_ring_speed = ps.load_ring_speed_rad_s(&s);
+        let (tf_nobrake, _) = ps.resistance_torque_n_m(load_ring_speed, 0.0);
+        let road = ps.road_load_forces_n(load_ring_speed);
         let grade_force = sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin();
         let tyre_force = sp.mass_kg * a_v + tf_nobrake / sp.wheel_radius_m + grade_force;
         let brake_force = (v / 0.05).tanh() * src.brake_n_m / sp.wheel_radius_m;
@@ -495,10 +668,16 @@ impl PowerSplitBusPlant {
             mg2_speed_rad_s: ps.mg2_speed_rad_s(&s),
             ring_speed_rad_s: s.ring_speed_rad_s,
             engine_torque_n_m: src.engine_n_m,
+            engine_torque_static_n_m: src.engine_static_n_m,
             mg1_torque_n_m: src.mg1.torque_n_m,
             mg2_torque_n_m: src.mg2.torque_n_m,
             brake_torque_n_m: src.brake_n_m,
+            driveline_loss_torque_n_m: src.loss_n_m,
             grade_torque_mg2_n_m: src.grade_mg2_n_m,
+            grade_torque_wheel_n_m: src.grade_wheel_n_m,
+            wheel_speed_rad_s: ps.wheel_speed_rad_s(&s),
+            driveline_twist_rad: s.twist_rad,
+            driveline_shaft_torque_n_m: acc.shaft_torque_n_m,
             vehicle_speed_m_s: v,
             acceleration_m_s2: a_v,
             ring_acceleration_rad_s2: acc.ring_rad_s2,
@@ -513,6 +692,9 @@ impl PowerSplitBusPlant {
             traction_limited: rear.abs() > lim_r || front.abs() > lim_f,
             rear_axle_force_n: rear,
             rear_axle_limit_n: lim_r,
+            aero_drag_force_n: road.aero_n,
+            rolling_resistance_force_n: road.rolling_n,
+            grade_force_n: grade_force,
         };
         self.state.evaluated = true;
     }
@@ -521,7 +703,8 @@ impl PowerSplitBusPlant {
     /// an input change at a communication point). Keeps the finite-difference history.
     pub fn refresh(&mut self, u: &Inputs) {
         if !self.state.evaluated {
-            self.evaluate(u, 0.0);
+            let u = self.with_grade_profile(u);
+            self.evaluate(&u, 0.0);
         }
     }
 
@@ -547,8 +730,43 @@ impl PowerSplitBusPlant {
         self.state.interval_means
     }
 
-    /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held.
+    /// The inputs with the grade profile at the present distance added (the inputs themselves
+    /// without the effect).
+    fn with_grade_profile(&self, u: &Inputs) -> Inputs {
+        match &self.params.effects.grade_profile {
+            Some(g) => Inputs {
+                road_grade_rad: (u.road_grade_rad + g.eval(self.state.distance_m))
+                    .clamp(-MAX_GRADE_RAD, MAX_GRADE_RAD),
+                ..*u
+            },
+            None => *u,
+        }
+    }
+
+    /// Advances by `dt_s` (0 < dt_s <= internal step) with inputs `u` held (the grade profile
+    /// is taken at the distance at the start of the step).
     pub fn step(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
+        let u_now = self.with_grade_profile(u);
+        self.step_effective(&u_now, dt_s)?;
+        let u_next = self.with_grade_profile(u);
+        self.evaluate(&u_next, dt_s);
+        let o = &self.state.out;
+        let values = [
+            o.jerk_m_s3,
+            o.jerk_numeric_m_s3,
+            o.u.u1,
+            o.u.u2,
+            o.u.u3,
+            1.0,
+        ];
+        for (sum, x) in self.state.interval_sums.iter_mut().zip(values) {
+            *sum += x * dt_s;
+        }
+        Ok(())
+    }
+
+    /// The step proper with the effective inputs; leaves the outputs to the caller.
+    fn step_effective(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
         if !(dt_s > 0.0 && dt_s <= self.params.internal_step_s * (1.0 + 1e-9)) {
             return Err(format!(
                 "step {dt_s} s outside (0, internal_step = {} s]",
@@ -581,10 +799,20 @@ impl PowerSplitBusPlant {
             .step_power(&mut self.state.battery, p_term, dt_s);
         // Mechanical bookkeeping (trapezoidal in the speeds; torques held).
         let wheel = |s: &PowerSplitState| ps.wheel_speed_rad_s(s);
-        let (tf0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, 0.0);
-        let (tf1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, 0.0);
-        let (tb0, _) = ps.resistance_torque_n_m(s0.ring_speed_rad_s, src.brake_n_m);
-        let (tb1, _) = ps.resistance_torque_n_m(s1.ring_speed_rad_s, src.brake_n_m);
+        let (wr0, wr1) = (ps.load_ring_speed_rad_s(&s0), ps.load_ring_speed_rad_s(&s1));
+        let (tf0, _) = ps.resistance_torque_n_m(wr0, 0.0);
+        let (tf1, _) = ps.resistance_torque_n_m(wr1, 0.0);
+        let (tb0, _) = ps.resistance_torque_n_m(wr0, pin.brake_torque_n_m);
+        let (tb1, _) = ps.resistance_torque_n_m(wr1, pin.brake_torque_n_m);
+        // The loss part of the friction-like torque (exactly T_f without it when there is none).
+        let (tl0, tl1) = if src.loss_n_m > 0.0 {
+            (
+                ps.resistance_torque_n_m(wr0, src.loss_n_m).0,
+                ps.resistance_torque_n_m(wr1, src.loss_n_m).0,
+            )
+        } else {
+            (tf0, tf1)
+        };
         let (ww0, ww1) = (wheel(&s0), wheel(&s1));
         let v0 = ps.vehicle_speed_m_s(&s0);
         let v1 = ps.vehicle_speed_m_s(&s1);
@@ -600,15 +828,36 @@ impl PowerSplitBusPlant {
         e.electrical_shortfall_j +=
             (p_link - self.battery.link_power_for_terminal_w(bo.terminal_power_w)) * dt_s;
         e.resistance_j += 0.5 * (tf0 * ww0 + tf1 * ww1) * dt_s;
-        e.brake_j += 0.5 * ((tb0 - tf0) * ww0 + (tb1 - tf1) * ww1) * dt_s;
+        e.brake_j += 0.5 * ((tb0 - tl0) * ww0 + (tb1 - tl1) * ww1) * dt_s;
+        e.driveline_loss_j += 0.5 * ((tl0 - tf0) * ww0 + (tl1 - tf1) * ww1) * dt_s;
         e.grade_work_j += -src.grade_mg2_n_m * w_m * dt_s;
+        if let Some(c) = sp.shaft_compliance {
+            e.grade_work_j += src.grade_wheel_n_m * 0.5 * (ww0 + ww1) * dt_s;
+            let slip = |s: &PowerSplitState| {
+                s.ring_speed_rad_s / sp.final_drive_ratio - s.wheel_speed_rad_s
+            };
+            let (d0, d1) = (slip(&s0), slip(&s1));
+            e.shaft_damping_j += c.damping_n_m_s_per_rad * 0.5 * (d0 * d0 + d1 * d1) * dt_s;
+        }
         e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
         e.kinetic_j = ps.kinetic_energy_j(&s1);
         e.mechanical_residual_j = e.engine_work_j + e.mg1_work_j + e.mg2_work_j
             - (e.kinetic_j - self.state.initial_kinetic_j)
             - e.grade_work_j
             - e.resistance_j
-            - e.brake_j;
+            - e.brake_j
+            - e.driveline_loss_j
+            - e.shaft_damping_j;
+        if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
+            // Exact first-order response to the ANN torque held over the step.
+            let t = &mut self.state.engine_lag_torque_n_m;
+            *t += (src.engine_static_n_m - *t) * -(-dt_s / tau).exp_m1();
+        }
+        if self.params.effects.engine_compression_torque_n_m.is_some() {
+            let period = std::f64::consts::TAU / COMPRESSIONS_PER_REVOLUTION;
+            self.state.engine_crank_angle_rad =
+                (self.state.engine_crank_angle_rad + w_e * dt_s).rem_euclid(period);
+        }
         self.state.split = s1;
         self.state.distance_m += dx;
         self.state.fuel_used_kg += src.fuel_kg_s * dt_s;
@@ -618,19 +867,6 @@ impl PowerSplitBusPlant {
             voltage_v: bo.terminal_voltage_v,
             limited: bo.limited,
         };
-        self.evaluate(u, dt_s);
-        let o = &self.state.out;
-        let values = [
-            o.jerk_m_s3,
-            o.jerk_numeric_m_s3,
-            o.u.u1,
-            o.u.u2,
-            o.u.u3,
-            1.0,
-        ];
-        for (sum, x) in self.state.interval_sums.iter_mut().zip(values) {
-            *sum += x * dt_s;
-        }
         Ok(())
     }
 }
@@ -639,6 +875,7 @@ impl PowerSplitBusPlant {
 mod tests {
     use super::*;
     use crate::ann::engine_cmd::SHIPPED_ENGINE_ANN;
+    use crate::components::planetary::ShaftCompliance;
 
     fn ann() -> EngineAnn {
         EngineAnn::from_json_str(SHIPPED_ENGINE_ANN).unwrap()
@@ -715,6 +952,7 @@ mod tests {
                 mg1_torque_n_m: o.mg1_torque_n_m,
                 mg2_torque_n_m: o.mg2_torque_n_m,
                 brake_torque_n_m: 0.0,
+                ..Default::default()
             };
             let a = ps.accelerations(&s, &pin);
             let x = nalgebra::Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
@@ -859,6 +1097,160 @@ mod tests {
             "{j} vs {jn}"
         );
         assert_eq!(b.take_interval_means(), m);
+    }
+
+    #[test]
+    fn engine_start_stop_adds_the_compression_pulsation_while_unfired() {
+        // MG1 cranks the stopped engine from EV drive at 5 m/s: unfired, the engine torque is
+        // the mean (ANN) torque minus A sin(2 theta), theta the integrated crank angle; fired,
+        // the mean torque alone. The ripple shows in the vehicle jerk.
+        let a = 400.0;
+        let p = Params {
+            initial_vehicle_speed_m_s: 5.0,
+            effects: BusEffects {
+                engine_compression_torque_n_m: Some(a),
+                ..Default::default()
+            },
+            ..Params::default()
+        };
+        let mut b = PowerSplitBusPlant::new(p.clone(), ann()).unwrap();
+        let mut nominal = PowerSplitBusPlant::new(
+            Params {
+                effects: BusEffects::default(),
+                ..p
+            },
+            ann(),
+        )
+        .unwrap();
+        let crank = Inputs {
+            mg1_load: 0.4,
+            mg2_load: 0.2,
+            ..Default::default()
+        };
+        let (mut theta, mut prev_we) = (0.0f64, 0.0f64);
+        let (mut jerk_sq, mut jerk_sq_nominal, mut unfired) = (0.0, 0.0, 0);
+        for k in 0..1200 {
+            let fire = k >= 900;
+            let u = Inputs {
+                fuel_rate_command_kg_s: if fire { 0.004 } else { 0.0 },
+                ..crank
+            };
+            b.step(&u, 1e-3).unwrap();
+            nominal.step(&u, 1e-3).unwrap();
+            let o = *b.outputs();
+            let we = o.engine_speed_rad_s;
+            theta += 0.5 * (prev_we + we) * 1e-3;
+            prev_we = we;
+            let mean = b.engine_torque_n_m(we, o.fuel_rate_kg_s);
+            assert_eq!(o.engine_torque_static_n_m, mean);
+            if o.fuel_rate_kg_s == 0.0 && we > 0.0 {
+                let expected = mean - a * (2.0 * theta).sin();
+                assert!(
+                    (o.engine_torque_n_m - expected).abs() < 1e-6 * a,
+                    "k {k}: {} vs {expected}",
+                    o.engine_torque_n_m
+                );
+                unfired += 1;
+                if k > 5 {
+                    jerk_sq += o.jerk_numeric_m_s3.powi(2);
+                    jerk_sq_nominal += nominal.outputs().jerk_numeric_m_s3.powi(2);
+                }
+            } else {
+                assert_eq!(o.engine_torque_n_m, mean, "k {k}");
+            }
+        }
+        assert!(unfired > 300, "{unfired} unfired steps");
+        assert!(b.outputs().fuel_rate_kg_s > 0.0, "the engine fired");
+        assert!(theta > 10.0, "the engine turned {theta} rad");
+        // Ripple of +-400 N m on the carrier: the ring feels it through PG1.
+        assert!(
+            jerk_sq > 4.0 * jerk_sq_nominal,
+            "{jerk_sq} vs {jerk_sq_nominal}"
+        );
+        let e = b.state().energy;
+        assert!(e.mechanical_residual_j.abs() < 1e-6 * e.kinetic_j, "{e:?}");
+    }
+
+    #[test]
+    fn driveline_compliance_rings_after_a_torque_step_and_the_ledger_closes() {
+        // EVT drive at 5 m/s on a 2 % slope, then a step of MG2 load: rigid, the jerk is one
+        // spike; compliant, the driveline's shuffle mode rings at about
+        // sqrt(k (1/J_r + 1/J_w)) / 2 pi and decays. The analytic (wheel-equation) jerk agrees
+        // with the differenced acceleration, and the mechanical ledger, with the spring energy
+        // and the damper's dissipation, closes.
+        let base = Params {
+            initial_engine_speed_rad_s: 120.0,
+            initial_vehicle_speed_m_s: 5.0,
+            ..Params::default()
+        };
+        let mut p = base.clone();
+        p.split.shaft_compliance = Some(ShaftCompliance {
+            stiffness_n_m_per_rad: 1.0e5,
+            damping_n_m_s_per_rad: 500.0,
+        });
+        let mut b = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let mut rigid = PowerSplitBusPlant::new(base, ann()).unwrap();
+        let u0 = Inputs {
+            fuel_rate_command_kg_s: 0.005,
+            mg1_load: -0.35,
+            mg2_load: 0.2,
+            road_grade_rad: 0.02,
+            ..Default::default()
+        };
+        let u1 = Inputs {
+            mg2_load: 0.4,
+            ..u0
+        };
+        let (mut worst, mut amplitude) = (0.0f64, 0.0f64);
+        let mut sign_changes = 0;
+        let mut last_sign = 0.0;
+        let mut late_max = 0.0f64;
+        for k in 0..3000 {
+            let u = if k < 1000 { u0 } else { u1 };
+            b.step(&u, 1e-3).unwrap();
+            rigid.step(&u, 1e-3).unwrap();
+            let o = b.outputs();
+            assert!(!o.carrier_held);
+            if k > 1005 {
+                let (j, jn) = (o.jerk_m_s3, o.jerk_numeric_m_s3);
+                worst = worst.max((j - jn).abs());
+                amplitude = amplitude.max(jn.abs());
+                let s = jn.signum();
+                if s != last_sign && jn.abs() > 0.2 {
+                    sign_changes += 1;
+                    last_sign = s;
+                }
+                if k > 2500 {
+                    late_max = late_max.max(jn.abs());
+                }
+            }
+            let r = rigid.outputs();
+            assert_eq!(r.driveline_twist_rad, 0.0);
+            assert_eq!(r.wheel_speed_rad_s, r.ring_speed_rad_s / 4.88);
+        }
+        // The backward difference lags the instantaneous jerk by half a step: at ~34 rad/s
+        // that is a mismatch of about 0.017 of the amplitude.
+        assert!(
+            worst < 0.03 * amplitude,
+            "analytic vs numeric jerk: {worst} of {amplitude}"
+        );
+        // 1.5 s at ~5.4 Hz: several swings, decaying (zeta ~ 0.08: e^-(2 pi 5.4 0.08 1.5) ~ 2 %).
+        assert!(sign_changes >= 8, "{sign_changes} swings");
+        assert!(late_max < 1.0, "decayed: {late_max}");
+        // The shaft carries the slope and the drive: twist k phi ~ shaft torque.
+        let o = b.outputs();
+        assert!(o.driveline_twist_rad > 0.0);
+        assert!(
+            (o.driveline_shaft_torque_n_m - 1.0e5 * o.driveline_twist_rad).abs()
+                < 0.05 * o.driveline_shaft_torque_n_m
+        );
+        // The same mean motion as the rigid driveline.
+        let (vc, vr) = (o.vehicle_speed_m_s, rigid.outputs().vehicle_speed_m_s);
+        assert!((vc - vr).abs() < 0.01 * vr, "{vc} vs {vr}");
+        let e = b.state().energy;
+        assert!(e.shaft_damping_j > 0.0);
+        let work = e.engine_work_j + e.mg1_work_j + e.mg2_work_j;
+        assert!(e.mechanical_residual_j.abs() < 1e-5 * work.abs(), "{e:?}");
     }
 
     #[test]
