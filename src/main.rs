@@ -127,8 +127,12 @@ enum Command {
 #[derive(clap::Args)]
 struct SynthArgs {
     /// The plant FMU (.fmu or an unpacked folder); needs inputs drive_torque, brake_torque.
+    #[arg(long, required_unless_present = "system", conflicts_with = "system")]
+    fmu: Option<PathBuf>,
+    /// A closed-loop system (.ssp or .ssd) instead: its own driver follows its cycle; names
+    /// (effects, --param, --set, --signals) are component.variable.
     #[arg(long)]
-    fmu: PathBuf,
+    system: Option<PathBuf>,
     /// Hidden effect: NAME or NAME=param:value,param:value (from the FMU's catalogue).
     #[arg(long)]
     effect: Option<String>,
@@ -171,8 +175,11 @@ struct SynthArgs {
 #[derive(clap::Args)]
 struct DiagnoseArgs {
     /// The model: a lone FMU (.fmu or an unpacked folder).
+    #[arg(long, required_unless_present = "system", conflicts_with = "system")]
+    fmu: Option<PathBuf>,
+    /// The model: a closed-loop system (.ssp or .ssd); names are component.variable.
     #[arg(long)]
-    fmu: PathBuf,
+    system: Option<PathBuf>,
     /// Measurement CSV: time, then columns named after the model's variables.
     #[arg(long)]
     measurements: PathBuf,
@@ -226,7 +233,8 @@ fn synth(a: SynthArgs) -> Result<(), String> {
         }
     };
     let o = SynthOptions {
-        fmu: a.fmu,
+        fmu: a.fmu.unwrap_or_default(),
+        system: a.system,
         effect: a.effect,
         cycle: a.cycle,
         section,
@@ -257,7 +265,8 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
     quiet_logger();
     let o = DiagnoseOptions {
-        fmu: a.fmu,
+        fmu: a.fmu.unwrap_or_default(),
+        system: a.system,
         measurements: a.measurements,
         sets: pairs(&a.set, "--set")?,
         apply: a.apply,

@@ -192,7 +192,7 @@ fn parse_value(name: &str, text: &str, ty: VarType) -> Result<Value, String> {
     })
 }
 
-fn value_f64(v: &Value) -> Option<f64> {
+pub fn value_f64(v: &Value) -> Option<f64> {
     match v {
         Value::Real(x) => Some(*x),
         Value::Integer(x) => Some(*x as f64),
@@ -213,7 +213,7 @@ fn road_load_from(p: &dyn Fn(&str) -> Option<f64>) -> Option<RoadLoad> {
     Some(RoadLoad::from_plant(mass, f0, f1, g, rho, cda))
 }
 
-fn median_dt(t: &[f64]) -> f64 {
+pub fn median_dt(t: &[f64]) -> f64 {
     let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     d.sort_by(|a, b| a.total_cmp(b));
     d[d.len() / 2]
@@ -393,6 +393,65 @@ pub fn simulate_fmu(
     Ok(out)
 }
 
+/// Classify measurement columns against a system: `component.variable`; inputs connected
+/// inside the system are not replayable.
+pub fn system_classifier<'a>(
+    decl: &'a crate::runner::ssd::SystemDecl,
+    mds: &'a [(String, ModelDescription)],
+) -> impl Fn(&str) -> VarClass + 'a {
+    let connected: Vec<String> = decl
+        .connections
+        .iter()
+        .map(|c| format!("{}.{}", c.end_element, c.end_connector))
+        .collect();
+    move |n: &str| -> VarClass {
+        let Some((comp, var)) = n.split_once('.') else {
+            return VarClass::Unknown;
+        };
+        let Some((_, md)) = mds.iter().find(|f| f.0 == comp) else {
+            return VarClass::Unknown;
+        };
+        match classify_var(md.var(var)) {
+            VarClass::Input if connected.iter().any(|c| c == n) => {
+                VarClass::Other("an input connected inside the system".into())
+            }
+            c => c,
+        }
+    }
+}
+
+/// Run options of a system over the measurement's time span: communication step `step` or
+/// the measurement's median sample interval, `sets` as overrides, `record` recorded.
+pub fn system_options(
+    m: &Measurements,
+    sets: &[(String, String)],
+    record: Vec<String>,
+    step: Option<f64>,
+) -> Options {
+    Options {
+        start_time: Some(m.time[0]),
+        stop_time: Some(*m.time.last().unwrap()),
+        step_size: step.unwrap_or_else(|| median_dt(&m.time)),
+        overrides: sets.to_vec(),
+        record,
+        progress: false,
+        ..Options::default()
+    }
+}
+
+/// Run a loaded system once and reset its FMUs (fmi2Reset), so the same instances run again.
+pub fn run_system(sys: &mut System, opts: &Options) -> Result<SimTraces, String> {
+    let mut buf = Vec::new();
+    let r = sys.run(opts, &mut buf).map_err(|e| e.message);
+    for f in sys.fmus.iter_mut() {
+        f.reset()
+            .map_err(|e| format!("{}: fmi2Reset failed: {}", f.name, status_name(e.status)))?;
+    }
+    r?;
+    let text = String::from_utf8(buf).map_err(|_| "system results are not UTF-8")?;
+    parse_results(&text)
+}
+
 /// Parse a results CSV written by [`System::run`].
 fn parse_results(text: &str) -> Result<SimTraces, String> {
     let mut lines = text.lines();
@@ -543,25 +602,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
         }
         ModelSource::System(path) => {
             let (decl, mds) = system_descriptions(path)?;
-            let connected: Vec<String> = decl
-                .connections
-                .iter()
-                .map(|c| format!("{}.{}", c.end_element, c.end_connector))
-                .collect();
-            let classify = |n: &str| -> VarClass {
-                let Some((comp, var)) = n.split_once('.') else {
-                    return VarClass::Unknown;
-                };
-                let Some((_, md)) = mds.iter().find(|f| f.0 == comp) else {
-                    return VarClass::Unknown;
-                };
-                match classify_var(md.var(var)) {
-                    VarClass::Input if connected.iter().any(|c| c == n) => {
-                        VarClass::Other("an input connected inside the system".into())
-                    }
-                    c => c,
-                }
-            };
+            let classify = system_classifier(&decl, &mds);
             let m = measurements::read(&o.measurements, &classify)?;
             warnings.extend(m.warnings.iter().cloned());
             let skipped: Vec<&str> = m.inputs().map(|c| c.name.as_str()).collect();
@@ -609,21 +650,11 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 }
             }
             let name = decl.name.clone();
-            let h = o.step.unwrap_or_else(|| median_dt(&m.time));
-            let run_opts = Options {
-                start_time: Some(m.time[0]),
-                stop_time: Some(*m.time.last().unwrap()),
-                step_size: h,
-                overrides: o.sets.clone(),
-                record,
-                progress: o.progress,
-                ..Options::default()
-            };
+            let mut run_opts = system_options(&m, &o.sets, record, o.step);
+            run_opts.progress = o.progress;
             let mut sys = System::load(path, &run_opts)?;
-            let mut buf = Vec::new();
-            sys.run(&run_opts, &mut buf).map_err(|e| e.message)?;
-            let text = String::from_utf8(buf).map_err(|_| "system results are not UTF-8")?;
-            (m, parse_results(&text)?, units, rl, name, "system")
+            let sim = run_system(&mut sys, &run_opts)?;
+            (m, sim, units, rl, name, "system")
         }
     };
     let t = m.time.clone();

@@ -49,13 +49,15 @@
 //! at least 1 s long; the 12 strongest, in time order).
 
 use super::compare::{
-    compare, is_total, simulate_fmu, CompareOptions, ModelSource, Outcome, SimTraces,
+    compare, is_total, run_system, simulate_fmu, system_classifier, system_descriptions,
+    system_options, CompareOptions, ModelSource, Outcome, SimTraces,
 };
 use super::measurements::{self, Measurements};
 use super::stats::{effective_samples, f_sf, lag1_autocorrelation, t_quantile_two_sided};
 use super::windows::{noise_sigma, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
 use crate::runner::fmu::{Fmu, ModelDescription, VarType};
+use crate::runner::master::System;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -336,7 +338,11 @@ pub struct DiagnoseOutcome {
 
 #[derive(Clone, Debug)]
 pub struct DiagnoseOptions {
+    /// The lone plant FMU (unless `system` is given).
     pub fmu: PathBuf,
+    /// A closed-loop system (`.ssp` or `.ssd`) instead of a lone FMU: variables, sets and
+    /// candidates are named `component.variable`.
+    pub system: Option<PathBuf>,
     pub measurements: PathBuf,
     pub sets: Vec<(String, String)>,
     pub apply: bool,
@@ -349,6 +355,7 @@ impl Default for DiagnoseOptions {
     fn default() -> Self {
         DiagnoseOptions {
             fmu: PathBuf::new(),
+            system: None,
             measurements: PathBuf::new(),
             sets: vec![],
             apply: false,
@@ -358,26 +365,117 @@ impl Default for DiagnoseOptions {
     }
 }
 
-/// One FMU instance re-run many times (fmi2Reset between runs; reloaded after a failure).
+/// What a worker simulates: a lone FMU (unpacked folder) or a system (its path and the
+/// variables to record).
+enum Model<'a> {
+    Fmu(&'a Path),
+    System(&'a Path, &'a [String]),
+}
+
+/// One FMU instance (or one loaded system) re-run many times (fmi2Reset between runs; reloaded
+/// after a failure).
 struct Runner<'a> {
-    dir: &'a Path,
+    model: &'a Model<'a>,
     fmu: Option<Fmu>,
+    system: Option<System>,
     runs: usize,
 }
 
-impl Runner<'_> {
-    fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
-        if self.fmu.is_none() {
-            self.fmu = Some(Fmu::load(self.dir, "diagnose", false)?);
+impl<'a> Runner<'a> {
+    fn new(model: &'a Model<'a>) -> Self {
+        Runner {
+            model,
+            fmu: None,
+            system: None,
+            runs: 0,
         }
-        let fmu = self.fmu.as_mut().unwrap();
-        self.runs += 1;
-        let r = simulate_fmu(fmu, m, sets, None, false);
-        if r.is_err() || fmu.reset().is_err() {
-            self.fmu = None;
-        }
-        r
     }
+    fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
+        self.runs += 1;
+        match self.model {
+            Model::Fmu(dir) => {
+                if self.fmu.is_none() {
+                    self.fmu = Some(Fmu::load(dir, "diagnose", false)?);
+                }
+                let fmu = self.fmu.as_mut().unwrap();
+                let r = simulate_fmu(fmu, m, sets, None, false);
+                if r.is_err() || fmu.reset().is_err() {
+                    self.fmu = None;
+                }
+                r
+            }
+            Model::System(path, record) => {
+                let opts = system_options(m, sets, record.to_vec(), None);
+                if self.system.is_none() {
+                    self.system = Some(System::load(path, &opts)?);
+                }
+                let r = run_system(self.system.as_mut().unwrap(), &opts);
+                if r.is_err() {
+                    self.system = None;
+                }
+                r
+            }
+        }
+    }
+}
+
+/// The sets that configure component `comp` of a system, as `variable=value` texts: the
+/// system-level and component-level parameter sets, then `sets` (`comp.variable`).
+pub(crate) fn component_sets(
+    decl: &crate::runner::ssd::SystemDecl,
+    comp: &str,
+    sets: &[(String, String)],
+) -> Vec<(String, String)> {
+    use crate::runner::ssd::Value;
+    let text = |v: &Value| match v {
+        Value::Real(x) => format!("{x}"),
+        Value::Integer(x) => format!("{x}"),
+        Value::Boolean(b) => format!("{b}"),
+        Value::String(t) => t.clone(),
+    };
+    let prefix = format!("{comp}.");
+    let mut out: Vec<(String, String)> = decl
+        .parameters
+        .iter()
+        .filter_map(|p| Some((p.name.strip_prefix(&prefix)?.to_string(), text(&p.value))))
+        .collect();
+    if let Some(c) = decl.components.iter().find(|c| c.name == comp) {
+        out.extend(c.parameters.iter().map(|p| (p.name.clone(), text(&p.value))));
+    }
+    out.extend(
+        sets.iter()
+            .filter_map(|(k, v)| Some((k.strip_prefix(&prefix)?.to_string(), v.clone()))),
+    );
+    out
+}
+
+/// Candidates and nuisance parameters of a system: those of every component that declares an
+/// effect catalogue (the physical models; the controllers' parameters are software, known
+/// exactly), named `component.name`.
+fn system_candidates(
+    decl: &crate::runner::ssd::SystemDecl,
+    mds: &[(String, ModelDescription)],
+    sets: &[(String, String)],
+) -> (Vec<CandidateSpec>, Vec<FitParam>) {
+    let (mut cands, mut nuisance) = (Vec::new(), Vec::new());
+    for (comp, md) in mds.iter().filter(|(_, md)| !md.effects.is_empty()) {
+        let cs = component_sets(decl, comp, sets);
+        let q = |n: &str| format!("{comp}.{n}");
+        let fp = |p: FitParam| FitParam {
+            name: q(&p.name),
+            ..p
+        };
+        for c in candidates(md, &cs) {
+            cands.push(CandidateSpec {
+                name: q(&c.name),
+                kind: c.kind,
+                switch: c.switch.iter().map(|(k, v)| (q(k), v.clone())).collect(),
+                params: c.params.into_iter().map(fp).collect(),
+            });
+        }
+        nuisance.extend(parameter_candidates(md, &cs).into_iter().map(fp));
+    }
+    (cands, nuisance)
 }
 
 /// The fitting problem: measured signals, their noise, the split.
@@ -776,7 +874,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let mut warnings = Vec::new();
     // Unpack once; every worker instantiates from the folder.
     let _tmp;
-    let dir: PathBuf = if o.fmu.is_dir() {
+    let dir: PathBuf = if o.system.is_some() {
+        PathBuf::new()
+    } else if o.fmu.is_dir() {
         o.fmu.clone()
     } else {
         if !o.fmu.exists() {
@@ -790,7 +890,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     // Baseline comparison (metrics, failing windows, traces for the report).
     let copts = CompareOptions {
-        model: ModelSource::Fmu(dir.clone()),
+        model: match &o.system {
+            Some(p) => ModelSource::System(p.clone()),
+            None => ModelSource::Fmu(dir.clone()),
+        },
         measurements: o.measurements.clone(),
         sets: o.sets.clone(),
         step: None,
@@ -800,17 +903,26 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     let baseline = compare(&copts)?;
     warnings.extend(baseline.report.warnings.iter().cloned());
-    let mut first = Runner {
-        dir: &dir,
-        fmu: None,
-        runs: 0,
+    // The model, the measurements read against it, the candidates.
+    let (m, cands, nuisance, record) = match &o.system {
+        None => {
+            let fmu = Fmu::load(&dir, "diagnose", false)?;
+            let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
+            (m, candidates(&fmu.md, &o.sets), parameter_candidates(&fmu.md, &o.sets), vec![])
+        }
+        Some(path) => {
+            let (decl, mds) = system_descriptions(path)?;
+            let m = measurements::read(&o.measurements, &system_classifier(&decl, &mds))?;
+            let (c, n) = system_candidates(&decl, &mds, &o.sets);
+            let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
+            (m, c, n, record)
+        }
     };
-    first.fmu = Some(Fmu::load(&dir, "diagnose", false)?);
-    let md = first.fmu.as_ref().unwrap().md.clone();
-    let m = {
-        let fmu = first.fmu.as_ref().unwrap();
-        measurements::read(&o.measurements, &super::compare::fmu_classifier(fmu))?
+    let model = match &o.system {
+        None => Model::Fmu(&dir),
+        Some(p) => Model::System(p, &record),
     };
+    let mut first = Runner::new(&model);
     let sim0 = first.run(&m, &o.sets)?;
     // Fitted signals and their noise.
     let compared: Vec<&measurements::Column> = m
@@ -873,8 +985,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .iter()
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
-    let cands = candidates(&md, &o.sets);
-    let nuisance = parameter_candidates(&md, &o.sets);
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
     }
@@ -891,11 +1001,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     std::thread::scope(|sc| {
         for _ in 0..threads {
             sc.spawn(|| {
-                let mut runner = Runner {
-                    dir: &dir,
-                    fmu: None,
-                    runs: 0,
-                };
+                let mut runner = Runner::new(&model);
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     if i >= cands.len() {
@@ -1056,8 +1162,11 @@ fn applied(
     }
     let all: Vec<(String, String)> = o.sets.iter().chain(sets).cloned().collect();
     let compare_command = format!(
-        "hevfmu compare --fmu {} --measurements {}{} --out DIR",
-        o.fmu.display(),
+        "hevfmu compare {} --measurements {}{} --out DIR",
+        match &o.system {
+            Some(p) => format!("--system {}", p.display()),
+            None => format!("--fmu {}", o.fmu.display()),
+        },
         o.measurements.display(),
         all.iter()
             .map(|(k, v)| format!(" --set {k}={v}"))

@@ -6,5 +6,6 @@ pub mod diagnose;
 pub mod measurements;
 pub mod metrics;
 pub mod stats;
+pub mod sweep;
 pub mod synth;
 pub mod windows;

@@ -40,13 +40,15 @@ pub struct Sensor {
 }
 
 /// Default sensors: speed 0.02 m/s (quantum 0.01 m/s), acceleration 0.03 m/s2 (0.005),
-/// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01); other signals none.
+/// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01), wheel speeds 0.05 rad/s (0.01 rad/s, a
+/// wheel-speed sensor's pulse counting); other signals none.
 pub fn default_noise(signal: &str) -> Sensor {
-    let (sigma, quantum) = match signal {
+    let (sigma, quantum) = match signal.rsplit('.').next().unwrap_or(signal) {
         "speed" | "vehicle_speed" => (0.02, 0.01),
         "acceleration" => (0.03, 0.005),
         "distance" => (0.05, 0.01),
         "jerk" => (0.3, 0.01),
+        "wheel_speed" | "front_wheel_speed" | "rear_wheel_speed" => (0.05, 0.01),
         _ => (0.0, 0.0),
     };
     Sensor { sigma, quantum }
@@ -55,6 +57,8 @@ pub fn default_noise(signal: &str) -> Sensor {
 #[derive(Clone, Debug)]
 pub struct SynthOptions {
     pub fmu: PathBuf,
+    /// A closed-loop system instead of the lone plant (see [`synth_system`]).
+    pub system: Option<PathBuf>,
     /// `NAME` or `NAME=p1:v1,p2:v2` (an effect of the FMU's catalogue).
     pub effect: Option<String>,
     /// `udds`, `hwfet` or a cycle CSV (`time_s,speed_mps`).
@@ -81,6 +85,7 @@ impl Default for SynthOptions {
     fn default() -> Self {
         SynthOptions {
             fmu: PathBuf::from("dist/VehicleBody.fmu"),
+            system: None,
             effect: None,
             cycle: "udds".into(),
             section: None,
@@ -252,6 +257,9 @@ pub fn parse_effect_spec(spec: &str) -> Result<(String, Vec<(String, String)>), 
 
 /// Make the record; writes `o.out` (and `o.truth`).
 pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
+    if o.system.is_some() {
+        return synth_system(o);
+    }
     let mut lf = load_fmu(&o.fmu)?;
     let fmu = &mut lf.fmu;
     let md = fmu.md.clone();
@@ -457,31 +465,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         brake.push(b);
     }
     let _ = fmu.terminate();
-    // Sensors.
-    let alpha = h / (SENSOR_LAG_S + h);
-    let mut measured = Vec::new();
-    for (i, s) in o.signals.iter().enumerate() {
-        let sensor = noise[s];
-        let mut g = Rng::new(
-            o.seed
-                .wrapping_mul(1_000_003)
-                .wrapping_add(i as u64 * 7919 + 17),
-        );
-        let mut y = clean[i][0];
-        let vals: Vec<f64> = clean[i]
-            .iter()
-            .map(|&x| {
-                y += alpha * (x - y);
-                let z = y + sensor.sigma * g.normal();
-                if sensor.quantum > 0.0 {
-                    (z / sensor.quantum).round() * sensor.quantum
-                } else {
-                    z
-                }
-            })
-            .collect();
-        measured.push((s.clone(), vals));
-    }
+    let measured = sensors(o, &noise, &clean);
     let truth = Truth {
         fmu: o.fmu.display().to_string(),
         cycle: o.cycle.clone(),
@@ -508,6 +492,50 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         ("drive_torque".to_string(), drive),
         ("brake_torque".to_string(), brake),
     ];
+    finish(o, truth, time, inputs, measured, clean)
+}
+
+/// The sensors on the clean outputs: first-order lag, seeded noise, quantisation.
+fn sensors(
+    o: &SynthOptions,
+    noise: &BTreeMap<String, Sensor>,
+    clean: &[Vec<f64>],
+) -> Vec<(String, Vec<f64>)> {
+    let alpha = o.sample_s / (SENSOR_LAG_S + o.sample_s);
+    let mut measured = Vec::new();
+    for (i, s) in o.signals.iter().enumerate() {
+        let sensor = noise[s];
+        let mut g = Rng::new(
+            o.seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add(i as u64 * 7919 + 17),
+        );
+        let mut y = clean[i][0];
+        let vals: Vec<f64> = clean[i]
+            .iter()
+            .map(|&x| {
+                y += alpha * (x - y);
+                let z = y + sensor.sigma * g.normal();
+                if sensor.quantum > 0.0 {
+                    (z / sensor.quantum).round() * sensor.quantum
+                } else {
+                    z
+                }
+            })
+            .collect();
+        measured.push((s.clone(), vals));
+    }
+    measured
+}
+
+fn finish(
+    o: &SynthOptions,
+    truth: Truth,
+    time: Vec<f64>,
+    inputs: Vec<(String, Vec<f64>)>,
+    measured: Vec<(String, Vec<f64>)>,
+    clean: Vec<Vec<f64>>,
+) -> Result<Synthesised, String> {
     let clean: Vec<(String, Vec<f64>)> = o.signals.iter().cloned().zip(clean).collect();
     let out = Synthesised {
         truth,
@@ -522,6 +550,227 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         std::fs::write(p, json).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
     }
     Ok(out)
+}
+
+/// `synth --system`: the closed-loop system makes the record. Its own driver follows its own
+/// cycle (set it with `--set driver.cycle=...`), so the CSV holds no input columns, only the
+/// measured `component.variable` outputs; the system runs at the sample interval. The hidden
+/// effect is `component.effect` (or an effect name only one component declares); the small
+/// mismatches apply to the parameter candidates of the components with an effect catalogue
+/// (the physical models).
+pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
+    use super::compare::{run_system, system_descriptions};
+    use super::diagnose::component_sets;
+    use crate::runner::master::{Options, System};
+    let path = o.system.as_ref().ok_or("synth_system: no system")?;
+    let (decl, mds) = system_descriptions(path)?;
+    let h = o.sample_s;
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(format!("sample interval {h}: must be > 0"));
+    }
+    if o.cycle != "udds" {
+        return Err(format!(
+            "--cycle {}: a system's own driver follows its cycle parameter; use --set \
+             driver.cycle=... (shared by truth and model)",
+            o.cycle
+        ));
+    }
+    // Measured signals as component.variable.
+    let mut signals = Vec::new();
+    for s in &o.signals {
+        let full = match s.split_once('.') {
+            Some(_) => s.clone(),
+            None => {
+                let owners: Vec<&str> = mds
+                    .iter()
+                    .filter(|(_, md)| md.var(s).is_some_and(|v| v.causality == "output"))
+                    .map(|(c, _)| c.as_str())
+                    .collect();
+                match owners.as_slice() {
+                    [c] => format!("{c}.{s}"),
+                    _ => {
+                        return Err(format!(
+                            "--signals {s}: name it component.variable ({} components have an \
+                             output {s})",
+                            owners.len()
+                        ))
+                    }
+                }
+            }
+        };
+        let (c, v) = full.split_once('.').unwrap();
+        if !mds.iter().any(|(n, md)| n == c && md.var(v).is_some()) {
+            return Err(format!("--signals {full}: the system has no such variable"));
+        }
+        signals.push(full);
+    }
+    let o = &SynthOptions {
+        signals,
+        ..o.clone()
+    };
+    let (t0, t1) = o.section.unwrap_or((
+        decl.start_time.unwrap_or(0.0),
+        decl.stop_time.ok_or("the system has no stop time; give --section")?,
+    ));
+    if t1 <= t0 + h {
+        return Err(format!("section {t0} s .. {t1} s is too short"));
+    }
+    let n = ((t1 - t0) / h + 1e-9).floor() as usize + 1;
+    let time: Vec<f64> = (0..n)
+        .map(|k| ((t0 + k as f64 * h) * 1e9).round() / 1e9)
+        .collect();
+    let noise = parse_noise(&o.noise, &o.signals)?;
+    let md_of = |c: &str| mds.iter().find(|(n, _)| n == c).map(|(_, md)| md);
+    let nominal_of = |full: &str| -> Option<f64> {
+        let (c, v) = full.split_once('.')?;
+        let cs = component_sets(&decl, c, &o.sets);
+        if let Some((_, x)) = cs.iter().rev().find(|(k, _)| k == v) {
+            return x.parse().ok();
+        }
+        md_of(c)?.var(v)?.start.as_ref()?.parse().ok()
+    };
+    let mut truth_sets: Vec<(String, String)> = Vec::new();
+    let mut effect = None;
+    let mut exclude: Vec<String> = Vec::new();
+    if let Some(spec) = &o.effect {
+        let (name, ps) = parse_effect_spec(spec)?;
+        let (comp, ename) = match name.split_once('.') {
+            Some((c, e)) => (c.to_string(), e.to_string()),
+            None => {
+                let owners: Vec<&str> = mds
+                    .iter()
+                    .filter(|(_, md)| md.effects.iter().any(|e| e.name == name))
+                    .map(|(c, _)| c.as_str())
+                    .collect();
+                match owners.as_slice() {
+                    [c] => (c.to_string(), name.clone()),
+                    _ => {
+                        return Err(format!(
+                            "--effect {name}: name it component.effect ({} components declare it)",
+                            owners.len()
+                        ))
+                    }
+                }
+            }
+        };
+        let md = md_of(&comp).ok_or_else(|| format!("--effect {name}: no component {comp}"))?;
+        let e = md
+            .effects
+            .iter()
+            .find(|e| e.name == ename)
+            .ok_or_else(|| format!("--effect {name}: {comp} declares no effect {ename}"))?;
+        truth_sets.push((format!("{comp}.{}", e.flag), "true".into()));
+        let mut params = BTreeMap::new();
+        for (k, v) in &ps {
+            let k = k.strip_prefix(&format!("{comp}.")).unwrap_or(k);
+            if !e.parameters.iter().any(|p| p == k) {
+                return Err(format!(
+                    "--effect {spec}: '{k}' is not a parameter of {ename} ({})",
+                    e.parameters.join(", ")
+                ));
+            }
+            truth_sets.push((format!("{comp}.{k}"), v.clone()));
+        }
+        for p in &e.parameters {
+            let full = format!("{comp}.{p}");
+            let v = ps
+                .iter()
+                .find(|(k, _)| k == p || *k == full)
+                .and_then(|(_, v)| v.parse().ok())
+                .or_else(|| nominal_of(&full))
+                .unwrap_or(f64::NAN);
+            params.insert(full.clone(), v);
+            exclude.push(full);
+        }
+        effect = Some(TruthEffect {
+            name: format!("{comp}.{ename}"),
+            flag: format!("{comp}.{}", e.flag),
+            parameters: params,
+        });
+    }
+    let mut mis = BTreeMap::new();
+    let mut nominal = BTreeMap::new();
+    for (k, v) in &o.params {
+        let x: f64 = v
+            .parse()
+            .map_err(|_| format!("--param {k}={v}: not a number"))?;
+        let known = k
+            .split_once('.')
+            .is_some_and(|(c, n)| md_of(c).is_some_and(|md| md.var(n).is_some()));
+        if !known {
+            return Err(format!("--param {k}: the system has no such parameter (component.variable)"));
+        }
+        mis.insert(k.clone(), x);
+        if let Some(n0) = nominal_of(k) {
+            nominal.insert(k.clone(), n0);
+        }
+        exclude.push(k.clone());
+        truth_sets.push((k.clone(), v.clone()));
+    }
+    let mut rng = Rng::new(o.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5);
+    let mut mismatches = BTreeMap::new();
+    for (comp, md) in mds.iter().filter(|(_, md)| !md.effects.is_empty()) {
+        let cs = component_sets(&decl, comp, &o.sets);
+        for c in super::diagnose::parameter_candidates(md, &cs) {
+            let u = 2.0 * rng.uniform() - 1.0;
+            let full = format!("{comp}.{}", c.name);
+            if exclude.contains(&full) || o.mismatch <= 0.0 {
+                continue;
+            }
+            let x = c.nominal * (1.0 + o.mismatch * u);
+            truth_sets.push((full.clone(), format!("{x}")));
+            mismatches.insert(
+                full,
+                Mismatch {
+                    nominal: c.nominal,
+                    truth: x,
+                },
+            );
+        }
+    }
+    let opts = Options {
+        start_time: Some(time[0]),
+        stop_time: Some(time[n - 1]),
+        step_size: h,
+        overrides: o.sets.iter().chain(&truth_sets).cloned().collect(),
+        record: o.signals.clone(),
+        progress: false,
+        ..Options::default()
+    };
+    let mut sys = System::load(path, &opts)?;
+    let sim = run_system(&mut sys, &opts)?;
+    let clean: Vec<Vec<f64>> = o
+        .signals
+        .iter()
+        .map(|s| {
+            sim.at_times(s, &time)
+                .ok_or_else(|| format!("the system run recorded no {s}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let measured = sensors(o, &noise, &clean);
+    let truth = Truth {
+        fmu: path.display().to_string(),
+        cycle: "the system's own".into(),
+        section_s: o.section,
+        seed: o.seed,
+        kind: if effect.is_some() {
+            "effect"
+        } else if !mis.is_empty() {
+            "parameter"
+        } else {
+            "none"
+        }
+        .into(),
+        effect,
+        parameters: mis,
+        nominal,
+        mismatches,
+        noise,
+        sensor_lag_s: SENSOR_LAG_S,
+        sample_s: h,
+        sets: o.sets.clone(),
+    };
+    finish(o, truth, time, vec![], measured, clean)
 }
 
 fn write_csv(s: &Synthesised, path: &std::path::Path) -> Result<(), String> {

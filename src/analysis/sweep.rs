@@ -1,0 +1,475 @@
+//! Seed sweeps of `synth` + `diagnose` over every effect of a model's catalogue: how often the
+//! hidden effect is found, how often effect-free sets give "none", how far `--apply` cuts the
+//! error, and whether the intervals cover the truth (the acceptance figures of the measurement
+//! workflow).
+//!
+//! # Sets
+//! For each effect of the catalogue (`VendorAnnotations`, optionally filtered) and each seed:
+//! * the nominal configuration is `shared` plus, when the effect is on by default, its flag set
+//!   to false (the model as an engineer has it, lacking that effect);
+//! * the truth has the effect on, each of its Real parameters drawn per seed away from its start
+//!   value: the start times a factor `exp(+-U(ln 1.3, ln 2))` (up or down at random), clipped to
+//!   the parameter's range (when clipping lands within 10 % of the start, the other direction);
+//! * an effect-free set with the same nominal configuration and seed (only sensors and the small
+//!   parameter mismatches of [`super::synth`]) measures the false-finding rate.
+//!
+//! # Criteria
+//! * ranked first: the top candidate of the ranking is the hidden effect; found: additionally
+//!   the verdict is "effect";
+//! * none on clean sets: the verdict on the effect-free set is "none";
+//! * noise floor of a signal: the NRMSE of the measured signal against the truth run's own
+//!   noise-free output (sensor lag, noise and quantisation are all a perfect model cannot
+//!   remove). NRMSE as in [`super::metrics`]: RMSE / range of the measured signal;
+//! * affected signals: the fitted (not accumulated) compared signals whose NRMSE with the
+//!   nominal model is at least [`AFFECTED_FLOOR_FACTOR`] times their noise floor (a signal the
+//!   hidden effect hardly moves cannot lose 70 % of its error). A set with no affected signal
+//!   is counted as "invisible";
+//! * apply reduction: after `--apply`, every affected signal's NRMSE fell by at least 70 %;
+//!   within floor: every affected signal ends within 1.5 times its noise floor;
+//! * CI coverage: per parameter of the hidden effect, its truth lies in `[ci_low, ci_high]` of
+//!   the effect's entry in the ranking (wherever it is ranked).
+
+use super::compare::is_total;
+use super::diagnose::{diagnose, DiagnoseOptions};
+use super::metrics::signal_metrics;
+use super::stats::Rng;
+use super::synth::{synth, SynthOptions};
+use crate::runner::fmu::{ModelDescription, VarType};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// A signal is affected when the nominal NRMSE is at least this many noise floors.
+pub const AFFECTED_FLOOR_FACTOR: f64 = 4.0;
+/// Required NRMSE reduction of the affected signals after `--apply`.
+pub const MIN_APPLY_REDUCTION: f64 = 0.7;
+/// Affected signals must end within this factor of their noise floor after `--apply`.
+pub const FLOOR_FACTOR: f64 = 1.5;
+
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// The plant FMU (lone-plant sets).
+    pub fmu: PathBuf,
+    /// A closed-loop system instead: the effects of its components with a catalogue, named
+    /// `component.effect`.
+    pub system: Option<PathBuf>,
+    /// Effects to sweep (default: the whole catalogue).
+    pub effects: Option<Vec<String>>,
+    pub seeds: std::ops::Range<u64>,
+    pub cycle: String,
+    pub section: Option<(f64, f64)>,
+    pub signals: Vec<String>,
+    pub noise: String,
+    /// Configuration of truth and nominal model alike (e.g. the route's grade table).
+    pub shared: Vec<(String, String)>,
+    pub threads: usize,
+    /// Scratch folder for the sets.
+    pub dir: PathBuf,
+    /// Print one line per set to stderr.
+    pub verbose: bool,
+}
+
+/// One measurement set with a hidden effect, and its clean twin.
+#[derive(Clone, Debug, Serialize)]
+pub struct SetResult {
+    pub effect: String,
+    pub seed: u64,
+    pub truth: Vec<(String, f64)>,
+    pub verdict: String,
+    pub top: String,
+    pub ranked_first: bool,
+    /// (parameter, truth, fitted, ci_low, ci_high).
+    pub estimates: Vec<(String, f64, f64, f64, f64)>,
+    /// (signal, noise floor, NRMSE before, NRMSE after) of the affected signals.
+    pub affected: Vec<(String, f64, f64, f64)>,
+    pub apply_reduction_ok: bool,
+    pub within_floor_ok: bool,
+    pub clean_verdict: String,
+    pub clean_top: String,
+}
+
+/// Rates of one effect over the seeds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct EffectRow {
+    pub effect: String,
+    pub sets: usize,
+    pub ranked_first: usize,
+    pub found: usize,
+    pub clean_none: usize,
+    pub invisible: usize,
+    pub apply_reduction_ok: usize,
+    pub within_floor_ok: usize,
+    /// Median over the sets of the smallest NRMSE reduction of the affected signals.
+    pub median_reduction: f64,
+    pub ci_covered: usize,
+    pub ci_total: usize,
+}
+
+impl EffectRow {
+    pub fn rate(k: usize, n: usize) -> f64 {
+        if n == 0 {
+            f64::NAN
+        } else {
+            k as f64 / n as f64
+        }
+    }
+}
+
+/// The Real parameters of an effect and its flag's default.
+fn effect_info(md: &ModelDescription, name: &str) -> Option<(String, bool, Vec<String>)> {
+    let e = md.effects.iter().find(|e| e.name == name)?;
+    let on = md
+        .var(&e.flag)
+        .and_then(|v| v.start.clone())
+        .is_some_and(|s| matches!(s.trim(), "true" | "1"));
+    let ps = e
+        .parameters
+        .iter()
+        .filter(|p| md.var(p).is_some_and(|v| v.ty == VarType::Real))
+        .cloned()
+        .collect();
+    Some((e.flag.clone(), on, ps))
+}
+
+/// A truth value away from the start value (see the module documentation).
+pub fn draw_away(rng: &mut Rng, start: f64, lo: f64, hi: f64) -> f64 {
+    let f = (1.3f64.ln() + rng.uniform() * (2.0f64.ln() - 1.3f64.ln())).exp();
+    let up = rng.uniform() < 0.5;
+    if start == 0.0 {
+        let (a, b) = (lo.max(0.0), if hi.is_finite() { hi } else { 1.0 });
+        return a + (0.1 + 0.3 * rng.uniform()) * (b - a);
+    }
+    let pick = |up: bool| (if up { start * f } else { start / f }).clamp(lo, hi);
+    let x = pick(up);
+    if (x - start).abs() < 0.1 * start.abs() {
+        pick(!up)
+    } else {
+        x
+    }
+}
+
+fn is_acc(name: &str) -> bool {
+    let v = name.rsplit('.').next().unwrap_or(name);
+    v == "distance" || is_total(name)
+}
+
+/// One set with the effect hidden and its clean twin.
+pub fn run_set(
+    o: &SweepOptions,
+    md: &ModelDescription,
+    effect: &str,
+    seed: u64,
+) -> Result<SetResult, String> {
+    // In a system: `component.effect`, its variables `component.variable`.
+    let (prefix, bare) = match (&o.system, effect.split_once('.')) {
+        (Some(_), Some((c, e))) => (format!("{c}."), e),
+        _ => (String::new(), effect),
+    };
+    let q = |n: &str| format!("{prefix}{n}");
+    let (flag, on, params) =
+        effect_info(md, bare).ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
+    let mut sets = o.shared.clone();
+    if on {
+        sets.push((q(&flag), "false".into()));
+    }
+    let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let truth: Vec<(String, f64)> = params
+        .iter()
+        .filter_map(|p| {
+            let v = md.var(p)?;
+            let start: f64 = v.start.as_ref()?.trim().parse().ok()?;
+            let lo = v.min.unwrap_or(f64::NEG_INFINITY);
+            let hi = v.max.unwrap_or(f64::INFINITY);
+            Some((q(p), draw_away(&mut rng, start, lo, hi)))
+        })
+        .collect();
+    let spec = format!(
+        "{effect}={}",
+        truth
+            .iter()
+            .map(|(k, v)| format!("{}:{v}", &k[prefix.len()..]))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let tag = format!("{effect}-{seed}");
+    let base = SynthOptions {
+        fmu: o.fmu.clone(),
+        system: o.system.clone(),
+        cycle: o.cycle.clone(),
+        section: o.section,
+        noise: o.noise.clone(),
+        seed,
+        sets: sets.clone(),
+        signals: o.signals.clone(),
+        ..Default::default()
+    };
+    let csv = o.dir.join(format!("{tag}.csv"));
+    let s = synth(&SynthOptions {
+        effect: Some(spec),
+        out: csv.clone(),
+        ..base.clone()
+    })?;
+    let floor: Vec<(String, f64)> = s
+        .measured
+        .iter()
+        .zip(&s.clean)
+        .filter_map(|((n, meas), (_, clean))| {
+            Some((n.clone(), signal_metrics(&s.time, meas, clean).nrmse?))
+        })
+        .collect();
+    let d = diagnose(&DiagnoseOptions {
+        fmu: o.fmu.clone(),
+        system: o.system.clone(),
+        measurements: csv.clone(),
+        sets: sets.clone(),
+        apply: true,
+        threads: o.threads,
+        ..Default::default()
+    })?
+    .diagnosis;
+    let top = d
+        .ranking
+        .first()
+        .map(|r| r.candidate.clone())
+        .unwrap_or_default();
+    let mut estimates = Vec::new();
+    if let Some(r) = d.ranking.iter().find(|r| r.candidate == effect) {
+        for (p, t) in &truth {
+            if let Some(e) = r.parameters.get(p) {
+                estimates.push((p.clone(), *t, e.value, e.ci_low, e.ci_high));
+            }
+        }
+    }
+    let mut affected = Vec::new();
+    let (mut red_ok, mut floor_ok) = (false, false);
+    if let Some(a) = &d.apply {
+        for sc in &a.signals {
+            let Some(&(_, fl)) = floor.iter().find(|f| f.0 == sc.signal) else {
+                continue;
+            };
+            let (Some(b), Some(af)) = (sc.nrmse_before, sc.nrmse_after) else {
+                continue;
+            };
+            if !is_acc(&sc.signal) && b >= AFFECTED_FLOOR_FACTOR * fl {
+                affected.push((sc.signal.clone(), fl, b, af));
+            }
+        }
+        red_ok = !affected.is_empty()
+            && affected
+                .iter()
+                .all(|(_, _, b, a)| 1.0 - a / b >= MIN_APPLY_REDUCTION);
+        floor_ok = !affected.is_empty()
+            && affected
+                .iter()
+                .all(|(_, fl, _, a)| *a <= FLOOR_FACTOR * fl);
+    } else {
+        // No apply (verdict none): the affected signals still tell whether the effect showed.
+        let before = super::compare::compare(&super::compare::CompareOptions {
+            model: match &o.system {
+                Some(p) => super::compare::ModelSource::System(p.clone()),
+                None => super::compare::ModelSource::Fmu(o.fmu.clone()),
+            },
+            measurements: csv.clone(),
+            sets: sets.clone(),
+            step: None,
+            progress: false,
+            windows: Default::default(),
+            road_load: None,
+        })?;
+        for sr in &before.report.signals {
+            let Some(&(_, fl)) = floor.iter().find(|f| f.0 == sr.name) else {
+                continue;
+            };
+            if let Some(b) = sr.metrics.nrmse {
+                if !is_acc(&sr.name) && b >= AFFECTED_FLOOR_FACTOR * fl {
+                    affected.push((sr.name.clone(), fl, b, b));
+                }
+            }
+        }
+    }
+    let clean_csv = o.dir.join(format!("{tag}-clean.csv"));
+    synth(&SynthOptions {
+        out: clean_csv.clone(),
+        ..base
+    })?;
+    let dc = diagnose(&DiagnoseOptions {
+        fmu: o.fmu.clone(),
+        system: o.system.clone(),
+        measurements: clean_csv.clone(),
+        sets,
+        apply: false,
+        threads: o.threads,
+        ..Default::default()
+    })?
+    .diagnosis;
+    let _ = std::fs::remove_file(&csv);
+    let _ = std::fs::remove_file(&clean_csv);
+    Ok(SetResult {
+        effect: effect.to_string(),
+        seed,
+        truth,
+        verdict: d.verdict.clone(),
+        ranked_first: top == effect,
+        top,
+        estimates,
+        affected,
+        apply_reduction_ok: red_ok,
+        within_floor_ok: floor_ok,
+        clean_verdict: dc.verdict,
+        clean_top: dc.ranking.first().map(|r| r.candidate.clone()).unwrap_or_default(),
+    })
+}
+
+/// Sweep every selected effect over the seeds; one row per effect.
+pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), String> {
+    std::fs::create_dir_all(&o.dir)
+        .map_err(|e| format!("cannot create {}: {e}", o.dir.display()))?;
+    // (effect as named in the diagnosis, the model description that declares it)
+    let mut names: Vec<(String, ModelDescription)> = Vec::new();
+    match &o.system {
+        None => {
+            let md = super::compare::load_fmu(&o.fmu)?.fmu.md.clone();
+            for e in &md.effects {
+                names.push((e.name.clone(), md.clone()));
+            }
+        }
+        Some(p) => {
+            let (_, mds) = super::compare::system_descriptions(p)?;
+            for (c, md) in &mds {
+                for e in &md.effects {
+                    names.push((format!("{c}.{}", e.name), md.clone()));
+                }
+            }
+        }
+    }
+    names.retain(|(n, _)| {
+        let bare = n.rsplit('.').next().unwrap_or(n);
+        o.effects
+            .as_ref()
+            .is_none_or(|f| f.iter().any(|x| x == n || x == bare))
+    });
+    let mut rows = Vec::new();
+    let mut all = Vec::new();
+    for (name, md) in &names {
+        let mut row = EffectRow {
+            effect: name.clone(),
+            ..Default::default()
+        };
+        let mut reductions = Vec::new();
+        for seed in o.seeds.clone() {
+            let r = run_set(o, md, name, seed)?;
+            if o.verbose {
+                eprintln!("{}", describe(&r));
+            }
+            row.sets += 1;
+            row.ranked_first += r.ranked_first as usize;
+            row.found += (r.ranked_first && r.verdict == "effect") as usize;
+            row.clean_none += (r.clean_verdict == "none") as usize;
+            row.invisible += r.affected.is_empty() as usize;
+            row.apply_reduction_ok += r.apply_reduction_ok as usize;
+            row.within_floor_ok += r.within_floor_ok as usize;
+            if let Some(m) = r
+                .affected
+                .iter()
+                .map(|(_, _, b, a)| 1.0 - a / b)
+                .min_by(f64::total_cmp)
+            {
+                reductions.push(m);
+            }
+            for (_, t, _, lo, hi) in &r.estimates {
+                row.ci_total += 1;
+                row.ci_covered += (lo <= t && t <= hi) as usize;
+            }
+            all.push(r);
+        }
+        reductions.sort_by(f64::total_cmp);
+        row.median_reduction = reductions
+            .get(reductions.len() / 2)
+            .copied()
+            .unwrap_or(f64::NAN);
+        rows.push(row);
+    }
+    Ok((rows, all))
+}
+
+/// One line per set.
+pub fn describe(r: &SetResult) -> String {
+    let est: Vec<String> = r
+        .estimates
+        .iter()
+        .map(|(p, t, v, lo, hi)| {
+            format!(
+                "{p} truth {t:.4} fit {v:.4} [{lo:.4}, {hi:.4}]{}",
+                if lo <= t && t <= hi { "" } else { " MISS" }
+            )
+        })
+        .collect();
+    let aff: Vec<String> = r
+        .affected
+        .iter()
+        .map(|(s, fl, b, a)| format!("{s} floor {fl:.5} {b:.5}->{a:.5}"))
+        .collect();
+    format!(
+        "{} seed {}: verdict {} top {} | {} | {} | clean: {} ({})",
+        r.effect,
+        r.seed,
+        r.verdict,
+        r.top,
+        est.join("; "),
+        aff.join("; "),
+        r.clean_verdict,
+        r.clean_top
+    )
+}
+
+/// The table as Markdown.
+pub fn table(rows: &[EffectRow]) -> String {
+    let pct = |k: usize, n: usize| {
+        let r = EffectRow::rate(k, n);
+        if r.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{:.0} % ({k}/{n})", 100.0 * r)
+        }
+    };
+    let mut s = String::from(
+        "| effect | ranked first | found (first + verdict effect) | none on clean sets | \
+         apply: NRMSE -70 % | within 1.5x noise floor | median reduction | CI covers truth | \
+         invisible |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {:.0} % | {} | {} |\n",
+            r.effect,
+            pct(r.ranked_first, r.sets),
+            pct(r.found, r.sets),
+            pct(r.clean_none, r.sets),
+            pct(r.apply_reduction_ok, r.sets),
+            pct(r.within_floor_ok, r.sets),
+            100.0 * r.median_reduction,
+            pct(r.ci_covered, r.ci_total),
+            r.invisible
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truth_values_are_away_from_the_start() {
+        let mut rng = Rng::new(7);
+        for _ in 0..200 {
+            let x = draw_away(&mut rng, 10.0, 1.0, 50.0);
+            assert!((1.0..=50.0).contains(&x));
+            let f = if x > 10.0 { x / 10.0 } else { 10.0 / x };
+            assert!((1.3 - 1e-9..=2.0 + 1e-9).contains(&f), "{x}");
+            // At the top of the range: only downwards.
+            let y = draw_away(&mut rng, 2.0, 1.0, 2.0);
+            assert!((1.0..=2.0 / 1.3 + 1e-9).contains(&y), "{y}");
+            let z = draw_away(&mut rng, 0.0, 0.0, 1.0);
+            assert!((0.1..=0.4).contains(&z), "{z}");
+        }
+    }
+}

@@ -1,0 +1,81 @@
+//! Seed sweeps over every effect of the VehicleBody catalogue (see
+//! `hevfmu::analysis::sweep` for how the sets are made and what is measured).
+//!
+//! The full sweep is `#[ignore]`d (release, minutes):
+//! `cargo test --release --test diagnose_sweep -- --ignored --nocapture`.
+
+use hevfmu::analysis::sweep::{sweep, table, EffectRow, SweepOptions};
+mod common;
+use common::vehicle_body_fmu;
+use std::path::PathBuf;
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hevfmu-sweep-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A hilly route (distance_m:grade_rad) known to truth and nominal model alike: what the
+/// road_grade effect adds is the slope force along it.
+const GRADE_TABLE: &str = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
+
+fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> SweepOptions {
+    let dir = tmp(tag);
+    SweepOptions {
+        fmu: vehicle_body_fmu(&dir),
+        system: None,
+        effects: None,
+        seeds,
+        cycle: "udds".into(),
+        section: Some(section),
+        signals: ["speed", "acceleration", "distance", "wheel_speed"]
+            .map(String::from)
+            .to_vec(),
+        noise: "default".into(),
+        shared: vec![("grade_table".into(), GRADE_TABLE.into())],
+        threads: 0,
+        dir,
+        verbose: true,
+    }
+}
+
+/// `HEVFMU_SWEEP_SEEDS=N` (default 10) and `HEVFMU_SWEEP_EFFECTS=a,b` size a run by hand.
+fn sized(mut o: SweepOptions) -> SweepOptions {
+    if let Some(n) = std::env::var("HEVFMU_SWEEP_SEEDS").ok().and_then(|s| s.parse::<u64>().ok()) {
+        o.seeds = o.seeds.start..o.seeds.start + n;
+    }
+    if let Ok(e) = std::env::var("HEVFMU_SWEEP_EFFECTS") {
+        o.effects = Some(e.split(',').map(String::from).collect());
+    }
+    o
+}
+
+fn check(rows: &[EffectRow]) {
+    let r = |k, n| EffectRow::rate(k, n);
+    let mut failures = Vec::new();
+    for x in rows {
+        for (what, rate) in [
+            ("ranked first", r(x.ranked_first, x.sets)),
+            ("none on clean sets", r(x.clean_none, x.sets)),
+            ("apply -70 %", r(x.apply_reduction_ok, x.sets)),
+            ("within 1.5x noise floor", r(x.within_floor_ok, x.sets)),
+            ("CI coverage", r(x.ci_covered, x.ci_total)),
+        ] {
+            if !(rate >= 0.9) {
+                failures.push(format!("{}: {what} {:.0} %", x.effect, 100.0 * rate));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+#[ignore]
+fn sweep_vehicle_body_every_effect_10_seeds() {
+    let o = sized(options("vb", 1000..1010, (0.0, 200.0)));
+    let (rows, _) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    check(&rows);
+}
