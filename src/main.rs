@@ -195,6 +195,9 @@ struct DiagnoseArgs {
     /// Parallel workers (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// Only these candidates, comma-separated, named as in the ranking (default: all).
+    #[arg(long, value_delimiter = ',')]
+    candidates: Vec<String>,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -271,6 +274,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         sets: pairs(&a.set, "--set")?,
         apply: a.apply,
         threads: a.threads,
+        candidates: a.candidates,
         ..Default::default()
     };
     let out = diagnose(&o)?;

@@ -1,12 +1,14 @@
-//! Seed sweeps over every effect of the VehicleBody catalogue (see
-//! `hevfmu::analysis::sweep` for how the sets are made and what is measured).
+//! Seed sweeps over every effect of the VehicleBody catalogue (lone plant, replayed wheel
+//! torques) and of the ParallelHev catalogue (closed loop, `systems/hev12_iw`); see
+//! `hevfmu::analysis::sweep` for how the sets are made and what is measured. The effects come
+//! from the FMUs' catalogues, so new effects join the sweeps by themselves.
 //!
 //! The full sweep is `#[ignore]`d (release, minutes):
 //! `cargo test --release --test diagnose_sweep -- --ignored --nocapture`.
 
 use hevfmu::analysis::sweep::{sweep, table, EffectRow, SweepOptions};
 mod common;
-use common::vehicle_body_fmu;
+use common::{system_ssd, vehicle_body_fmu};
 use std::path::PathBuf;
 
 fn tmp(tag: &str) -> PathBuf {
@@ -74,6 +76,28 @@ fn check(rows: &[EffectRow]) {
 #[ignore]
 fn sweep_vehicle_body_every_effect_10_seeds() {
     let o = sized(options("vb", 1000..1010, (0.0, 200.0)));
+    let (rows, _) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    check(&rows);
+}
+
+#[test]
+#[ignore]
+fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
+    let mut o = sized(options("phev", 2000..2003, (0.0, 200.0)));
+    o.system = Some(system_ssd(&o.dir, "hev12_iw"));
+    o.signals = [
+        "plant.vehicle_speed",
+        "plant.acceleration",
+        "plant.engine_speed",
+        "plant.battery_current",
+        "plant.battery_voltage",
+        "plant.motor1_current",
+    ]
+    .map(String::from)
+    .to_vec();
+    o.shared = vec![("plant.grade_table".into(), GRADE_TABLE.into())];
     let (rows, _) = sweep(&o).unwrap();
     println!("{}", table(&rows));
     let _ = std::fs::remove_dir_all(&o.dir);

@@ -346,6 +346,9 @@ pub struct DiagnoseOptions {
     pub measurements: PathBuf,
     pub sets: Vec<(String, String)>,
     pub apply: bool,
+    /// Only these candidates (named as in the ranking); empty: all of them. The test counts
+    /// only the candidates considered (Bonferroni over them).
+    pub candidates: Vec<String>,
     /// Parallel workers (each with its own FMU instance); 0 = available cores.
     pub threads: usize,
     pub alpha: f64,
@@ -359,6 +362,7 @@ impl Default for DiagnoseOptions {
             measurements: PathBuf::new(),
             sets: vec![],
             apply: false,
+            candidates: vec![],
             threads: 0,
             alpha: ALPHA,
         }
@@ -904,7 +908,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let baseline = compare(&copts)?;
     warnings.extend(baseline.report.warnings.iter().cloned());
     // The model, the measurements read against it, the candidates.
-    let (m, cands, nuisance, record) = match &o.system {
+    let (m, mut cands, nuisance, record) = match &o.system {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
             let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
@@ -918,6 +922,20 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             (m, c, n, record)
         }
     };
+    if !o.candidates.is_empty() {
+        if let Some(bad) = o
+            .candidates
+            .iter()
+            .find(|n| !cands.iter().any(|c| &c.name == *n))
+        {
+            let all: Vec<&str> = cands.iter().map(|c| c.name.as_str()).collect();
+            return Err(format!(
+                "--candidates: '{bad}' is not a candidate of this model as configured ({})",
+                all.join(", ")
+            ));
+        }
+        cands.retain(|c| o.candidates.contains(&c.name));
+    }
     let model = match &o.system {
         None => Model::Fmu(&dir),
         Some(p) => Model::System(p, &record),

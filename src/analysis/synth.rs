@@ -41,7 +41,8 @@ pub struct Sensor {
 
 /// Default sensors: speed 0.02 m/s (quantum 0.01 m/s), acceleration 0.03 m/s2 (0.005),
 /// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01), wheel speeds 0.05 rad/s (0.01 rad/s, a
-/// wheel-speed sensor's pulse counting); other signals none.
+/// wheel-speed sensor's pulse counting), engine and motor speeds 1 rad/s (0.1), currents 0.5 A
+/// (0.1 A), voltages 0.1 V (0.01 V), fuel rate 5e-6 kg/s (1e-6 kg/s); other signals none.
 pub fn default_noise(signal: &str) -> Sensor {
     let (sigma, quantum) = match signal.rsplit('.').next().unwrap_or(signal) {
         "speed" | "vehicle_speed" => (0.02, 0.01),
@@ -49,6 +50,10 @@ pub fn default_noise(signal: &str) -> Sensor {
         "distance" => (0.05, 0.01),
         "jerk" => (0.3, 0.01),
         "wheel_speed" | "front_wheel_speed" | "rear_wheel_speed" => (0.05, 0.01),
+        "engine_speed" | "motor1_speed" | "motor2_speed" => (1.0, 0.1),
+        "battery_current" | "motor1_current" | "motor2_current" => (0.5, 0.1),
+        "battery_voltage" | "motor1_voltage" | "motor2_voltage" => (0.1, 0.01),
+        "fuel_rate" => (5e-6, 1e-6),
         _ => (0.0, 0.0),
     };
     Sensor { sigma, quantum }

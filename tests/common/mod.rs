@@ -150,17 +150,7 @@ pub fn c_str(p: *const std::ffi::c_char) -> String {
 /// matches the code under test and no 50 MB debug archive is zipped and unzipped; else
 /// dist/VehicleBody.fmu.
 pub fn vehicle_body_fmu(dir: &Path) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
-    if !lib.exists() {
-        // `cargo test` builds the rlib for integration tests but not always the cdylib: build
-        // it (cargo releases its lock while tests run).
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let _ = std::process::Command::new(cargo)
-            .args(["build", "--lib"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status();
-    }
+    let lib = this_build_cdylib();
     if lib.exists() {
         let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
         let root = dir.join("VehicleBody");
@@ -183,4 +173,48 @@ pub fn vehicle_body_fmu(dir: &Path) -> PathBuf {
         p.display()
     );
     p
+}
+
+/// The system `systems/NAME` as a bare `.ssd` in `dir` whose component FMUs wrap the cdylib of
+/// this very build (so the system matches the code under test); returns the `.ssd` path.
+pub fn system_ssd(dir: &Path, name: &str) -> PathBuf {
+    let lib_path = this_build_cdylib();
+    let lib = std::fs::read(&lib_path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", lib_path.display()));
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("systems").join(name);
+    let root = dir.join(name);
+    let text = std::fs::read_to_string(src.join("SystemStructure.ssd")).unwrap();
+    let read = hevfmu::runner::ssd::reader_for_dir(&src);
+    let decl = hevfmu::runner::ssd::parse_ssd(&text, name, &read).unwrap();
+    std::fs::create_dir_all(root.join("resources")).unwrap();
+    for c in &decl.components {
+        let model = Path::new(&c.source).file_stem().unwrap().to_str().unwrap();
+        let entry = hevfmu::models::find_by_name(model).unwrap();
+        let out = root.join(&c.source);
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        hevfmu::packaging::write_zip(&out, &hevfmu::packaging::fmu_files(entry, &lib)).unwrap();
+    }
+    for f in std::fs::read_dir(src.join("resources")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, root.join("resources").join(f.file_name().unwrap())).unwrap();
+    }
+    let ssd = root.join("SystemStructure.ssd");
+    std::fs::write(&ssd, text).unwrap();
+    ssd
+}
+
+/// The cdylib of this build (built if `cargo test` did not).
+fn this_build_cdylib() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let lib = exe.parent().unwrap().parent().unwrap().join("libhevfmu.so");
+    if !lib.exists() {
+        // `cargo test` builds the rlib for integration tests but not always the cdylib: build
+        // it (cargo releases its lock while tests run).
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let _ = std::process::Command::new(cargo)
+            .args(["build", "--lib"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status();
+    }
+    lib
 }
