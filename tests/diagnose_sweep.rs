@@ -44,7 +44,10 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
 
 /// `HEVFMU_SWEEP_SEEDS=N` (default 10) and `HEVFMU_SWEEP_EFFECTS=a,b` size a run by hand.
 fn sized(mut o: SweepOptions) -> SweepOptions {
-    if let Some(n) = std::env::var("HEVFMU_SWEEP_SEEDS").ok().and_then(|s| s.parse::<u64>().ok()) {
+    if let Some(n) = std::env::var("HEVFMU_SWEEP_SEEDS")
+        .ok()
+        .and_then(|s| s.parse::<u64>().ok())
+    {
         o.seeds = o.seeds.start..o.seeds.start + n;
     }
     if let Ok(e) = std::env::var("HEVFMU_SWEEP_EFFECTS") {
@@ -60,8 +63,11 @@ fn check(rows: &[EffectRow]) {
         for (what, rate) in [
             ("ranked first", r(x.ranked_first, x.sets)),
             ("none on clean sets", r(x.clean_none, x.sets)),
-            ("apply -70 %", r(x.apply_reduction_ok, x.sets)),
-            ("within 1.5x noise floor", r(x.within_floor_ok, x.sets)),
+            ("apply -70 %", r(x.apply_reduction_ok, x.sets - x.invisible)),
+            (
+                "within 1.5x noise floor",
+                r(x.within_floor_ok, x.sets - x.invisible),
+            ),
             ("CI coverage", r(x.ci_covered, x.ci_total)),
         ] {
             if !(rate >= 0.9) {
@@ -70,6 +76,28 @@ fn check(rows: &[EffectRow]) {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The cheap always-on variant: one effect, one seed, a 100 s section; every criterion holds.
+#[test]
+fn one_seed_driveline_losses_meets_every_criterion() {
+    let mut o = options("vb-one", 7..8, (0.0, 100.0));
+    o.effects = Some(vec!["driveline_losses".into()]);
+    let (rows, sets) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(sets.len(), 1);
+    assert!(
+        !sets[0].affected.is_empty(),
+        "the effect must show in some signal"
+    );
+    assert_eq!(
+        sets[0].estimates.len(),
+        2,
+        "both loss parameters are fitted"
+    );
+    check(&rows);
 }
 
 #[test]

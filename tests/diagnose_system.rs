@@ -15,12 +15,17 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let ssd = system_ssd(&dir, "hev12_iw");
-    let nominal = vec![("plant.effect_battery_resistance".to_string(), "false".to_string())];
+    let nominal = vec![(
+        "plant.effect_battery_resistance".to_string(),
+        "false".to_string(),
+    )];
     let csv = dir.join("m.csv");
     let truth_r0 = 0.0032;
     let s = synth(&SynthOptions {
         system: Some(ssd.clone()),
-        effect: Some(format!("plant.battery_resistance=battery_r0_cell:{truth_r0}")),
+        effect: Some(format!(
+            "plant.battery_resistance=battery_r0_cell:{truth_r0}"
+        )),
         section: Some((0.0, 80.0)),
         seed: 5,
         out: csv.clone(),
@@ -36,18 +41,28 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     })
     .unwrap();
     assert_eq!(s.truth.kind, "effect");
-    assert!(s.inputs.is_empty(), "a system's record has no input columns");
+    assert!(
+        s.inputs.is_empty(),
+        "a system's record has no input columns"
+    );
     let header = std::fs::read_to_string(&csv).unwrap();
     assert!(header.starts_with("time,plant.vehicle_speed,"));
-    assert!(!header.contains("battery_r0"), "the truth must not be in the CSV");
+    assert!(
+        !header.contains("battery_r0"),
+        "the truth must not be in the CSV"
+    );
     let out = diagnose(&DiagnoseOptions {
         system: Some(ssd),
         measurements: csv,
         sets: nominal,
         apply: true,
-        candidates: ["plant.battery_resistance", "plant.mass", "plant.battery_capacity"]
-            .map(String::from)
-            .to_vec(),
+        candidates: [
+            "plant.battery_resistance",
+            "plant.mass",
+            "plant.battery_capacity",
+        ]
+        .map(String::from)
+        .to_vec(),
         ..Default::default()
     })
     .unwrap();
@@ -72,6 +87,10 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
         .find(|s| s.signal == "plant.battery_voltage")
         .unwrap();
     let red = 1.0 - v.nrmse_after.unwrap() / v.nrmse_before.unwrap();
-    assert!(red >= 0.7, "battery voltage NRMSE reduced by only {:.0} %", 100.0 * red);
+    assert!(
+        red >= 0.7,
+        "battery voltage NRMSE reduced by only {:.0} %",
+        100.0 * red
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

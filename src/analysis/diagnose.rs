@@ -18,6 +18,17 @@
 //! (distance, fuel, energies: they integrate the same errors into random walks) when others
 //! remain.
 //!
+//! # Sensor lag
+//! Every measured signal passed a sensor with some bandwidth; a lag the model lacks leaves a
+//! residual proportional to the signal's rate of change that no physical candidate should be
+//! credited with (and that pulls the fit of one that acts under the same conditions, such as
+//! tyre slip under acceleration). So each signal gets a first-order lag [`sensor_lag`] with its
+//! own time constant in `[0, MAX_SENSOR_LAG_S]`: fitted first on the nominal model (golden
+//! section per signal; the null and the explained fraction are against this), then jointly
+//! with the parameters of every candidate (extra LM coordinates that need no simulation).
+//! The lags enter the covariance, so their uncertainty widens the parameters' intervals; the
+//! metrics of `compare` and `--apply` stay those of the raw model.
+//!
 //! # Training and held-out data
 //! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
 //! held out. (The simulation always runs over the whole record; the split chooses which samples
@@ -29,7 +40,14 @@
 //! averaged over the signals (they see the same errors). Added to it: the other parameter
 //! candidates' uncertainty ([`CONSIDER_TOLERANCE`], +-1 % uniform) propagated through the fit
 //! (consider covariance G V G^T, G = (J^T J)^-1 J^T J_other, one simulation per other
-//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds.
+//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds,
+//! unless the fit's SSR is flatter than its quadratic approximation: along each parameter's
+//! linearised profile path (the others following at their conditional optimum, direction
+//! cov e_i / cov_ii) the reach is widened until the training SSR rises by the likelihood-ratio
+//! threshold t^2 s^2 (see [`profile_reach`]), and the consider part is added in quadrature. A
+//! purely quadratic SSR gives back the linearised interval; a valley bent by an unidentifiable
+//! companion parameter (shaft damping next to a stiffness the data barely see) gives the
+//! wider interval it deserves.
 //!
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
@@ -103,6 +121,10 @@ pub const PARAMETER_TOLERANCE: f64 = 0.02;
 /// The other parameters are taken as known within +-1 % (uniform) when the interval is computed:
 /// their uncertainty is propagated into the fitted parameters (consider covariance).
 pub const CONSIDER_TOLERANCE: f64 = 0.01;
+/// Largest sensor lag fitted [s] (see the module documentation, "Sensor lag").
+pub const MAX_SENSOR_LAG_S: f64 = 1.0;
+/// Scale of the lag coordinates in the fit [s].
+const LAG_SCALE_S: f64 = 0.1;
 /// Number of alternating training / held-out blocks.
 pub const BLOCKS: usize = 10;
 /// Family-wise significance level.
@@ -444,7 +466,11 @@ pub(crate) fn component_sets(
         .filter_map(|p| Some((p.name.strip_prefix(&prefix)?.to_string(), text(&p.value))))
         .collect();
     if let Some(c) = decl.components.iter().find(|c| c.name == comp) {
-        out.extend(c.parameters.iter().map(|p| (p.name.clone(), text(&p.value))));
+        out.extend(
+            c.parameters
+                .iter()
+                .map(|p| (p.name.clone(), text(&p.value))),
+        );
     }
     out.extend(
         sets.iter()
@@ -489,20 +515,62 @@ struct Problem<'a> {
     signals: Vec<(String, Vec<f64>, f64)>,
     train: Vec<bool>,
     base: Vec<(String, String)>,
+    /// Sensor lags of the nominal model's fit [s], one per signal: the start of every fit.
+    lag0: Vec<f64>,
 }
 
 impl Problem<'_> {
-    /// Normalised residuals per signal (NaN at gaps or where the simulation has no value).
-    fn residuals(&self, sim: &SimTraces) -> Vec<Vec<f64>> {
+    /// Normalised residuals per signal (NaN at gaps or where the simulation has no value), the
+    /// simulated signal seen through first-order sensor lags `lags` [s].
+    fn residuals(&self, sim: &SimTraces, lags: &[f64]) -> Vec<Vec<f64>> {
         self.signals
             .iter()
-            .map(|(n, meas, sigma)| {
+            .enumerate()
+            .map(|(k, (n, meas, sigma))| {
                 let s = sim
                     .at_times(n, &self.m.time)
                     .unwrap_or_else(|| vec![f64::NAN; meas.len()]);
+                let s = sensor_lag(&self.m.time, &s, lags.get(k).copied().unwrap_or(0.0));
                 s.iter().zip(meas).map(|(a, b)| (a - b) / sigma).collect()
             })
             .collect()
+    }
+    /// The lag of signal `k` that minimises its training SSR against `sim` (golden section).
+    fn fit_lag(&self, sim: &SimTraces, k: usize) -> f64 {
+        let (n, meas, sigma) = &self.signals[k];
+        let Some(s) = sim.at_times(n, &self.m.time) else {
+            return 0.0;
+        };
+        let cost = |tau: f64| -> f64 {
+            sensor_lag(&self.m.time, &s, tau)
+                .iter()
+                .zip(meas)
+                .enumerate()
+                .filter(|(i, (a, b))| self.train[*i] && a.is_finite() && b.is_finite())
+                .map(|(_, (a, b))| ((a - b) / sigma).powi(2))
+                .sum()
+        };
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (0.0, MAX_SENSOR_LAG_S);
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (cost(c), cost(d));
+        for _ in 0..30 {
+            if fc < fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = cost(c);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = cost(d);
+            }
+        }
+        let best = 0.5 * (a + b);
+        if cost(0.0) <= cost(best) {
+            0.0
+        } else {
+            best
+        }
     }
     /// Flattened finite training residuals (fixed index set from the nominal run: a sample
     /// that becomes non-finite counts as a large residual).
@@ -610,18 +678,45 @@ fn fit_candidate(
         .zip(&scale)
         .map(|(p, s)| (p.hi - p.nominal) / s)
         .collect();
+    // The fit's coordinates: the candidate's parameters, then one sensor lag per signal (a
+    // lag changes no simulation: the last run is reused).
+    let ns = pb.signals.len();
+    let nt = np + ns;
+    let mut lo = lo;
+    let mut hi = hi;
+    lo.extend(std::iter::repeat_n(0.0, ns));
+    hi.extend(std::iter::repeat_n(MAX_SENSOR_LAG_S / LAG_SCALE_S, ns));
+    let lags_of = |th: &[f64]| -> Vec<f64> {
+        th[np..]
+            .iter()
+            .map(|t| (t * LAG_SCALE_S).clamp(0.0, MAX_SENSOR_LAG_S))
+            .collect()
+    };
+    let mut cache: Option<(Vec<f64>, SimTraces)> = None;
     let mut eval = |th: &[f64], runner: &mut Runner| -> Eval {
-        let sim = runner.run(pb.m, &sets_for(&pb.base, c, &to_x(th))).ok()?;
-        let r = pb.residuals(&sim);
+        let sim = match &cache {
+            Some((key, sim)) if key[..] == th[..np] => sim.clone(),
+            _ => {
+                let sim = runner
+                    .run(pb.m, &sets_for(&pb.base, c, &to_x(&th[..np])))
+                    .ok()?;
+                cache = Some((th[..np].to_vec(), sim.clone()));
+                sim
+            }
+        };
+        let r = pb.residuals(&sim, &lags_of(th));
         Some((pb.train_vector(&r, mask), r, sim))
     };
     let (train0, _) = pb.ssr(r0, mask, true);
     let mut th = vec![0.0; np];
+    th.extend(pb.lag0.iter().map(|l| l / LAG_SCALE_S));
     let (mut rv, mut rfull, mut sim) = match eval(&th, runner) {
         Some(e) => e,
         None if np > 0 => {
             // The start point fails: try the middle of the range.
-            th = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+            for i in 0..np {
+                th[i] = 0.5 * (lo[i] + hi[i]);
+            }
             eval(&th, runner).ok_or("the model fails at the parameters' start values")?
         }
         None => return Err("the model fails with the effect switched on".into()),
@@ -635,8 +730,8 @@ fn fit_candidate(
                     runner: &mut Runner,
                     eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
      -> DMatrix<f64> {
-        let mut j = DMatrix::zeros(rv.len(), np);
-        for i in 0..np {
+        let mut j = DMatrix::zeros(rv.len(), nt);
+        for i in 0..nt {
             let mut t2 = th.to_vec();
             let h = if th[i] + fd <= hi[i] { fd } else { -fd };
             t2[i] += h;
@@ -648,8 +743,8 @@ fn fit_candidate(
         }
         j
     };
-    let mut jac = DMatrix::zeros(rv.len(), np);
-    if np > 0 {
+    let mut jac = DMatrix::zeros(rv.len(), nt);
+    if nt > 0 {
         for _ in 0..20 {
             iterations += 1;
             jac = jacobian(&th, &rv, runner, &mut eval);
@@ -660,14 +755,14 @@ fn fit_candidate(
             let ssr_old = ssr;
             while lambda < 1e10 {
                 let mut m = a.clone();
-                for i in 0..np {
+                for i in 0..nt {
                     m[(i, i)] += lambda * a[(i, i)].max(1e-12);
                 }
                 let Some(d) = m.lu().solve(&(-&g)) else {
                     lambda *= 10.0;
                     continue;
                 };
-                let tn: Vec<f64> = (0..np)
+                let tn: Vec<f64> = (0..nt)
                     .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
                     .collect();
                 step_norm = tn
@@ -697,11 +792,12 @@ fn fit_candidate(
         // Sensitivities at the optimum for the interval.
         jac = jacobian(&th, &rv, runner, &mut eval);
     }
-    let x = to_x(&th);
+    let x = to_x(&th[..np]);
+    let lags = lags_of(&th);
     // Confidence intervals.
     let (ntrain, _) = (rv.len(), ());
     let neff_train = pb.n_eff(&rfull, mask, true);
-    let dof = (ntrain as f64 - np as f64).max(1.0);
+    let dof = (ntrain as f64 - nt as f64).max(1.0);
     let s2 = ssr / dof * (ntrain as f64 / neff_train.max(1.0));
     let tq = t_quantile_two_sided(0.05, neff_train.max(2.0));
     let jtj_inv = (jac.transpose() * &jac).try_inverse();
@@ -710,14 +806,14 @@ fn fit_candidate(
         .iter()
         .filter(|n| !c.params.iter().any(|p| p.name == n.name))
         .collect();
-    let mut consider = DMatrix::zeros(np, np);
+    let mut consider = DMatrix::zeros(nt, nt);
     if let (Some(inv), false) = (&jtj_inv, others.is_empty() || np == 0) {
         let mut jn = DMatrix::zeros(rv.len(), others.len());
         for (k, n) in others.iter().enumerate() {
             let mut sets = sets_for(&pb.base, c, &x);
             sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + fd))));
             if let Ok(sim) = runner.run(pb.m, &sets) {
-                let r2 = pb.train_vector(&pb.residuals(&sim), mask);
+                let r2 = pb.train_vector(&pb.residuals(&sim, &lags), mask);
                 if r2.len() == rv.len() {
                     jn.set_column(k, &((r2 - &rv) / fd));
                 }
@@ -727,21 +823,38 @@ fn fit_candidate(
         let var = (CONSIDER_TOLERANCE * CONSIDER_TOLERANCE) / 3.0;
         consider = &g * g.transpose() * var;
     }
-    let cov = jtj_inv.map(|inv| inv * s2 + consider);
+    let cov_stat = jtj_inv.map(|inv| inv * s2);
     let mut parameters = BTreeMap::new();
     let mut nominal = BTreeMap::new();
     for (i, p) in c.params.iter().enumerate() {
-        let se = cov
-            .as_ref()
-            .map(|cv| cv[(i, i)].max(0.0).sqrt() * scale[i])
-            .filter(|v| v.is_finite())
-            .unwrap_or(f64::INFINITY);
+        let var_i = cov_stat.as_ref().map_or(f64::INFINITY, |cv| cv[(i, i)]);
+        let (mut lo_x, mut hi_x) = (p.lo, p.hi);
+        if var_i.is_finite() && var_i > 0.0 {
+            let cv = cov_stat.as_ref().unwrap();
+            let dir: Vec<f64> = (0..nt).map(|k| cv[(k, i)] / var_i).collect();
+            let threshold = tq * tq * s2;
+            let a0 = tq * var_i.sqrt();
+            let cons = tq * tq * consider[(i, i)].max(0.0);
+            let mut side = |sign: f64| -> f64 {
+                let a = profile_reach(a0, threshold, |a| {
+                    let t: Vec<f64> = (0..nt)
+                        .map(|k| (th[k] + sign * a * dir[k]).clamp(lo[k], hi[k]))
+                        .collect();
+                    let at_bound = (sign > 0.0 && t[i] >= hi[i]) || (sign < 0.0 && t[i] <= lo[i]);
+                    let rise = eval(&t, runner).map_or(f64::INFINITY, |e| e.0.norm_squared() - ssr);
+                    (rise, at_bound)
+                });
+                (a * a + cons).sqrt() * scale[i]
+            };
+            lo_x = (x[i] - side(-1.0)).max(p.lo);
+            hi_x = (x[i] + side(1.0)).min(p.hi);
+        }
         parameters.insert(
             p.name.clone(),
             Estimate {
                 value: x[i],
-                ci_low: (x[i] - tq * se).max(p.lo),
-                ci_high: (x[i] + tq * se).min(p.hi),
+                ci_low: lo_x,
+                ci_high: hi_x,
                 unit: p.unit.clone().unwrap_or_default(),
             },
         );
@@ -779,7 +892,7 @@ fn fit_candidate(
         } else {
             runner
                 .run(pb.m, &sets_for(&pb.base, c, &xc))
-                .map(|sim| pb.ssr(&pb.residuals(&sim), mask, false).0)
+                .map(|sim| pb.ssr(&pb.residuals(&sim, &lags), mask, false).0)
                 .unwrap_or(h0)
         });
     }
@@ -816,6 +929,70 @@ fn fit_candidate(
         },
         sets: sets_for(&[], c, &x),
     })
+}
+
+/// How far along a profile path the training SSR rises by less than `threshold`: `rise(a)`
+/// gives the rise at distance `a` and whether the path has reached the parameter's bound. Starts
+/// at the linearised reach `a0` (where a quadratic SSR rises by exactly the threshold); where
+/// the SSR is flatter than the quadratic, doubles the reach until it rises enough (or the bound
+/// stops it), then bisects. Never returns less than `a0`: a steeper SSR keeps the linearised
+/// interval.
+fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, bool)) -> f64 {
+    let (r, bound) = rise(a0);
+    if r >= threshold || bound {
+        return a0;
+    }
+    let (mut inside, mut outside) = (a0, None);
+    let mut a = a0;
+    for _ in 0..8 {
+        a *= 2.0;
+        let (r, bound) = rise(a);
+        if r >= threshold {
+            outside = Some(a);
+            break;
+        }
+        inside = a;
+        if bound {
+            return a;
+        }
+    }
+    let Some(mut out) = outside else {
+        return inside;
+    };
+    for _ in 0..3 {
+        let mid = 0.5 * (inside + out);
+        if rise(mid).0 >= threshold {
+            out = mid;
+        } else {
+            inside = mid;
+        }
+    }
+    out
+}
+
+/// A first-order sensor lag with time constant `tau` [s] on samples at times `t` (exact
+/// discretisation of the lag for a signal held over each interval; NaN samples pass through
+/// and do not disturb the state).
+pub fn sensor_lag(t: &[f64], x: &[f64], tau: f64) -> Vec<f64> {
+    if tau <= 0.0 {
+        return x.to_vec();
+    }
+    let mut y = f64::NAN;
+    let mut out = Vec::with_capacity(x.len());
+    for (i, &v) in x.iter().enumerate() {
+        if !v.is_finite() {
+            out.push(v);
+            continue;
+        }
+        if y.is_finite() && i > 0 {
+            let dt = (t[i] - t[i - 1]).max(0.0);
+            y += (1.0 - (-dt / tau).exp()) * (v - y);
+        } else {
+            y = v;
+        }
+        out.push(y);
+    }
+    out
 }
 
 /// Where the fitted candidate changes the simulated signals by more than 3 noise sigmas.
@@ -912,7 +1089,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
             let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
-            (m, candidates(&fmu.md, &o.sets), parameter_candidates(&fmu.md, &o.sets), vec![])
+            (
+                m,
+                candidates(&fmu.md, &o.sets),
+                parameter_candidates(&fmu.md, &o.sets),
+                vec![],
+            )
         }
         Some(path) => {
             let (decl, mds) = system_descriptions(path)?;
@@ -992,13 +1174,20 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 .is_multiple_of(2)
         })
         .collect();
-    let pb = Problem {
+    let mut pb = Problem {
         m: &m,
         signals,
         train: train.clone(),
         base: o.sets.clone(),
+        lag0: vec![],
     };
-    let r0 = pb.residuals(&sim0);
+    // The nominal model seen through its best sensor lags: the baseline every candidate must
+    // beat (a candidate gets no credit for what a lag explains).
+    pb.lag0 = (0..pb.signals.len())
+        .map(|k| pb.fit_lag(&sim0, k))
+        .collect();
+    let pb = pb;
+    let r0 = pb.residuals(&sim0, &pb.lag0);
     let mask: Vec<Vec<bool>> = r0
         .iter()
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
@@ -1238,5 +1427,41 @@ mod tests {
         assert!(glob("rolling_f*", "rolling_f1"));
         assert!(glob("*efficiency*", "motor_efficiency_peak"));
         assert!(glob("initial_*", "initial_speed"));
+    }
+
+    #[test]
+    fn sensor_lag_is_a_first_order_lag() {
+        let t: Vec<f64> = (0..=20).map(|k| k as f64 * 0.05).collect();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&ti| if ti > 0.0 { 1.0 } else { 0.0 })
+            .collect();
+        let y = sensor_lag(&t, &x, 0.5);
+        // Step response 1 - exp(-(t - dt) / tau) of a signal held over each interval.
+        assert!(
+            (y[11] - (1.0 - (-0.5f64 / 0.5).exp())).abs() < 1e-12,
+            "{}",
+            y[11]
+        );
+        assert_eq!(sensor_lag(&t, &x, 0.0), x);
+        let mut g = x.clone();
+        g[5] = f64::NAN;
+        let z = sensor_lag(&t, &g, 0.5);
+        assert!(z[5].is_nan() && (z[6] - y[6]).abs() < 0.2);
+    }
+
+    #[test]
+    fn profile_reach_widens_only_where_the_ssr_is_flat() {
+        // Quadratic SSR rise a^2 reaching the threshold 4 at a0 = 2: the linearised reach.
+        assert_eq!(profile_reach(2.0, 4.0, |a| (a * a, false)), 2.0);
+        // Steeper than quadratic: still a0.
+        assert_eq!(profile_reach(2.0, 4.0, |a| (10.0 * a * a, false)), 2.0);
+        // Four times flatter: the threshold is reached at a = 4 (bisected to within 1/8 of the
+        // last doubling, from above).
+        let a = profile_reach(2.0, 4.0, |a| (0.25 * a * a, false));
+        assert!((4.0..=4.5).contains(&a), "{a}");
+        // Flat until the bound at a = 5: stops there (the caller clips to the bound).
+        let b = profile_reach(2.0, 4.0, |a| (0.0, a >= 5.0));
+        assert!((5.0..=8.0).contains(&b), "{b}");
     }
 }

@@ -25,7 +25,9 @@
 //!   hidden effect hardly moves cannot lose 70 % of its error). A set with no affected signal
 //!   is counted as "invisible";
 //! * apply reduction: after `--apply`, every affected signal's NRMSE fell by at least 70 %;
-//!   within floor: every affected signal ends within 1.5 times its noise floor;
+//!   within floor: every affected signal ends within 1.5 times its noise floor; both rates are
+//!   over the visible sets (those with an affected signal: on an invisible set the criteria
+//!   are vacuous, and the table counts them apart);
 //! * CI coverage: per parameter of the hidden effect, its truth lies in `[ci_low, ci_high]` of
 //!   the effect's entry in the ranking (wherever it is ranked).
 
@@ -96,6 +98,7 @@ pub struct EffectRow {
     pub found: usize,
     pub clean_none: usize,
     pub invisible: usize,
+    /// Of the visible sets.
     pub apply_reduction_ok: usize,
     pub within_floor_ok: usize,
     /// Median over the sets of the smallest NRMSE reduction of the affected signals.
@@ -257,10 +260,8 @@ pub fn run_set(
             && affected
                 .iter()
                 .all(|(_, _, b, a)| 1.0 - a / b >= MIN_APPLY_REDUCTION);
-        floor_ok = !affected.is_empty()
-            && affected
-                .iter()
-                .all(|(_, fl, _, a)| *a <= FLOOR_FACTOR * fl);
+        floor_ok =
+            !affected.is_empty() && affected.iter().all(|(_, fl, _, a)| *a <= FLOOR_FACTOR * fl);
     } else {
         // No apply (verdict none): the affected signals still tell whether the effect showed.
         let before = super::compare::compare(&super::compare::CompareOptions {
@@ -315,7 +316,11 @@ pub fn run_set(
         apply_reduction_ok: red_ok,
         within_floor_ok: floor_ok,
         clean_verdict: dc.verdict,
-        clean_top: dc.ranking.first().map(|r| r.candidate.clone()).unwrap_or_default(),
+        clean_top: dc
+            .ranking
+            .first()
+            .map(|r| r.candidate.clone())
+            .unwrap_or_default(),
     })
 }
 
@@ -433,8 +438,8 @@ pub fn table(rows: &[EffectRow]) -> String {
     };
     let mut s = String::from(
         "| effect | ranked first | found (first + verdict effect) | none on clean sets | \
-         apply: NRMSE -70 % | within 1.5x noise floor | median reduction | CI covers truth | \
-         invisible |\n|---|---|---|---|---|---|---|---|---|\n",
+         apply: NRMSE -70 % (visible sets) | within 1.5x noise floor (visible sets) | median \
+         reduction | CI covers truth | invisible sets |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s.push_str(&format!(
@@ -443,8 +448,8 @@ pub fn table(rows: &[EffectRow]) -> String {
             pct(r.ranked_first, r.sets),
             pct(r.found, r.sets),
             pct(r.clean_none, r.sets),
-            pct(r.apply_reduction_ok, r.sets),
-            pct(r.within_floor_ok, r.sets),
+            pct(r.apply_reduction_ok, r.sets - r.invisible),
+            pct(r.within_floor_ok, r.sets - r.invisible),
             100.0 * r.median_reduction,
             pct(r.ci_covered, r.ci_total),
             r.invisible

@@ -615,7 +615,8 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     };
     let (t0, t1) = o.section.unwrap_or((
         decl.start_time.unwrap_or(0.0),
-        decl.stop_time.ok_or("the system has no stop time; give --section")?,
+        decl.stop_time
+            .ok_or("the system has no stop time; give --section")?,
     ));
     if t1 <= t0 + h {
         return Err(format!("section {t0} s .. {t1} s is too short"));
@@ -703,7 +704,9 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
             .split_once('.')
             .is_some_and(|(c, n)| md_of(c).is_some_and(|md| md.var(n).is_some()));
         if !known {
-            return Err(format!("--param {k}: the system has no such parameter (component.variable)"));
+            return Err(format!(
+                "--param {k}: the system has no such parameter (component.variable)"
+            ));
         }
         mis.insert(k.clone(), x);
         if let Some(n0) = nominal_of(k) {

@@ -181,7 +181,9 @@ pub fn system_ssd(dir: &Path, name: &str) -> PathBuf {
     let lib_path = this_build_cdylib();
     let lib = std::fs::read(&lib_path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", lib_path.display()));
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("systems").join(name);
+    let src = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("systems")
+        .join(name);
     let root = dir.join(name);
     let text = std::fs::read_to_string(src.join("SystemStructure.ssd")).unwrap();
     let read = hevfmu::runner::ssd::reader_for_dir(&src);
