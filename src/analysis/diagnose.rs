@@ -1439,9 +1439,9 @@ mod tests {
         let y = sensor_lag(&t, &x, 0.5);
         // Step response 1 - exp(-(t - dt) / tau) of a signal held over each interval.
         assert!(
-            (y[11] - (1.0 - (-0.5f64 / 0.5).exp())).abs() < 1e-12,
+            (y[10] - (1.0 - (-0.5f64 / 0.5).exp())).abs() < 1e-12,
             "{}",
-            y[11]
+            y[10]
         );
         assert_eq!(sensor_lag(&t, &x, 0.0), x);
         let mut g = x.clone();
