@@ -800,7 +800,25 @@ fn fit_candidate(
     let dof = (ntrain as f64 - nt as f64).max(1.0);
     let s2 = ssr / dof * (ntrain as f64 / neff_train.max(1.0));
     let tq = t_quantile_two_sided(0.05, neff_train.max(2.0));
-    let jtj_inv = (jac.transpose() * &jac).try_inverse();
+    // A lag at zero has no sensitivity (a lag much shorter than the sample interval changes
+    // no sample): such coordinates are left out of the inverse rather than making it singular.
+    // A parameter of the candidate without sensitivity still makes it singular: its interval
+    // is then its whole range.
+    let keep: Vec<usize> = (0..nt)
+        .filter(|&k| k < np || jac.column(k).norm() > 0.0)
+        .collect();
+    let jtj_inv = {
+        let jr = jac.select_columns(&keep);
+        (jr.transpose() * &jr).try_inverse().map(|inv_r| {
+            let mut inv = DMatrix::zeros(nt, nt);
+            for (a, &ka) in keep.iter().enumerate() {
+                for (b, &kb) in keep.iter().enumerate() {
+                    inv[(ka, kb)] = inv_r[(a, b)];
+                }
+            }
+            inv
+        })
+    };
     // Consider covariance: sensitivities of the training residual to the other parameters.
     let others: Vec<&FitParam> = nuisance
         .iter()
