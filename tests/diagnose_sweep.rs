@@ -70,7 +70,7 @@ fn check(rows: &[EffectRow]) {
             ),
             ("CI coverage", r(x.ci_covered, x.ci_total)),
         ] {
-            if !(rate >= 0.9) {
+            if rate.is_nan() || rate < 0.9 {
                 failures.push(format!("{}: {what} {:.0} %", x.effect, 100.0 * rate));
             }
         }
