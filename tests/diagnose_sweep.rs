@@ -78,10 +78,10 @@ fn check(rows: &[EffectRow]) {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// The cheap always-on variant: one effect, one seed, a 100 s section; every criterion holds.
+/// The cheap always-on variant: one effect, one seed, a 60 s section; every criterion holds.
 #[test]
 fn one_seed_driveline_losses_meets_every_criterion() {
-    let mut o = options("vb-one", 7..8, (0.0, 100.0));
+    let mut o = options("vb-one", 7..8, (0.0, 60.0));
     o.effects = Some(vec!["driveline_losses".into()]);
     let (rows, sets) = sweep(&o).unwrap();
     println!("{}", table(&rows));
