@@ -18,6 +18,17 @@
 //! (distance, fuel, energies: they integrate the same errors into random walks) when others
 //! remain.
 //!
+//! # Sensor lag
+//! Every measured signal passed a sensor with some bandwidth; a lag the model lacks leaves a
+//! residual proportional to the signal's rate of change that no physical candidate should be
+//! credited with (and that pulls the fit of one that acts under the same conditions, such as
+//! tyre slip under acceleration). So each signal gets a first-order lag [`sensor_lag`] with its
+//! own time constant in `[0, MAX_SENSOR_LAG_S]`: fitted first on the nominal model (golden
+//! section per signal; the null and the explained fraction are against this), then jointly
+//! with the parameters of every candidate (extra LM coordinates that need no simulation).
+//! The lags enter the covariance, so their uncertainty widens the parameters' intervals; the
+//! metrics of `compare` and `--apply` stay those of the raw model.
+//!
 //! # Training and held-out data
 //! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
 //! held out. (The simulation always runs over the whole record; the split chooses which samples
@@ -29,7 +40,14 @@
 //! averaged over the signals (they see the same errors). Added to it: the other parameter
 //! candidates' uncertainty ([`CONSIDER_TOLERANCE`], +-1 % uniform) propagated through the fit
 //! (consider covariance G V G^T, G = (J^T J)^-1 J^T J_other, one simulation per other
-//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds.
+//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds,
+//! unless the fit's SSR is flatter than its quadratic approximation: along each parameter's
+//! linearised profile path (the others following at their conditional optimum, direction
+//! cov e_i / cov_ii) the reach is widened until the training SSR rises by the likelihood-ratio
+//! threshold t^2 s^2 (see [`profile_reach`]), and the consider part is added in quadrature. A
+//! purely quadratic SSR gives back the linearised interval; a valley bent by an unidentifiable
+//! companion parameter (shaft damping next to a stiffness the data barely see) gives the
+//! wider interval it deserves.
 //!
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
@@ -49,13 +67,15 @@
 //! at least 1 s long; the 12 strongest, in time order).
 
 use super::compare::{
-    compare, is_total, simulate_fmu, CompareOptions, ModelSource, Outcome, SimTraces,
+    compare, is_total, run_system, simulate_fmu, system_classifier, system_descriptions,
+    system_options, CompareOptions, ModelSource, Outcome, SimTraces,
 };
 use super::measurements::{self, Measurements};
 use super::stats::{effective_samples, f_sf, lag1_autocorrelation, t_quantile_two_sided};
 use super::windows::{noise_sigma, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
 use crate::runner::fmu::{Fmu, ModelDescription, VarType};
+use crate::runner::master::System;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -101,6 +121,10 @@ pub const PARAMETER_TOLERANCE: f64 = 0.02;
 /// The other parameters are taken as known within +-1 % (uniform) when the interval is computed:
 /// their uncertainty is propagated into the fitted parameters (consider covariance).
 pub const CONSIDER_TOLERANCE: f64 = 0.01;
+/// Largest sensor lag fitted [s] (see the module documentation, "Sensor lag").
+pub const MAX_SENSOR_LAG_S: f64 = 1.0;
+/// Scale of the lag coordinates in the fit [s].
+const LAG_SCALE_S: f64 = 0.1;
 /// Number of alternating training / held-out blocks.
 pub const BLOCKS: usize = 10;
 /// Family-wise significance level.
@@ -336,10 +360,17 @@ pub struct DiagnoseOutcome {
 
 #[derive(Clone, Debug)]
 pub struct DiagnoseOptions {
+    /// The lone plant FMU (unless `system` is given).
     pub fmu: PathBuf,
+    /// A closed-loop system (`.ssp` or `.ssd`) instead of a lone FMU: variables, sets and
+    /// candidates are named `component.variable`.
+    pub system: Option<PathBuf>,
     pub measurements: PathBuf,
     pub sets: Vec<(String, String)>,
     pub apply: bool,
+    /// Only these candidates (named as in the ranking); empty: all of them. The test counts
+    /// only the candidates considered (Bonferroni over them).
+    pub candidates: Vec<String>,
     /// Parallel workers (each with its own FMU instance); 0 = available cores.
     pub threads: usize,
     pub alpha: f64,
@@ -349,35 +380,132 @@ impl Default for DiagnoseOptions {
     fn default() -> Self {
         DiagnoseOptions {
             fmu: PathBuf::new(),
+            system: None,
             measurements: PathBuf::new(),
             sets: vec![],
             apply: false,
+            candidates: vec![],
             threads: 0,
             alpha: ALPHA,
         }
     }
 }
 
-/// One FMU instance re-run many times (fmi2Reset between runs; reloaded after a failure).
+/// What a worker simulates: a lone FMU (unpacked folder) or a system (its path and the
+/// variables to record).
+enum Model<'a> {
+    Fmu(&'a Path),
+    System(&'a Path, &'a [String]),
+}
+
+/// One FMU instance (or one loaded system) re-run many times (fmi2Reset between runs; reloaded
+/// after a failure).
 struct Runner<'a> {
-    dir: &'a Path,
+    model: &'a Model<'a>,
     fmu: Option<Fmu>,
+    system: Option<System>,
     runs: usize,
 }
 
-impl Runner<'_> {
-    fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
-        if self.fmu.is_none() {
-            self.fmu = Some(Fmu::load(self.dir, "diagnose", false)?);
+impl<'a> Runner<'a> {
+    fn new(model: &'a Model<'a>) -> Self {
+        Runner {
+            model,
+            fmu: None,
+            system: None,
+            runs: 0,
         }
-        let fmu = self.fmu.as_mut().unwrap();
-        self.runs += 1;
-        let r = simulate_fmu(fmu, m, sets, None, false);
-        if r.is_err() || fmu.reset().is_err() {
-            self.fmu = None;
-        }
-        r
     }
+    fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
+        self.runs += 1;
+        match self.model {
+            Model::Fmu(dir) => {
+                if self.fmu.is_none() {
+                    self.fmu = Some(Fmu::load(dir, "diagnose", false)?);
+                }
+                let fmu = self.fmu.as_mut().unwrap();
+                let r = simulate_fmu(fmu, m, sets, None, false);
+                if r.is_err() || fmu.reset().is_err() {
+                    self.fmu = None;
+                }
+                r
+            }
+            Model::System(path, record) => {
+                let opts = system_options(m, sets, record.to_vec(), None);
+                if self.system.is_none() {
+                    self.system = Some(System::load(path, &opts)?);
+                }
+                let r = run_system(self.system.as_mut().unwrap(), &opts);
+                if r.is_err() {
+                    self.system = None;
+                }
+                r
+            }
+        }
+    }
+}
+
+/// The sets that configure component `comp` of a system, as `variable=value` texts: the
+/// system-level and component-level parameter sets, then `sets` (`comp.variable`).
+pub(crate) fn component_sets(
+    decl: &crate::runner::ssd::SystemDecl,
+    comp: &str,
+    sets: &[(String, String)],
+) -> Vec<(String, String)> {
+    use crate::runner::ssd::Value;
+    let text = |v: &Value| match v {
+        Value::Real(x) => format!("{x}"),
+        Value::Integer(x) => format!("{x}"),
+        Value::Boolean(b) => format!("{b}"),
+        Value::String(t) => t.clone(),
+    };
+    let prefix = format!("{comp}.");
+    let mut out: Vec<(String, String)> = decl
+        .parameters
+        .iter()
+        .filter_map(|p| Some((p.name.strip_prefix(&prefix)?.to_string(), text(&p.value))))
+        .collect();
+    if let Some(c) = decl.components.iter().find(|c| c.name == comp) {
+        out.extend(
+            c.parameters
+                .iter()
+                .map(|p| (p.name.clone(), text(&p.value))),
+        );
+    }
+    out.extend(
+        sets.iter()
+            .filter_map(|(k, v)| Some((k.strip_prefix(&prefix)?.to_string(), v.clone()))),
+    );
+    out
+}
+
+/// Candidates and nuisance parameters of a system: those of every component that declares an
+/// effect catalogue (the physical models; the controllers' parameters are software, known
+/// exactly), named `component.name`.
+fn system_candidates(
+    decl: &crate::runner::ssd::SystemDecl,
+    mds: &[(String, ModelDescription)],
+    sets: &[(String, String)],
+) -> (Vec<CandidateSpec>, Vec<FitParam>) {
+    let (mut cands, mut nuisance) = (Vec::new(), Vec::new());
+    for (comp, md) in mds.iter().filter(|(_, md)| !md.effects.is_empty()) {
+        let cs = component_sets(decl, comp, sets);
+        let q = |n: &str| format!("{comp}.{n}");
+        let fp = |p: FitParam| FitParam {
+            name: q(&p.name),
+            ..p
+        };
+        for c in candidates(md, &cs) {
+            cands.push(CandidateSpec {
+                name: q(&c.name),
+                kind: c.kind,
+                switch: c.switch.iter().map(|(k, v)| (q(k), v.clone())).collect(),
+                params: c.params.into_iter().map(fp).collect(),
+            });
+        }
+        nuisance.extend(parameter_candidates(md, &cs).into_iter().map(fp));
+    }
+    (cands, nuisance)
 }
 
 /// The fitting problem: measured signals, their noise, the split.
@@ -387,20 +515,62 @@ struct Problem<'a> {
     signals: Vec<(String, Vec<f64>, f64)>,
     train: Vec<bool>,
     base: Vec<(String, String)>,
+    /// Sensor lags of the nominal model's fit [s], one per signal: the start of every fit.
+    lag0: Vec<f64>,
 }
 
 impl Problem<'_> {
-    /// Normalised residuals per signal (NaN at gaps or where the simulation has no value).
-    fn residuals(&self, sim: &SimTraces) -> Vec<Vec<f64>> {
+    /// Normalised residuals per signal (NaN at gaps or where the simulation has no value), the
+    /// simulated signal seen through first-order sensor lags `lags` [s].
+    fn residuals(&self, sim: &SimTraces, lags: &[f64]) -> Vec<Vec<f64>> {
         self.signals
             .iter()
-            .map(|(n, meas, sigma)| {
+            .enumerate()
+            .map(|(k, (n, meas, sigma))| {
                 let s = sim
                     .at_times(n, &self.m.time)
                     .unwrap_or_else(|| vec![f64::NAN; meas.len()]);
+                let s = sensor_lag(&self.m.time, &s, lags.get(k).copied().unwrap_or(0.0));
                 s.iter().zip(meas).map(|(a, b)| (a - b) / sigma).collect()
             })
             .collect()
+    }
+    /// The lag of signal `k` that minimises its training SSR against `sim` (golden section).
+    fn fit_lag(&self, sim: &SimTraces, k: usize) -> f64 {
+        let (n, meas, sigma) = &self.signals[k];
+        let Some(s) = sim.at_times(n, &self.m.time) else {
+            return 0.0;
+        };
+        let cost = |tau: f64| -> f64 {
+            sensor_lag(&self.m.time, &s, tau)
+                .iter()
+                .zip(meas)
+                .enumerate()
+                .filter(|(i, (a, b))| self.train[*i] && a.is_finite() && b.is_finite())
+                .map(|(_, (a, b))| ((a - b) / sigma).powi(2))
+                .sum()
+        };
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (0.0, MAX_SENSOR_LAG_S);
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (cost(c), cost(d));
+        for _ in 0..30 {
+            if fc < fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = cost(c);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = cost(d);
+            }
+        }
+        let best = 0.5 * (a + b);
+        if cost(0.0) <= cost(best) {
+            0.0
+        } else {
+            best
+        }
     }
     /// Flattened finite training residuals (fixed index set from the nominal run: a sample
     /// that becomes non-finite counts as a large residual).
@@ -508,18 +678,45 @@ fn fit_candidate(
         .zip(&scale)
         .map(|(p, s)| (p.hi - p.nominal) / s)
         .collect();
+    // The fit's coordinates: the candidate's parameters, then one sensor lag per signal (a
+    // lag changes no simulation: the last run is reused).
+    let ns = pb.signals.len();
+    let nt = np + ns;
+    let mut lo = lo;
+    let mut hi = hi;
+    lo.extend(std::iter::repeat_n(0.0, ns));
+    hi.extend(std::iter::repeat_n(MAX_SENSOR_LAG_S / LAG_SCALE_S, ns));
+    let lags_of = |th: &[f64]| -> Vec<f64> {
+        th[np..]
+            .iter()
+            .map(|t| (t * LAG_SCALE_S).clamp(0.0, MAX_SENSOR_LAG_S))
+            .collect()
+    };
+    let mut cache: Option<(Vec<f64>, SimTraces)> = None;
     let mut eval = |th: &[f64], runner: &mut Runner| -> Eval {
-        let sim = runner.run(pb.m, &sets_for(&pb.base, c, &to_x(th))).ok()?;
-        let r = pb.residuals(&sim);
+        let sim = match &cache {
+            Some((key, sim)) if key[..] == th[..np] => sim.clone(),
+            _ => {
+                let sim = runner
+                    .run(pb.m, &sets_for(&pb.base, c, &to_x(&th[..np])))
+                    .ok()?;
+                cache = Some((th[..np].to_vec(), sim.clone()));
+                sim
+            }
+        };
+        let r = pb.residuals(&sim, &lags_of(th));
         Some((pb.train_vector(&r, mask), r, sim))
     };
     let (train0, _) = pb.ssr(r0, mask, true);
     let mut th = vec![0.0; np];
+    th.extend(pb.lag0.iter().map(|l| l / LAG_SCALE_S));
     let (mut rv, mut rfull, mut sim) = match eval(&th, runner) {
         Some(e) => e,
         None if np > 0 => {
             // The start point fails: try the middle of the range.
-            th = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+            for i in 0..np {
+                th[i] = 0.5 * (lo[i] + hi[i]);
+            }
             eval(&th, runner).ok_or("the model fails at the parameters' start values")?
         }
         None => return Err("the model fails with the effect switched on".into()),
@@ -533,8 +730,8 @@ fn fit_candidate(
                     runner: &mut Runner,
                     eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
      -> DMatrix<f64> {
-        let mut j = DMatrix::zeros(rv.len(), np);
-        for i in 0..np {
+        let mut j = DMatrix::zeros(rv.len(), nt);
+        for i in 0..nt {
             let mut t2 = th.to_vec();
             let h = if th[i] + fd <= hi[i] { fd } else { -fd };
             t2[i] += h;
@@ -546,8 +743,8 @@ fn fit_candidate(
         }
         j
     };
-    let mut jac = DMatrix::zeros(rv.len(), np);
-    if np > 0 {
+    let mut jac = DMatrix::zeros(rv.len(), nt);
+    if nt > 0 {
         for _ in 0..20 {
             iterations += 1;
             jac = jacobian(&th, &rv, runner, &mut eval);
@@ -558,14 +755,14 @@ fn fit_candidate(
             let ssr_old = ssr;
             while lambda < 1e10 {
                 let mut m = a.clone();
-                for i in 0..np {
+                for i in 0..nt {
                     m[(i, i)] += lambda * a[(i, i)].max(1e-12);
                 }
                 let Some(d) = m.lu().solve(&(-&g)) else {
                     lambda *= 10.0;
                     continue;
                 };
-                let tn: Vec<f64> = (0..np)
+                let tn: Vec<f64> = (0..nt)
                     .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
                     .collect();
                 step_norm = tn
@@ -595,27 +792,46 @@ fn fit_candidate(
         // Sensitivities at the optimum for the interval.
         jac = jacobian(&th, &rv, runner, &mut eval);
     }
-    let x = to_x(&th);
+    let x = to_x(&th[..np]);
+    let lags = lags_of(&th);
     // Confidence intervals.
     let (ntrain, _) = (rv.len(), ());
     let neff_train = pb.n_eff(&rfull, mask, true);
-    let dof = (ntrain as f64 - np as f64).max(1.0);
+    let dof = (ntrain as f64 - nt as f64).max(1.0);
     let s2 = ssr / dof * (ntrain as f64 / neff_train.max(1.0));
     let tq = t_quantile_two_sided(0.05, neff_train.max(2.0));
-    let jtj_inv = (jac.transpose() * &jac).try_inverse();
+    // A lag at zero has no sensitivity (a lag much shorter than the sample interval changes
+    // no sample): such coordinates are left out of the inverse rather than making it singular.
+    // A parameter of the candidate without sensitivity still makes it singular: its interval
+    // is then its whole range.
+    let keep: Vec<usize> = (0..nt)
+        .filter(|&k| k < np || jac.column(k).norm() > 0.0)
+        .collect();
+    let jtj_inv = {
+        let jr = jac.select_columns(&keep);
+        (jr.transpose() * &jr).try_inverse().map(|inv_r| {
+            let mut inv = DMatrix::zeros(nt, nt);
+            for (a, &ka) in keep.iter().enumerate() {
+                for (b, &kb) in keep.iter().enumerate() {
+                    inv[(ka, kb)] = inv_r[(a, b)];
+                }
+            }
+            inv
+        })
+    };
     // Consider covariance: sensitivities of the training residual to the other parameters.
     let others: Vec<&FitParam> = nuisance
         .iter()
         .filter(|n| !c.params.iter().any(|p| p.name == n.name))
         .collect();
-    let mut consider = DMatrix::zeros(np, np);
+    let mut consider = DMatrix::zeros(nt, nt);
     if let (Some(inv), false) = (&jtj_inv, others.is_empty() || np == 0) {
         let mut jn = DMatrix::zeros(rv.len(), others.len());
         for (k, n) in others.iter().enumerate() {
             let mut sets = sets_for(&pb.base, c, &x);
             sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + fd))));
             if let Ok(sim) = runner.run(pb.m, &sets) {
-                let r2 = pb.train_vector(&pb.residuals(&sim), mask);
+                let r2 = pb.train_vector(&pb.residuals(&sim, &lags), mask);
                 if r2.len() == rv.len() {
                     jn.set_column(k, &((r2 - &rv) / fd));
                 }
@@ -625,21 +841,38 @@ fn fit_candidate(
         let var = (CONSIDER_TOLERANCE * CONSIDER_TOLERANCE) / 3.0;
         consider = &g * g.transpose() * var;
     }
-    let cov = jtj_inv.map(|inv| inv * s2 + consider);
+    let cov_stat = jtj_inv.map(|inv| inv * s2);
     let mut parameters = BTreeMap::new();
     let mut nominal = BTreeMap::new();
     for (i, p) in c.params.iter().enumerate() {
-        let se = cov
-            .as_ref()
-            .map(|cv| cv[(i, i)].max(0.0).sqrt() * scale[i])
-            .filter(|v| v.is_finite())
-            .unwrap_or(f64::INFINITY);
+        let var_i = cov_stat.as_ref().map_or(f64::INFINITY, |cv| cv[(i, i)]);
+        let (mut lo_x, mut hi_x) = (p.lo, p.hi);
+        if var_i.is_finite() && var_i > 0.0 {
+            let cv = cov_stat.as_ref().unwrap();
+            let dir: Vec<f64> = (0..nt).map(|k| cv[(k, i)] / var_i).collect();
+            let threshold = tq * tq * s2;
+            let a0 = tq * var_i.sqrt();
+            let cons = tq * tq * consider[(i, i)].max(0.0);
+            let mut side = |sign: f64| -> f64 {
+                let a = profile_reach(a0, threshold, |a| {
+                    let t: Vec<f64> = (0..nt)
+                        .map(|k| (th[k] + sign * a * dir[k]).clamp(lo[k], hi[k]))
+                        .collect();
+                    let at_bound = (sign > 0.0 && t[i] >= hi[i]) || (sign < 0.0 && t[i] <= lo[i]);
+                    let rise = eval(&t, runner).map_or(f64::INFINITY, |e| e.0.norm_squared() - ssr);
+                    (rise, at_bound)
+                });
+                (a * a + cons).sqrt() * scale[i]
+            };
+            lo_x = (x[i] - side(-1.0)).max(p.lo);
+            hi_x = (x[i] + side(1.0)).min(p.hi);
+        }
         parameters.insert(
             p.name.clone(),
             Estimate {
                 value: x[i],
-                ci_low: (x[i] - tq * se).max(p.lo),
-                ci_high: (x[i] + tq * se).min(p.hi),
+                ci_low: lo_x,
+                ci_high: hi_x,
                 unit: p.unit.clone().unwrap_or_default(),
             },
         );
@@ -677,7 +910,7 @@ fn fit_candidate(
         } else {
             runner
                 .run(pb.m, &sets_for(&pb.base, c, &xc))
-                .map(|sim| pb.ssr(&pb.residuals(&sim), mask, false).0)
+                .map(|sim| pb.ssr(&pb.residuals(&sim, &lags), mask, false).0)
                 .unwrap_or(h0)
         });
     }
@@ -714,6 +947,70 @@ fn fit_candidate(
         },
         sets: sets_for(&[], c, &x),
     })
+}
+
+/// How far along a profile path the training SSR rises by less than `threshold`: `rise(a)`
+/// gives the rise at distance `a` and whether the path has reached the parameter's bound. Starts
+/// at the linearised reach `a0` (where a quadratic SSR rises by exactly the threshold); where
+/// the SSR is flatter than the quadratic, doubles the reach until it rises enough (or the bound
+/// stops it), then bisects. Never returns less than `a0`: a steeper SSR keeps the linearised
+/// interval.
+fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, bool)) -> f64 {
+    let (r, bound) = rise(a0);
+    if r >= threshold || bound {
+        return a0;
+    }
+    let (mut inside, mut outside) = (a0, None);
+    let mut a = a0;
+    for _ in 0..8 {
+        a *= 2.0;
+        let (r, bound) = rise(a);
+        if r >= threshold {
+            outside = Some(a);
+            break;
+        }
+        inside = a;
+        if bound {
+            return a;
+        }
+    }
+    let Some(mut out) = outside else {
+        return inside;
+    };
+    for _ in 0..3 {
+        let mid = 0.5 * (inside + out);
+        if rise(mid).0 >= threshold {
+            out = mid;
+        } else {
+            inside = mid;
+        }
+    }
+    out
+}
+
+/// A first-order sensor lag with time constant `tau` [s] on samples at times `t` (exact
+/// discretisation of the lag for a signal held over each interval; NaN samples pass through
+/// and do not disturb the state).
+pub fn sensor_lag(t: &[f64], x: &[f64], tau: f64) -> Vec<f64> {
+    if tau <= 0.0 {
+        return x.to_vec();
+    }
+    let mut y = f64::NAN;
+    let mut out = Vec::with_capacity(x.len());
+    for (i, &v) in x.iter().enumerate() {
+        if !v.is_finite() {
+            out.push(v);
+            continue;
+        }
+        if y.is_finite() && i > 0 {
+            let dt = (t[i] - t[i - 1]).max(0.0);
+            y += (1.0 - (-dt / tau).exp()) * (v - y);
+        } else {
+            y = v;
+        }
+        out.push(y);
+    }
+    out
 }
 
 /// Where the fitted candidate changes the simulated signals by more than 3 noise sigmas.
@@ -776,7 +1073,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let mut warnings = Vec::new();
     // Unpack once; every worker instantiates from the folder.
     let _tmp;
-    let dir: PathBuf = if o.fmu.is_dir() {
+    let dir: PathBuf = if o.system.is_some() {
+        PathBuf::new()
+    } else if o.fmu.is_dir() {
         o.fmu.clone()
     } else {
         if !o.fmu.exists() {
@@ -790,7 +1089,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     // Baseline comparison (metrics, failing windows, traces for the report).
     let copts = CompareOptions {
-        model: ModelSource::Fmu(dir.clone()),
+        model: match &o.system {
+            Some(p) => ModelSource::System(p.clone()),
+            None => ModelSource::Fmu(dir.clone()),
+        },
         measurements: o.measurements.clone(),
         sets: o.sets.clone(),
         step: None,
@@ -800,17 +1102,45 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     let baseline = compare(&copts)?;
     warnings.extend(baseline.report.warnings.iter().cloned());
-    let mut first = Runner {
-        dir: &dir,
-        fmu: None,
-        runs: 0,
+    // The model, the measurements read against it, the candidates.
+    let (m, mut cands, nuisance, record) = match &o.system {
+        None => {
+            let fmu = Fmu::load(&dir, "diagnose", false)?;
+            let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
+            (
+                m,
+                candidates(&fmu.md, &o.sets),
+                parameter_candidates(&fmu.md, &o.sets),
+                vec![],
+            )
+        }
+        Some(path) => {
+            let (decl, mds) = system_descriptions(path)?;
+            let m = measurements::read(&o.measurements, &system_classifier(&decl, &mds))?;
+            let (c, n) = system_candidates(&decl, &mds, &o.sets);
+            let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
+            (m, c, n, record)
+        }
     };
-    first.fmu = Some(Fmu::load(&dir, "diagnose", false)?);
-    let md = first.fmu.as_ref().unwrap().md.clone();
-    let m = {
-        let fmu = first.fmu.as_ref().unwrap();
-        measurements::read(&o.measurements, &super::compare::fmu_classifier(fmu))?
+    if !o.candidates.is_empty() {
+        if let Some(bad) = o
+            .candidates
+            .iter()
+            .find(|n| !cands.iter().any(|c| &c.name == *n))
+        {
+            let all: Vec<&str> = cands.iter().map(|c| c.name.as_str()).collect();
+            return Err(format!(
+                "--candidates: '{bad}' is not a candidate of this model as configured ({})",
+                all.join(", ")
+            ));
+        }
+        cands.retain(|c| o.candidates.contains(&c.name));
+    }
+    let model = match &o.system {
+        None => Model::Fmu(&dir),
+        Some(p) => Model::System(p, &record),
     };
+    let mut first = Runner::new(&model);
     let sim0 = first.run(&m, &o.sets)?;
     // Fitted signals and their noise.
     let compared: Vec<&measurements::Column> = m
@@ -862,19 +1192,24 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 .is_multiple_of(2)
         })
         .collect();
-    let pb = Problem {
+    let mut pb = Problem {
         m: &m,
         signals,
         train: train.clone(),
         base: o.sets.clone(),
+        lag0: vec![],
     };
-    let r0 = pb.residuals(&sim0);
+    // The nominal model seen through its best sensor lags: the baseline every candidate must
+    // beat (a candidate gets no credit for what a lag explains).
+    pb.lag0 = (0..pb.signals.len())
+        .map(|k| pb.fit_lag(&sim0, k))
+        .collect();
+    let pb = pb;
+    let r0 = pb.residuals(&sim0, &pb.lag0);
     let mask: Vec<Vec<bool>> = r0
         .iter()
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
-    let cands = candidates(&md, &o.sets);
-    let nuisance = parameter_candidates(&md, &o.sets);
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
     }
@@ -891,11 +1226,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     std::thread::scope(|sc| {
         for _ in 0..threads {
             sc.spawn(|| {
-                let mut runner = Runner {
-                    dir: &dir,
-                    fmu: None,
-                    runs: 0,
-                };
+                let mut runner = Runner::new(&model);
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     if i >= cands.len() {
@@ -1056,8 +1387,11 @@ fn applied(
     }
     let all: Vec<(String, String)> = o.sets.iter().chain(sets).cloned().collect();
     let compare_command = format!(
-        "hevfmu compare --fmu {} --measurements {}{} --out DIR",
-        o.fmu.display(),
+        "hevfmu compare {} --measurements {}{} --out DIR",
+        match &o.system {
+            Some(p) => format!("--system {}", p.display()),
+            None => format!("--fmu {}", o.fmu.display()),
+        },
         o.measurements.display(),
         all.iter()
             .map(|(k, v)| format!(" --set {k}={v}"))
@@ -1111,5 +1445,41 @@ mod tests {
         assert!(glob("rolling_f*", "rolling_f1"));
         assert!(glob("*efficiency*", "motor_efficiency_peak"));
         assert!(glob("initial_*", "initial_speed"));
+    }
+
+    #[test]
+    fn sensor_lag_is_a_first_order_lag() {
+        let t: Vec<f64> = (0..=20).map(|k| k as f64 * 0.05).collect();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&ti| if ti > 0.0 { 1.0 } else { 0.0 })
+            .collect();
+        let y = sensor_lag(&t, &x, 0.5);
+        // Step response 1 - exp(-(t - dt) / tau) of a signal held over each interval.
+        assert!(
+            (y[10] - (1.0 - (-0.5f64 / 0.5).exp())).abs() < 1e-12,
+            "{}",
+            y[10]
+        );
+        assert_eq!(sensor_lag(&t, &x, 0.0), x);
+        let mut g = x.clone();
+        g[5] = f64::NAN;
+        let z = sensor_lag(&t, &g, 0.5);
+        assert!(z[5].is_nan() && (z[6] - y[6]).abs() < 0.2);
+    }
+
+    #[test]
+    fn profile_reach_widens_only_where_the_ssr_is_flat() {
+        // Quadratic SSR rise a^2 reaching the threshold 4 at a0 = 2: the linearised reach.
+        assert_eq!(profile_reach(2.0, 4.0, |a| (a * a, false)), 2.0);
+        // Steeper than quadratic: still a0.
+        assert_eq!(profile_reach(2.0, 4.0, |a| (10.0 * a * a, false)), 2.0);
+        // Four times flatter: the threshold is reached at a = 4 (bisected to within 1/8 of the
+        // last doubling, from above).
+        let a = profile_reach(2.0, 4.0, |a| (0.25 * a * a, false));
+        assert!((4.0..=4.5).contains(&a), "{a}");
+        // Flat until the bound at a = 5: stops there (the caller clips to the bound).
+        let b = profile_reach(2.0, 4.0, |a| (0.0, a >= 5.0));
+        assert!((5.0..=8.0).contains(&b), "{b}");
     }
 }
