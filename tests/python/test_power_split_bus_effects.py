@@ -66,7 +66,9 @@ def nominal(recorded_inputs):
 def check_physical(r):
     for name in r.dtype.names:
         assert np.all(np.isfinite(r[name].astype(float))), name
-    assert r["distance"][-1] > 300, "the replayed commands move the bus"
+    # Open loop: an uphill grade or extra losses slow the bus (no driver makes up for them), so
+    # this only checks that it moves (the nominal replay covers about 750 m, with the grade table about 220 m).
+    assert r["distance"][-1] > 100, "the replayed commands move the bus"
     # The ledger books every source and sink: what is left is the engine's stop clamp.
     assert abs(r["energy_residual"][-1]) < 1e-4 * r["engine_work"][-1] + 50.0
 
