@@ -276,7 +276,10 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         if md.var(need).is_none_or(|v| v.causality != "input") {
             return Err(format!(
                 "the built-in driver of synth needs a plant with inputs drive_torque and \
-                 brake_torque and an output speed; {} has no input {need}",
+                 brake_torque and an output speed; {} has no input {need}. A plant driven by \
+                 controller FMUs is synthesised in its closed loop: synth --system \
+                 dist/systems/<name>.ssp --effect plant.<effect>[=param:value,...] (see \
+                 hevfmu synth --help)",
                 md.model_name
             ));
         }
@@ -593,6 +596,23 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                     .collect();
                 match owners.as_slice() {
                     [c] => format!("{c}.{s}"),
+                    [] => {
+                        // Name the outputs that can be measured, so the fix is one copy away.
+                        let outputs: Vec<String> = mds
+                            .iter()
+                            .flat_map(|(c, md)| {
+                                md.variables
+                                    .iter()
+                                    .filter(|v| v.causality == "output")
+                                    .map(move |v| format!("{c}.{}", v.name))
+                            })
+                            .collect();
+                        return Err(format!(
+                            "--signals {s}: no component of the system has an output {s}; \
+                             choose from: {}",
+                            outputs.join(", ")
+                        ));
+                    }
                     _ => {
                         return Err(format!(
                             "--signals {s}: name it component.variable ({} components have an \
