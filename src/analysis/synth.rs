@@ -120,6 +120,18 @@ pub struct Mismatch {
     pub truth: f64,
 }
 
+/// The hidden cause a truth record names: a catalogue effect wins over mis-set parameters.
+fn truth_kind(has_effect: bool, mis_set: &BTreeMap<String, f64>) -> String {
+    if has_effect {
+        "effect"
+    } else if !mis_set.is_empty() {
+        "parameter"
+    } else {
+        "none"
+    }
+    .into()
+}
+
 /// What the truth run had: written to the truth JSON.
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
@@ -479,14 +491,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         cycle: o.cycle.clone(),
         section_s: o.section,
         seed: o.seed,
-        kind: if effect.is_some() {
-            "effect"
-        } else if !mis.is_empty() {
-            "parameter"
-        } else {
-            "none"
-        }
-        .into(),
+        kind: truth_kind(effect.is_some(), &mis),
         effect,
         parameters: mis,
         nominal,
@@ -781,14 +786,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         cycle: "the system's own".into(),
         section_s: o.section,
         seed: o.seed,
-        kind: if effect.is_some() {
-            "effect"
-        } else if !mis.is_empty() {
-            "parameter"
-        } else {
-            "none"
-        }
-        .into(),
+        kind: truth_kind(effect.is_some(), &mis),
         effect,
         parameters: mis,
         nominal,

@@ -201,6 +201,18 @@ impl Store {
         self.audit.write(Kind::String, v.0);
         value.clone_into(&mut self.string[v.0]);
     }
+    /// Test support: set a Real or Boolean (non-zero = true) variable by name.
+    #[cfg(test)]
+    pub fn set_number_by_name(&mut self, info: &ModelInfo, name: &str, x: f64) {
+        let var = info
+            .variable_by_name(name)
+            .unwrap_or_else(|| panic!("no variable {name}"));
+        match var.kind {
+            Kind::Real => self.real[var.slot] = x,
+            Kind::Boolean => self.boolean[var.slot] = x != 0.0,
+            k => panic!("{name}: {k:?} is neither Real nor Boolean"),
+        }
+    }
 }
 
 macro_rules! store_index {

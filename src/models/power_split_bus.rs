@@ -413,12 +413,7 @@ mod tests {
         let mut slave = new_slave::<PowerSplitBus>(&res()).unwrap();
         let s = slave.store_mut();
         for (name, x) in set {
-            let var = INFO.variable_by_name(name).unwrap();
-            match var.kind {
-                Kind::Real => s.real[var.slot] = *x,
-                Kind::Boolean => s.boolean[var.slot] = *x != 0.0,
-                _ => unreachable!(),
-            }
+            s.set_number_by_name(&INFO, name, *x);
         }
         if let Some(t) = grade_table {
             s.set_str(v::GRADE_TABLE, t);

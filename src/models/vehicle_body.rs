@@ -259,7 +259,6 @@ impl Model for VehicleBody {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmi2::vars::Kind;
     use crate::model::NullLog;
 
     /// Run 20 s of a drive/brake profile with some variables set; return (speed, acceleration,
@@ -268,12 +267,7 @@ mod tests {
         let mut m = VehicleBody::instantiate(&Resources::default()).unwrap();
         let mut s = Store::with_start_values(&INFO);
         for (name, x) in set {
-            let var = INFO.variable_by_name(name).unwrap();
-            match var.kind {
-                Kind::Real => s.real[var.slot] = *x,
-                Kind::Boolean => s.boolean[var.slot] = *x != 0.0,
-                _ => unreachable!(),
-            }
+            s.set_number_by_name(&INFO, name, *x);
         }
         if let Some(t) = grade_table {
             s.set_str(v::GRADE_TABLE, t);
