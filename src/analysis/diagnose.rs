@@ -29,22 +29,33 @@
 //! The lags enter the covariance, so their uncertainty widens the parameters' intervals; the
 //! metrics of `compare` and `--apply` stay those of the raw model.
 //!
+//! # Small mismatches
+//! No model's parameters are exact: a mass or rolling coefficient off by a fraction of a
+//! percent drifts a replayed speed trace by more than a small effect moves it, and would pull
+//! every candidate's fit. So every fit (each candidate's and the null's) also fits the relative
+//! mismatch of every other parameter candidate, bounded to +-[`PARAMETER_TOLERANCE`], with a
+//! prior row `eta / sigma` per mismatch (sigma of a uniform +-tolerance; one white-noise sample's
+//! weight: it keeps mismatches the data do not see at zero). The mismatches enter linearly,
+//! through the residual's sensitivity (a secant over [`MISMATCH_SECANT`]): at the nominal
+//! model for a first optimum, then again at the candidate's first optimum (one simulation
+//! per parameter candidate each time), where a large effect has moved the trajectory they act
+//! on. Their uncertainty is part of the fit's
+//! covariance, so it widens the candidate's intervals.
+//!
 //! # Training and held-out data
 //! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
 //! held out. (The simulation always runs over the whole record; the split chooses which samples
 //! enter the fit and which judge it.)
 //!
 //! # Confidence interval, effective samples
-//! Covariance = s^2 (J^T J)^-1 x N / N_eff on the training samples, s^2 = SSR / (N - p); N_eff
-//! from the lag-1 autocorrelation rho of the fitted residual, N (1 - rho) / (1 + rho) per signal,
-//! averaged over the signals (they see the same errors). Added to it: the other parameter
-//! candidates' uncertainty ([`CONSIDER_TOLERANCE`], +-1 % uniform) propagated through the fit
-//! (consider covariance G V G^T, G = (J^T J)^-1 J^T J_other, one simulation per other
-//! parameter). The interval is +- t(0.975, N_eff) standard errors, clipped to the bounds,
-//! unless the fit's SSR is flatter than its quadratic approximation: along each parameter's
-//! linearised profile path (the others following at their conditional optimum, direction
-//! cov e_i / cov_ii) the reach is widened until the training SSR rises by the likelihood-ratio
-//! threshold t^2 s^2 (see [`profile_reach`]), and the consider part is added in quadrature. A
+//! Covariance = s^2 (J^T J)^-1 x N / N_eff on the training samples (J over every coordinate:
+//! parameters, lags, mismatches with their prior rows), s^2 = SSR / (N - p); N_eff from the
+//! lag-1 autocorrelation rho of the fitted residual, N (1 - rho) / (1 + rho) per signal,
+//! averaged over the signals (they see the same errors). The interval is +- t(0.975, N_eff)
+//! standard errors, clipped to the bounds, unless the fit's SSR is flatter than its quadratic
+//! approximation: along each parameter's linearised profile path (the others following at
+//! their conditional optimum, direction cov e_i / cov_ii) the reach is widened until the
+//! training SSR rises by the likelihood-ratio threshold t^2 s^2 (see [`profile_reach`]). A
 //! purely quadratic SSR gives back the linearised interval; a valley bent by an unidentifiable
 //! companion parameter (shaft damping next to a stiffness the data barely see) gives the
 //! wider interval it deserves.
@@ -52,9 +63,10 @@
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
 //! of squares F = ((SSR_null - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with
-//! (p, N_eff) degrees of freedom, where the null is the best of the nominal model and every
-//! parameter candidate held within +-[`PARAMETER_TOLERANCE`] of its nominal value (the small
-//! mismatches every real vehicle has are not findings); a fit that only chases noise does worse
+//! (p, N_eff) degrees of freedom, where the null is the nominal model with every parameter
+//! candidate's mismatch fitted within +-[`PARAMETER_TOLERANCE`] (the small mismatches every
+//! real vehicle has are not findings; a parameter candidate is fitted free, so it beats the null
+//! only when it is off by more than the tolerance); a fit that only chases noise does worse
 //! on held-out data, so F <= 0 and p = 1. The verdict is the top candidate's kind when its p-value is below
 //! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
 //! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
@@ -78,8 +90,10 @@ use crate::runner::fmu::{Fmu, ModelDescription, VarType};
 use crate::runner::master::System;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -118,9 +132,9 @@ pub const MIN_REMOVED_SIGMA: f64 = 1.0;
 /// A parameter candidate is a finding only when its fitted value is off the nominal by more
 /// than this fraction (parameters are known to about +-2 %; less is not worth a correction).
 pub const PARAMETER_TOLERANCE: f64 = 0.02;
-/// The other parameters are taken as known within +-1 % (uniform) when the interval is computed:
-/// their uncertainty is propagated into the fitted parameters (consider covariance).
-pub const CONSIDER_TOLERANCE: f64 = 0.01;
+/// Relative step of the secant that gives the mismatches' sensitivities (a quarter of the
+/// tolerance: the mismatches that matter are the small ones).
+pub const MISMATCH_SECANT: f64 = 0.005;
 /// Largest sensor lag fitted [s] (see the module documentation, "Sensor lag").
 pub const MAX_SENSOR_LAG_S: f64 = 1.0;
 /// Scale of the lag coordinates in the fit [s].
@@ -288,14 +302,17 @@ pub struct FitDetail {
     pub heldout_ssr: f64,
     pub heldout_samples: usize,
     pub heldout_effective_samples: f64,
-    /// Held-out SSR with the parameter clamped to nominal +- PARAMETER_TOLERANCE.
-    pub heldout_ssr_within_tolerance: Option<f64>,
+    /// Fitted relative mismatches of the other parameter candidates (within
+    /// +-PARAMETER_TOLERANCE).
+    pub mismatches: BTreeMap<String, f64>,
+    /// Fitted first-order sensor lag per fitted signal [s].
+    pub sensor_lags_s: BTreeMap<String, f64>,
     pub removed_rms_sigma: f64,
     pub f_statistic: f64,
     /// p-value of the F-test against the nominal model.
     pub p_value_nominal: f64,
-    /// Held-out SSR of the null: the best of the nominal model and every parameter candidate
-    /// held within its tolerance.
+    /// Held-out SSR of the null: the nominal model with every parameter candidate fitted
+    /// within its tolerance (and the sensor lags).
     pub heldout_ssr_null: f64,
     /// RMS removed beyond the null, in noise sigmas.
     pub removed_beyond_tolerance_sigma: f64,
@@ -508,6 +525,98 @@ fn system_candidates(
     (cands, nuisance)
 }
 
+/// The small mismatches every model has, fitted inside every candidate's fit (and the null's):
+/// the parameter candidates, each held within +-[`PARAMETER_TOLERANCE`] of its nominal value,
+/// entering linearly through their sensitivities at the nominal model.
+struct Nuisance {
+    params: Vec<FitParam>,
+    /// d(normalised residual)/d(relative change), per parameter, per signal, per sample (0
+    /// where not finite).
+    sens: Vec<Vec<Vec<f64>>>,
+}
+
+/// Standard deviation of a relative mismatch uniform in +-[`PARAMETER_TOLERANCE`].
+fn prior_sigma() -> f64 {
+    PARAMETER_TOLERANCE / 3f64.sqrt()
+}
+
+/// Per-signal residuals `r` shifted by the linear effect of relative mismatches `eta` with
+/// sensitivities `sens` (per mismatch, per signal, per sample).
+/// The sensitivity of the normalised residuals `here` (at the sets `sets`) to a relative
+/// mismatch of parameter `p`: secants over +-[`MISMATCH_SECANT`] combined by minmod per sample
+/// (the smaller when both agree in sign, else zero). An event that one of them moves across
+/// a sample (a stop a step earlier: a jump of the acceleration) gives a huge one-sided secant
+/// that is no sensitivity; minmod keeps the smooth part only. Two simulations.
+fn mismatch_sensitivity(
+    pb: &Problem,
+    runner: &mut Runner,
+    sets: &[(String, String)],
+    p: &FitParam,
+    lags: &[f64],
+    here: &[Vec<f64>],
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut secant = |sign: f64| -> Result<Vec<Vec<f64>>, String> {
+        let mut s = sets.to_vec();
+        let x = p.nominal * (1.0 + sign * MISMATCH_SECANT);
+        s.push((p.name.clone(), format!("{x}")));
+        let sim = runner
+            .run(pb.m, &s)
+            .map_err(|e| format!("the model fails at {} = {x}: {e}", p.name))?;
+        Ok(pb
+            .residuals(&sim, lags)
+            .iter()
+            .zip(here)
+            .map(|(a, b)| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| finite_or_zero(sign * (x - y) / MISMATCH_SECANT))
+                    .collect()
+            })
+            .collect())
+    };
+    let up = secant(1.0)?;
+    let down = secant(-1.0)?;
+    Ok(up
+        .iter()
+        .zip(&down)
+        .map(|(u, d)| {
+            u.iter()
+                .zip(d)
+                .map(|(&a, &b)| {
+                    if a * b <= 0.0 {
+                        0.0
+                    } else if a.abs() < b.abs() {
+                        a
+                    } else {
+                        b
+                    }
+                })
+                .collect()
+        })
+        .collect())
+}
+
+fn finite_or_zero(x: f64) -> f64 {
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
+}
+
+fn shift_by_mismatches(r: &mut [Vec<f64>], sens: &[Vec<Vec<f64>>], eta: &[f64]) {
+    for (sj, &e) in sens.iter().zip(eta) {
+        if e == 0.0 {
+            continue;
+        }
+        for (rk, sk) in r.iter_mut().zip(sj) {
+            for (x, d) in rk.iter_mut().zip(sk) {
+                *x += e * d;
+            }
+        }
+    }
+}
+
 /// The fitting problem: measured signals, their noise, the split.
 struct Problem<'a> {
     m: &'a Measurements,
@@ -523,31 +632,42 @@ impl Problem<'_> {
     /// Normalised residuals per signal (NaN at gaps or where the simulation has no value), the
     /// simulated signal seen through first-order sensor lags `lags` [s].
     fn residuals(&self, sim: &SimTraces, lags: &[f64]) -> Vec<Vec<f64>> {
+        self.residuals_of(&self.sampled(sim), lags)
+    }
+    /// The simulated signals on the measurement time base (NaN where there is none).
+    fn sampled(&self, sim: &SimTraces) -> Vec<Vec<f64>> {
         self.signals
             .iter()
+            .map(|(n, meas, _)| {
+                sim.at_times(n, &self.m.time)
+                    .unwrap_or_else(|| vec![f64::NAN; meas.len()])
+            })
+            .collect()
+    }
+    /// [`Self::residuals`] of signals already on the measurement time base.
+    fn residuals_of(&self, sampled: &[Vec<f64>], lags: &[f64]) -> Vec<Vec<f64>> {
+        self.signals
+            .iter()
+            .zip(sampled)
             .enumerate()
-            .map(|(k, (n, meas, sigma))| {
-                let s = sim
-                    .at_times(n, &self.m.time)
-                    .unwrap_or_else(|| vec![f64::NAN; meas.len()]);
-                let s = sensor_lag(&self.m.time, &s, lags.get(k).copied().unwrap_or(0.0));
+            .map(|(k, ((_, meas, sigma), s))| {
+                let s = sensor_lag(&self.m.time, s, lags.get(k).copied().unwrap_or(0.0));
                 s.iter().zip(meas).map(|(a, b)| (a - b) / sigma).collect()
             })
             .collect()
     }
     /// The lag of signal `k` that minimises its training SSR against `sim` (golden section).
-    fn fit_lag(&self, sim: &SimTraces, k: usize) -> f64 {
-        let (n, meas, sigma) = &self.signals[k];
-        let Some(s) = sim.at_times(n, &self.m.time) else {
-            return 0.0;
-        };
+    /// `s`: the simulated signal on the measurement time base; `shift`: what the fitted
+    /// mismatches add to its normalised residual (empty: nothing).
+    fn fit_lag(&self, s: &[f64], k: usize, shift: &[f64]) -> f64 {
+        let (_, meas, sigma) = &self.signals[k];
         let cost = |tau: f64| -> f64 {
-            sensor_lag(&self.m.time, &s, tau)
+            sensor_lag(&self.m.time, s, tau)
                 .iter()
                 .zip(meas)
                 .enumerate()
                 .filter(|(i, (a, b))| self.train[*i] && a.is_finite() && b.is_finite())
-                .map(|(_, (a, b))| ((a - b) / sigma).powi(2))
+                .map(|(i, (a, b))| ((a - b) / sigma + shift.get(i).copied().unwrap_or(0.0)).powi(2))
                 .sum()
         };
         let g = 0.5 * (5f64.sqrt() - 1.0);
@@ -624,7 +744,7 @@ fn sets_for(base: &[(String, String)], c: &CandidateSpec, x: &[f64]) -> Vec<(Str
 }
 
 /// Training residual vector, per-signal residuals and the traces of one evaluation.
-type Eval = Option<(DVector<f64>, Vec<Vec<f64>>, SimTraces)>;
+type Eval = Option<(DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
 /// A candidate's fit and the number of simulations it took.
 type FitSlot = Option<Result<(FitOut, usize), String>>;
 
@@ -639,7 +759,7 @@ fn fit_candidate(
     pb: &Problem,
     runner: &mut Runner,
     c: &CandidateSpec,
-    nuisance: &[FitParam],
+    nuisance: &Nuisance,
     r0: &[Vec<f64>],
     mask: &[Vec<bool>],
     sim0: &SimTraces,
@@ -678,38 +798,72 @@ fn fit_candidate(
         .zip(&scale)
         .map(|(p, s)| (p.hi - p.nominal) / s)
         .collect();
-    // The fit's coordinates: the candidate's parameters, then one sensor lag per signal (a
-    // lag changes no simulation: the last run is reused).
+    // The fit's coordinates: the candidate's parameters, one sensor lag per signal, then the
+    // relative mismatch of every other parameter candidate (lags and mismatches change no
+    // simulation: the last run is reused).
     let ns = pb.signals.len();
-    let nt = np + ns;
+    let active: Vec<usize> = (0..nuisance.params.len())
+        .filter(|&j| !c.params.iter().any(|p| p.name == nuisance.params[j].name))
+        .collect();
+    let nn = active.len();
+    let nt = np + ns + nn;
     let mut lo = lo;
     let mut hi = hi;
     lo.extend(std::iter::repeat_n(0.0, ns));
     hi.extend(std::iter::repeat_n(MAX_SENSOR_LAG_S / LAG_SCALE_S, ns));
+    lo.extend(std::iter::repeat_n(-PARAMETER_TOLERANCE, nn));
+    hi.extend(std::iter::repeat_n(PARAMETER_TOLERANCE, nn));
     let lags_of = |th: &[f64]| -> Vec<f64> {
-        th[np..]
+        th[np..np + ns]
             .iter()
             .map(|t| (t * LAG_SCALE_S).clamp(0.0, MAX_SENSOR_LAG_S))
             .collect()
     };
-    let mut cache: Option<(Vec<f64>, SimTraces)> = None;
+    // The prior rows count like one white-noise sample each (the residuals are in noise
+    // sigmas): they keep mismatches the data do not see at zero without pulling the others.
+    let prior_w = 1.0 / prior_sigma();
+    // Residuals seen through the lags and shifted by the mismatches; the training vector
+    // ends with the mismatches' prior rows.
+    // The mismatches' sensitivities: at the nominal model to start with, then again at the
+    // candidate's first optimum (where a large effect has moved the trajectory they act on).
+    let sens: RefCell<Vec<Vec<Vec<f64>>>> =
+        RefCell::new(active.iter().map(|&j| nuisance.sens[j].clone()).collect());
+    let residuals = |sampled: &[Vec<f64>], th: &[f64]| -> (DVector<f64>, Vec<Vec<f64>>) {
+        let mut r = pb.residuals_of(sampled, &lags_of(th));
+        shift_by_mismatches(&mut r, &sens.borrow(), &th[np + ns..]);
+        let v = pb.train_vector(&r, mask);
+        let n = v.len();
+        let v = DVector::from_iterator(
+            n + nn,
+            v.iter()
+                .copied()
+                .chain(th[np + ns..].iter().map(|e| prior_w * e)),
+        );
+        (v, r)
+    };
+    // The last simulation, shared: the lag and mismatch coordinates reuse it.
+    type Run = (Vec<f64>, Rc<SimTraces>, Rc<Vec<Vec<f64>>>);
+    let mut cache: Option<Run> = None;
     let mut eval = |th: &[f64], runner: &mut Runner| -> Eval {
-        let sim = match &cache {
-            Some((key, sim)) if key[..] == th[..np] => sim.clone(),
+        let (sim, sampled) = match &cache {
+            Some((key, sim, sampled)) if key[..] == th[..np] => (sim.clone(), sampled.clone()),
             _ => {
                 let sim = runner
                     .run(pb.m, &sets_for(&pb.base, c, &to_x(&th[..np])))
                     .ok()?;
-                cache = Some((th[..np].to_vec(), sim.clone()));
-                sim
+                let sampled = Rc::new(pb.sampled(&sim));
+                let sim = Rc::new(sim);
+                cache = Some((th[..np].to_vec(), sim.clone(), sampled.clone()));
+                (sim, sampled)
             }
         };
-        let r = pb.residuals(&sim, &lags_of(th));
-        Some((pb.train_vector(&r, mask), r, sim))
+        let (v, r) = residuals(&sampled, th);
+        Some((v, r, sim))
     };
     let (train0, _) = pb.ssr(r0, mask, true);
     let mut th = vec![0.0; np];
     th.extend(pb.lag0.iter().map(|l| l / LAG_SCALE_S));
+    th.extend(std::iter::repeat_n(0.0, nn));
     let (mut rv, mut rfull, mut sim) = match eval(&th, runner) {
         Some(e) => e,
         None if np > 0 => {
@@ -743,22 +897,88 @@ fn fit_candidate(
         }
         j
     };
+    // The lags by a line search per signal on the current simulation: the SSR is flat in a
+    // lag near zero (a lag far below the sample interval changes no sample), so gradient
+    // steps alone cannot leave zero, nor cross the bumps between a short and a long lag.
+    let refit_lags = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
+        let sens = sens.borrow();
+        for k in 0..ns {
+            let mut shift = vec![0.0; pb.m.time.len()];
+            for (sj, &e) in sens.iter().zip(&th[np + ns..]) {
+                for (x, d) in shift.iter_mut().zip(&sj[k]) {
+                    *x += e * d;
+                }
+            }
+            th[np + k] = pb.fit_lag(&sampled[k], k, &shift) / LAG_SCALE_S;
+        }
+    };
     let mut jac = DMatrix::zeros(rv.len(), nt);
-    if nt > 0 {
+    let passes = if np > 0 && nn > 0 { 2 } else { 1 };
+    for pass in 0..passes {
+        if nt == 0 {
+            break;
+        }
+        if pass == 1 {
+            let x = to_x(&th[..np]);
+            let lags = lags_of(&th);
+            let here = pb.residuals(&sim, &lags);
+            let sets = sets_for(&pb.base, c, &x);
+            let mut fresh = Vec::with_capacity(nn);
+            for &j in &active {
+                let n = &nuisance.params[j];
+                match mismatch_sensitivity(pb, runner, &sets, n, &lags, &here) {
+                    Ok(sj) => fresh.push(sj),
+                    Err(_) => fresh.push(sens.borrow()[fresh.len()].clone()),
+                }
+            }
+            *sens.borrow_mut() = fresh;
+            match eval(&th, runner) {
+                Some((r2, rf2, s2)) => {
+                    ssr = r2.norm_squared();
+                    (rv, rfull, sim) = (r2, rf2, s2);
+                }
+                None => break,
+            }
+        }
         for _ in 0..20 {
             iterations += 1;
+            if ns > 0 {
+                let mut t2 = th.clone();
+                refit_lags(&mut t2, &pb.sampled(&sim));
+                if let Some((r2, rf2, s2)) = eval(&t2, runner) {
+                    let s = r2.norm_squared();
+                    if s < ssr {
+                        (th, rv, rfull, sim, ssr) = (t2, r2, rf2, s2, s);
+                    }
+                }
+            }
             jac = jacobian(&th, &rv, runner, &mut eval);
             let a = jac.transpose() * &jac;
             let g = jac.transpose() * &rv;
+            // Coordinates at a bound that the descent direction pushes further out stay
+            // there for this step (projected steps along them would only be clipped and
+            // stall the damping).
+            let free: Vec<bool> = (0..nt)
+                .map(|i| !((th[i] <= lo[i] && g[i] > 0.0) || (th[i] >= hi[i] && g[i] < 0.0)))
+                .collect();
             let mut accepted = false;
             let mut step_norm = 0.0;
             let ssr_old = ssr;
             while lambda < 1e10 {
                 let mut m = a.clone();
+                let mut rhs = -&g;
                 for i in 0..nt {
                     m[(i, i)] += lambda * a[(i, i)].max(1e-12);
+                    if !free[i] {
+                        for k in 0..nt {
+                            m[(i, k)] = 0.0;
+                            m[(k, i)] = 0.0;
+                        }
+                        m[(i, i)] = 1.0;
+                        rhs[i] = 0.0;
+                    }
                 }
-                let Some(d) = m.lu().solve(&(-&g)) else {
+                let Some(d) = m.lu().solve(&rhs) else {
                     lambda *= 10.0;
                     continue;
                 };
@@ -785,15 +1005,18 @@ fn fit_candidate(
                 }
                 lambda *= 4.0;
             }
-            if !accepted || (ssr_old - ssr) <= 1e-7 * ssr_old || step_norm < 1e-6 {
+            // Converged when the SSR falls by less than a hundredth of one noise sample's
+            // share (statistically nothing) or the step is negligible.
+            if !accepted || (ssr_old - ssr) <= (1e-7 * ssr_old).max(1e-2) || step_norm < 1e-6 {
                 break;
             }
         }
+    }
+    if nt > 0 {
         // Sensitivities at the optimum for the interval.
         jac = jacobian(&th, &rv, runner, &mut eval);
     }
     let x = to_x(&th[..np]);
-    let lags = lags_of(&th);
     // Confidence intervals.
     let (ntrain, _) = (rv.len(), ());
     let neff_train = pb.n_eff(&rfull, mask, true);
@@ -819,28 +1042,6 @@ fn fit_candidate(
             inv
         })
     };
-    // Consider covariance: sensitivities of the training residual to the other parameters.
-    let others: Vec<&FitParam> = nuisance
-        .iter()
-        .filter(|n| !c.params.iter().any(|p| p.name == n.name))
-        .collect();
-    let mut consider = DMatrix::zeros(nt, nt);
-    if let (Some(inv), false) = (&jtj_inv, others.is_empty() || np == 0) {
-        let mut jn = DMatrix::zeros(rv.len(), others.len());
-        for (k, n) in others.iter().enumerate() {
-            let mut sets = sets_for(&pb.base, c, &x);
-            sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + fd))));
-            if let Ok(sim) = runner.run(pb.m, &sets) {
-                let r2 = pb.train_vector(&pb.residuals(&sim, &lags), mask);
-                if r2.len() == rv.len() {
-                    jn.set_column(k, &((r2 - &rv) / fd));
-                }
-            }
-        }
-        let g = inv * jac.transpose() * jn;
-        let var = (CONSIDER_TOLERANCE * CONSIDER_TOLERANCE) / 3.0;
-        consider = &g * g.transpose() * var;
-    }
     let cov_stat = jtj_inv.map(|inv| inv * s2);
     let mut parameters = BTreeMap::new();
     let mut nominal = BTreeMap::new();
@@ -852,7 +1053,6 @@ fn fit_candidate(
             let dir: Vec<f64> = (0..nt).map(|k| cv[(k, i)] / var_i).collect();
             let threshold = tq * tq * s2;
             let a0 = tq * var_i.sqrt();
-            let cons = tq * tq * consider[(i, i)].max(0.0);
             let mut side = |sign: f64| -> f64 {
                 let a = profile_reach(a0, threshold, |a| {
                     let t: Vec<f64> = (0..nt)
@@ -862,7 +1062,7 @@ fn fit_candidate(
                     let rise = eval(&t, runner).map_or(f64::INFINITY, |e| e.0.norm_squared() - ssr);
                     (rise, at_bound)
                 });
-                (a * a + cons).sqrt() * scale[i]
+                a * scale[i]
             };
             lo_x = (x[i] - side(-1.0)).max(p.lo);
             hi_x = (x[i] + side(1.0)).min(p.hi);
@@ -893,27 +1093,6 @@ fn fit_candidate(
     };
     let p_value = f_sf(f, p_eff, neff_h.max(1.0));
     let removed = ((h0 - h1).max(0.0) / nh.max(1) as f64).sqrt();
-    // The same candidate held within the parameter tolerance (the null of small mismatches).
-    let mut heldout_within_tolerance = None;
-    if c.kind == "parameter" {
-        let xc: Vec<f64> = c
-            .params
-            .iter()
-            .zip(&x)
-            .map(|(p, v)| {
-                let t = PARAMETER_TOLERANCE * p.nominal.abs();
-                v.clamp(p.nominal - t, p.nominal + t)
-            })
-            .collect();
-        heldout_within_tolerance = Some(if xc == x {
-            h1
-        } else {
-            runner
-                .run(pb.m, &sets_for(&pb.base, c, &xc))
-                .map(|sim| pb.ssr(&pb.residuals(&sim, &lags), mask, false).0)
-                .unwrap_or(h0)
-        });
-    }
     let windows = acting_windows(&pb.m.time, pb, sim0, &sim);
     Ok(FitOut {
         ranked: Ranked {
@@ -935,7 +1114,17 @@ fn fit_candidate(
             heldout_ssr: h1,
             heldout_samples: nh,
             heldout_effective_samples: neff_h,
-            heldout_ssr_within_tolerance: heldout_within_tolerance,
+            mismatches: active
+                .iter()
+                .zip(&th[np + ns..])
+                .map(|(&j, e)| (nuisance.params[j].name.clone(), *e))
+                .collect(),
+            sensor_lags_s: pb
+                .signals
+                .iter()
+                .zip(lags_of(&th))
+                .map(|(s, l)| (s.0.clone(), l))
+                .collect(),
             removed_rms_sigma: removed,
             f_statistic: f,
             p_value_nominal: p_value,
@@ -1201,8 +1390,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     // The nominal model seen through its best sensor lags: the baseline every candidate must
     // beat (a candidate gets no credit for what a lag explains).
+    let sampled0 = pb.sampled(&sim0);
     pb.lag0 = (0..pb.signals.len())
-        .map(|k| pb.fit_lag(&sim0, k))
+        .map(|k| pb.fit_lag(&sampled0[k], k, &[]))
         .collect();
     let pb = pb;
     let r0 = pb.residuals(&sim0, &pb.lag0);
@@ -1213,6 +1403,39 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
     }
+    // Sensitivities of the residual to each parameter candidate's small mismatch, by a secant
+    // over the tolerance (one simulation each), for the mismatch coordinates of every fit.
+    let mut sens = Vec::new();
+    let mut nuisance_params = Vec::new();
+    for n in &nuisance {
+        match mismatch_sensitivity(&pb, &mut first, &o.sets, n, &pb.lag0, &r0) {
+            Ok(sj) => {
+                sens.push(sj);
+                nuisance_params.push(n.clone());
+            }
+            Err(e) => warnings.push(format!("mismatch of {} not fitted: {e}", n.name)),
+        }
+    }
+    let nuisance = Nuisance {
+        params: nuisance_params,
+        sens,
+    };
+    // The null: the nominal model with its small mismatches and sensor lags fitted.
+    let null_spec = CandidateSpec {
+        name: "nominal model within the parameter tolerance".into(),
+        kind: "null",
+        switch: vec![],
+        params: vec![],
+    };
+    let null = fit_candidate(&pb, &mut first, &null_spec, &nuisance, &r0, &mask, &sim0)
+        .map(|f| f.detail.heldout_ssr)
+        .unwrap_or_else(|e| {
+            warnings.push(format!(
+                "the null fit failed ({e}); the nominal model is the null"
+            ));
+            pb.ssr(&r0, &mask, false).0
+        })
+        .min(pb.ssr(&r0, &mask, false).0);
     let threads = if o.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
@@ -1255,12 +1478,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             None => warnings.push(format!("candidate {}: not fitted", c.name)),
         }
     }
-    // The null of small mismatches: the nominal model or any parameter within its tolerance.
-    let null = fits
-        .iter()
-        .filter_map(|f| f.detail.heldout_ssr_within_tolerance)
-        .chain(fits.first().map(|f| f.detail.heldout_ssr_nominal))
-        .fold(f64::INFINITY, f64::min);
     for f in fits.iter_mut() {
         let d = &mut f.detail;
         let np = f.ranked.parameters.len().max(1) as f64;
@@ -1303,9 +1520,16 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     let mut after = None;
     if o.apply {
-        match fits.first().filter(|_| verdict != "none") {
-            None => warnings.push("--apply: the verdict is none; nothing to apply".into()),
+        match fits.first() {
+            None => warnings.push("--apply: no candidate was fitted; nothing to apply".into()),
             Some(top) => {
+                if verdict == "none" {
+                    warnings.push(format!(
+                        "--apply: the verdict is none; applied the top-ranked candidate {} all \
+                         the same, which is not a significant finding",
+                        top.ranked.candidate
+                    ));
+                }
                 let mut sets = o.sets.clone();
                 sets.extend(top.sets.iter().cloned());
                 let a = compare(&CompareOptions {
