@@ -198,6 +198,10 @@ struct DiagnoseArgs {
     /// Only these candidates, comma-separated, named as in the ranking (default: all).
     #[arg(long, value_delimiter = ',')]
     candidates: Vec<String>,
+    /// Take the other parameters as exact: fit no small mismatches inside each candidate's fit
+    /// (by default each parameter candidate may be off by up to +-2 % in every fit).
+    #[arg(long)]
+    no_mismatches: bool,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -275,6 +279,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         apply: a.apply,
         threads: a.threads,
         candidates: a.candidates,
+        mismatches: !a.no_mismatches,
         ..Default::default()
     };
     let out = diagnose(&o)?;

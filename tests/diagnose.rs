@@ -190,3 +190,59 @@ fn sweep_misset_mass_20_seeds_section() {
 fn sweep_noise_only_20_seeds_section() {
     sweep(None, Some(SECTION), 400..420);
 }
+
+/// Mismatches of the other parameters (here up to +-1.5 %, three times synth's default) are
+/// fitted inside the candidate's fit, not credited to it: with them fitted the hidden drag
+/// area lies in its interval, with the other parameters taken as exact it does not (the
+/// mass and rolling mismatches bias it by about 4 %).
+#[test]
+fn mismatches_of_other_parameters_are_fitted_not_credited_to_the_effect() {
+    let dir = tmp("mismatch");
+    let fmu = vehicle_body_fmu(&dir);
+    let truth = 0.8;
+    for seed in [3, 4] {
+        let csv = dir.join(format!("mm{seed}.csv"));
+        let off = vec![("effect_aero_drag".to_string(), "false".to_string())];
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some(SECTION),
+            seed,
+            effect: Some(format!("aero_drag=drag_area:{truth}")),
+            mismatch: 0.015,
+            sets: off.clone(),
+            signals: ["speed", "acceleration", "distance", "wheel_speed"]
+                .map(String::from)
+                .to_vec(),
+            out: csv.clone(),
+            ..Default::default()
+        })
+        .unwrap();
+        let fit = |mismatches: bool| {
+            let out = diagnose(&DiagnoseOptions {
+                fmu: fmu.clone(),
+                measurements: csv.clone(),
+                sets: off.clone(),
+                candidates: vec!["aero_drag".into()],
+                mismatches,
+                ..Default::default()
+            })
+            .unwrap();
+            let e = &out.diagnosis.ranking[0].parameters["drag_area"];
+            let fitted_mass = out.details[0].mismatches.get("mass").copied();
+            (e.value, e.ci_low, e.ci_high, fitted_mass)
+        };
+        let (v, lo, hi, mass) = fit(true);
+        assert!(
+            lo <= truth && truth <= hi,
+            "seed {seed}: mismatches fitted: {truth} not in [{lo}, {hi}] (fit {v})"
+        );
+        assert!(mass.is_some_and(|m| m.abs() > 0.003), "seed {seed}: {mass:?}");
+        let (v, lo, hi, mass) = fit(false);
+        assert!(mass.is_none());
+        assert!(
+            !(lo <= truth && truth <= hi),
+            "seed {seed}: without the mismatches the fit {v} [{lo}, {hi}] should be biased"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

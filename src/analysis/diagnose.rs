@@ -391,6 +391,9 @@ pub struct DiagnoseOptions {
     /// Parallel workers (each with its own FMU instance); 0 = available cores.
     pub threads: usize,
     pub alpha: f64,
+    /// Fit the other parameter candidates' small mismatches inside every fit (see "Small
+    /// mismatches"); false takes them as exact.
+    pub mismatches: bool,
 }
 
 impl Default for DiagnoseOptions {
@@ -404,6 +407,7 @@ impl Default for DiagnoseOptions {
             candidates: vec![],
             threads: 0,
             alpha: ALPHA,
+            mismatches: true,
         }
     }
 }
@@ -1407,7 +1411,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     // over the tolerance (one simulation each), for the mismatch coordinates of every fit.
     let mut sens = Vec::new();
     let mut nuisance_params = Vec::new();
-    for n in &nuisance {
+    for n in nuisance.iter().filter(|_| o.mismatches) {
         match mismatch_sensitivity(&pb, &mut first, &o.sets, n, &pb.lag0, &r0) {
             Ok(sj) => {
                 sens.push(sj);
