@@ -119,6 +119,25 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         dt_s: f64,
         log: &mut dyn Log,
     ) -> Result<(), StepError>;
+    /// `n` internal steps of `dt_s` from `time_s` with the inputs held, the `i`-th from
+    /// `time_s + dt_s * i` (what one fmi2DoStep asks for); a failure names the step it happened
+    /// in. The default calls `step` `n` times. A model overrides it when it can read and check
+    /// its inputs, or do per-call bookkeeping, once per communication step instead of once per
+    /// internal step, with the same results.
+    fn step_n(
+        &mut self,
+        s: &mut Store,
+        time_s: f64,
+        dt_s: f64,
+        n: u64,
+        log: &mut dyn Log,
+    ) -> Result<(), (u64, StepError)> {
+        for i in 0..n {
+            self.step(s, time_s + dt_s * i as f64, dt_s, log)
+                .map_err(|e| (i, e))?;
+        }
+        Ok(())
+    }
     /// Write the outputs that follow from the state and the present inputs.
     fn update_outputs(&mut self, s: &mut Store, log: &mut dyn Log);
     /// Parameter sets (name, value) that together exercise every variable of the model; the

@@ -94,6 +94,13 @@ pub trait SlaveOps {
     fn update_outputs(&mut self, log: &mut dyn Log);
     fn max_internal_step_s(&self) -> f64;
     fn step(&mut self, time_s: f64, dt_s: f64, log: &mut dyn Log) -> Result<(), StepError>;
+    fn step_n(
+        &mut self,
+        time_s: f64,
+        dt_s: f64,
+        n: u64,
+        log: &mut dyn Log,
+    ) -> Result<(), (u64, StepError)>;
     fn reset(&mut self);
     fn snapshot(&self) -> Box<dyn Any>;
     fn restore(&mut self, snapshot: &dyn Any) -> bool;
@@ -153,6 +160,15 @@ impl<M: Model> SlaveOps for Slave<M> {
     }
     fn step(&mut self, time_s: f64, dt_s: f64, log: &mut dyn Log) -> Result<(), StepError> {
         self.model.step(&mut self.store, time_s, dt_s, log)
+    }
+    fn step_n(
+        &mut self,
+        time_s: f64,
+        dt_s: f64,
+        n: u64,
+        log: &mut dyn Log,
+    ) -> Result<(), (u64, StepError)> {
+        self.model.step_n(&mut self.store, time_s, dt_s, n, log)
     }
     fn reset(&mut self) {
         self.model = self.pristine.clone();
@@ -635,11 +651,12 @@ impl Instance {
         let n = n as u64;
         let dt = h / n as f64;
         self.logger.warned_in_call = false;
-        for i in 0..n {
+        // One call for the whole communication step: the model reads its inputs once, not
+        // once per internal step (the time of step i is `t + dt * i` either way).
+        if let Err((i, err)) = self.slave.step_n(t, dt, n, &mut self.logger) {
             let ti = t + dt * i as f64;
-            match self.slave.step(ti, dt, &mut self.logger) {
-                Ok(()) => {}
-                Err(StepError::Discard(msg)) => {
+            match err {
+                StepError::Discard(msg) => {
                     self.last_successful_time = ti;
                     self.time = ti;
                     self.state = State::StepFailed;
@@ -650,7 +667,7 @@ impl Instance {
                     );
                     return Status::Discard;
                 }
-                Err(StepError::Error(msg)) => {
+                StepError::Error(msg) => {
                     return self.fail(F, &format!("at t = {ti} s: {msg}"));
                 }
             }

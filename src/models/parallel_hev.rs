@@ -293,6 +293,33 @@ impl Model for ParallelHev {
         Ok(())
     }
 
+    fn step_n(
+        &mut self,
+        s: &mut Store,
+        _t: f64,
+        dt: f64,
+        n: u64,
+        log: &mut dyn Log,
+    ) -> Result<(), (u64, StepError)> {
+        // The inputs are held over the communication step: read and clamp them once.
+        let u = inputs(s, log);
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| (0, StepError::Error("the plant is not initialized".into())))?;
+        plant.set_tunable(s[v::AIR_DENSITY_KG_M3], s[v::ROAD_FRICTION]);
+        let mut gear = plant.gear();
+        plant
+            .step_repeated(&u, dt, n, |p, _| {
+                let g = p.gear();
+                if g != gear {
+                    log.event(&format!("gear {gear} -> {g}"));
+                    gear = g;
+                }
+            })
+            .map_err(|(k, e)| (k, StepError::Discard(e)))
+    }
+
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
         let Some(plant) = &self.plant else { return };
         let o = plant.outputs();

@@ -642,6 +642,43 @@ impl ParallelHevPlant {
 
     /// Advance by `dt_s` in fixed internal steps.
     pub fn step(&mut self, inputs: &Inputs, dt_s: f64) -> Result<(), String> {
+        let a0 = self.advance(inputs, dt_s)?;
+        self.finish_step(a0, dt_s);
+        Ok(())
+    }
+
+    /// `count` calls of `step(inputs, dt_s)`, with the end-of-call bookkeeping (jerk, kinetic
+    /// and stored energy, which nothing inside a step reads) done once, after the last: the
+    /// same state as `count` calls. `between(plant, k)` runs after the `k`-th (0-based) call.
+    pub fn step_repeated(
+        &mut self,
+        inputs: &Inputs,
+        dt_s: f64,
+        count: u64,
+        mut between: impl FnMut(&Self, u64),
+    ) -> Result<(), (u64, String)> {
+        let mut a0 = self.state.last.accel_m_s2;
+        for k in 0..count {
+            a0 = self.advance(inputs, dt_s).map_err(|e| (k, e))?;
+            between(self, k);
+        }
+        if count > 0 {
+            self.finish_step(a0, dt_s);
+        }
+        Ok(())
+    }
+
+    /// The jerk over the last call and the energy stores at its end.
+    fn finish_step(&mut self, a0: f64, dt_s: f64) {
+        self.state.jerk_m_s3 = (self.state.last.accel_m_s2 - a0) / dt_s;
+        let ke = self.kinetic_energy_j();
+        let st = self.stored_electric_j();
+        self.state.energy.kinetic_j = ke;
+        self.state.energy.stored_electric_j = st;
+    }
+
+    /// The sub-steps of one `step` call; returns the acceleration before them.
+    fn advance(&mut self, inputs: &Inputs, dt_s: f64) -> Result<f64, String> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(format!("step size must be positive and finite, got {dt_s}"));
         }
@@ -660,12 +697,7 @@ impl ParallelHevPlant {
         for _ in 0..n {
             self.substep(inputs, h);
         }
-        self.state.jerk_m_s3 = (self.state.last.accel_m_s2 - a0) / dt_s;
-        let ke = self.kinetic_energy_j();
-        let st = self.stored_electric_j();
-        self.state.energy.kinetic_j = ke;
-        self.state.energy.stored_electric_j = st;
-        Ok(())
+        Ok(a0)
     }
 
     fn initial_signals(&mut self) {
