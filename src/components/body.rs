@@ -31,8 +31,16 @@ pub fn grade_sin_cos(grade_rad: f64) -> (f64, f64) {
     if grade_rad == 0.0 {
         (grade_rad, 1.0)
     } else {
-        grade_rad.sin_cos()
+        sin_cos_of_grade(grade_rad)
     }
+}
+
+/// Out of line: LLVM treats an inlined `sin` as free of side effects and hoisted it above the
+/// level-road test, so the plant called libm's `sin` every step anyway; a call to a function
+/// it cannot speculate stays behind the branch.
+#[inline(never)]
+fn sin_cos_of_grade(grade_rad: f64) -> (f64, f64) {
+    grade_rad.sin_cos()
 }
 
 impl Default for BodyParams {

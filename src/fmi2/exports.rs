@@ -46,10 +46,15 @@ fn registry_remove(reg: &Mutex<Option<HashSet<usize>>>, p: usize) -> bool {
 /// cache cost a `__tls_get_addr` call per FMI call in a dynamically loaded library.)
 static LAST_LIVE: AtomicUsize = AtomicUsize::new(0);
 
+/// Inlined: the remembered-instance test is a load and a compare, cheaper than the call to it
+/// (every get, set and step goes through here); the registry look-up stays out of line.
+#[inline(always)]
 fn instance_is_live(p: usize) -> bool {
-    if p != 0 && LAST_LIVE.load(Ordering::Acquire) == p {
-        return true;
-    }
+    (p != 0 && LAST_LIVE.load(Ordering::Acquire) == p) || instance_is_registered(p)
+}
+
+#[inline(never)]
+fn instance_is_registered(p: usize) -> bool {
     let g = LIVE_INSTANCES.lock().unwrap_or_else(|e| e.into_inner());
     let live = g.as_ref().map(|s| s.contains(&p)).unwrap_or(false);
     if live {

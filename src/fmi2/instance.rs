@@ -325,10 +325,18 @@ impl Instance {
         Status::Ok
     }
 
+    /// Inlined test, out-of-line work: between steps the outputs are current (fmi2DoStep
+    /// computed them), and every get asks.
+    #[inline(always)]
     fn ensure_initialized_values(&mut self, fname: &str) -> Status {
         if !self.dirty {
             return Status::Ok;
         }
+        self.compute_values(fname)
+    }
+
+    #[inline(never)]
+    fn compute_values(&mut self, fname: &str) -> Status {
         let result = if self.state == State::InitializationMode {
             self.slave.initialize(&mut self.logger)
         } else {

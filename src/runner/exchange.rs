@@ -17,6 +17,19 @@ struct Batch {
     last_f: Vec<f64>,
     last_i: Vec<i32>,
     set_once: bool,
+    /// Reads only: the first slot when the slots are consecutive (`slots[k] = first + k`), so
+    /// the values can be fetched straight into them without a copy through scratch.
+    consecutive_from: Option<usize>,
+}
+
+impl Batch {
+    fn find_consecutive(&mut self) {
+        self.consecutive_from = self
+            .slots
+            .first()
+            .copied()
+            .filter(|&s0| self.slots.iter().enumerate().all(|(k, &s)| s == s0 + k));
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -87,6 +100,11 @@ impl Exchange {
             b.vrs.push(l.to_vr);
             b.slots.push(slot);
         }
+        for p in reads.iter_mut() {
+            for b in [&mut p.real, &mut p.int, &mut p.boolean] {
+                b.find_consecutive();
+            }
+        }
         for p in writes.iter_mut() {
             p.real.last_f = vec![0.0; p.real.vrs.len()];
             p.int.last_i = vec![0; p.int.vrs.len()];
@@ -133,25 +151,34 @@ impl Exchange {
     pub fn read_from(&mut self, fmus: &[Fmu], i: usize) -> Result<(), CallError> {
         let p = &self.reads[i];
         let f = &fmus[i];
-        if !p.real.vrs.is_empty() {
-            let buf = &mut self.scratch_f[..p.real.vrs.len()];
+        let n = p.real.vrs.len();
+        if let Some(s0) = p.real.consecutive_from {
+            f.get_real(&p.real.vrs, &mut self.reals[s0..s0 + n])?;
+        } else if n > 0 {
+            let buf = &mut self.scratch_f[..n];
             f.get_real(&p.real.vrs, buf)?;
             for (k, &s) in p.real.slots.iter().enumerate() {
                 self.reals[s] = buf[k];
             }
         }
         for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
-            if b.vrs.is_empty() {
+            let n = b.vrs.len();
+            if n == 0 {
                 continue;
             }
-            let buf = &mut self.scratch_i[..b.vrs.len()];
+            let (buf, copy) = match b.consecutive_from {
+                Some(s0) => (&mut self.ints[s0..s0 + n], false),
+                None => (&mut self.scratch_i[..n], true),
+            };
             if boolean {
                 f.get_boolean(&b.vrs, buf)?;
             } else {
                 f.get_integer(&b.vrs, buf)?;
             }
-            for (k, &s) in b.slots.iter().enumerate() {
-                self.ints[s] = buf[k];
+            if copy {
+                for (k, &s) in b.slots.iter().enumerate() {
+                    self.ints[s] = self.scratch_i[k];
+                }
             }
         }
         Ok(())
