@@ -18,8 +18,11 @@ fn tmp(tag: &str) -> PathBuf {
     d
 }
 
-/// A hilly route (distance_m:grade_rad) known to truth and nominal model alike: what the
-/// road_grade effect adds is the slope force along it.
+/// A hilly route (distance_m:grade_rad) known to truth and nominal model alike, and on in both
+/// (the road_grade sets switch it off in the nominal model and scale it in the truth). On a
+/// flat road a rotating inertia is exactly a mass mismatch plus a rolling-coefficient
+/// mismatch that cancels the mass's rolling force: only slope forces, which scale with the
+/// mass and not with the inertia, tell them apart.
 const GRADE_TABLE: &str = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
 
 fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> SweepOptions {
@@ -35,7 +38,10 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
             .map(String::from)
             .to_vec(),
         noise: "default".into(),
-        shared: vec![("grade_table".into(), GRADE_TABLE.into())],
+        shared: vec![
+            ("grade_table".into(), GRADE_TABLE.into()),
+            ("effect_road_grade".into(), "true".into()),
+        ],
         threads: 0,
         dir,
         verbose: true,
@@ -125,7 +131,10 @@ fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
     ]
     .map(String::from)
     .to_vec();
-    o.shared = vec![("plant.grade_table".into(), GRADE_TABLE.into())];
+    o.shared = vec![
+        ("plant.grade_table".into(), GRADE_TABLE.into()),
+        ("plant.effect_road_grade".into(), "true".into()),
+    ];
     let (rows, _) = sweep(&o).unwrap();
     println!("{}", table(&rows));
     let _ = std::fs::remove_dir_all(&o.dir);

@@ -544,10 +544,20 @@ fn prior_sigma() -> f64 {
     PARAMETER_TOLERANCE / 3f64.sqrt()
 }
 
+/// Where the lag and mismatch coordinates of a fit start: the null's optimum (so that a
+/// candidate that nests the null starts no worse than it), or the nominal lags and no
+/// mismatch for the null itself.
+struct Start {
+    /// Per fitted signal [s].
+    lags: Vec<f64>,
+    /// Per nuisance parameter (index into `Nuisance::params`).
+    mismatches: Vec<f64>,
+}
+
 /// Per-signal residuals `r` shifted by the linear effect of relative mismatches `eta` with
 /// sensitivities `sens` (per mismatch, per signal, per sample).
-/// The sensitivity of the normalised residuals `here` (at the sets `sets`) to a relative
-/// mismatch of parameter `p`: secants over +-[`MISMATCH_SECANT`] combined by minmod per sample
+/// The sensitivity of the normalised residuals `here` (at the sets `sets`, where `p` is off
+/// its nominal value by the relative mismatch `center`) to a relative mismatch of `p`: secants over +-[`MISMATCH_SECANT`] combined by minmod per sample
 /// (the smaller when both agree in sign, else zero). An event that one of them moves across
 /// a sample (a stop a step earlier: a jump of the acceleration) gives a huge one-sided secant
 /// that is no sensitivity; minmod keeps the smooth part only. Two simulations.
@@ -556,12 +566,13 @@ fn mismatch_sensitivity(
     runner: &mut Runner,
     sets: &[(String, String)],
     p: &FitParam,
+    center: f64,
     lags: &[f64],
     here: &[Vec<f64>],
 ) -> Result<Vec<Vec<f64>>, String> {
     let mut secant = |sign: f64| -> Result<Vec<Vec<f64>>, String> {
         let mut s = sets.to_vec();
-        let x = p.nominal * (1.0 + sign * MISMATCH_SECANT);
+        let x = p.nominal * (1.0 + center + sign * MISMATCH_SECANT);
         s.push((p.name.clone(), format!("{x}")));
         let sim = runner
             .run(pb.m, &s)
@@ -583,21 +594,41 @@ fn mismatch_sensitivity(
     Ok(up
         .iter()
         .zip(&down)
-        .map(|(u, d)| {
-            u.iter()
-                .zip(d)
-                .map(|(&a, &b)| {
-                    if a * b <= 0.0 {
-                        0.0
-                    } else if a.abs() < b.abs() {
-                        a
-                    } else {
-                        b
-                    }
-                })
-                .collect()
-        })
+        .map(|(u, d)| u.iter().zip(d).map(|(&a, &b)| minmod(a, b)).collect())
         .collect())
+}
+
+/// Points of the slice scan over an effect parameter's range (see the intervals in
+/// `fit_candidate`).
+pub const SCAN_POINTS: usize = 32;
+
+/// `n` points across `[lo, hi]`: geometric when the range is positive and spans more than a
+/// decade, else even; none for an unbounded range.
+fn scan_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) || n < 2 {
+        return vec![];
+    }
+    (0..n)
+        .map(|k| {
+            let f = k as f64 / (n - 1) as f64;
+            if lo > 0.0 && hi / lo > 10.0 {
+                lo * (hi / lo).powf(f)
+            } else {
+                lo + f * (hi - lo)
+            }
+        })
+        .collect()
+}
+
+/// The smaller of two slopes when they agree in sign, else zero.
+fn minmod(a: f64, b: f64) -> f64 {
+    if a * b <= 0.0 {
+        0.0
+    } else if a.abs() < b.abs() {
+        a
+    } else {
+        b
+    }
 }
 
 fn finite_or_zero(x: f64) -> f64 {
@@ -764,6 +795,7 @@ fn fit_candidate(
     runner: &mut Runner,
     c: &CandidateSpec,
     nuisance: &Nuisance,
+    start: &Start,
     r0: &[Vec<f64>],
     mask: &[Vec<bool>],
     sim0: &SimTraces,
@@ -832,9 +864,30 @@ fn fit_candidate(
     // candidate's first optimum (where a large effect has moved the trajectory they act on).
     let sens: RefCell<Vec<Vec<Vec<f64>>>> =
         RefCell::new(active.iter().map(|&j| nuisance.sens[j].clone()).collect());
+    // The mismatches the simulations run with (Gauss-Newton outer steps: from the second pass
+    // on, the simulation carries the mismatches found so far and the linear part only their
+    // change, so that the judgement rests on real runs, not on the linearisation).
+    let base: RefCell<Vec<f64>> = RefCell::new(vec![0.0; nn]);
+    let deviation = |th: &[f64]| -> Vec<f64> {
+        th[np + ns..]
+            .iter()
+            .zip(base.borrow().iter())
+            .map(|(e, b)| e - b)
+            .collect()
+    };
+    let with_base = |sets: Vec<(String, String)>| -> Vec<(String, String)> {
+        let mut sets = sets;
+        for (&j, &b) in active.iter().zip(base.borrow().iter()) {
+            if b != 0.0 {
+                let n = &nuisance.params[j];
+                sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + b))));
+            }
+        }
+        sets
+    };
     let residuals = |sampled: &[Vec<f64>], th: &[f64]| -> (DVector<f64>, Vec<Vec<f64>>) {
         let mut r = pb.residuals_of(sampled, &lags_of(th));
-        shift_by_mismatches(&mut r, &sens.borrow(), &th[np + ns..]);
+        shift_by_mismatches(&mut r, &sens.borrow(), &deviation(th));
         let v = pb.train_vector(&r, mask);
         let n = v.len();
         let v = DVector::from_iterator(
@@ -849,15 +902,20 @@ fn fit_candidate(
     type Run = (Vec<f64>, Rc<SimTraces>, Rc<Vec<Vec<f64>>>);
     let mut cache: Option<Run> = None;
     let mut eval = |th: &[f64], runner: &mut Runner| -> Eval {
+        let key: Vec<f64> = th[..np]
+            .iter()
+            .chain(base.borrow().iter())
+            .copied()
+            .collect();
         let (sim, sampled) = match &cache {
-            Some((key, sim, sampled)) if key[..] == th[..np] => (sim.clone(), sampled.clone()),
+            Some((k, sim, sampled)) if *k == key => (sim.clone(), sampled.clone()),
             _ => {
                 let sim = runner
-                    .run(pb.m, &sets_for(&pb.base, c, &to_x(&th[..np])))
+                    .run(pb.m, &with_base(sets_for(&pb.base, c, &to_x(&th[..np]))))
                     .ok()?;
                 let sampled = Rc::new(pb.sampled(&sim));
                 let sim = Rc::new(sim);
-                cache = Some((th[..np].to_vec(), sim.clone(), sampled.clone()));
+                cache = Some((key, sim.clone(), sampled.clone()));
                 (sim, sampled)
             }
         };
@@ -866,8 +924,12 @@ fn fit_candidate(
     };
     let (train0, _) = pb.ssr(r0, mask, true);
     let mut th = vec![0.0; np];
-    th.extend(pb.lag0.iter().map(|l| l / LAG_SCALE_S));
-    th.extend(std::iter::repeat_n(0.0, nn));
+    th.extend(start.lags.iter().map(|l| l / LAG_SCALE_S));
+    th.extend(
+        active
+            .iter()
+            .map(|&j| start.mismatches.get(j).copied().unwrap_or(0.0)),
+    );
     let (mut rv, mut rfull, mut sim) = match eval(&th, runner) {
         Some(e) => e,
         None if np > 0 => {
@@ -880,6 +942,31 @@ fn fit_candidate(
         None => return Err("the model fails with the effect switched on".into()),
     };
     let mut ssr = rv.norm_squared();
+    // An effect with several parameters can have several valleys (see the intervals below):
+    // before the local search, a slice across each parameter's range from the start point;
+    // the search starts from the best point found.
+    if c.kind == "effect" && np >= 2 {
+        for i in 0..np {
+            let p = &c.params[i];
+            let mut best: Option<(f64, Vec<f64>)> = None;
+            for xg in scan_grid(p.lo, p.hi, SCAN_POINTS) {
+                let mut t = th.clone();
+                t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
+                if let Some(e) = eval(&t, runner) {
+                    let s = e.0.norm_squared();
+                    if s < ssr && best.as_ref().is_none_or(|b| s < b.0) {
+                        best = Some((s, t));
+                    }
+                }
+            }
+            if let Some((_, t)) = best {
+                if let Some((r2, rf2, s2)) = eval(&t, runner) {
+                    ssr = r2.norm_squared();
+                    (th, rv, rfull, sim) = (t, r2, rf2, s2);
+                }
+            }
+        }
+    }
     let mut lambda = 1e-2;
     let mut iterations = 0;
     let fd = 1e-3;
@@ -889,15 +976,30 @@ fn fit_candidate(
                     eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
      -> DMatrix<f64> {
         let mut j = DMatrix::zeros(rv.len(), nt);
-        for i in 0..nt {
+        let mut secant = |i: usize, h: f64| -> Option<DVector<f64>> {
             let mut t2 = th.to_vec();
-            let h = if th[i] + fd <= hi[i] { fd } else { -fd };
             t2[i] += h;
-            if let Some((r2, _, _)) = eval(&t2, runner) {
-                if r2.len() == rv.len() {
-                    j.set_column(i, &((r2 - rv) / h));
-                }
-            }
+            let (r2, _, _) = eval(&t2, runner)?;
+            (r2.len() == rv.len()).then(|| (r2 - rv) / h)
+        };
+        for i in 0..nt {
+            let up = (th[i] + fd <= hi[i]).then(|| secant(i, fd)).flatten();
+            // A parameter that needs a simulation gets both one-sided secants, combined by
+            // minmod (see `mismatch_sensitivity`: an event moved across a sample is no
+            // sensitivity); lags and mismatches change no event.
+            let down = (i < np && th[i] - fd >= lo[i])
+                .then(|| secant(i, -fd))
+                .flatten();
+            let col = match (up, down) {
+                (Some(u), Some(d)) => u.zip_map(&d, minmod),
+                (Some(u), None) => u,
+                (None, Some(d)) => d,
+                (None, None) => match secant(i, -fd) {
+                    Some(d) => d,
+                    None => continue,
+                },
+            };
+            j.set_column(i, &col);
         }
         j
     };
@@ -906,9 +1008,10 @@ fn fit_candidate(
     // steps alone cannot leave zero, nor cross the bumps between a short and a long lag.
     let refit_lags = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
         let sens = sens.borrow();
+        let dev = deviation(th);
         for k in 0..ns {
             let mut shift = vec![0.0; pb.m.time.len()];
-            for (sj, &e) in sens.iter().zip(&th[np + ns..]) {
+            for (sj, &e) in sens.iter().zip(&dev) {
                 for (x, d) in shift.iter_mut().zip(&sj[k]) {
                     *x += e * d;
                 }
@@ -917,20 +1020,27 @@ fn fit_candidate(
         }
     };
     let mut jac = DMatrix::zeros(rv.len(), nt);
-    let passes = if np > 0 && nn > 0 { 2 } else { 1 };
+    let passes = if nn > 0 { 2 } else { 1 };
     for pass in 0..passes {
         if nt == 0 {
             break;
         }
-        if pass == 1 {
+        if pass >= 1 {
+            // Re-centre: simulate with the mismatches found, sensitivities there.
+            *base.borrow_mut() = th[np + ns..].to_vec();
             let x = to_x(&th[..np]);
             let lags = lags_of(&th);
-            let here = pb.residuals(&sim, &lags);
-            let sets = sets_for(&pb.base, c, &x);
+            let Some((_, _, s_here)) = eval(&th, runner) else {
+                *base.borrow_mut() = vec![0.0; nn];
+                break;
+            };
+            let here = pb.residuals(&s_here, &lags);
+            let sets = with_base(sets_for(&pb.base, c, &x));
             let mut fresh = Vec::with_capacity(nn);
-            for &j in &active {
+            for (a, &j) in active.iter().enumerate() {
                 let n = &nuisance.params[j];
-                match mismatch_sensitivity(pb, runner, &sets, n, &lags, &here) {
+                let center = base.borrow()[a];
+                match mismatch_sensitivity(pb, runner, &sets, n, center, &lags, &here) {
                     Ok(sj) => fresh.push(sj),
                     Err(_) => fresh.push(sens.borrow()[fresh.len()].clone()),
                 }
@@ -1047,6 +1157,8 @@ fn fit_candidate(
         })
     };
     let cov_stat = jtj_inv.map(|inv| inv * s2);
+    // The likelihood-ratio threshold of the 95 % interval on the training SSR.
+    let threshold = tq * tq * s2;
     let mut parameters = BTreeMap::new();
     let mut nominal = BTreeMap::new();
     for (i, p) in c.params.iter().enumerate() {
@@ -1055,7 +1167,6 @@ fn fit_candidate(
         if var_i.is_finite() && var_i > 0.0 {
             let cv = cov_stat.as_ref().unwrap();
             let dir: Vec<f64> = (0..nt).map(|k| cv[(k, i)] / var_i).collect();
-            let threshold = tq * tq * s2;
             let a0 = tq * var_i.sqrt();
             let mut side = |sign: f64| -> f64 {
                 let a = profile_reach(a0, threshold, |a| {
@@ -1070,6 +1181,23 @@ fn fit_candidate(
             };
             lo_x = (x[i] - side(-1.0)).max(p.lo);
             hi_x = (x[i] + side(1.0)).min(p.hi);
+            // An effect's SSR can have several valleys (a half-shaft mode near the sampling
+            // rate aliases: stiffnesses far apart fit alike); the local curvature sees only
+            // its own. A slice across the whole range, the others at the optimum, adds every
+            // value whose SSR stays within the threshold to the interval.
+            if c.kind == "effect" {
+                for xg in scan_grid(p.lo, p.hi, SCAN_POINTS) {
+                    if (lo_x..=hi_x).contains(&xg) {
+                        continue;
+                    }
+                    let mut t = th.clone();
+                    t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
+                    if eval(&t, runner).is_some_and(|e| e.0.norm_squared() - ssr < threshold) {
+                        lo_x = lo_x.min(xg);
+                        hi_x = hi_x.max(xg);
+                    }
+                }
+            }
         }
         parameters.insert(
             p.name.clone(),
@@ -1412,7 +1540,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let mut sens = Vec::new();
     let mut nuisance_params = Vec::new();
     for n in nuisance.iter().filter(|_| o.mismatches) {
-        match mismatch_sensitivity(&pb, &mut first, &o.sets, n, &pb.lag0, &r0) {
+        match mismatch_sensitivity(&pb, &mut first, &o.sets, n, 0.0, &pb.lag0, &r0) {
             Ok(sj) => {
                 sens.push(sj);
                 nuisance_params.push(n.clone());
@@ -1431,15 +1559,44 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         switch: vec![],
         params: vec![],
     };
-    let null = fit_candidate(&pb, &mut first, &null_spec, &nuisance, &r0, &mask, &sim0)
-        .map(|f| f.detail.heldout_ssr)
-        .unwrap_or_else(|e| {
+    let nominal_start = Start {
+        lags: pb.lag0.clone(),
+        mismatches: vec![0.0; nuisance.params.len()],
+    };
+    let heldout_nominal = pb.ssr(&r0, &mask, false).0;
+    let (null, start) = match fit_candidate(
+        &pb,
+        &mut first,
+        &null_spec,
+        &nuisance,
+        &nominal_start,
+        &r0,
+        &mask,
+        &sim0,
+    ) {
+        Ok(f) => {
+            let d = &f.detail;
+            let start = Start {
+                lags: pb
+                    .signals
+                    .iter()
+                    .map(|s| d.sensor_lags_s.get(&s.0).copied().unwrap_or(0.0))
+                    .collect(),
+                mismatches: nuisance
+                    .params
+                    .iter()
+                    .map(|p| d.mismatches.get(&p.name).copied().unwrap_or(0.0))
+                    .collect(),
+            };
+            (d.heldout_ssr.min(heldout_nominal), start)
+        }
+        Err(e) => {
             warnings.push(format!(
                 "the null fit failed ({e}); the nominal model is the null"
             ));
-            pb.ssr(&r0, &mask, false).0
-        })
-        .min(pb.ssr(&r0, &mask, false).0);
+            (heldout_nominal, nominal_start)
+        }
+    };
     let threads = if o.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
@@ -1460,9 +1617,17 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         break;
                     }
                     let before = runner.runs;
-                    let r =
-                        fit_candidate(&pb, &mut runner, &cands[i], &nuisance, &r0, &mask, &sim0)
-                            .map(|f| (f, runner.runs - before));
+                    let r = fit_candidate(
+                        &pb,
+                        &mut runner,
+                        &cands[i],
+                        &nuisance,
+                        &start,
+                        &r0,
+                        &mask,
+                        &sim0,
+                    )
+                    .map(|f| (f, runner.runs - before));
                     results.lock().unwrap()[i] = Some(r);
                 }
             });
@@ -1694,6 +1859,27 @@ mod tests {
         g[5] = f64::NAN;
         let z = sensor_lag(&t, &g, 0.5);
         assert!(z[5].is_nan() && (z[6] - y[6]).abs() < 0.2);
+    }
+
+    #[test]
+    fn minmod_keeps_the_smooth_part_of_two_secants() {
+        assert_eq!(minmod(2.0, 3.0), 2.0);
+        assert_eq!(minmod(-5.0, -1.0), -1.0);
+        // An event moved across a sample on one side only: a huge one-sided secant is dropped.
+        assert_eq!(minmod(1e4, -0.1), 0.0);
+        assert_eq!(minmod(0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn scan_grid_is_geometric_over_decades_and_even_otherwise() {
+        let g = scan_grid(100.0, 200000.0, 12);
+        assert_eq!(g.len(), 12);
+        assert!((g[0] - 100.0).abs() < 1e-9 && (g[11] - 200000.0).abs() < 1e-6);
+        let ratio = g[1] / g[0];
+        assert!(g.windows(2).all(|w| (w[1] / w[0] - ratio).abs() < 1e-9));
+        let e = scan_grid(0.0, 0.3, 4);
+        assert!((e[1] - 0.1).abs() < 1e-12 && (e[3] - 0.3).abs() < 1e-12);
+        assert!(scan_grid(0.0, f64::INFINITY, 12).is_empty());
     }
 
     #[test]

@@ -5,8 +5,8 @@
 //!
 //! # Sets
 //! For each effect of the catalogue (`VendorAnnotations`, optionally filtered) and each seed:
-//! * the nominal configuration is `shared` plus, when the effect is on by default, its flag set
-//!   to false (the model as an engineer has it, lacking that effect);
+//! * the nominal configuration is `shared` plus the effect's flag set to false (the model as an
+//!   engineer has it, lacking that effect, even where the shared configuration switches it on);
 //! * the truth has the effect on, each of its Real parameters drawn per seed away from its start
 //!   value: the start times a factor `exp(+-U(ln 1.3, ln 2))` (up or down at random), clipped to
 //!   the parameter's range (when clipping lands within 10 % of the start, the other direction);
@@ -170,10 +170,10 @@ pub fn run_set(
     let q = |n: &str| format!("{prefix}{n}");
     let (flag, on, params) =
         effect_info(md, bare).ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
+    // The model lacks the effect, whatever its default and the shared configuration say.
+    let _ = on;
     let mut sets = o.shared.clone();
-    if on {
-        sets.push((q(&flag), "false".into()));
-    }
+    sets.push((q(&flag), "false".into()));
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let truth: Vec<(String, f64)> = params
         .iter()

@@ -140,7 +140,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
         "<h2>Candidate ranking</h2><table><tr><th>#</th><th class=\"l\">candidate</th>\
          <th class=\"l\">kind</th><th>explained (held out)</th><th>p-value</th>\
          <th>removed RMS [&sigma;]</th><th class=\"l\">parameters: value [95 % interval] (nominal)</th>\
-         <th class=\"l\">acts in [s]</th></tr>",
+         <th class=\"l\">acts in [s]</th><th class=\"l\">fitted alongside: mismatches, sensor lags</th></tr>",
     );
     for (i, c) in r.ranking.iter().enumerate() {
         let det = d.details.iter().find(|x| x.candidate == c.candidate);
@@ -160,6 +160,22 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
                 )
             })
             .collect();
+        // What the fit also moved: the other parameters' mismatches (only those beyond 0.05 %)
+        // and the sensor lags.
+        let alongside: Vec<String> = det
+            .map(|x| {
+                x.mismatches
+                    .iter()
+                    .filter(|(_, e)| e.abs() >= 5e-4)
+                    .map(|(k, e)| format!("{k} {:+.2} %", 100.0 * e))
+                    .chain(
+                        x.sensor_lags_s
+                            .iter()
+                            .map(|(k, l)| format!("lag {k} {:.0} ms", 1e3 * l)),
+                    )
+                    .collect()
+            })
+            .unwrap_or_default();
         let win: Vec<String> = c
             .windows
             .iter()
@@ -169,7 +185,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
         let _ = write!(
             h,
             "<tr><td>{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{:.2e}</td>\
-             <td>{}</td><td class=\"l\">{}</td><td class=\"l\">{}{}</td></tr>",
+             <td>{}</td><td class=\"l\">{}</td><td class=\"l\">{}{}</td><td class=\"l\">{}</td></tr>",
             i + 1,
             escape(&c.candidate),
             escape(&c.kind),
@@ -178,14 +194,17 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             det.map(|x| num(x.removed_rms_sigma)).unwrap_or_default(),
             escape(&params.join("; ")),
             win.join(", "),
-            if c.windows.len() > 6 { ", &hellip;" } else { "" }
+            if c.windows.len() > 6 { ", &hellip;" } else { "" },
+            escape(&alongside.join(", "))
         );
     }
     h.push_str(
         "</table><p class=\"note\">Each candidate's parameters are fitted (Levenberg-Marquardt, \
          finite-difference sensitivities) on the training blocks; explained = 1 &minus; held-out \
          SSR with the candidate / held-out SSR of the nominal model; p from an F-test on the \
-         held-out sums of squares with effective degrees of freedom (AR(1) autocorrelation); \
+         held-out sums of squares with effective degrees of freedom (AR(1) autocorrelation), \
+         against the nominal model with the other parameters' small mismatches (within \
+         &plusmn;2 %) and the sensor lags fitted, as every candidate has them; \
          intervals from the Jacobian and the residual variance inflated by N/N<sub>eff</sub>. \
          A finding needs p &lt; 0.01 / candidates, explained &ge; 50 % and a removed RMS of at \
          least one noise &sigma;.</p>",
