@@ -544,6 +544,16 @@ fn prior_sigma() -> f64 {
     PARAMETER_TOLERANCE / 3f64.sqrt()
 }
 
+/// What every fit shares: the mismatches, where they start, the nominal run.
+#[derive(Clone, Copy)]
+struct FitContext<'a> {
+    nuisance: &'a Nuisance,
+    start: &'a Start,
+    r0: &'a [Vec<f64>],
+    mask: &'a [Vec<bool>],
+    sim0: &'a SimTraces,
+}
+
 /// Where the lag and mismatch coordinates of a fit start: the null's optimum (so that a
 /// candidate that nests the null starts no worse than it), or the nominal lags and no
 /// mismatch for the null itself.
@@ -794,12 +804,15 @@ fn fit_candidate(
     pb: &Problem,
     runner: &mut Runner,
     c: &CandidateSpec,
-    nuisance: &Nuisance,
-    start: &Start,
-    r0: &[Vec<f64>],
-    mask: &[Vec<bool>],
-    sim0: &SimTraces,
+    ctx: &FitContext,
 ) -> Result<FitOut, String> {
+    let FitContext {
+        nuisance,
+        start,
+        r0,
+        mask,
+        sim0,
+    } = *ctx;
     let np = c.params.len();
     let scale: Vec<f64> = c
         .params
@@ -1266,7 +1279,18 @@ fn fit_candidate(
             material: false,
             error: None,
         },
-        sets: sets_for(&[], c, &x),
+        // What --apply sets: the candidate, and the small corrections of the other
+        // parameters fitted alongside it (within the tolerance; the model the fit judged).
+        sets: {
+            let mut sets = sets_for(&[], c, &x);
+            for (&j, &e) in active.iter().zip(&th[np + ns..]) {
+                if e != 0.0 {
+                    let n = &nuisance.params[j];
+                    sets.push((n.name.clone(), format!("{}", n.nominal * (1.0 + e))));
+                }
+            }
+            sets
+        },
     })
 }
 
@@ -1564,16 +1588,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         mismatches: vec![0.0; nuisance.params.len()],
     };
     let heldout_nominal = pb.ssr(&r0, &mask, false).0;
-    let (null, start) = match fit_candidate(
-        &pb,
-        &mut first,
-        &null_spec,
-        &nuisance,
-        &nominal_start,
-        &r0,
-        &mask,
-        &sim0,
-    ) {
+    let ctx0 = FitContext {
+        nuisance: &nuisance,
+        start: &nominal_start,
+        r0: &r0,
+        mask: &mask,
+        sim0: &sim0,
+    };
+    let (null, start) = match fit_candidate(&pb, &mut first, &null_spec, &ctx0) {
         Ok(f) => {
             let d = &f.detail;
             let start = Start {
@@ -1594,8 +1616,18 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             warnings.push(format!(
                 "the null fit failed ({e}); the nominal model is the null"
             ));
-            (heldout_nominal, nominal_start)
+            (
+                heldout_nominal,
+                Start {
+                    lags: pb.lag0.clone(),
+                    mismatches: vec![0.0; nuisance.params.len()],
+                },
+            )
         }
+    };
+    let ctx = FitContext {
+        start: &start,
+        ..ctx0
     };
     let threads = if o.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -1617,17 +1649,8 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         break;
                     }
                     let before = runner.runs;
-                    let r = fit_candidate(
-                        &pb,
-                        &mut runner,
-                        &cands[i],
-                        &nuisance,
-                        &start,
-                        &r0,
-                        &mask,
-                        &sim0,
-                    )
-                    .map(|f| (f, runner.runs - before));
+                    let r = fit_candidate(&pb, &mut runner, &cands[i], &ctx)
+                        .map(|f| (f, runner.runs - before));
                     results.lock().unwrap()[i] = Some(r);
                 }
             });
