@@ -236,7 +236,10 @@ fn mismatches_of_other_parameters_are_fitted_not_credited_to_the_effect() {
             lo <= truth && truth <= hi,
             "seed {seed}: mismatches fitted: {truth} not in [{lo}, {hi}] (fit {v})"
         );
-        assert!(mass.is_some_and(|m| m.abs() > 0.003), "seed {seed}: {mass:?}");
+        assert!(
+            mass.is_some_and(|m| m.abs() > 0.003),
+            "seed {seed}: {mass:?}"
+        );
         let (v, lo, hi, mass) = fit(false);
         assert!(mass.is_none());
         assert!(
