@@ -29,9 +29,10 @@ fn main() {
             road_grade_rad: 0.0,
             engine_on: f[ce] != 0.0,
         };
-        for _ in 0..10 {
-            plant.step(&inputs, 1e-3).expect("step");
-        }
+        // As the FMU steps it: one call of ten internal steps per communication step.
+        plant
+            .step_repeated(&inputs, 1e-3, 10, |_, _| {})
+            .expect("step");
     }
     let o = plant.outputs();
     println!(

@@ -57,6 +57,10 @@ struct AxisIndex {
     x0: f64,
     buckets_per_unit: f64,
     segment_at: Vec<u32>,
+    /// The segment found last: a plant's speeds and torques move little between its steps,
+    /// so the next look-up mostly lands in the same segment and needs two comparisons only.
+    /// (A hint, not state: any value gives the same segment, just found slower.)
+    last: std::cell::Cell<u32>,
 }
 
 /// Derived from the axis (or absent after deserialization): tables are equal when their data is.
@@ -88,6 +92,7 @@ impl AxisIndex {
             x0: axis[0],
             buckets_per_unit: count as f64 / span,
             segment_at,
+            last: std::cell::Cell::new(0),
         }
     }
 
@@ -98,6 +103,14 @@ impl AxisIndex {
             // A table deserialized without its index: search.
             return axis.partition_point(|&a| a <= x) - 1;
         }
+        let hint = self.last.get() as usize;
+        // `hint + 1 < len` always holds (it was a segment of this axis), but the bounds checks
+        // keep a stale hint from a replaced axis harmless.
+        if let (Some(&lo), Some(&hi)) = (axis.get(hint), axis.get(hint + 1)) {
+            if lo <= x && x < hi {
+                return hint;
+            }
+        }
         let b = (((x - self.x0) * self.buckets_per_unit) as usize).min(self.segment_at.len() - 1);
         let mut i = self.segment_at[b] as usize;
         // Rounding of the bucket edges may put the guess one segment off either way.
@@ -107,6 +120,7 @@ impl AxisIndex {
         while axis[i] > x {
             i -= 1;
         }
+        self.last.set(i as u32);
         i
     }
 }

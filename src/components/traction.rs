@@ -94,11 +94,19 @@ impl TractionParams {
     /// (front, rear) axle normal loads at acceleration `a`; may go negative (wheel lift) and are
     /// clamped only where used as a limit.
     pub fn axle_loads_n(&self, mass_kg: f64, g: f64, grade_rad: f64, accel: f64) -> (f64, f64) {
-        let (wf0, wr0, q) = self.load_coefficients(mass_kg, g, grade_rad);
+        Self::axle_loads_with(self.load_coefficients(mass_kg, g, grade_rad), accel)
+    }
+
+    /// [`Self::axle_loads_n`] from [`Self::load_coefficients`].
+    #[inline]
+    pub fn axle_loads_with((wf0, wr0, q): (f64, f64, f64), accel: f64) -> (f64, f64) {
         (wf0 - q * accel, wr0 + q * accel)
     }
 
-    fn load_coefficients(&self, mass_kg: f64, g: f64, grade_rad: f64) -> (f64, f64, f64) {
+    /// `(W_f0, W_r0, q)`: the static axle loads and the load transfer per m/s2, for
+    /// [`Self::solve_with_loads`] and [`Self::axle_loads_with`] (a caller asking both for one
+    /// body state computes them once).
+    pub fn load_coefficients(&self, mass_kg: f64, g: f64, grade_rad: f64) -> (f64, f64, f64) {
         let l = self.wheelbase_m;
         let (s, c) = super::body::grade_sin_cos(grade_rad);
         let wf0 = mass_kg * g * (self.cg_to_rear_axle_m * c - self.cg_height_m * s) / l;
@@ -117,8 +125,20 @@ impl TractionParams {
         front: AxleMode,
         rear: AxleMode,
     ) -> TractionSolution {
+        let loads = self.load_coefficients(mass_kg, g, grade_rad);
+        self.solve_with_loads(mass_kg, loads, resistance_n, front, rear)
+    }
+
+    /// [`Self::solve`] with the body's [`Self::load_coefficients`] given.
+    pub fn solve_with_loads(
+        &self,
+        mass_kg: f64,
+        (wf0, wr0, q): (f64, f64, f64),
+        resistance_n: f64,
+        front: AxleMode,
+        rear: AxleMode,
+    ) -> TractionSolution {
         let mu = self.friction_coefficient;
-        let (wf0, wr0, q) = self.load_coefficients(mass_kg, g, grade_rad);
         // Axle force as alpha + beta a for each case: 0 = rolling, +-1 = limited with that sign.
         let coeffs = |mode: AxleMode, case: f64, w0: f64, dw: f64| -> Option<(f64, f64)> {
             match mode {

@@ -431,6 +431,7 @@ pub struct ParallelHevPlant {
     motor: DcMotor,
     battery: Battery,
     state: State,
+    derived: Derived,
 }
 
 /// Effect driveline_losses: (front, rear) loss torque capacities at the wheels for the axles'
@@ -451,6 +452,69 @@ fn couple(ja: f64, wa: f64, n: f64, jb: f64, wb: f64) -> f64 {
         return wb;
     }
     (n * ja * wa + jb * wb) / den
+}
+
+/// Inertias that depend on the parameters only (and the gear), computed once when the plant is
+/// built: the sub-step asks for them several times per step. The same expressions as before, so
+/// the same values bit for bit; `set_tunable` changes nothing they depend on.
+#[derive(Clone, Debug)]
+struct Derived {
+    /// Per gear 0..=5: `[without engine, with engine]`.
+    front_inertia_kg_m2: [[f64; 2]; 6],
+    front_driveline_inertia_kg_m2: [[f64; 2]; 6],
+    front_wheel_side_inertia_kg_m2: f64,
+    rear_inertia_kg_m2: f64,
+}
+
+impl Derived {
+    fn new(p: &Params) -> Self {
+        let per_gear = |f: fn(&Params, usize, bool) -> f64| {
+            std::array::from_fn(|gear| [f(p, gear, false), f(p, gear, true)])
+        };
+        Self {
+            front_inertia_kg_m2: per_gear(Self::front_inertia),
+            front_driveline_inertia_kg_m2: per_gear(Self::front_driveline_inertia),
+            front_wheel_side_inertia_kg_m2: 0.5
+                * (p.gearbox.wheels_inertia_kg_m2 + p.effects.extra_rotating_inertia_kg_m2),
+            rear_inertia_kg_m2: Self::rear_inertia(p),
+        }
+    }
+
+    fn front_inertia(p: &Params, gear: usize, with_engine: bool) -> f64 {
+        let g = &p.gearbox;
+        let n = g.overall_ratio(gear);
+        let mut j = 0.5 * (g.wheels_inertia_kg_m2 + p.effects.extra_rotating_inertia_kg_m2)
+            + g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
+            + g.gear_inertia_kg_m2(gear) * n * n;
+        if with_engine && gear != 0 {
+            j += p.engine.inertia_kg_m2 * n * n;
+        }
+        j
+    }
+
+    fn front_driveline_inertia(p: &Params, gear: usize, with_engine: bool) -> f64 {
+        let g = &p.gearbox;
+        let n = g.overall_ratio(gear);
+        let mut j = g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
+            + g.gear_inertia_kg_m2(gear) * n * n;
+        if with_engine && gear != 0 {
+            j += p.engine.inertia_kg_m2 * n * n;
+        }
+        j
+    }
+
+    fn rear_inertia(p: &Params) -> f64 {
+        let g = &p.gearbox;
+        let jm = p.motor.inertia_kg_m2;
+        0.5 * (g.wheels_inertia_kg_m2 + p.effects.extra_rotating_inertia_kg_m2)
+            + match p.configuration {
+                Configuration::Conventional => 0.0,
+                Configuration::Differential => {
+                    (jm + g.differential_inertia_kg_m2) * g.differential_ratio.powi(2)
+                }
+                Configuration::InWheel => 2.0 * jm,
+            }
+    }
 }
 
 impl ParallelHevPlant {
@@ -475,8 +539,10 @@ impl ParallelHevPlant {
             state.engine.speed_rad_s = params.engine.idle_speed_rad_s;
             state.fx.start.fired = true;
         }
+        let derived = Derived::new(&params);
         let mut plant = Self {
             params,
+            derived,
             engine,
             clutch,
             motor,
@@ -537,36 +603,28 @@ impl ParallelHevPlant {
     }
 
     /// Front axle inertia at the wheel, clutch-disc side, plus the engine when locked.
+    #[inline]
     fn front_inertia(&self, gear: usize, with_engine: bool) -> f64 {
-        let g = &self.params.gearbox;
-        let n = g.overall_ratio(gear);
-        let mut j = 0.5
-            * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
-            + g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
-            + g.gear_inertia_kg_m2(gear) * n * n;
-        if with_engine && gear != 0 {
-            j += self.params.engine.inertia_kg_m2 * n * n;
+        match self.derived.front_inertia_kg_m2.get(gear) {
+            Some(j) => j[with_engine as usize],
+            None => Derived::front_inertia(&self.params, gear, with_engine),
         }
-        j
     }
 
     /// With compliance: the front wheels' own inertia (the wheel side of the half-shafts).
+    #[inline]
     fn front_wheel_side_inertia(&self) -> f64 {
-        0.5 * (self.params.gearbox.wheels_inertia_kg_m2
-            + self.params.effects.extra_rotating_inertia_kg_m2)
+        self.derived.front_wheel_side_inertia_kg_m2
     }
 
     /// With compliance: the driveline side of the half-shafts (differential, gearbox and, when
     /// locked, the engine), wheel-referred.
+    #[inline]
     fn front_driveline_inertia(&self, gear: usize, with_engine: bool) -> f64 {
-        let g = &self.params.gearbox;
-        let n = g.overall_ratio(gear);
-        let mut j = g.differential_inertia_kg_m2 * g.differential_ratio.powi(2)
-            + g.gear_inertia_kg_m2(gear) * n * n;
-        if with_engine && gear != 0 {
-            j += self.params.engine.inertia_kg_m2 * n * n;
+        match self.derived.front_driveline_inertia_kg_m2.get(gear) {
+            Some(j) => j[with_engine as usize],
+            None => Derived::front_driveline_inertia(&self.params, gear, with_engine),
         }
-        j
     }
 
     /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid.
@@ -578,17 +636,9 @@ impl ParallelHevPlant {
         }
     }
 
+    #[inline]
     fn rear_inertia(&self) -> f64 {
-        let g = &self.params.gearbox;
-        let jm = self.params.motor.inertia_kg_m2;
-        0.5 * (g.wheels_inertia_kg_m2 + self.params.effects.extra_rotating_inertia_kg_m2)
-            + match self.params.configuration {
-                Configuration::Conventional => 0.0,
-                Configuration::Differential => {
-                    (jm + g.differential_inertia_kg_m2) * g.differential_ratio.powi(2)
-                }
-                Configuration::InWheel => 2.0 * jm,
-            }
+        self.derived.rear_inertia_kg_m2
     }
 
     fn motor_speed(&self, rear_wheel_speed: f64) -> f64 {
@@ -657,14 +707,20 @@ impl ParallelHevPlant {
         count: u64,
         mut between: impl FnMut(&Self, u64),
     ) -> Result<(), (u64, String)> {
+        if count == 0 {
+            return Ok(());
+        }
+        // Every call has the same step size: check it and split it once, not per call.
+        let (n, h) = self.substeps(dt_s).map_err(|e| (0, e))?;
         let mut a0 = self.state.last.accel_m_s2;
         for k in 0..count {
-            a0 = self.advance(inputs, dt_s).map_err(|e| (k, e))?;
+            a0 = self.state.last.accel_m_s2;
+            for _ in 0..n {
+                self.substep(inputs, h);
+            }
             between(self, k);
         }
-        if count > 0 {
-            self.finish_step(a0, dt_s);
-        }
+        self.finish_step(a0, dt_s);
         Ok(())
     }
 
@@ -677,8 +733,8 @@ impl ParallelHevPlant {
         self.state.energy.stored_electric_j = st;
     }
 
-    /// The sub-steps of one `step` call; returns the acceleration before them.
-    fn advance(&mut self, inputs: &Inputs, dt_s: f64) -> Result<f64, String> {
+    /// The number of internal steps in a call of `dt_s` and their size.
+    fn substeps(&self, dt_s: f64) -> Result<(u64, f64), String> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(format!("step size must be positive and finite, got {dt_s}"));
         }
@@ -693,6 +749,12 @@ impl ParallelHevPlant {
         }
         let n = n as u64;
         let h = if n == 1 { dt_s } else { dt_s / n as f64 };
+        Ok((n, h))
+    }
+
+    /// The sub-steps of one `step` call; returns the acceleration before them.
+    fn advance(&mut self, inputs: &Inputs, dt_s: f64) -> Result<f64, String> {
+        let (n, h) = self.substeps(dt_s)?;
         let a0 = self.state.last.accel_m_s2;
         for _ in 0..n {
             self.substep(inputs, h);
@@ -878,7 +940,13 @@ impl ParallelHevPlant {
         let mut t_axle = 0.0;
         let mut shaft = ShaftTorque::default();
         let mut jd = 0.0;
-        let compliance = self.params.effects.compliance;
+        // Borrowed, not copied (the copy of the Option cost more than the rest of the line);
+        // after the events below, which need `&mut self`, only `compliant` is asked.
+        let compliance = &self.params.effects.compliance;
+        let compliant = compliance.is_some();
+        // The axle loads depend on mass, gravity and grade only: once per sub-step, not in
+        // every attempt twice.
+        let loads = self.params.traction.load_coefficients(mass, g, grade);
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
@@ -922,7 +990,7 @@ impl ParallelHevPlant {
 
             // Sliding axles: estimated tyre force for the stop logic (previous acceleration).
             let a_prev = self.state.last.accel_m_s2;
-            let (wf_load, wr_load) = self.params.traction.axle_loads_n(mass, g, grade, a_prev);
+            let (wf_load, wr_load) = TractionParams::axle_loads_with(loads, a_prev);
             let mu = self.params.traction.friction_coefficient;
             let f_f_est = self.state.front_slide_sign * mu * wf_load.max(0.0);
             let f_r_est = self.state.rear_slide_sign * mu * wr_load.max(0.0);
@@ -974,10 +1042,9 @@ impl ParallelHevPlant {
                     inertia_kg: jr / (r * r),
                 }
             };
-            sol = self.params.traction.solve(
+            sol = self.params.traction.solve_with_loads(
                 mass,
-                g,
-                grade,
+                loads,
                 drag + grade_f - rho * roll_cap,
                 front_mode,
                 rear_mode,
@@ -1052,7 +1119,7 @@ impl ParallelHevPlant {
             );
             fx.front_shaft_torque_n_m = t_s;
         }
-        let wd1 = if compliance.is_some() {
+        let wd1 = if compliant {
             self.state.fx.front_driveline_speed_rad_s
         } else {
             wf1
@@ -1169,7 +1236,7 @@ impl ParallelHevPlant {
             let wd_now = self.front_driveline_speed();
             let slip0 = we0 - n_fd * wd0;
             let slip1 = we1 - n_fd * wd_now;
-            let alpha_f = if compliance.is_some() {
+            let alpha_f = if compliant {
                 // Locked, engine and driveline would turn together against the shaft torque
                 // (the slipping driveline alone is far lighter and faster).
                 let t_in = transmit(te, we1, n_fd, eta);
@@ -1189,7 +1256,7 @@ impl ParallelHevPlant {
 
         // Signals.
         let wf_now = self.front_driveline_speed();
-        let shaft_torque = if compliance.is_some() {
+        let shaft_torque = if compliant {
             self.state.fx.front_shaft_torque_n_m
         } else {
             // Rigid: what the driveline delivers after accelerating its own inertia.
