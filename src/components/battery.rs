@@ -100,6 +100,19 @@ pub struct BatteryOutput {
     pub limited: bool,
 }
 
+/// The Thevenin view of one step (see [`Battery::step_view`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepView {
+    /// Step-averaged source voltage E' and resistance R', RC factor k, open-circuit voltage.
+    pub e: f64,
+    pub r: f64,
+    pub k: f64,
+    pub ocv: f64,
+    /// Current window: largest charge and discharge currents, A.
+    pub i_chg: f64,
+    pub i_dis: f64,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Battery {
     pub params: BatteryParams,
@@ -227,8 +240,28 @@ impl Battery {
 
     /// Terminal power limits (max discharge >= 0, max charge >= 0) for a step of `dt_s`.
     pub fn power_limits_w(&self, state: &BatteryState, dt_s: f64) -> (f64, f64) {
-        let (e, r, _, _) = self.thevenin(state, dt_s);
+        Self::power_limits_from(&self.step_view(state, dt_s))
+    }
+
+    /// The step-averaged Thevenin source and current window of the next step of `dt_s` from
+    /// `state`: a plant that asks for the power limits and then steps the same state needs them
+    /// once ([`Self::power_limits_from`], [`Self::step_power_with`]).
+    pub fn step_view(&self, state: &BatteryState, dt_s: f64) -> StepView {
+        let (e, r, k, ocv) = self.thevenin(state, dt_s);
         let (i_chg, i_dis) = self.current_window(e, r);
+        StepView {
+            e,
+            r,
+            k,
+            ocv,
+            i_chg,
+            i_dis,
+        }
+    }
+
+    /// [`Self::power_limits_w`] from the step's [`StepView`].
+    pub fn power_limits_from(v: &StepView) -> (f64, f64) {
+        let (e, r, i_chg, i_dis) = (v.e, v.r, v.i_chg, v.i_dis);
         ((e - r * i_dis) * i_dis, (e + r * i_chg) * i_chg)
     }
 
@@ -259,11 +292,6 @@ impl Battery {
         terminal_power_w: f64,
         dt_s: f64,
     ) -> BatteryOutput {
-        let p_req = if terminal_power_w.is_finite() {
-            terminal_power_w
-        } else {
-            0.0
-        };
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return BatteryOutput {
                 soc: state.soc,
@@ -271,7 +299,25 @@ impl Battery {
                 ..Default::default()
             };
         }
-        let (e, r, k, ocv) = self.thevenin(state, dt_s);
+        let view = self.step_view(state, dt_s);
+        self.step_power_with(state, &view, terminal_power_w, dt_s)
+    }
+
+    /// [`Self::step_power`] with the [`StepView`] of this `state` and `dt_s` given (`dt_s`
+    /// positive and finite).
+    pub fn step_power_with(
+        &self,
+        state: &mut BatteryState,
+        view: &StepView,
+        terminal_power_w: f64,
+        dt_s: f64,
+    ) -> BatteryOutput {
+        let p_req = if terminal_power_w.is_finite() {
+            terminal_power_w
+        } else {
+            0.0
+        };
+        let (e, r, k, ocv) = (view.e, view.r, view.k, view.ocv);
         let disc = e * e - 4.0 * r * p_req;
         let mut i = if disc >= 0.0 {
             // 2P / (E + sqrt(.)) is the small root without cancellation.
@@ -279,7 +325,7 @@ impl Battery {
         } else {
             e / (2.0 * r)
         };
-        let (i_chg, i_dis) = self.current_window(e, r);
+        let (i_chg, i_dis) = (view.i_chg, view.i_dis);
         let i_clamped = i.clamp(-i_chg, i_dis);
         let limited = disc < 0.0 || i_clamped != i;
         i = i_clamped;

@@ -39,7 +39,7 @@
 //! speed. Once locked, the driver's throttle returns, capped so the engine torque stays below the
 //! rising clutch capacity until the re-engagement ramp ends.
 
-use crate::components::battery::{Battery, BatteryParams, BatteryState};
+use crate::components::battery::{Battery, BatteryParams, BatteryState, StepView};
 use crate::components::body::{BodyParams, CONVENTIONAL_MASS_KG, HYBRID_MASS_KG};
 use crate::components::brake::{friction_torque, BrakeParams};
 use crate::components::clutch::{Clutch, ClutchParams, ClutchPhase, ClutchState};
@@ -867,13 +867,18 @@ impl ParallelHevPlant {
         let mut link_power = 0.0;
         let mut motor_loss = 0.0;
         let mut diff_mesh = false;
+        let mut battery_view = None;
         if nm > 0 {
             let req = if inp.motor_torque_request_n_m.is_finite() {
                 inp.motor_torque_request_n_m
             } else {
                 0.0
             };
-            let t_req = self.battery_limited_request(req, wm, nm, h);
+            // The battery's view of this step serves the request limit here and its step below
+            // (nothing changes the battery state in between).
+            let view = self.battery.step_view(&self.state.battery, h);
+            battery_view = Some(view);
+            let t_req = self.battery_limited_request(req, wm, nm, &view);
             let v_dc = self.params.battery.dc_link_voltage_v;
             // The in-wheel machines get the same command at the same speed: when their states
             // are equal too, the second one's step is the first one's, bit for bit.
@@ -902,14 +907,10 @@ impl ParallelHevPlant {
             };
         }
         let p_term_req = self.battery.terminal_power_for_link_w(link_power);
-        let bat = if nm > 0 {
-            Some(
-                self.battery
-                    .step_power(&mut self.state.battery, p_term_req, h),
-            )
-        } else {
-            None
-        };
+        let bat = battery_view.map(|view| {
+            self.battery
+                .step_power_with(&mut self.state.battery, &view, p_term_req, h)
+        });
 
         // Friction elements and road loads.
         let body = &self.params.body;
@@ -1374,8 +1375,8 @@ impl ParallelHevPlant {
     }
 
     /// Scale a per-motor torque request so the predicted link power fits the battery limits.
-    fn battery_limited_request(&self, req: f64, wm: f64, nm: usize, h: f64) -> f64 {
-        let (p_dis, p_chg) = self.battery.power_limits_w(&self.state.battery, h);
+    fn battery_limited_request(&self, req: f64, wm: f64, nm: usize, view: &StepView) -> f64 {
+        let (p_dis, p_chg) = Battery::power_limits_from(view);
         let eta = self.params.battery.converter_efficiency;
         let (link_dis, link_chg) = (p_dis * eta, p_chg / eta);
         let k = self.motor.flux_constant(wm);
