@@ -630,6 +630,52 @@ fn scan_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Valleys of a slice scan refined by [`scan_valleys`].
+const VALLEYS_REFINED: usize = 3;
+
+/// `f` on every point of `grid` (ascending), and its lowest valleys refined: between the
+/// neighbours of a grid point lower than both, a golden-section search (in log coordinates when
+/// the grid is positive) adds its minimum. A valley narrower than the grid spacing (a mode
+/// near the sampling rate) is found when it dips at a grid point's side. Returns all points
+/// evaluated as (x, f(x)).
+fn scan_valleys(grid: &[f64], mut f: impl FnMut(f64) -> f64) -> Vec<(f64, f64)> {
+    let mut pts: Vec<(f64, f64)> = grid.iter().map(|&x| (x, f(x))).collect();
+    let positive = grid.first().is_some_and(|&x| x > 0.0);
+    let (to, from) = (
+        |x: f64, p: bool| if p { x.ln() } else { x },
+        |u: f64, p: bool| if p { u.exp() } else { u },
+    );
+    // The lowest few valleys only: a parameter that barely acts leaves a wiggly plateau.
+    let mut valleys: Vec<usize> = (1..grid.len().saturating_sub(1))
+        .filter(|&k| {
+            let (l, m, r) = (pts[k - 1].1, pts[k].1, pts[k + 1].1);
+            m.is_finite() && m <= l && m <= r && m < l.max(r)
+        })
+        .collect();
+    valleys.sort_by(|&a, &b| pts[a].1.total_cmp(&pts[b].1));
+    valleys.truncate(VALLEYS_REFINED);
+    for k in valleys {
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (to(grid[k - 1], positive), to(grid[k + 1], positive));
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (f(from(c, positive)), f(from(d, positive)));
+        for _ in 0..8 {
+            if fc < fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = f(from(c, positive));
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = f(from(d, positive));
+            }
+        }
+        let (u, fu) = if fc < fd { (c, fc) } else { (d, fd) };
+        pts.push((from(u, positive), fu));
+    }
+    pts
+}
+
 /// The smaller of two slopes when they agree in sign, else zero.
 fn minmod(a: f64, b: f64) -> f64 {
     if a * b <= 0.0 {
@@ -961,18 +1007,20 @@ fn fit_candidate(
     if c.kind == "effect" && np >= 2 {
         for i in 0..np {
             let p = &c.params[i];
-            let mut best: Option<(f64, Vec<f64>)> = None;
-            for xg in scan_grid(p.lo, p.hi, SCAN_POINTS) {
+            let at = |xg: f64| -> Vec<f64> {
                 let mut t = th.clone();
                 t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
-                if let Some(e) = eval(&t, runner) {
-                    let s = e.0.norm_squared();
-                    if s < ssr && best.as_ref().is_none_or(|b| s < b.0) {
-                        best = Some((s, t));
-                    }
-                }
-            }
-            if let Some((_, t)) = best {
+                t
+            };
+            let points = scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
+                eval(&at(xg), runner).map_or(f64::INFINITY, |e| e.0.norm_squared())
+            });
+            let best = points
+                .iter()
+                .filter(|q| q.1 < ssr)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some(&(xb, _)) = best {
+                let t = at(xb);
                 if let Some((r2, rf2, s2)) = eval(&t, runner) {
                     ssr = r2.norm_squared();
                     (th, rv, rfull, sim) = (t, r2, rf2, s2);
@@ -1199,13 +1247,13 @@ fn fit_candidate(
             // its own. A slice across the whole range, the others at the optimum, adds every
             // value whose SSR stays within the threshold to the interval.
             if c.kind == "effect" {
-                for xg in scan_grid(p.lo, p.hi, SCAN_POINTS) {
-                    if (lo_x..=hi_x).contains(&xg) {
-                        continue;
-                    }
+                let points = scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
                     let mut t = th.clone();
                     t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
-                    if eval(&t, runner).is_some_and(|e| e.0.norm_squared() - ssr < threshold) {
+                    eval(&t, runner).map_or(f64::INFINITY, |e| e.0.norm_squared())
+                });
+                for (xg, sg) in points {
+                    if sg - ssr < threshold {
                         lo_x = lo_x.min(xg);
                         hi_x = hi_x.max(xg);
                     }
@@ -1891,6 +1939,27 @@ mod tests {
         // An event moved across a sample on one side only: a huge one-sided secant is dropped.
         assert_eq!(minmod(1e4, -0.1), 0.0);
         assert_eq!(minmod(0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn scan_valleys_finds_a_valley_narrower_than_the_grid() {
+        // Two valleys: a broad one at 1000 (depth 1) and a narrow deep one at 8739 (depth 0),
+        // 3 % wide, between grid points a factor 1.28 apart.
+        let f = |x: f64| {
+            let broad = 1.0 + ((x / 1000.0).ln() / 0.5).powi(2).min(4.0);
+            let narrow = 5.0 * (1.0 - (-((x / 8739.0).ln() / 0.03).powi(2)).exp());
+            broad.min(narrow)
+        };
+        let grid = scan_grid(100.0, 200000.0, 32);
+        let coarse = grid.iter().map(|&x| f(x)).fold(f64::INFINITY, f64::min);
+        assert!(
+            coarse > 0.5,
+            "the grid alone misses the narrow valley ({coarse})"
+        );
+        let pts = scan_valleys(&grid, f);
+        let best = pts.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        assert!((best.0 / 8739.0 - 1.0).abs() < 0.02, "{best:?}");
+        assert!(best.1 < 0.05, "{best:?}");
     }
 
     #[test]
