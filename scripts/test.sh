@@ -5,8 +5,18 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
-# The integration tests host the debug cdylib as an FMU binary.
+# The integration tests host the cdylib of their own build as an FMU binary.
 cargo build --lib
-cargo test --all-targets
+# The measurement-workflow tests run hundreds of simulations each: in a debug build they take
+# a quarter of an hour, in release about three minutes. They run in release after packaging
+# (which builds the release library); every other target, and any new test file, in debug.
+heavy="diagnose diagnose_sweep diagnose_system"
+light=()
+for f in tests/*.rs; do
+  n=$(basename "$f" .rs)
+  case " $heavy " in *" $n "*) ;; *) light+=(--test "$n") ;; esac
+done
+cargo test --lib --bins --examples --benches "${light[@]}"
 bash packaging/build.sh dist
+cargo test --release $(for n in $heavy; do printf -- '--test %s ' "$n"; done)
 .venv/bin/python -m pytest -q tests/python

@@ -213,8 +213,17 @@ fn this_build_cdylib() -> PathBuf {
         // `cargo test` builds the rlib for integration tests but not always the cdylib: build
         // it (cargo releases its lock while tests run).
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let release = exe
+            .parent()
+            .and_then(|d| d.parent())
+            .and_then(|d| d.file_name())
+            .is_some_and(|n| n == "release");
+        let mut args = vec!["build", "--lib"];
+        if release {
+            args.push("--release");
+        }
         let _ = std::process::Command::new(cargo)
-            .args(["build", "--lib"])
+            .args(&args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status();
     }
