@@ -564,6 +564,16 @@ struct Start {
     mismatches: Vec<f64>,
 }
 
+impl Start {
+    /// The nominal model's lags, no mismatch: where the null's fit starts.
+    fn nominal(lags: &[f64], mismatches: usize) -> Start {
+        Start {
+            lags: lags.to_vec(),
+            mismatches: vec![0.0; mismatches],
+        }
+    }
+}
+
 /// Per-signal residuals `r` shifted by the linear effect of relative mismatches `eta` with
 /// sensitivities `sens` (per mismatch, per signal, per sample).
 /// The sensitivity of the normalised residuals `here` (at the sets `sets`, where `p` is off
@@ -1068,16 +1078,10 @@ fn fit_candidate(
     // lag near zero (a lag far below the sample interval changes no sample), so gradient
     // steps alone cannot leave zero, nor cross the bumps between a short and a long lag.
     let refit_lags = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
-        let sens = sens.borrow();
-        let dev = deviation(th);
-        for k in 0..ns {
-            let mut shift = vec![0.0; pb.m.time.len()];
-            for (sj, &e) in sens.iter().zip(&dev) {
-                for (x, d) in shift.iter_mut().zip(&sj[k]) {
-                    *x += e * d;
-                }
-            }
-            th[np + k] = pb.fit_lag(&sampled[k], k, &shift) / LAG_SCALE_S;
+        let mut shift = vec![vec![0.0; pb.m.time.len()]; ns];
+        shift_by_mismatches(&mut shift, &sens.borrow(), &deviation(th));
+        for (k, sk) in shift.iter().enumerate() {
+            th[np + k] = pb.fit_lag(&sampled[k], k, sk) / LAG_SCALE_S;
         }
     };
     let mut jac = DMatrix::zeros(rv.len(), nt);
@@ -1631,10 +1635,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         switch: vec![],
         params: vec![],
     };
-    let nominal_start = Start {
-        lags: pb.lag0.clone(),
-        mismatches: vec![0.0; nuisance.params.len()],
-    };
+    let nominal_start = Start::nominal(&pb.lag0, nuisance.params.len());
     let heldout_nominal = pb.ssr(&r0, &mask, false).0;
     let ctx0 = FitContext {
         nuisance: &nuisance,
@@ -1666,10 +1667,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             ));
             (
                 heldout_nominal,
-                Start {
-                    lags: pb.lag0.clone(),
-                    mismatches: vec![0.0; nuisance.params.len()],
-                },
+                Start::nominal(&pb.lag0, nuisance.params.len()),
             )
         }
     };

@@ -117,20 +117,16 @@ impl EffectRow {
     }
 }
 
-/// The Real parameters of an effect and its flag's default.
-fn effect_info(md: &ModelDescription, name: &str) -> Option<(String, bool, Vec<String>)> {
+/// The flag and the Real parameters of an effect.
+fn effect_info(md: &ModelDescription, name: &str) -> Option<(String, Vec<String>)> {
     let e = md.effects.iter().find(|e| e.name == name)?;
-    let on = md
-        .var(&e.flag)
-        .and_then(|v| v.start.clone())
-        .is_some_and(|s| matches!(s.trim(), "true" | "1"));
     let ps = e
         .parameters
         .iter()
         .filter(|p| md.var(p).is_some_and(|v| v.ty == VarType::Real))
         .cloned()
         .collect();
-    Some((e.flag.clone(), on, ps))
+    Some((e.flag.clone(), ps))
 }
 
 /// A truth value away from the start value (see the module documentation).
@@ -168,10 +164,9 @@ pub fn run_set(
         _ => (String::new(), effect),
     };
     let q = |n: &str| format!("{prefix}{n}");
-    let (flag, on, params) =
+    let (flag, params) =
         effect_info(md, bare).ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
     // The model lacks the effect, whatever its default and the shared configuration say.
-    let _ = on;
     let mut sets = o.shared.clone();
     sets.push((q(&flag), "false".into()));
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);

@@ -23,6 +23,26 @@ fn drive_to(params: Params, t_end: f64) -> (ParallelHevPlant, Driver) {
     (plant, d)
 }
 
+/// 0.5 s of electric launch (engine off, neutral, 150 N m per 12 kW in-wheel motor) with the
+/// effects `fx`, as in the plant's own hand-calculated electric-launch test.
+fn electric_launch(fx: PlantEffects) -> ParallelHevPlant {
+    let params = Params {
+        initial_soc: 0.8,
+        initial_engine_running: false,
+        effects: fx,
+        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
+    };
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let inp = Inputs {
+        motor_torque_request_n_m: 150.0,
+        ..Default::default()
+    };
+    for _ in 0..500 {
+        plant.step(&inp, 1e-3).unwrap();
+    }
+    plant
+}
+
 fn with_effects(mut p: Params, fx: PlantEffects) -> Params {
     p.effects = fx;
     p
@@ -110,23 +130,10 @@ fn driveline_losses_take_c0_plus_c1_t_from_the_wheel_torque() {
         constant_n_m: 12.0,
         fraction: 0.04,
     };
-    let params = Params {
-        initial_soc: 0.8,
-        initial_engine_running: false,
-        effects: PlantEffects {
-            driveline_losses: Some(losses),
-            ..Default::default()
-        },
-        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
-    };
-    let mut plant = ParallelHevPlant::new(params).unwrap();
-    let inp = Inputs {
-        motor_torque_request_n_m: 150.0,
+    let mut plant = electric_launch(PlantEffects {
+        driveline_losses: Some(losses),
         ..Default::default()
-    };
-    for _ in 0..500 {
-        plant.step(&inp, 1e-3).unwrap();
-    }
+    });
     let o = plant.outputs();
     let loss = 12.0 + 0.04 * 2.0 * o.motor_torque_n_m[0];
     assert!((o.driveline_loss_torque_n_m - loss).abs() < 1e-9);
@@ -166,24 +173,11 @@ fn driveline_losses_take_c0_plus_c1_t_from_the_wheel_torque() {
 #[test]
 fn extra_rotating_inertia_adds_j_over_r2_to_the_mass() {
     // Electric launch as above, 3 kg m2 extra at the wheels.
-    let params = Params {
-        initial_soc: 0.8,
-        initial_engine_running: false,
-        effects: PlantEffects {
-            extra_rotating_inertia_kg_m2: 3.0,
-            ..Default::default()
-        },
-        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
-    };
-    let mut plant = ParallelHevPlant::new(params).unwrap();
-    let inp = Inputs {
-        motor_torque_request_n_m: 150.0,
+    let o = electric_launch(PlantEffects {
+        extra_rotating_inertia_kg_m2: 3.0,
         ..Default::default()
-    };
-    for _ in 0..500 {
-        plant.step(&inp, 1e-3).unwrap();
-    }
-    let o = plant.outputs();
+    })
+    .outputs();
     let j = 1.0 + 9.22e-4 * 4.87 * 4.87 + 1.0 + 0.1 + 3.0;
     let r = 0.2876;
     let v = o.vehicle_speed_m_s;

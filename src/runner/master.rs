@@ -452,14 +452,7 @@ impl System {
                         let i = self.order[oi];
                         x.write_to(&mut self.fmus, i)
                             .map_err(|err| fail(exchange_err(&self.fmus, i, t, err)))?;
-                        let r = if opts.profile {
-                            let t0 = ticks();
-                            let r = self.fmus[i].do_step(t, hh);
-                            stats.fmu_step_ticks += ticks().wrapping_sub(t0);
-                            r
-                        } else {
-                            self.fmus[i].do_step(t, hh)
-                        };
+                        let r = timed_step(&mut self.fmus[i], t, hh, opts.profile, &mut stats);
                         if let Err(err) = r {
                             return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
@@ -473,14 +466,7 @@ impl System {
                             .map_err(|err| fail(exchange_err(&self.fmus, j, t, err)))?;
                     }
                     for i in 0..self.fmus.len() {
-                        let r = if opts.profile {
-                            let t0 = ticks();
-                            let r = self.fmus[i].do_step(t, hh);
-                            stats.fmu_step_ticks += ticks().wrapping_sub(t0);
-                            r
-                        } else {
-                            self.fmus[i].do_step(t, hh)
-                        };
+                        let r = timed_step(&mut self.fmus[i], t, hh, opts.profile, &mut stats);
                         if let Err(err) = r {
                             return Err(fail(call_err(&self.fmus[i], t, err)));
                         }
@@ -585,6 +571,23 @@ impl RunStats {
 /// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
 /// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
 #[inline(always)]
+/// One fmi2DoStep, its time-stamp-counter ticks added to `stats` when profiling.
+fn timed_step(
+    fmu: &mut Fmu,
+    t: f64,
+    h: f64,
+    profile: bool,
+    stats: &mut RunStats,
+) -> Result<(), CallError> {
+    if !profile {
+        return fmu.do_step(t, h);
+    }
+    let t0 = ticks();
+    let r = fmu.do_step(t, h);
+    stats.fmu_step_ticks += ticks().wrapping_sub(t0);
+    r
+}
+
 fn ticks() -> u64 {
     #[cfg(target_arch = "x86_64")]
     {
