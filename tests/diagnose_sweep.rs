@@ -1,5 +1,6 @@
 //! Seed sweeps over every effect of the VehicleBody catalogue (lone plant, replayed wheel
-//! torques) and of the ParallelHev catalogue (closed loop, `systems/hev12_iw`); see
+//! torques), of the ParallelHev catalogue (closed loop, `systems/hev12_iw`) and of the
+//! PowerSplitBus catalogue (closed loop, `systems/bus_tcrl`); see
 //! `hevfmu::analysis::sweep` for how the sets are made and what is measured. The effects come
 //! from the FMUs' catalogues, so new effects join the sweeps by themselves.
 //!
@@ -128,6 +129,31 @@ fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
         "plant.battery_current",
         "plant.battery_voltage",
         "plant.motor1_current",
+    ]
+    .map(String::from)
+    .to_vec();
+    o.shared = vec![
+        ("plant.grade_table".into(), GRADE_TABLE.into()),
+        ("plant.effect_road_grade".into(), "true".into()),
+    ];
+    let (rows, _) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    check(&rows);
+}
+
+#[test]
+#[ignore]
+fn sweep_power_split_bus_closed_loop_every_effect_3_seeds() {
+    let mut o = sized(options("bus", 3000..3003, (0.0, 200.0)));
+    o.system = Some(system_ssd(&o.dir, "bus_tcrl"));
+    o.signals = [
+        "plant.vehicle_speed",
+        "plant.acceleration",
+        "plant.engine_speed",
+        "plant.mg1_speed",
+        "plant.battery_current",
+        "plant.battery_voltage",
     ]
     .map(String::from)
     .to_vec();

@@ -295,6 +295,8 @@ pub struct FitDetail {
     pub candidate: String,
     pub nominal: BTreeMap<String, f64>,
     pub iterations: usize,
+    /// Restarts of the local search from a lower valley found by the slices (effects only).
+    pub valley_hops: usize,
     pub simulations: usize,
     pub train_ssr_nominal: f64,
     pub train_ssr: f64,
@@ -621,6 +623,11 @@ fn mismatch_sensitivity(
 /// Points of the slice scan over an effect parameter's range (see the intervals in
 /// `fit_candidate`).
 pub const SCAN_POINTS: usize = 32;
+/// Restarts of an effect's local search from a lower valley of the slices through its optimum.
+pub const MAX_VALLEY_HOPS: usize = 2;
+/// The least SSR drop (in noise-variance units: one white-noise sample's worth) that makes a
+/// valley of the slices worth a restart; smaller differences are the local search's tolerance.
+pub const VALLEY_HOP_MIN_DROP: f64 = 1.0;
 
 /// `n` points across `[lo, hi]`: geometric when the range is positive and spans more than a
 /// decade, else even; none for an unbounded range.
@@ -1010,28 +1017,99 @@ fn fit_candidate(
         }
         None => return Err("the model fails with the effect switched on".into()),
     };
+    // The lags by a line search per signal on the current simulation: the SSR is flat in a
+    // lag near zero (a lag far below the sample interval changes no sample), so gradient
+    // steps alone cannot leave zero, nor cross the bumps between a short and a long lag.
+    let refit_lags = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
+        let mut shift = vec![vec![0.0; pb.m.time.len()]; ns];
+        shift_by_mismatches(&mut shift, &sens.borrow(), &deviation(th));
+        for (k, sk) in shift.iter().enumerate() {
+            th[np + k] = pb.fit_lag(&sampled[k], k, sk) / LAG_SCALE_S;
+        }
+    };
+    // The nuisance coordinates at their best for a given simulation: lags by line search,
+    // the mismatches (linear) by least squares with their prior rows, clamped to the
+    // tolerance, twice in turn. A point of a slice is judged with its own best lags and
+    // mismatches: judged with those of the start, an effect whose dynamics a sensor lag had
+    // mimicked (a polarisation voltage behind a lagged voltage sensor) looks worse than it is
+    // near its truth, and the search leaves for a wrong valley.
+    let profile = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
+        for _ in 0..2 {
+            refit_lags(th, sampled);
+            if nn == 0 {
+                break;
+            }
+            let r = pb.residuals_of(sampled, &lags_of(th));
+            let rv0 = pb.train_vector(&r, mask);
+            let cols: Vec<DVector<f64>> = sens
+                .borrow()
+                .iter()
+                .map(|sj| pb.train_vector(sj, mask))
+                .collect();
+            let mut a = DMatrix::<f64>::zeros(nn, nn);
+            let mut b = DVector::<f64>::zeros(nn);
+            let base_now = base.borrow().clone();
+            for i in 0..nn {
+                for k in 0..=i {
+                    let v = cols[i].dot(&cols[k]);
+                    a[(i, k)] = v;
+                    a[(k, i)] = v;
+                }
+                a[(i, i)] += prior_w * prior_w;
+                b[i] = -(cols[i].dot(&rv0) + prior_w * prior_w * base_now[i]);
+            }
+            let Some(d) = a.cholesky().map(|ch| ch.solve(&b)) else {
+                break;
+            };
+            for i in 0..nn {
+                th[np + ns + i] =
+                    (base_now[i] + d[i]).clamp(-PARAMETER_TOLERANCE, PARAMETER_TOLERANCE);
+            }
+        }
+        refit_lags(th, sampled);
+    };
+    // A point with its nuisance coordinates profiled (one simulation; the profile reuses it).
+    let profiled = |t: Vec<f64>,
+                    runner: &mut Runner,
+                    eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
+     -> Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)> {
+        let (_, _, sim) = eval(&t, runner)?;
+        let mut t = t;
+        profile(&mut t, &pb.sampled(&sim));
+        let (r, rf, s) = eval(&t, runner)?;
+        Some((t, r, rf, s))
+    };
     let mut ssr = rv.norm_squared();
+    // The start's lags and mismatches are the null's: profiled for the candidate first.
+    if let Some((t, r2, rf2, s2)) = profiled(th.clone(), runner, &mut eval) {
+        if r2.norm_squared() < ssr {
+            ssr = r2.norm_squared();
+            (th, rv, rfull, sim) = (t, r2, rf2, s2);
+        }
+    }
+    // A point of the slice through `th` along parameter i.
+    let slice_point = |th: &[f64], i: usize, xg: f64| -> Vec<f64> {
+        let mut t = th.to_vec();
+        t[i] = ((xg - c.params[i].nominal) / scale[i]).clamp(lo[i], hi[i]);
+        t
+    };
     // An effect with several parameters can have several valleys (see the intervals below):
-    // before the local search, a slice across each parameter's range from the start point;
-    // the search starts from the best point found.
+    // before the local search, a slice across each parameter's range from the start point,
+    // each point with its nuisance profiled; the search starts from the best point found.
     if c.kind == "effect" && np >= 2 {
         for i in 0..np {
             let p = &c.params[i];
-            let at = |xg: f64| -> Vec<f64> {
-                let mut t = th.clone();
-                t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
-                t
-            };
             let points = scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
-                eval(&at(xg), runner).map_or(f64::INFINITY, |e| e.0.norm_squared())
+                profiled(slice_point(&th, i, xg), runner, &mut eval)
+                    .map_or(f64::INFINITY, |e| e.1.norm_squared())
             });
             let best = points
                 .iter()
                 .filter(|q| q.1 < ssr)
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             if let Some(&(xb, _)) = best {
-                let t = at(xb);
-                if let Some((r2, rf2, s2)) = eval(&t, runner) {
+                if let Some((t, r2, rf2, s2)) = profiled(slice_point(&th, i, xb), runner, &mut eval)
+                {
                     ssr = r2.norm_squared();
                     (th, rv, rfull, sim) = (t, r2, rf2, s2);
                 }
@@ -1040,6 +1118,7 @@ fn fit_candidate(
     }
     let mut lambda = 1e-2;
     let mut iterations = 0;
+    let mut hops = 0;
     let fd = 1e-3;
     let jacobian = |th: &[f64],
                     rv: &DVector<f64>,
@@ -1074,121 +1153,150 @@ fn fit_candidate(
         }
         j
     };
-    // The lags by a line search per signal on the current simulation: the SSR is flat in a
-    // lag near zero (a lag far below the sample interval changes no sample), so gradient
-    // steps alone cannot leave zero, nor cross the bumps between a short and a long lag.
-    let refit_lags = |th: &mut Vec<f64>, sampled: &[Vec<f64>]| {
-        let mut shift = vec![vec![0.0; pb.m.time.len()]; ns];
-        shift_by_mismatches(&mut shift, &sens.borrow(), &deviation(th));
-        for (k, sk) in shift.iter().enumerate() {
-            th[np + k] = pb.fit_lag(&sampled[k], k, sk) / LAG_SCALE_S;
-        }
-    };
     let mut jac = DMatrix::zeros(rv.len(), nt);
     let passes = if nn > 0 { 2 } else { 1 };
-    for pass in 0..passes {
-        if nt == 0 {
-            break;
-        }
-        if pass >= 1 {
-            // Re-centre: simulate with the mismatches found, sensitivities there.
-            *base.borrow_mut() = th[np + ns..].to_vec();
-            let x = to_x(&th[..np]);
-            let lags = lags_of(&th);
-            let Some((_, _, s_here)) = eval(&th, runner) else {
-                *base.borrow_mut() = vec![0.0; nn];
+    // The slices of the last valley check (one per parameter, from the final optimum): the
+    // intervals below reuse them.
+    let mut slices: Vec<Vec<(f64, f64)>> = Vec::new();
+    for hop in 0..=MAX_VALLEY_HOPS {
+        for pass in 0..passes {
+            if nt == 0 {
                 break;
-            };
-            let here = pb.residuals(&s_here, &lags);
-            let sets = with_base(sets_for(&pb.base, c, &x));
-            let mut fresh = Vec::with_capacity(nn);
-            for (a, &j) in active.iter().enumerate() {
-                let n = &nuisance.params[j];
-                let center = base.borrow()[a];
-                match mismatch_sensitivity(pb, runner, &sets, n, center, &lags, &here) {
-                    Ok(sj) => fresh.push(sj),
-                    Err(_) => fresh.push(sens.borrow()[fresh.len()].clone()),
-                }
             }
-            *sens.borrow_mut() = fresh;
-            match eval(&th, runner) {
-                Some((r2, rf2, s2)) => {
-                    ssr = r2.norm_squared();
-                    (rv, rfull, sim) = (r2, rf2, s2);
-                }
-                None => break,
-            }
-        }
-        for _ in 0..20 {
-            iterations += 1;
-            if ns > 0 {
-                let mut t2 = th.clone();
-                refit_lags(&mut t2, &pb.sampled(&sim));
-                if let Some((r2, rf2, s2)) = eval(&t2, runner) {
-                    let s = r2.norm_squared();
-                    if s < ssr {
-                        (th, rv, rfull, sim, ssr) = (t2, r2, rf2, s2, s);
-                    }
-                }
-            }
-            jac = jacobian(&th, &rv, runner, &mut eval);
-            let a = jac.transpose() * &jac;
-            let g = jac.transpose() * &rv;
-            // Coordinates at a bound that the descent direction pushes further out stay
-            // there for this step (projected steps along them would only be clipped and
-            // stall the damping).
-            let free: Vec<bool> = (0..nt)
-                .map(|i| !((th[i] <= lo[i] && g[i] > 0.0) || (th[i] >= hi[i] && g[i] < 0.0)))
-                .collect();
-            let mut accepted = false;
-            let mut step_norm = 0.0;
-            let ssr_old = ssr;
-            while lambda < 1e10 {
-                let mut m = a.clone();
-                let mut rhs = -&g;
-                for i in 0..nt {
-                    m[(i, i)] += lambda * a[(i, i)].max(1e-12);
-                    if !free[i] {
-                        for k in 0..nt {
-                            m[(i, k)] = 0.0;
-                            m[(k, i)] = 0.0;
-                        }
-                        m[(i, i)] = 1.0;
-                        rhs[i] = 0.0;
-                    }
-                }
-                let Some(d) = m.lu().solve(&rhs) else {
-                    lambda *= 10.0;
-                    continue;
-                };
-                let tn: Vec<f64> = (0..nt)
-                    .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
-                    .collect();
-                step_norm = tn
-                    .iter()
-                    .zip(&th)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<f64>()
-                    .sqrt();
-                if step_norm < 1e-9 {
+            if pass >= 1 {
+                // Re-centre: simulate with the mismatches found, sensitivities there.
+                *base.borrow_mut() = th[np + ns..].to_vec();
+                let x = to_x(&th[..np]);
+                let lags = lags_of(&th);
+                let Some((_, _, s_here)) = eval(&th, runner) else {
+                    *base.borrow_mut() = vec![0.0; nn];
                     break;
+                };
+                let here = pb.residuals(&s_here, &lags);
+                let sets = with_base(sets_for(&pb.base, c, &x));
+                let mut fresh = Vec::with_capacity(nn);
+                for (a, &j) in active.iter().enumerate() {
+                    let n = &nuisance.params[j];
+                    let center = base.borrow()[a];
+                    match mismatch_sensitivity(pb, runner, &sets, n, center, &lags, &here) {
+                        Ok(sj) => fresh.push(sj),
+                        Err(_) => fresh.push(sens.borrow()[fresh.len()].clone()),
+                    }
                 }
-                if let Some((r2, rf2, s2)) = eval(&tn, runner) {
-                    let s = r2.norm_squared();
-                    if s < ssr {
-                        (th, rv, rfull, sim, ssr) = (tn, r2, rf2, s2, s);
-                        lambda = (lambda / 3.0).max(1e-7);
-                        accepted = true;
+                *sens.borrow_mut() = fresh;
+                match eval(&th, runner) {
+                    Some((r2, rf2, s2)) => {
+                        ssr = r2.norm_squared();
+                        (rv, rfull, sim) = (r2, rf2, s2);
+                    }
+                    None => break,
+                }
+            }
+            for _ in 0..20 {
+                iterations += 1;
+                if ns > 0 {
+                    let mut t2 = th.clone();
+                    refit_lags(&mut t2, &pb.sampled(&sim));
+                    if let Some((r2, rf2, s2)) = eval(&t2, runner) {
+                        let s = r2.norm_squared();
+                        if s < ssr {
+                            (th, rv, rfull, sim, ssr) = (t2, r2, rf2, s2, s);
+                        }
+                    }
+                }
+                jac = jacobian(&th, &rv, runner, &mut eval);
+                let a = jac.transpose() * &jac;
+                let g = jac.transpose() * &rv;
+                // Coordinates at a bound that the descent direction pushes further out stay
+                // there for this step (projected steps along them would only be clipped and
+                // stall the damping).
+                let free: Vec<bool> = (0..nt)
+                    .map(|i| !((th[i] <= lo[i] && g[i] > 0.0) || (th[i] >= hi[i] && g[i] < 0.0)))
+                    .collect();
+                let mut accepted = false;
+                let mut step_norm = 0.0;
+                let ssr_old = ssr;
+                while lambda < 1e10 {
+                    let mut m = a.clone();
+                    let mut rhs = -&g;
+                    for i in 0..nt {
+                        m[(i, i)] += lambda * a[(i, i)].max(1e-12);
+                        if !free[i] {
+                            for k in 0..nt {
+                                m[(i, k)] = 0.0;
+                                m[(k, i)] = 0.0;
+                            }
+                            m[(i, i)] = 1.0;
+                            rhs[i] = 0.0;
+                        }
+                    }
+                    let Some(d) = m.lu().solve(&rhs) else {
+                        lambda *= 10.0;
+                        continue;
+                    };
+                    let tn: Vec<f64> = (0..nt)
+                        .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
+                        .collect();
+                    step_norm = tn
+                        .iter()
+                        .zip(&th)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f64>()
+                        .sqrt();
+                    if step_norm < 1e-9 {
                         break;
                     }
+                    if let Some((r2, rf2, s2)) = eval(&tn, runner) {
+                        let s = r2.norm_squared();
+                        if s < ssr {
+                            (th, rv, rfull, sim, ssr) = (tn, r2, rf2, s2, s);
+                            lambda = (lambda / 3.0).max(1e-7);
+                            accepted = true;
+                            break;
+                        }
+                    }
+                    lambda *= 4.0;
                 }
-                lambda *= 4.0;
+                // Converged when the SSR falls by less than a hundredth of one noise sample's
+                // share (statistically nothing) or the step is negligible.
+                if !accepted || (ssr_old - ssr) <= (1e-7 * ssr_old).max(1e-2) || step_norm < 1e-6 {
+                    break;
+                }
             }
-            // Converged when the SSR falls by less than a hundredth of one noise sample's
-            // share (statistically nothing) or the step is negligible.
-            if !accepted || (ssr_old - ssr) <= (1e-7 * ssr_old).max(1e-2) || step_norm < 1e-6 {
-                break;
+        }
+        // Several valleys (an RC branch whose resistance went to zero leaves its capacitance
+        // without a gradient; an aliased half-shaft mode): a slice across each parameter's whole
+        // range from the optimum. A point lower by more than one noise sample's worth restarts the
+        // local search there; otherwise the slices serve the intervals.
+        if c.kind != "effect" {
+            break;
+        }
+        slices = (0..np)
+            .map(|i| {
+                let p = &c.params[i];
+                scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
+                    profiled(slice_point(&th, i, xg), runner, &mut eval)
+                        .map_or(f64::INFINITY, |e| e.1.norm_squared())
+                })
+            })
+            .collect();
+        let lower = slices
+            .iter()
+            .enumerate()
+            .flat_map(|(i, pts)| pts.iter().map(move |&(xg, sg)| (i, xg, sg)))
+            .filter(|&(_, _, sg)| sg < ssr - VALLEY_HOP_MIN_DROP)
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        let Some((i, xg, _)) = lower else { break };
+        if hop == MAX_VALLEY_HOPS {
+            break;
+        }
+        match profiled(slice_point(&th, i, xg), runner, &mut eval) {
+            Some((t, r2, rf2, s2)) => {
+                ssr = r2.norm_squared();
+                (th, rv, rfull, sim) = (t, r2, rf2, s2);
+                hops += 1;
             }
+            None => break,
         }
     }
     if nt > 0 {
@@ -1250,17 +1358,10 @@ fn fit_candidate(
             // rate aliases: stiffnesses far apart fit alike); the local curvature sees only
             // its own. A slice across the whole range, the others at the optimum, adds every
             // value whose SSR stays within the threshold to the interval.
-            if c.kind == "effect" {
-                let points = scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
-                    let mut t = th.clone();
-                    t[i] = ((xg - p.nominal) / scale[i]).clamp(lo[i], hi[i]);
-                    eval(&t, runner).map_or(f64::INFINITY, |e| e.0.norm_squared())
-                });
-                for (xg, sg) in points {
-                    if sg - ssr < threshold {
-                        lo_x = lo_x.min(xg);
-                        hi_x = hi_x.max(xg);
-                    }
+            for &(xg, sg) in slices.get(i).into_iter().flatten() {
+                if sg - ssr < threshold {
+                    lo_x = lo_x.min(xg);
+                    hi_x = hi_x.max(xg);
                 }
             }
         }
@@ -1304,6 +1405,7 @@ fn fit_candidate(
             candidate: c.name.clone(),
             nominal,
             iterations,
+            valley_hops: hops,
             simulations: 0,
             train_ssr_nominal: train0,
             train_ssr: ssr,
