@@ -853,6 +853,8 @@ fn sets_for(base: &[(String, String)], c: &CandidateSpec, x: &[f64]) -> Vec<(Str
 
 /// Training residual vector, per-signal residuals and the traces of one evaluation.
 type Eval = Option<(DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
+/// A point of a fit (its coordinates) with its evaluation.
+type Point = Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
 /// A candidate's fit and the number of simulations it took.
 type FitSlot = Option<Result<(FitOut, usize), String>>;
 
@@ -1072,7 +1074,7 @@ fn fit_candidate(
     let profiled = |t: Vec<f64>,
                     runner: &mut Runner,
                     eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
-     -> Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)> {
+     -> Point {
         let (_, _, sim) = eval(&t, runner)?;
         let mut t = t;
         profile(&mut t, &pb.sampled(&sim));
