@@ -42,6 +42,19 @@
 //! on. Their uncertainty is part of the fit's
 //! covariance, so it widens the candidate's intervals.
 //!
+//! # Several valleys
+//! An effect's SSR can have several valleys: an RC branch whose resistance went to zero leaves
+//! its capacitance without a gradient, a half-shaft mode near the sampling rate aliases. So an
+//! effect with several parameters is first sliced across each parameter's whole range from the
+//! start ([`SCAN_POINTS`] points, the lowest valleys refined, [`scan_valleys`]), and the local
+//! search starts from the best point; after it, every effect is sliced again through the
+//! optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`] restarts the local search
+//! there (at most [`MAX_VALLEY_HOPS`] times); the last slices widen the intervals. Every point
+//! of a slice (and the start itself) is judged with its own best lags and mismatches (line
+//! searches and a linear least-squares solve, no extra simulation): judged with the start's,
+//! a polarisation voltage that the null had mimicked by a 0.6 s lag on the voltage sensor
+//! looked worse near its truth than in a wrong valley.
+//!
 //! # Training and held-out data
 //! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
 //! held out. (The simulation always runs over the whole record; the split chooses which samples

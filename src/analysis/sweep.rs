@@ -391,14 +391,14 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
     Ok((rows, all))
 }
 
-/// One line per set.
+/// One line per set (the truth in full, so that `synth --effect` can remake the set by hand).
 pub fn describe(r: &SetResult) -> String {
     let est: Vec<String> = r
         .estimates
         .iter()
         .map(|(p, t, v, lo, hi)| {
             format!(
-                "{p} truth {t:.4} fit {v:.4} [{lo:.4}, {hi:.4}]{}",
+                "{p} truth {t} fit {v:.4} [{lo:.4}, {hi:.4}]{}",
                 if lo <= t && t <= hi { "" } else { " MISS" }
             )
         })
