@@ -423,6 +423,21 @@ pub struct Outputs {
     pub energy: EnergyAudit,
 }
 
+/// The held inputs of a step as the sub-steps use them (see `ParallelHevPlant::held`).
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    grade_rad: f64,
+    grade_force_n: f64,
+    /// `TractionParams::load_coefficients` at the grade.
+    loads: (f64, f64, f64),
+    /// (front, rear) brake capacities.
+    brakes_n_m: (f64, f64),
+    gear_request: usize,
+    throttle: f64,
+    motor_request_n_m: f64,
+    engine_on: bool,
+}
+
 #[derive(Clone, Debug)]
 pub struct ParallelHevPlant {
     params: Params,
@@ -712,16 +727,64 @@ impl ParallelHevPlant {
         }
         // Every call has the same step size: check it and split it once, not per call.
         let (n, h) = self.substeps(dt_s).map_err(|e| (0, e))?;
+        let mut held = self.held(inputs);
         let mut a0 = self.state.last.accel_m_s2;
         for k in 0..count {
             a0 = self.state.last.accel_m_s2;
-            for _ in 0..n {
-                self.substep(inputs, h);
-            }
+            self.substeps_of_call(inputs, &mut held, n, h, k + 1 == count);
             between(self, k);
         }
         self.finish_step(a0, dt_s);
         Ok(())
+    }
+
+    /// The `n` sub-steps of one call. Only the last sub-step of the last call stores the
+    /// output signals (`State::last`): nothing reads them in between but the outputs after the
+    /// step (the acceleration, which the next sub-step reads, is stored every time).
+    fn substeps_of_call(&mut self, inputs: &Inputs, held: &mut Held, n: u64, h: f64, last: bool) {
+        let graded = self.params.road_grade_profile.is_some();
+        for i in 0..n {
+            self.substep(held, h, last && i + 1 == n);
+            if graded {
+                // The grade follows the distance travelled: the road terms change every sub-step.
+                *held = self.held(inputs);
+            }
+        }
+    }
+
+    /// What the sub-steps need of the held inputs, worked out once per call: the inputs are
+    /// constant over it, and so is everything here unless a grade profile moves the grade
+    /// with the distance.
+    fn held(&self, inp: &Inputs) -> Held {
+        let mut grade = if inp.road_grade_rad.is_finite() {
+            inp.road_grade_rad
+        } else {
+            0.0
+        };
+        if let Some(profile) = &self.params.road_grade_profile {
+            grade = (grade + profile.eval(self.state.distance_m)).clamp(-0.5, 0.5);
+        }
+        let body = &self.params.body;
+        let (mass, g) = (body.mass_kg, body.gravity_m_per_s2);
+        Held {
+            grade_rad: grade,
+            grade_force_n: body.grade_force_n(grade),
+            // The axle loads depend on mass, gravity and grade only.
+            loads: self.params.traction.load_coefficients(mass, g, grade),
+            brakes_n_m: self.params.brake.split(inp.brake_torque_request_n_m),
+            gear_request: inp.gear_request.clamp(0, 5) as usize,
+            throttle: if inp.throttle.is_nan() {
+                0.0
+            } else {
+                inp.throttle.clamp(0.0, 1.0)
+            },
+            motor_request_n_m: if inp.motor_torque_request_n_m.is_finite() {
+                inp.motor_torque_request_n_m
+            } else {
+                0.0
+            },
+            engine_on: inp.engine_on,
+        }
     }
 
     /// The jerk over the last call and the energy stores at its end.
@@ -756,9 +819,8 @@ impl ParallelHevPlant {
     fn advance(&mut self, inputs: &Inputs, dt_s: f64) -> Result<f64, String> {
         let (n, h) = self.substeps(dt_s)?;
         let a0 = self.state.last.accel_m_s2;
-        for _ in 0..n {
-            self.substep(inputs, h);
-        }
+        let mut held = self.held(inputs);
+        self.substeps_of_call(inputs, &mut held, n, h, true);
         Ok(a0)
     }
 
@@ -767,17 +829,12 @@ impl ParallelHevPlant {
         self.state.last.battery_voltage_v = v;
     }
 
-    fn substep(&mut self, inp: &Inputs, h: f64) {
+    /// One internal step; `store_signals`: whether to store the output signals (the last
+    /// sub-step of a step).
+    fn substep(&mut self, held: &Held, h: f64, store_signals: bool) {
         let r = self.r();
-        let mut grade = if inp.road_grade_rad.is_finite() {
-            inp.road_grade_rad
-        } else {
-            0.0
-        };
-        if let Some(profile) = &self.params.road_grade_profile {
-            grade = (grade + profile.eval(self.state.distance_m)).clamp(-0.5, 0.5);
-        }
-        let gear_req = inp.gear_request.clamp(0, 5) as usize;
+        let grade = held.grade_rad;
+        let gear_req = held.gear_request;
         let idle = self.params.engine.idle_speed_rad_s;
 
         // Clutch and gear selection.
@@ -785,7 +842,7 @@ impl ParallelHevPlant {
             self.shift_instantly(gear_req);
         }
         // Effect engine_start_stop: a switched-on engine fires only once cranked to speed.
-        let start = self.start_stop(inp.engine_on, h);
+        let start = self.start_stop(held.engine_on, h);
         let engine_on = start.firing;
         let gear_old = self.gear();
         let wd = self.front_driveline_speed();
@@ -819,11 +876,7 @@ impl ParallelHevPlant {
             cl.phase,
             ClutchPhase::Disengaging | ClutchPhase::Synchronising | ClutchPhase::Engaging
         );
-        let mut throttle = if inp.throttle.is_nan() {
-            0.0
-        } else {
-            inp.throttle.clamp(0.0, 1.0)
-        };
+        let mut throttle = held.throttle;
         if shifting && gear != 0 {
             let full = self.clutch.params.capacity_n_m();
             let we = self.state.engine.speed_rad_s;
@@ -869,11 +922,7 @@ impl ParallelHevPlant {
         let mut diff_mesh = false;
         let mut battery_view = None;
         if nm > 0 {
-            let req = if inp.motor_torque_request_n_m.is_finite() {
-                inp.motor_torque_request_n_m
-            } else {
-                0.0
-            };
+            let req = held.motor_request_n_m;
             // The battery's view of this step serves the request limit here and its step below
             // (nothing changes the battery state in between).
             let view = self.battery.step_view(&self.state.battery, h);
@@ -916,9 +965,9 @@ impl ParallelHevPlant {
         let body = &self.params.body;
         let v0 = self.state.vehicle_speed_m_s;
         let drag = body.aero_drag_n(v0);
-        let grade_f = body.grade_force_n(grade);
+        let grade_f = held.grade_force_n;
         let roll_cap = body.rolling_resistance_n(v0, grade);
-        let (bf_brake, br_brake) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (bf_brake, br_brake) = held.brakes_n_m;
         let (mut bf_cap, mut br_cap) = (bf_brake, br_brake);
         let mut loss_f = 0.0;
         let mut loss_r = 0.0;
@@ -926,7 +975,6 @@ impl ParallelHevPlant {
         let ie = self.params.engine.inertia_kg_m2;
         let eta = self.params.gearbox.efficiency;
         let mass = body.mass_kg;
-        let g = body.gravity_m_per_s2;
 
         let mut sol = TractionSolution::default();
         let mut front_src = 0.0;
@@ -945,9 +993,7 @@ impl ParallelHevPlant {
         // after the events below, which need `&mut self`, only `compliant` is asked.
         let compliance = &self.params.effects.compliance;
         let compliant = compliance.is_some();
-        // The axle loads depend on mass, gravity and grade only: once per sub-step, not in
-        // every attempt twice.
-        let loads = self.params.traction.load_coefficients(mass, g, grade);
+        let loads = held.loads;
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
@@ -1255,7 +1301,12 @@ impl ParallelHevPlant {
             }
         }
 
-        // Signals.
+        // Signals: the acceleration for the next sub-step's weight transfer, the rest only
+        // where the outputs read them.
+        self.state.last.accel_m_s2 = a;
+        if !store_signals {
+            return;
+        }
         let wf_now = self.front_driveline_speed();
         let shaft_torque = if compliant {
             self.state.fx.front_shaft_torque_n_m
@@ -1265,7 +1316,6 @@ impl ParallelHevPlant {
             front_src - self.front_driveline_inertia(gear, locked_now) * (wf1 - wf0) / h
         };
         let l = &mut self.state.last;
-        l.accel_m_s2 = a;
         l.engine_torque_n_m = eng.torque_n_m;
         l.starter_torque_n_m = t_starter;
         l.fuel_rate_kg_s = eng.fuel_rate_kg_s;
