@@ -460,6 +460,25 @@ fn misuse_returns_errors_and_never_crashes() {
             fmi2FreeInstance(c);
         }
 
+        // A batch set before (remembered by the set fast path) still has its values checked,
+        // and is refused in a state that does not allow setting it.
+        let c = instantiate(M);
+        init(c, 0.0);
+        let torque = vr(M, "drive_torque");
+        assert_eq!(set_real(c, torque, 10.0), OK);
+        assert_eq!(set_real(c, torque, 20.0), OK);
+        assert_eq!(set_real(c, torque, f64::NAN), ERROR, "NaN after accepted sets");
+        assert_eq!(fmi2Reset(c), OK);
+        init(c, 0.0);
+        assert_eq!(set_real(c, torque, 10.0), OK);
+        assert_eq!(set_real(c, torque, f64::INFINITY), ERROR, "inf after accepted set");
+        assert_eq!(fmi2Reset(c), OK);
+        init(c, 0.0);
+        assert_eq!(set_real(c, torque, 10.0), OK);
+        assert_eq!(fmi2Terminate(c), OK);
+        assert_eq!(set_real(c, torque, 10.0), ERROR, "set after terminate");
+        fmi2FreeInstance(c);
+
         // A parameter outside its range is refused before initialization too.
         let c = instantiate(M);
         assert_eq!(set_real(c, vr(M, "mass"), -5.0), ERROR);

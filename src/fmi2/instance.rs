@@ -239,6 +239,32 @@ pub struct Instance {
     pub dirty: bool,
     /// Keeps the strings returned by fmi2GetString alive until the next call.
     pub string_buffers: Vec<std::ffi::CString>,
+    /// Per kind (Real, Integer, Boolean): the last batch of references `set_values` accepted.
+    accepted: [AcceptedBatch; 3],
+}
+
+/// A batch of value references that `set_values` accepted, and the state it accepted them in.
+/// Hosts set the same references every step, and whether a reference exists, has the kind and
+/// may be set depends on the reference and the state only: the same batch in the same state
+/// needs only the checks of the values (finite). Batches with a parameter (which has a range)
+/// are not remembered.
+#[derive(Default)]
+struct AcceptedBatch {
+    state: Option<State>,
+    vrs: Vec<u32>,
+    slots: Vec<usize>,
+}
+
+impl AcceptedBatch {
+    /// The slots of `vrs` if they are the batch accepted in `state`.
+    #[inline]
+    fn slots_for(&self, state: State, vrs: &[u32]) -> Option<&[usize]> {
+        // Compared element by element: the slices are short, a call to `bcmp` costs more.
+        let same = self.state == Some(state)
+            && self.vrs.len() == vrs.len()
+            && self.vrs.iter().zip(vrs).all(|(a, b)| a == b);
+        same.then_some(self.slots.as_slice())
+    }
 }
 
 /// No NaN or infinity in `xs`. `x * 0` is 0 for a finite `x` and NaN otherwise, and NaN
@@ -292,6 +318,7 @@ impl Instance {
             last_successful_time: 0.0,
             dirty: true,
             string_buffers: Vec::new(),
+            accepted: Default::default(),
         }
     }
 
@@ -468,21 +495,43 @@ impl Instance {
         write: impl Fn(&mut Store, usize, T),
     ) -> Status {
         let n = vrs.len().min(values.len());
+        let (vrs, values) = (&vrs[..n], &values[..n]);
         let info = self.info;
         let state = self.state;
+        let memo = &mut self.accepted[kind as usize];
+        if let Some(slots) = memo.slots_for(state, vrs) {
+            if values.iter().all(|&x| as_f64(x).is_finite()) {
+                let store = self.slave.store_mut();
+                for (&slot, &x) in slots.iter().zip(values) {
+                    write(store, slot, x);
+                }
+                self.dirty = true;
+                return Status::Ok;
+            }
+        }
+        memo.state = None;
+        memo.vrs.clear();
+        memo.slots.clear();
         let mut done = 0;
+        let mut parameters = false;
         {
             let store = self.slave.store_mut();
             while done < n {
                 let x = values[done];
                 match info.variable_by_vr(vrs[done]) {
                     Some(v) if v.kind == kind && settable_fast(state, v, as_f64(x)) => {
-                        write(store, v.slot, x)
+                        write(store, v.slot, x);
+                        memo.slots.push(v.slot);
+                        parameters |= v.causality == Causality::Parameter;
                     }
                     _ => break,
                 }
                 done += 1;
             }
+        }
+        if done == n && !parameters {
+            memo.state = Some(state);
+            memo.vrs.extend_from_slice(vrs);
         }
         for k in done..n {
             let (vr, x) = (vrs[k], values[k]);
