@@ -51,8 +51,12 @@ pub struct Exchange {
     /// Per FMU: the recorded variables that are not connection sources (`record` fetches only
     /// these; the rest are the values `read_from` already fetched after the FMU's step).
     records_unconnected: Vec<Plan>,
-    /// Recorded columns that are connection sources: (column, slot, is_real).
-    records_from_slots: Vec<(usize, usize, bool)>,
+    /// Recorded columns that are connection sources: (column, slot), Real and Integer/Boolean
+    /// slots apart.
+    records_from_reals: Vec<(usize, usize)>,
+    records_from_ints: Vec<(usize, usize)>,
+    /// Whether any FMU has recorded variables in `records_unconnected`.
+    any_unconnected: bool,
     /// Recorded row (reals and integers alike as f64), in column order.
     pub row: Vec<f64>,
     scratch_f: Vec<f64>,
@@ -112,13 +116,15 @@ impl Exchange {
         }
         let mut records = vec![Plan::default(); n_fmus];
         let mut records_unconnected = vec![Plan::default(); n_fmus];
-        let mut records_from_slots = Vec::new();
+        let mut records_from_reals = Vec::new();
+        let mut records_from_ints = Vec::new();
         for (col, &(i, vr, ty)) in columns.iter().enumerate() {
             let b = batch_of(&mut records[i], ty);
             b.vrs.push(vr);
             b.slots.push(col);
             match sources.iter().position(|s| *s == (i, vr, ty)) {
-                Some(k) => records_from_slots.push((col, source_slot[k], ty == VarType::Real)),
+                Some(k) if ty == VarType::Real => records_from_reals.push((col, source_slot[k])),
+                Some(k) => records_from_ints.push((col, source_slot[k])),
                 None => {
                     let b = batch_of(&mut records_unconnected[i], ty);
                     b.vrs.push(vr);
@@ -133,6 +139,9 @@ impl Exchange {
             .flat_map(|p| [p.real.vrs.len(), p.int.vrs.len(), p.boolean.vrs.len()])
             .max()
             .unwrap_or(0);
+        let any_unconnected = records_unconnected
+            .iter()
+            .any(|p| !(p.real.vrs.is_empty() && p.int.vrs.is_empty() && p.boolean.vrs.is_empty()));
         Exchange {
             reals: vec![0.0; n_real],
             ints: vec![0; n_int],
@@ -140,7 +149,9 @@ impl Exchange {
             writes,
             records,
             records_unconnected,
-            records_from_slots,
+            any_unconnected,
+            records_from_reals,
+            records_from_ints,
             row: vec![0.0; columns.len()],
             scratch_f: vec![0.0; widest],
             scratch_i: vec![0; widest],
@@ -157,31 +168,12 @@ impl Exchange {
         } else if n > 0 {
             let buf = &mut self.scratch_f[..n];
             f.get_real(&p.real.vrs, buf)?;
-            for (k, &s) in p.real.slots.iter().enumerate() {
-                self.reals[s] = buf[k];
+            for (&s, &x) in p.real.slots.iter().zip(buf.iter()) {
+                self.reals[s] = x;
             }
         }
-        for (b, boolean) in [(&p.int, false), (&p.boolean, true)] {
-            let n = b.vrs.len();
-            if n == 0 {
-                continue;
-            }
-            let (buf, copy) = match b.consecutive_from {
-                Some(s0) => (&mut self.ints[s0..s0 + n], false),
-                None => (&mut self.scratch_i[..n], true),
-            };
-            if boolean {
-                f.get_boolean(&b.vrs, buf)?;
-            } else {
-                f.get_integer(&b.vrs, buf)?;
-            }
-            if copy {
-                for (k, &s) in b.slots.iter().enumerate() {
-                    self.ints[s] = self.scratch_i[k];
-                }
-            }
-        }
-        Ok(())
+        read_ints(&p.int, f, false, &mut self.ints, &mut self.scratch_i)?;
+        read_ints(&p.boolean, f, true, &mut self.ints, &mut self.scratch_i)
     }
 
     /// Write the connected inputs of FMU `j` from the latest source values (a batch that
@@ -191,37 +183,20 @@ impl Exchange {
         let f = &mut fmus[j];
         let b = &mut p.real;
         if !b.vrs.is_empty() {
+            // Bit patterns, not values: a NaN or a signed zero that changed is set again.
             let mut changed = !b.set_once;
-            for (k, &s) in b.slots.iter().enumerate() {
+            for (&s, last) in b.slots.iter().zip(b.last_f.iter_mut()) {
                 let x = self.reals[s];
-                changed |= x.to_bits() != b.last_f[k].to_bits();
-                b.last_f[k] = x;
+                changed |= x.to_bits() != last.to_bits();
+                *last = x;
             }
             if changed {
                 f.set_real(&b.vrs, &b.last_f)?;
                 b.set_once = true;
             }
         }
-        for (b, boolean) in [(&mut p.int, false), (&mut p.boolean, true)] {
-            if b.vrs.is_empty() {
-                continue;
-            }
-            let mut changed = !b.set_once;
-            for (k, &s) in b.slots.iter().enumerate() {
-                let x = self.ints[s];
-                changed |= x != b.last_i[k];
-                b.last_i[k] = x;
-            }
-            if changed {
-                if boolean {
-                    f.set_boolean(&b.vrs, &b.last_i)?;
-                } else {
-                    f.set_integer(&b.vrs, &b.last_i)?;
-                }
-                b.set_once = true;
-            }
-        }
-        Ok(())
+        write_ints(&mut p.int, f, false, &self.ints)?;
+        write_ints(&mut p.boolean, f, true, &self.ints)
     }
 
     /// Read every recorded variable into `row` from the FMUs (before the first step: in
@@ -240,12 +215,14 @@ impl Exchange {
     /// outputs have been read: those are copied from their slots (nothing has been set on that
     /// FMU since, so fetching them again would return the same values), the rest are fetched.
     pub fn record(&mut self, fmus: &[Fmu]) -> Result<(), CallError> {
-        for &(col, slot, is_real) in &self.records_from_slots {
-            self.row[col] = if is_real {
-                self.reals[slot]
-            } else {
-                self.ints[slot] as f64
-            };
+        for &(col, slot) in &self.records_from_reals {
+            self.row[col] = self.reals[slot];
+        }
+        for &(col, slot) in &self.records_from_ints {
+            self.row[col] = self.ints[slot] as f64;
+        }
+        if !self.any_unconnected {
+            return Ok(());
         }
         Self::fetch(
             &self.records_unconnected,
@@ -289,6 +266,59 @@ impl Exchange {
         }
         Ok(())
     }
+}
+
+/// The Integer or Boolean outputs of `b` from `f` into their slots of `ints`.
+#[inline]
+fn read_ints(
+    b: &Batch,
+    f: &Fmu,
+    boolean: bool,
+    ints: &mut [i32],
+    scratch: &mut [i32],
+) -> Result<(), CallError> {
+    let n = b.vrs.len();
+    if n == 0 {
+        return Ok(());
+    }
+    let (buf, copy) = match b.consecutive_from {
+        Some(s0) => (&mut ints[s0..s0 + n], false),
+        None => (&mut scratch[..n], true),
+    };
+    if boolean {
+        f.get_boolean(&b.vrs, buf)?;
+    } else {
+        f.get_integer(&b.vrs, buf)?;
+    }
+    if copy {
+        for (&s, &x) in b.slots.iter().zip(scratch.iter()) {
+            ints[s] = x;
+        }
+    }
+    Ok(())
+}
+
+/// Set the Integer or Boolean inputs of `b` on `f` from `ints`, unless they repeat the last set.
+#[inline]
+fn write_ints(b: &mut Batch, f: &mut Fmu, boolean: bool, ints: &[i32]) -> Result<(), CallError> {
+    if b.vrs.is_empty() {
+        return Ok(());
+    }
+    let mut changed = !b.set_once;
+    for (&s, last) in b.slots.iter().zip(b.last_i.iter_mut()) {
+        let x = ints[s];
+        changed |= x != *last;
+        *last = x;
+    }
+    if changed {
+        if boolean {
+            f.set_boolean(&b.vrs, &b.last_i)?;
+        } else {
+            f.set_integer(&b.vrs, &b.last_i)?;
+        }
+        b.set_once = true;
+    }
+    Ok(())
 }
 
 fn batch_of(p: &mut Plan, ty: VarType) -> &mut Batch {
