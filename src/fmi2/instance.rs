@@ -241,6 +241,8 @@ pub struct Instance {
     pub string_buffers: Vec<std::ffi::CString>,
     /// Per kind (Real, Integer, Boolean): the last batch of references `set_values` accepted.
     accepted: [AcceptedBatch; 3],
+    /// The last fmi2DoStep's split: (step size, internal step, number of internal steps, their size).
+    last_split: Option<(f64, f64, u64, f64)>,
 }
 
 /// A batch of value references that `set_values` accepted, and the state it accepted them in.
@@ -319,6 +321,7 @@ impl Instance {
             dirty: true,
             string_buffers: Vec::new(),
             accepted: Default::default(),
+            last_split: None,
         }
     }
 
@@ -698,15 +701,24 @@ impl Instance {
         if !(hmax.is_finite() && hmax > 0.0) {
             return self.fail(F, &format!("invalid internal step {hmax} s"));
         }
-        let n = (h / hmax - 1e-9).ceil().max(1.0);
-        if n > MAX_INTERNAL_STEPS_PER_CALL {
-            return self.fail(
-                F,
-                &format!("a step of {h} s would need {n:e} internal steps of {hmax} s"),
-            );
-        }
-        let n = n as u64;
-        let dt = h / n as f64;
+        // A host steps with the same size every time: the split of the last step is reused
+        // (the same arithmetic on the same operands, so the same n and dt).
+        let (n, dt) = match self.last_split {
+            Some((h0, hmax0, n, dt)) if h0 == h && hmax0 == hmax => (n, dt),
+            _ => {
+                let n = (h / hmax - 1e-9).ceil().max(1.0);
+                if n > MAX_INTERNAL_STEPS_PER_CALL {
+                    return self.fail(
+                        F,
+                        &format!("a step of {h} s would need {n:e} internal steps of {hmax} s"),
+                    );
+                }
+                let n = n as u64;
+                let dt = h / n as f64;
+                self.last_split = Some((h, hmax, n, dt));
+                (n, dt)
+            }
+        };
         self.logger.warned_in_call = false;
         // One call for the whole communication step: the model reads its inputs once, not
         // once per internal step (the time of step i is `t + dt * i` either way).

@@ -1570,6 +1570,9 @@ impl ParallelHevPlant {
         }
     }
 
+    /// Inlined: the FMU reads every field into its store once per step, and inlined the
+    /// struct is never built (out of line it cost ~140 instructions per step).
+    #[inline]
     pub fn outputs(&self) -> Outputs {
         let s = &self.state;
         let l = &s.last;
