@@ -479,6 +479,8 @@ struct Derived {
     front_driveline_inertia_kg_m2: [[f64; 2]; 6],
     front_wheel_side_inertia_kg_m2: f64,
     rear_inertia_kg_m2: f64,
+    /// Every effect off (the paper's plant): the sub-step without the effects' tests.
+    effects_off: bool,
 }
 
 impl Derived {
@@ -492,6 +494,7 @@ impl Derived {
             front_wheel_side_inertia_kg_m2: 0.5
                 * (p.gearbox.wheels_inertia_kg_m2 + p.effects.extra_rotating_inertia_kg_m2),
             rear_inertia_kg_m2: Self::rear_inertia(p),
+            effects_off: p.effects == PlantEffects::default(),
         }
     }
 
@@ -642,9 +645,12 @@ impl ParallelHevPlant {
         }
     }
 
-    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid.
-    fn front_driveline_speed(&self) -> f64 {
-        if self.params.effects.compliance.is_some() {
+    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid;
+    /// `compliant`: the compliance effect is on (the caller knows, and the paper's sub-step
+    /// knows at compile time).
+    #[inline]
+    fn driveline_speed(&self, compliant: bool) -> f64 {
+        if compliant {
             self.state.fx.front_driveline_speed_rad_s
         } else {
             self.front_wheel_speed()
@@ -743,8 +749,14 @@ impl ParallelHevPlant {
     /// step (the acceleration, which the next sub-step reads, is stored every time).
     fn substeps_of_call(&mut self, inputs: &Inputs, held: &mut Held, n: u64, h: f64, last: bool) {
         let graded = self.params.road_grade_profile.is_some();
+        let effects = !self.derived.effects_off;
         for i in 0..n {
-            self.substep(held, h, last && i + 1 == n);
+            let store_signals = last && i + 1 == n;
+            if effects {
+                self.substep::<true>(held, h, store_signals);
+            } else {
+                self.substep::<false>(held, h, store_signals);
+            }
             if graded {
                 // The grade follows the distance travelled: the road terms change every sub-step.
                 *held = self.held(inputs);
@@ -830,22 +842,31 @@ impl ParallelHevPlant {
     }
 
     /// One internal step; `store_signals`: whether to store the output signals (the last
-    /// sub-step of a step).
-    fn substep(&mut self, held: &Held, h: f64, store_signals: bool) {
+    /// sub-step of a step). `EFFECTS = false` is the paper's plant, every effect off
+    /// (`Derived::effects_off`): the same arithmetic with the effects' tests compiled out.
+    fn substep<const EFFECTS: bool>(&mut self, held: &Held, h: f64, store_signals: bool) {
         let r = self.r();
+        let compliant = EFFECTS && self.params.effects.compliance.is_some();
         let grade = held.grade_rad;
         let gear_req = held.gear_request;
         let idle = self.params.engine.idle_speed_rad_s;
 
         // Clutch and gear selection.
-        if self.params.effects.ideal_shift {
+        if EFFECTS && self.params.effects.ideal_shift {
             self.shift_instantly(gear_req);
         }
         // Effect engine_start_stop: a switched-on engine fires only once cranked to speed.
-        let start = self.start_stop(held.engine_on, h);
+        let start = if EFFECTS {
+            self.start_stop(held.engine_on, h)
+        } else {
+            StartStep {
+                firing: held.engine_on,
+                ..Default::default()
+            }
+        };
         let engine_on = start.firing;
         let gear_old = self.gear();
-        let wd = self.front_driveline_speed();
+        let wd = self.driveline_speed(compliant);
         let disc_old = self.params.gearbox.overall_ratio(gear_old) * wd;
         let disc_for_launch = if gear_old == 0 {
             self.state.engine.speed_rad_s
@@ -894,7 +915,7 @@ impl ParallelHevPlant {
             } else {
                 let target_gear = self.state.clutch.target_gear.max(1);
                 let target = (self.params.gearbox.overall_ratio(target_gear)
-                    * self.front_driveline_speed())
+                    * self.driveline_speed(compliant))
                 .max(idle);
                 let tct = self.engine.map.closed_throttle_torque_n_m(we);
                 let twot = self.engine.map.wot_torque_n_m(we);
@@ -906,8 +927,12 @@ impl ParallelHevPlant {
         let eng = self
             .engine
             .step(&mut self.state.engine, throttle, engine_on, h);
-        let eng = self.lag_engine(eng, h);
-        let eng = self.add_start_fuel(eng, &start, h);
+        let eng = if EFFECTS {
+            let eng = self.lag_engine(eng, h);
+            self.add_start_fuel(eng, &start, h)
+        } else {
+            eng
+        };
         let t_starter = start.starter_torque_n_m;
         let te = eng.torque_n_m + t_starter;
 
@@ -989,17 +1014,25 @@ impl ParallelHevPlant {
         let mut t_axle = 0.0;
         let mut shaft = ShaftTorque::default();
         let mut jd = 0.0;
+        let loads = held.loads;
         // Borrowed, not copied (the copy of the Option cost more than the rest of the line);
         // after the events below, which need `&mut self`, only `compliant` is asked.
-        let compliance = &self.params.effects.compliance;
-        let compliant = compliance.is_some();
-        let loads = held.loads;
+        let compliance = if EFFECTS {
+            &self.params.effects.compliance
+        } else {
+            &None
+        };
+        let losses = if EFFECTS {
+            &self.params.effects.driveline_losses
+        } else {
+            &None
+        };
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
             let wf = self.front_wheel_speed();
             let we = self.state.engine.speed_rad_s;
-            let disc = n_fd * self.front_driveline_speed();
+            let disc = n_fd * self.driveline_speed(compliant);
             if gear == 0 {
                 t_cl = 0.0;
                 front_src = 0.0;
@@ -1014,7 +1047,7 @@ impl ParallelHevPlant {
                 };
                 front_src = transmit(t_cl, disc, n_fd, eta);
             }
-            if let Some(l) = &self.params.effects.driveline_losses {
+            if let Some(l) = losses {
                 (loss_f, loss_r) = axle_losses_n_m(l, front_src, rear_src);
                 bf_cap = bf_brake + loss_f;
                 br_cap = br_brake + loss_r;
@@ -1144,7 +1177,7 @@ impl ParallelHevPlant {
         } else {
             v1 / r
         };
-        let wd0 = self.front_driveline_speed();
+        let wd0 = self.driveline_speed(compliant);
         let mut shaft_damping_j = 0.0;
         if let Some(c) = &compliance {
             let alpha_w = if self.state.front_sliding {
@@ -1247,7 +1280,7 @@ impl ParallelHevPlant {
         brake_power -= friction_f * (1.0 - sf);
         brake_power -= friction_r * (1.0 - sr);
         e.brake_loss_j += brake_power * h;
-        if self.params.effects.driveline_losses.is_some() {
+        if losses.is_some() {
             e.driveline_loss_j -= (friction_f * sf + friction_r * sr) * h;
         }
         e.rolling_loss_j += -rho * roll_cap * v_avg * h;
@@ -1280,7 +1313,7 @@ impl ParallelHevPlant {
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
         if gear != 0 && !locked && cap > 0.0 {
-            let wd_now = self.front_driveline_speed();
+            let wd_now = self.driveline_speed(compliant);
             let slip0 = we0 - n_fd * wd0;
             let slip1 = we1 - n_fd * wd_now;
             let alpha_f = if compliant {
@@ -1307,7 +1340,7 @@ impl ParallelHevPlant {
         if !store_signals {
             return;
         }
-        let wf_now = self.front_driveline_speed();
+        let wf_now = self.driveline_speed(compliant);
         let shaft_torque = if compliant {
             self.state.fx.front_shaft_torque_n_m
         } else {
