@@ -130,7 +130,55 @@ impl TractionParams {
     }
 
     /// [`Self::solve`] with the body's [`Self::load_coefficients`] given.
+    ///
+    /// Inlined: nearly every step has both axles rolling within their limits, the first case
+    /// of [`Self::solve_cases`], which takes a few lines here with the same arithmetic; the
+    /// case logic for everything else stays out of line (its entry cost more than this case).
+    #[inline]
     pub fn solve_with_loads(
+        &self,
+        mass_kg: f64,
+        loads: (f64, f64, f64),
+        resistance_n: f64,
+        front: AxleMode,
+        rear: AxleMode,
+    ) -> TractionSolution {
+        if let (
+            AxleMode::Rolling {
+                force_n: ff,
+                inertia_kg: jf,
+            },
+            AxleMode::Rolling {
+                force_n: fr,
+                inertia_kg: jr,
+            },
+        ) = (front, rear)
+        {
+            let (wf0, wr0, q) = loads;
+            let mu = self.friction_coefficient;
+            let (bf, br) = (-jf, -jr);
+            let den = mass_kg - bf - br;
+            // The general solver's test, NaN included.
+            let degenerate = den <= 1e-9 * mass_kg.max(1.0);
+            if !degenerate {
+                let a = (ff + fr - resistance_n) / den;
+                let (wf, wr) = (wf0 - q * a, wr0 + q * a);
+                let within = |demand: f64, w: f64| {
+                    let lim = mu * w.max(0.0);
+                    demand.abs() <= lim * (1.0 + 1e-12) + 1e-9
+                };
+                if within(ff - jf * a, wf) && within(fr - jr * a, wr) {
+                    return solution(mu, loads, a, 0.0, 0.0, ff + bf * a, fr + br * a);
+                }
+            }
+        }
+        self.solve_cases(mass_kg, loads, resistance_n, front, rear)
+    }
+
+    /// Eq. 18's nine cases (each axle rolling, or limited either way) in turn, and the
+    /// fixed point for a wheel that lifts off.
+    #[inline(never)]
+    fn solve_cases(
         &self,
         mass_kg: f64,
         (wf0, wr0, q): (f64, f64, f64),
@@ -179,20 +227,7 @@ impl TractionParams {
             }
         };
         let build = |a: f64, cf: f64, cr: f64, ff: f64, fr: f64| {
-            let (wf, wr) = (wf0 - q * a, wr0 + q * a);
-            TractionSolution {
-                accel_m_s2: a,
-                front_force_n: ff,
-                rear_force_n: fr,
-                front_normal_n: wf,
-                rear_normal_n: wr,
-                front_limit_n: mu * wf.max(0.0),
-                rear_limit_n: mu * wr.max(0.0),
-                front_limited: cf != 0.0,
-                rear_limited: cr != 0.0,
-                front_sign: cf,
-                rear_sign: cr,
-            }
+            solution(mu, (wf0, wr0, q), a, cf, cr, ff, fr)
         };
         const CASES: [f64; 3] = [0.0, 1.0, -1.0];
         for &cf in &CASES {
@@ -244,6 +279,34 @@ impl TractionParams {
             a = 0.5 * (a + a_new);
         }
         sol
+    }
+}
+
+/// The solution at acceleration `a` with the axle cases `cf`, `cr` (0 = rolling, else the
+/// sign of the limited force) and axle forces `ff`, `fr`.
+#[inline]
+fn solution(
+    mu: f64,
+    (wf0, wr0, q): (f64, f64, f64),
+    a: f64,
+    cf: f64,
+    cr: f64,
+    ff: f64,
+    fr: f64,
+) -> TractionSolution {
+    let (wf, wr) = (wf0 - q * a, wr0 + q * a);
+    TractionSolution {
+        accel_m_s2: a,
+        front_force_n: ff,
+        rear_force_n: fr,
+        front_normal_n: wf,
+        rear_normal_n: wr,
+        front_limit_n: mu * wf.max(0.0),
+        rear_limit_n: mu * wr.max(0.0),
+        front_limited: cf != 0.0,
+        rear_limited: cr != 0.0,
+        front_sign: cf,
+        rear_sign: cr,
     }
 }
 
