@@ -1275,7 +1275,12 @@ impl ParallelHevPlant {
             rho * br_cap / r * v_avg
         };
         let share = |loss: f64, cap: f64| if cap > 0.0 { loss / cap } else { 0.0 };
-        let (sf, sr) = (share(loss_f, bf_cap), share(loss_r, br_cap));
+        // Without driveline_losses both shares are exactly zero (the loss torques are).
+        let (sf, sr) = if losses.is_some() {
+            (share(loss_f, bf_cap), share(loss_r, br_cap))
+        } else {
+            (0.0, 0.0)
+        };
         let mut brake_power = 0.0;
         brake_power -= friction_f * (1.0 - sf);
         brake_power -= friction_r * (1.0 - sr);
