@@ -108,6 +108,8 @@ pub struct StepView {
     pub r: f64,
     pub k: f64,
     pub ocv: f64,
+    /// The RC decay `exp(-dt / tau)` over the step (with `k`, from the same cached factors).
+    pub decay: f64,
     /// Current window: largest charge and discharge currents, A.
     pub i_chg: f64,
     pub i_dis: f64,
@@ -216,15 +218,15 @@ impl Battery {
         })
     }
 
-    /// (E', R', k, OCV) of the step-averaged terminal voltage `E' - R' I`.
-    fn thevenin(&self, state: &BatteryState, dt_s: f64) -> (f64, f64, f64, f64) {
-        let (k, _) = self.rc_factors(dt_s);
+    /// (E', R', k, OCV) of the step-averaged terminal voltage `E' - R' I`, and the RC decay.
+    fn thevenin(&self, state: &BatteryState, dt_s: f64) -> (f64, f64, f64, f64, f64) {
+        let (k, decay) = self.rc_factors(dt_s);
         let ocv = self
             .ocv_at_soc
             .get(state.soc, || self.ocv_pack_v(state.soc));
         let e = ocv - k * state.polarisation_v;
         let r = self.r0_pack_ohm() + self.r1_pack_ohm() * (1.0 - k);
-        (e, r, k, ocv)
+        (e, r, k, ocv, decay)
     }
 
     /// Current window [-charge, +discharge] from current and cell-voltage limits.
@@ -247,13 +249,14 @@ impl Battery {
     /// `state`: a plant that asks for the power limits and then steps the same state needs them
     /// once ([`Self::power_limits_from`], [`Self::step_power_with`]).
     pub fn step_view(&self, state: &BatteryState, dt_s: f64) -> StepView {
-        let (e, r, k, ocv) = self.thevenin(state, dt_s);
+        let (e, r, k, ocv, decay) = self.thevenin(state, dt_s);
         let (i_chg, i_dis) = self.current_window(e, r);
         StepView {
             e,
             r,
             k,
             ocv,
+            decay,
             i_chg,
             i_dis,
         }
@@ -333,7 +336,7 @@ impl Battery {
         let eta_c = self.params.coulombic_efficiency;
         let e_c0 = self.capacitor_energy_j(state);
         let v0 = state.polarisation_v;
-        let (_, decay) = self.rc_factors(dt_s);
+        let decay = view.decay;
         state.polarisation_v = v0 * decay + self.r1_pack_ohm() * i * (1.0 - decay);
         let e_c1 = self.capacitor_energy_j(state);
         // Step average of V_1 is k V_0 + R1 (1 - k) I.
