@@ -720,7 +720,9 @@ impl ParallelHevPlant {
 
     /// `count` calls of `step(inputs, dt_s)`, with the end-of-call bookkeeping (jerk, kinetic
     /// and stored energy, which nothing inside a step reads) done once, after the last: the
-    /// same state as `count` calls. `between(plant, k)` runs after the `k`-th (0-based) call.
+    /// same state as `count` calls. `between(plant, k)` runs after the `k`-th (0-based) call;
+    /// it sees the dynamic state, but the output signals (`State::last`, except the
+    /// acceleration) only after the last call.
     pub fn step_repeated(
         &mut self,
         inputs: &Inputs,
