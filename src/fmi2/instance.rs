@@ -239,6 +239,34 @@ pub struct Instance {
     pub dirty: bool,
     /// Keeps the strings returned by fmi2GetString alive until the next call.
     pub string_buffers: Vec<std::ffi::CString>,
+    /// Per kind (Real, Integer, Boolean): the last batch of references `set_values` accepted.
+    accepted: [AcceptedBatch; 3],
+    /// The last fmi2DoStep's split: (step size, internal step, number of internal steps, their size).
+    last_split: Option<(f64, f64, u64, f64)>,
+}
+
+/// A batch of value references that `set_values` accepted, and the state it accepted them in.
+/// Hosts set the same references every step, and whether a reference exists, has the kind and
+/// may be set depends on the reference and the state only: the same batch in the same state
+/// needs only the checks of the values (finite). Batches with a parameter (which has a range)
+/// are not remembered.
+#[derive(Default)]
+struct AcceptedBatch {
+    state: Option<State>,
+    vrs: Vec<u32>,
+    slots: Vec<usize>,
+}
+
+impl AcceptedBatch {
+    /// The slots of `vrs` if they are the batch accepted in `state`.
+    #[inline]
+    fn slots_for(&self, state: State, vrs: &[u32]) -> Option<&[usize]> {
+        // Compared element by element: the slices are short, a call to `bcmp` costs more.
+        let same = self.state == Some(state)
+            && self.vrs.len() == vrs.len()
+            && self.vrs.iter().zip(vrs).all(|(a, b)| a == b);
+        same.then_some(self.slots.as_slice())
+    }
 }
 
 /// No NaN or infinity in `xs`. `x * 0` is 0 for a finite `x` and NaN otherwise, and NaN
@@ -292,6 +320,8 @@ impl Instance {
             last_successful_time: 0.0,
             dirty: true,
             string_buffers: Vec::new(),
+            accepted: Default::default(),
+            last_split: None,
         }
     }
 
@@ -468,21 +498,43 @@ impl Instance {
         write: impl Fn(&mut Store, usize, T),
     ) -> Status {
         let n = vrs.len().min(values.len());
+        let (vrs, values) = (&vrs[..n], &values[..n]);
         let info = self.info;
         let state = self.state;
+        let memo = &mut self.accepted[kind as usize];
+        if let Some(slots) = memo.slots_for(state, vrs) {
+            if values.iter().all(|&x| as_f64(x).is_finite()) {
+                let store = self.slave.store_mut();
+                for (&slot, &x) in slots.iter().zip(values) {
+                    write(store, slot, x);
+                }
+                self.dirty = true;
+                return Status::Ok;
+            }
+        }
+        memo.state = None;
+        memo.vrs.clear();
+        memo.slots.clear();
         let mut done = 0;
+        let mut parameters = false;
         {
             let store = self.slave.store_mut();
             while done < n {
                 let x = values[done];
                 match info.variable_by_vr(vrs[done]) {
                     Some(v) if v.kind == kind && settable_fast(state, v, as_f64(x)) => {
-                        write(store, v.slot, x)
+                        write(store, v.slot, x);
+                        memo.slots.push(v.slot);
+                        parameters |= v.causality == Causality::Parameter;
                     }
                     _ => break,
                 }
                 done += 1;
             }
+        }
+        if done == n && !parameters {
+            memo.state = Some(state);
+            memo.vrs.extend_from_slice(vrs);
         }
         for k in done..n {
             let (vr, x) = (vrs[k], values[k]);
@@ -649,15 +701,24 @@ impl Instance {
         if !(hmax.is_finite() && hmax > 0.0) {
             return self.fail(F, &format!("invalid internal step {hmax} s"));
         }
-        let n = (h / hmax - 1e-9).ceil().max(1.0);
-        if n > MAX_INTERNAL_STEPS_PER_CALL {
-            return self.fail(
-                F,
-                &format!("a step of {h} s would need {n:e} internal steps of {hmax} s"),
-            );
-        }
-        let n = n as u64;
-        let dt = h / n as f64;
+        // A host steps with the same size every time: the split of the last step is reused
+        // (the same arithmetic on the same operands, so the same n and dt).
+        let (n, dt) = match self.last_split {
+            Some((h0, hmax0, n, dt)) if h0 == h && hmax0 == hmax => (n, dt),
+            _ => {
+                let n = (h / hmax - 1e-9).ceil().max(1.0);
+                if n > MAX_INTERNAL_STEPS_PER_CALL {
+                    return self.fail(
+                        F,
+                        &format!("a step of {h} s would need {n:e} internal steps of {hmax} s"),
+                    );
+                }
+                let n = n as u64;
+                let dt = h / n as f64;
+                self.last_split = Some((h, hmax, n, dt));
+                (n, dt)
+            }
+        };
         self.logger.warned_in_call = false;
         // One call for the whole communication step: the model reads its inputs once, not
         // once per internal step (the time of step i is `t + dt * i` either way).

@@ -423,6 +423,21 @@ pub struct Outputs {
     pub energy: EnergyAudit,
 }
 
+/// The held inputs of a step as the sub-steps use them (see `ParallelHevPlant::held`).
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    grade_rad: f64,
+    grade_force_n: f64,
+    /// `TractionParams::load_coefficients` at the grade.
+    loads: (f64, f64, f64),
+    /// (front, rear) brake capacities.
+    brakes_n_m: (f64, f64),
+    gear_request: usize,
+    throttle: f64,
+    motor_request_n_m: f64,
+    engine_on: bool,
+}
+
 #[derive(Clone, Debug)]
 pub struct ParallelHevPlant {
     params: Params,
@@ -464,6 +479,8 @@ struct Derived {
     front_driveline_inertia_kg_m2: [[f64; 2]; 6],
     front_wheel_side_inertia_kg_m2: f64,
     rear_inertia_kg_m2: f64,
+    /// Every effect off (the paper's plant): the sub-step without the effects' tests.
+    effects_off: bool,
 }
 
 impl Derived {
@@ -477,6 +494,7 @@ impl Derived {
             front_wheel_side_inertia_kg_m2: 0.5
                 * (p.gearbox.wheels_inertia_kg_m2 + p.effects.extra_rotating_inertia_kg_m2),
             rear_inertia_kg_m2: Self::rear_inertia(p),
+            effects_off: p.effects == PlantEffects::default(),
         }
     }
 
@@ -627,9 +645,12 @@ impl ParallelHevPlant {
         }
     }
 
-    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid.
-    fn front_driveline_speed(&self) -> f64 {
-        if self.params.effects.compliance.is_some() {
+    /// Wheel-referred speed of the front driveline: the wheels' speed when it is rigid;
+    /// `compliant`: the compliance effect is on (the caller knows, and the paper's sub-step
+    /// knows at compile time).
+    #[inline]
+    fn driveline_speed(&self, compliant: bool) -> f64 {
+        if compliant {
             self.state.fx.front_driveline_speed_rad_s
         } else {
             self.front_wheel_speed()
@@ -699,7 +720,9 @@ impl ParallelHevPlant {
 
     /// `count` calls of `step(inputs, dt_s)`, with the end-of-call bookkeeping (jerk, kinetic
     /// and stored energy, which nothing inside a step reads) done once, after the last: the
-    /// same state as `count` calls. `between(plant, k)` runs after the `k`-th (0-based) call.
+    /// same state as `count` calls. `between(plant, k)` runs after the `k`-th (0-based) call;
+    /// it sees the dynamic state, but the output signals (`State::last`, except the
+    /// acceleration) only after the last call.
     pub fn step_repeated(
         &mut self,
         inputs: &Inputs,
@@ -712,16 +735,70 @@ impl ParallelHevPlant {
         }
         // Every call has the same step size: check it and split it once, not per call.
         let (n, h) = self.substeps(dt_s).map_err(|e| (0, e))?;
+        let mut held = self.held(inputs);
         let mut a0 = self.state.last.accel_m_s2;
         for k in 0..count {
             a0 = self.state.last.accel_m_s2;
-            for _ in 0..n {
-                self.substep(inputs, h);
-            }
+            self.substeps_of_call(inputs, &mut held, n, h, k + 1 == count);
             between(self, k);
         }
         self.finish_step(a0, dt_s);
         Ok(())
+    }
+
+    /// The `n` sub-steps of one call. Only the last sub-step of the last call stores the
+    /// output signals (`State::last`): nothing reads them in between but the outputs after the
+    /// step (the acceleration, which the next sub-step reads, is stored every time).
+    fn substeps_of_call(&mut self, inputs: &Inputs, held: &mut Held, n: u64, h: f64, last: bool) {
+        let graded = self.params.road_grade_profile.is_some();
+        let effects = !self.derived.effects_off;
+        for i in 0..n {
+            let store_signals = last && i + 1 == n;
+            if effects {
+                self.substep::<true>(held, h, store_signals);
+            } else {
+                self.substep::<false>(held, h, store_signals);
+            }
+            if graded {
+                // The grade follows the distance travelled: the road terms change every sub-step.
+                *held = self.held(inputs);
+            }
+        }
+    }
+
+    /// What the sub-steps need of the held inputs, worked out once per call: the inputs are
+    /// constant over it, and so is everything here unless a grade profile moves the grade
+    /// with the distance.
+    fn held(&self, inp: &Inputs) -> Held {
+        let mut grade = if inp.road_grade_rad.is_finite() {
+            inp.road_grade_rad
+        } else {
+            0.0
+        };
+        if let Some(profile) = &self.params.road_grade_profile {
+            grade = (grade + profile.eval(self.state.distance_m)).clamp(-0.5, 0.5);
+        }
+        let body = &self.params.body;
+        let (mass, g) = (body.mass_kg, body.gravity_m_per_s2);
+        Held {
+            grade_rad: grade,
+            grade_force_n: body.grade_force_n(grade),
+            // The axle loads depend on mass, gravity and grade only.
+            loads: self.params.traction.load_coefficients(mass, g, grade),
+            brakes_n_m: self.params.brake.split(inp.brake_torque_request_n_m),
+            gear_request: inp.gear_request.clamp(0, 5) as usize,
+            throttle: if inp.throttle.is_nan() {
+                0.0
+            } else {
+                inp.throttle.clamp(0.0, 1.0)
+            },
+            motor_request_n_m: if inp.motor_torque_request_n_m.is_finite() {
+                inp.motor_torque_request_n_m
+            } else {
+                0.0
+            },
+            engine_on: inp.engine_on,
+        }
     }
 
     /// The jerk over the last call and the energy stores at its end.
@@ -756,9 +833,8 @@ impl ParallelHevPlant {
     fn advance(&mut self, inputs: &Inputs, dt_s: f64) -> Result<f64, String> {
         let (n, h) = self.substeps(dt_s)?;
         let a0 = self.state.last.accel_m_s2;
-        for _ in 0..n {
-            self.substep(inputs, h);
-        }
+        let mut held = self.held(inputs);
+        self.substeps_of_call(inputs, &mut held, n, h, true);
         Ok(a0)
     }
 
@@ -767,28 +843,32 @@ impl ParallelHevPlant {
         self.state.last.battery_voltage_v = v;
     }
 
-    fn substep(&mut self, inp: &Inputs, h: f64) {
+    /// One internal step; `store_signals`: whether to store the output signals (the last
+    /// sub-step of a step). `EFFECTS = false` is the paper's plant, every effect off
+    /// (`Derived::effects_off`): the same arithmetic with the effects' tests compiled out.
+    fn substep<const EFFECTS: bool>(&mut self, held: &Held, h: f64, store_signals: bool) {
         let r = self.r();
-        let mut grade = if inp.road_grade_rad.is_finite() {
-            inp.road_grade_rad
-        } else {
-            0.0
-        };
-        if let Some(profile) = &self.params.road_grade_profile {
-            grade = (grade + profile.eval(self.state.distance_m)).clamp(-0.5, 0.5);
-        }
-        let gear_req = inp.gear_request.clamp(0, 5) as usize;
+        let compliant = EFFECTS && self.params.effects.compliance.is_some();
+        let grade = held.grade_rad;
+        let gear_req = held.gear_request;
         let idle = self.params.engine.idle_speed_rad_s;
 
         // Clutch and gear selection.
-        if self.params.effects.ideal_shift {
+        if EFFECTS && self.params.effects.ideal_shift {
             self.shift_instantly(gear_req);
         }
         // Effect engine_start_stop: a switched-on engine fires only once cranked to speed.
-        let start = self.start_stop(inp.engine_on, h);
+        let start = if EFFECTS {
+            self.start_stop(held.engine_on, h)
+        } else {
+            StartStep {
+                firing: held.engine_on,
+                ..Default::default()
+            }
+        };
         let engine_on = start.firing;
         let gear_old = self.gear();
-        let wd = self.front_driveline_speed();
+        let wd = self.driveline_speed(compliant);
         let disc_old = self.params.gearbox.overall_ratio(gear_old) * wd;
         let disc_for_launch = if gear_old == 0 {
             self.state.engine.speed_rad_s
@@ -819,11 +899,7 @@ impl ParallelHevPlant {
             cl.phase,
             ClutchPhase::Disengaging | ClutchPhase::Synchronising | ClutchPhase::Engaging
         );
-        let mut throttle = if inp.throttle.is_nan() {
-            0.0
-        } else {
-            inp.throttle.clamp(0.0, 1.0)
-        };
+        let mut throttle = held.throttle;
         if shifting && gear != 0 {
             let full = self.clutch.params.capacity_n_m();
             let we = self.state.engine.speed_rad_s;
@@ -841,7 +917,7 @@ impl ParallelHevPlant {
             } else {
                 let target_gear = self.state.clutch.target_gear.max(1);
                 let target = (self.params.gearbox.overall_ratio(target_gear)
-                    * self.front_driveline_speed())
+                    * self.driveline_speed(compliant))
                 .max(idle);
                 let tct = self.engine.map.closed_throttle_torque_n_m(we);
                 let twot = self.engine.map.wot_torque_n_m(we);
@@ -853,8 +929,12 @@ impl ParallelHevPlant {
         let eng = self
             .engine
             .step(&mut self.state.engine, throttle, engine_on, h);
-        let eng = self.lag_engine(eng, h);
-        let eng = self.add_start_fuel(eng, &start, h);
+        let eng = if EFFECTS {
+            let eng = self.lag_engine(eng, h);
+            self.add_start_fuel(eng, &start, h)
+        } else {
+            eng
+        };
         let t_starter = start.starter_torque_n_m;
         let te = eng.torque_n_m + t_starter;
 
@@ -869,11 +949,7 @@ impl ParallelHevPlant {
         let mut diff_mesh = false;
         let mut battery_view = None;
         if nm > 0 {
-            let req = if inp.motor_torque_request_n_m.is_finite() {
-                inp.motor_torque_request_n_m
-            } else {
-                0.0
-            };
+            let req = held.motor_request_n_m;
             // The battery's view of this step serves the request limit here and its step below
             // (nothing changes the battery state in between).
             let view = self.battery.step_view(&self.state.battery, h);
@@ -916,9 +992,9 @@ impl ParallelHevPlant {
         let body = &self.params.body;
         let v0 = self.state.vehicle_speed_m_s;
         let drag = body.aero_drag_n(v0);
-        let grade_f = body.grade_force_n(grade);
+        let grade_f = held.grade_force_n;
         let roll_cap = body.rolling_resistance_n(v0, grade);
-        let (bf_brake, br_brake) = self.params.brake.split(inp.brake_torque_request_n_m);
+        let (bf_brake, br_brake) = held.brakes_n_m;
         let (mut bf_cap, mut br_cap) = (bf_brake, br_brake);
         let mut loss_f = 0.0;
         let mut loss_r = 0.0;
@@ -926,7 +1002,6 @@ impl ParallelHevPlant {
         let ie = self.params.engine.inertia_kg_m2;
         let eta = self.params.gearbox.efficiency;
         let mass = body.mass_kg;
-        let g = body.gravity_m_per_s2;
 
         let mut sol = TractionSolution::default();
         let mut front_src = 0.0;
@@ -941,19 +1016,25 @@ impl ParallelHevPlant {
         let mut t_axle = 0.0;
         let mut shaft = ShaftTorque::default();
         let mut jd = 0.0;
+        let loads = held.loads;
         // Borrowed, not copied (the copy of the Option cost more than the rest of the line);
         // after the events below, which need `&mut self`, only `compliant` is asked.
-        let compliance = &self.params.effects.compliance;
-        let compliant = compliance.is_some();
-        // The axle loads depend on mass, gravity and grade only: once per sub-step, not in
-        // every attempt twice.
-        let loads = self.params.traction.load_coefficients(mass, g, grade);
+        let compliance = if EFFECTS {
+            &self.params.effects.compliance
+        } else {
+            &None
+        };
+        let losses = if EFFECTS {
+            &self.params.effects.driveline_losses
+        } else {
+            &None
+        };
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
             let wf = self.front_wheel_speed();
             let we = self.state.engine.speed_rad_s;
-            let disc = n_fd * self.front_driveline_speed();
+            let disc = n_fd * self.driveline_speed(compliant);
             if gear == 0 {
                 t_cl = 0.0;
                 front_src = 0.0;
@@ -968,7 +1049,7 @@ impl ParallelHevPlant {
                 };
                 front_src = transmit(t_cl, disc, n_fd, eta);
             }
-            if let Some(l) = &self.params.effects.driveline_losses {
+            if let Some(l) = losses {
                 (loss_f, loss_r) = axle_losses_n_m(l, front_src, rear_src);
                 bf_cap = bf_brake + loss_f;
                 br_cap = br_brake + loss_r;
@@ -1098,7 +1179,7 @@ impl ParallelHevPlant {
         } else {
             v1 / r
         };
-        let wd0 = self.front_driveline_speed();
+        let wd0 = self.driveline_speed(compliant);
         let mut shaft_damping_j = 0.0;
         if let Some(c) = &compliance {
             let alpha_w = if self.state.front_sliding {
@@ -1196,12 +1277,17 @@ impl ParallelHevPlant {
             rho * br_cap / r * v_avg
         };
         let share = |loss: f64, cap: f64| if cap > 0.0 { loss / cap } else { 0.0 };
-        let (sf, sr) = (share(loss_f, bf_cap), share(loss_r, br_cap));
+        // Without driveline_losses both shares are exactly zero (the loss torques are).
+        let (sf, sr) = if losses.is_some() {
+            (share(loss_f, bf_cap), share(loss_r, br_cap))
+        } else {
+            (0.0, 0.0)
+        };
         let mut brake_power = 0.0;
         brake_power -= friction_f * (1.0 - sf);
         brake_power -= friction_r * (1.0 - sr);
         e.brake_loss_j += brake_power * h;
-        if self.params.effects.driveline_losses.is_some() {
+        if losses.is_some() {
             e.driveline_loss_j -= (friction_f * sf + friction_r * sr) * h;
         }
         e.rolling_loss_j += -rho * roll_cap * v_avg * h;
@@ -1234,7 +1320,7 @@ impl ParallelHevPlant {
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
         if gear != 0 && !locked && cap > 0.0 {
-            let wd_now = self.front_driveline_speed();
+            let wd_now = self.driveline_speed(compliant);
             let slip0 = we0 - n_fd * wd0;
             let slip1 = we1 - n_fd * wd_now;
             let alpha_f = if compliant {
@@ -1255,8 +1341,13 @@ impl ParallelHevPlant {
             }
         }
 
-        // Signals.
-        let wf_now = self.front_driveline_speed();
+        // Signals: the acceleration for the next sub-step's weight transfer, the rest only
+        // where the outputs read them.
+        self.state.last.accel_m_s2 = a;
+        if !store_signals {
+            return;
+        }
+        let wf_now = self.driveline_speed(compliant);
         let shaft_torque = if compliant {
             self.state.fx.front_shaft_torque_n_m
         } else {
@@ -1265,7 +1356,6 @@ impl ParallelHevPlant {
             front_src - self.front_driveline_inertia(gear, locked_now) * (wf1 - wf0) / h
         };
         let l = &mut self.state.last;
-        l.accel_m_s2 = a;
         l.engine_torque_n_m = eng.torque_n_m;
         l.starter_torque_n_m = t_starter;
         l.fuel_rate_kg_s = eng.fuel_rate_kg_s;
@@ -1520,6 +1610,9 @@ impl ParallelHevPlant {
         }
     }
 
+    /// Inlined: the FMU reads every field into its store once per step, and inlined the
+    /// struct is never built (out of line it cost ~140 instructions per step).
+    #[inline]
     pub fn outputs(&self) -> Outputs {
         let s = &self.state;
         let l = &s.last;
