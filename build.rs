@@ -302,13 +302,30 @@ fn generate_model(path: &Path, text: &str) -> Result<(String, String), String> {
         code,
         "    pub const MODEL_DESCRIPTION_XML: &str = {final_xml:?};"
     );
+    // Per kind, the variables the model computes (neither parameters nor inputs) take the
+    // first slots: after a step only those can have changed, so fmi2DoStep's check for
+    // non-finite values scans the slice `real[..N_COMPUTED_REAL]` and not the parameters
+    // (which fmi2SetReal checked when they were set).
+    let computed = |v: &Var| v.causality != "parameter" && v.causality != "input";
     let mut counts = BTreeMap::new();
-    let mut slots = Vec::new();
-    for v in &vars {
-        let c = counts.entry(v.kind).or_insert(0usize);
-        slots.push(*c);
-        *c += 1;
+    let mut slots = vec![0usize; vars.len()];
+    for pass_computed in [true, false] {
+        for (v, slot) in vars.iter().zip(slots.iter_mut()) {
+            if computed(v) == pass_computed {
+                let c = counts.entry(v.kind).or_insert(0usize);
+                *slot = *c;
+                *c += 1;
+            }
+        }
     }
+    let n_computed_real = vars
+        .iter()
+        .filter(|v| v.kind == "Real" && computed(v))
+        .count();
+    let _ = writeln!(
+        code,
+        "    pub const N_COMPUTED_REAL: usize = {n_computed_real};"
+    );
     for k in ["Real", "Integer", "Boolean", "String"] {
         let _ = writeln!(
             code,
@@ -429,7 +446,7 @@ fn generate_model(path: &Path, text: &str) -> Result<(String, String), String> {
         );
     }
     code.push_str("    ];\n");
-    code.push_str("    pub static INFO: ModelInfo = ModelInfo { model_name: MODEL_NAME, model_identifier: MODEL_IDENTIFIER, guid: GUID, model_description_xml: MODEL_DESCRIPTION_XML, variables: VARIABLES, log_categories: LOG_CATEGORIES, n_real: N_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, n_string: N_STRING, effects: EFFECTS, presets: PRESETS };\n");
+    code.push_str("    pub static INFO: ModelInfo = ModelInfo { model_name: MODEL_NAME, model_identifier: MODEL_IDENTIFIER, guid: GUID, model_description_xml: MODEL_DESCRIPTION_XML, variables: VARIABLES, log_categories: LOG_CATEGORIES, n_real: N_REAL, n_computed_real: N_COMPUTED_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, n_string: N_STRING, effects: EFFECTS, presets: PRESETS };\n");
     code.push_str("}\n");
     Ok((module, code))
 }

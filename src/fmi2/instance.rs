@@ -205,6 +205,11 @@ impl<M: Model> SlaveOps for Slave<M> {
         {
             return Err("the serialized state has the wrong number of variables".into());
         }
+        // fmi2DoStep scans only the computed variables for NaN and infinity: parameters and
+        // inputs are checked where they enter, which for a deserialized state is here.
+        if !all_finite(&s.store.real[info.n_computed_real..]) {
+            return Err("the serialized state holds a non-finite parameter or input".into());
+        }
         self.model = s.model;
         self.store = s.store;
         Ok(())
@@ -766,17 +771,26 @@ impl Instance {
         }
     }
 
+    /// The first Real the model computes (output, local, calculated parameter) that is NaN or
+    /// infinite. Parameters and inputs are not scanned: fmi2SetReal refused non-finite values
+    /// for them, start values are finite, and a model only writes the variables it computes
+    /// (`every_xml_variable_is_handled_by_its_model` checks that it never writes a parameter
+    /// or input). The computed ones hold the first slots, so this is one pass over a slice.
     fn first_non_finite(&self) -> Option<&'static str> {
         let store = self.slave.store();
-        // Every Real slot belongs to a Real variable: one pass over the values settles the
-        // common case without touching the variable table.
-        if all_finite(&store.real) {
+        let info = self.info();
+        // Every slot of the slice belongs to a computed Real variable: one pass over the
+        // values settles the common case without touching the variable table.
+        if all_finite(&store.real[..info.n_computed_real]) {
             return None;
         }
-        self.info()
-            .variables
+        info.variables
             .iter()
-            .find(|v| v.kind == Kind::Real && !store.real[v.slot].is_finite())
+            .find(|v| {
+                v.kind == Kind::Real
+                    && v.slot < info.n_computed_real
+                    && !store.real[v.slot].is_finite()
+            })
             .map(|v| v.name)
     }
 
@@ -953,7 +967,118 @@ pub fn new_slave<M: Model>(resources: &Resources) -> Result<Box<dyn SlaveOps>, S
 
 #[cfg(test)]
 mod tests {
-    use super::all_finite;
+    use super::*;
+    use crate::models::driver::Driver;
+    use std::cell::Cell;
+    use std::rc::Rc;
+
+    /// The driver FMU, with one output overwritten by `bad` in every output update once
+    /// `armed` is set: a model that computes a NaN or an infinity.
+    struct Corrupting {
+        inner: Box<dyn SlaveOps>,
+        output: &'static str,
+        bad: f64,
+        armed: Rc<Cell<bool>>,
+    }
+
+    impl SlaveOps for Corrupting {
+        fn info(&self) -> &'static ModelInfo {
+            self.inner.info()
+        }
+        fn store(&self) -> &Store {
+            self.inner.store()
+        }
+        fn store_mut(&mut self) -> &mut Store {
+            self.inner.store_mut()
+        }
+        fn initialize(&mut self, log: &mut dyn Log) -> Result<(), String> {
+            self.inner.initialize(log)
+        }
+        fn update_outputs(&mut self, log: &mut dyn Log) {
+            self.inner.update_outputs(log);
+            if self.armed.get() {
+                let slot = self.info().variable_by_name(self.output).unwrap().slot;
+                self.inner.store_mut().real[slot] = self.bad;
+            }
+        }
+        fn max_internal_step_s(&self) -> f64 {
+            self.inner.max_internal_step_s()
+        }
+        fn step(&mut self, t: f64, dt: f64, log: &mut dyn Log) -> Result<(), StepError> {
+            self.inner.step(t, dt, log)
+        }
+        fn step_n(
+            &mut self,
+            t: f64,
+            dt: f64,
+            n: u64,
+            log: &mut dyn Log,
+        ) -> Result<(), (u64, StepError)> {
+            self.inner.step_n(t, dt, n, log)
+        }
+        fn reset(&mut self) {
+            self.inner.reset()
+        }
+        fn snapshot(&self) -> Box<dyn Any> {
+            self.inner.snapshot()
+        }
+        fn restore(&mut self, snapshot: &dyn Any) -> bool {
+            self.inner.restore(snapshot)
+        }
+        fn serialize(&self) -> Result<Vec<u8>, String> {
+            self.inner.serialize()
+        }
+        fn deserialize(&mut self, bytes: &[u8]) -> Result<(), String> {
+            self.inner.deserialize(bytes)
+        }
+    }
+
+    /// fmi2DoStep scans only the computed variables; a NaN or infinity in any of them is
+    /// still reported (fmi2Discard, a logger message naming it) on the step that produced it.
+    #[test]
+    fn a_non_finite_output_discards_the_step_that_produced_it() {
+        let info = <Driver as Model>::info();
+        let outputs: Vec<&str> = info
+            .variables
+            .iter()
+            .filter(|v| v.kind == Kind::Real && v.causality == Causality::Output)
+            .map(|v| v.name)
+            .collect();
+        assert!(!outputs.is_empty());
+        for &output in &outputs {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let res = Resources::embedded(&Driver::resource_files());
+                let armed = Rc::new(Cell::new(false));
+                let slave = Corrupting {
+                    inner: new_slave::<Driver>(&res).unwrap(),
+                    output,
+                    bad,
+                    armed: armed.clone(),
+                };
+                let logger = Logger::new(None, std::ptr::null_mut(), "t", true);
+                let mut inst = Instance::new("t", logger, Box::new(slave));
+                assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
+                assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+                assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+                let h = 0.01;
+                for k in 0..3 {
+                    assert_eq!(inst.do_step(k as f64 * h, h), Status::Ok, "{output}");
+                }
+                armed.set(true);
+                assert_eq!(
+                    inst.do_step(3.0 * h, h),
+                    Status::Discard,
+                    "{output} = {bad}"
+                );
+                assert_eq!(inst.state, State::StepFailed);
+                let (_, msg) = inst.logger.history.last().unwrap();
+                assert!(
+                    msg.contains(&format!("`{output}` became non-finite")),
+                    "{output}: {msg}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn all_finite_finds_any_nan_or_infinity_at_any_position() {

@@ -116,6 +116,9 @@ pub struct ModelInfo {
     pub variables: &'static [VariableInfo],
     pub log_categories: &'static [&'static str],
     pub n_real: usize,
+    /// The Real variables the model computes (outputs, locals, calculated parameters) have
+    /// the slots `0..n_computed_real`; parameters and inputs come after them.
+    pub n_computed_real: usize,
     pub n_integer: usize,
     pub n_boolean: usize,
     pub n_string: usize,

@@ -98,6 +98,16 @@ mod tests {
                         info.model_name,
                         v.name
                     );
+                    // fmi2DoStep scans only the computed variables for NaN and infinity
+                    // (`Instance::first_non_finite`): that is sound only while the model
+                    // never writes a parameter or input.
+                    assert!(
+                        !writes.contains(&key),
+                        "{}: `{}` is a {:?} but the model writes it",
+                        info.model_name,
+                        v.name,
+                        v.causality
+                    );
                 } else if matches!(v.causality, Causality::Output | Causality::Local) {
                     assert!(
                         writes.contains(&key),
