@@ -194,6 +194,21 @@ impl Store {
         }
         s
     }
+    /// Asserts that the store holds `n_real`, `n_integer` and `n_boolean` values, which it
+    /// always does for its model (the store is built from the model's table, and a
+    /// deserialized one is checked). Called with the model's generated `N_*` constants before
+    /// a run of writes through handles, it lets the optimiser drop the bounds check of each
+    /// of them: one test instead of one per value, and no spilling of the values to the stack
+    /// to keep the possible panics in program order.
+    #[inline(always)]
+    pub fn assert_sizes(&self, n_real: usize, n_integer: usize, n_boolean: usize) {
+        assert!(
+            self.real.len() >= n_real
+                && self.integer.len() >= n_integer
+                && self.boolean.len() >= n_boolean,
+            "the value store does not fit the model"
+        );
+    }
     pub fn str(&self, v: StringVar) -> &str {
         #[cfg(test)]
         self.audit.read(Kind::String, v.0);

@@ -19,7 +19,7 @@
 
 use crate::components::body::BodyParams;
 use crate::components::drive_cycle::DriveCycle;
-use crate::fmi2::generated::driver::{v, INFO};
+use crate::fmi2::generated::driver::{v, INFO, N_BOOLEAN, N_INTEGER, N_REAL};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, SampleClock, StepError};
 use serde::{Deserialize, Serialize};
@@ -288,6 +288,8 @@ impl Model for Driver {
 
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
         let p = params(s);
+        // One size test for the writes below instead of a bounds check per output.
+        s.assert_sizes(N_REAL, N_INTEGER, N_BOOLEAN);
         let c = self.cycle();
         let vc = c.speed_m_s(self.time_s);
         let (duration, distance) = (c.duration_s(), c.distance_m());

@@ -5,7 +5,7 @@ use crate::components::engine_lag::EngineLag;
 use crate::components::half_shaft::HalfShaft;
 use crate::components::starter::StartStop;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
-use crate::fmi2::generated::parallel_hev::{v, INFO};
+use crate::fmi2::generated::parallel_hev::{v, INFO, N_BOOLEAN, N_INTEGER, N_REAL};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use crate::plants::parallel_hev::{
@@ -323,6 +323,8 @@ impl Model for ParallelHev {
     fn update_outputs(&mut self, s: &mut Store, _log: &mut dyn Log) {
         let Some(plant) = &self.plant else { return };
         let o = plant.outputs();
+        // One size test for the writes below instead of a bounds check per output.
+        s.assert_sizes(N_REAL, N_INTEGER, N_BOOLEAN);
         s[v::VEHICLE_SPEED_M_S] = o.vehicle_speed_m_s;
         s[v::ACCELERATION_M_S2] = o.acceleration_m_s2;
         s[v::JERK_M_S3] = o.jerk_m_s3;

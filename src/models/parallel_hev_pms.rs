@@ -22,7 +22,7 @@
 use crate::components::dc_motor::{DcMotor, DcMotorParams};
 use crate::components::engine_map::EngineMap;
 use crate::components::gearbox::GearboxParams;
-use crate::fmi2::generated::parallel_hev_pms::{v, INFO};
+use crate::fmi2::generated::parallel_hev_pms::{v, INFO, N_BOOLEAN, N_INTEGER, N_REAL};
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{Log, Model, Resources, StepError};
 use serde::{Deserialize, Serialize};
@@ -438,6 +438,8 @@ impl Model for ParallelHevPms {
         let Some(d) = self.held.clone() else {
             return;
         };
+        // One size test for the writes below instead of a bounds check per output.
+        s.assert_sizes(N_REAL, N_INTEGER, N_BOOLEAN);
         s[v::THROTTLE] = d.throttle;
         s[v::GEAR_REQUEST] = d.gear_request as i32;
         s[v::MOTOR_TORQUE_REQUEST_N_M] = d.motor_torque_n_m;
