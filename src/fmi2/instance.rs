@@ -275,20 +275,21 @@ impl AcceptedBatch {
 }
 
 /// No NaN or infinity in `xs`. `x * 0` is 0 for a finite `x` and NaN otherwise, and NaN
-/// survives addition: four independent sums without an early exit make a short vector loop.
+/// survives addition: two independent sums without an early exit make a loop of one SSE2
+/// multiply-add per pair. (Four sums unrolled to eight values per pass, with scalar tails,
+/// cost more on the 6 to 44 computed Reals an FMU here scans.)
 fn all_finite(xs: &[f64]) -> bool {
-    let mut acc = [0.0f64; 4];
-    let chunks = xs.chunks_exact(4);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for k in 0..4 {
-            acc[k] += c[k] * 0.0;
-        }
+    let mut acc = [0.0f64; 2];
+    let pairs = xs.chunks_exact(2);
+    let rest = pairs.remainder();
+    for c in pairs {
+        acc[0] += c[0] * 0.0;
+        acc[1] += c[1] * 0.0;
     }
     for &x in rest {
         acc[0] += x * 0.0;
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0
+    acc[0] + acc[1] == 0.0
 }
 
 /// `v` may be set in `state` to `x` (finite, and within the range of a parameter); the checks
