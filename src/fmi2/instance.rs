@@ -1034,6 +1034,26 @@ mod tests {
         }
     }
 
+    /// fmi2DoStep does not scan parameters and inputs, so a serialized state that would bring
+    /// a NaN or infinity into one is refused when it is deserialized.
+    #[test]
+    fn a_deserialized_non_finite_parameter_or_input_is_refused() {
+        let res = Resources::embedded(&Driver::resource_files());
+        let info = <Driver as Model>::info();
+        for v in info.variables.iter().filter(|v| v.kind == Kind::Real) {
+            let mut slave = Slave::new(Driver::instantiate(&res).unwrap());
+            let mut store = slave.store.clone();
+            store.real[v.slot] = f64::NAN;
+            let bytes = bincode::serialize(&SerializedSlaveRef {
+                model: &slave.model,
+                store: &store,
+            })
+            .unwrap();
+            let r = slave.deserialize(&bytes);
+            assert_eq!(r.is_err(), v.is_model_input(), "{}: {r:?}", v.name);
+        }
+    }
+
     /// fmi2DoStep scans only the computed variables; a NaN or infinity in any of them is
     /// still reported (fmi2Discard, a logger message naming it) on the step that produced it.
     #[test]
