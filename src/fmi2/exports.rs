@@ -91,21 +91,12 @@ fn with_instance(
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi2Status {
     if c.is_null() || !instance_is_live(c as usize) {
-        eprintln!("hevfmu: {fname} called with an unknown or freed instance pointer {c:p}");
-        return fmi2Status_fmi2Error;
+        return unknown_instance(c, fname);
     }
     // SAFETY: the pointer was created by Box::into_raw in fmi2Instantiate and is still registered.
     let inst = unsafe { &mut *(c as *mut Instance) };
     if allowed & inst.state.bit() == 0 {
-        inst.logger.error(&format!(
-            "{fname}: illegal call sequence: not allowed in state {:?}",
-            inst.state
-        ));
-        // FMI 2.0 section 2.1.3: after fmi2Error only get, reset, set-state and free remain.
-        if inst.state != State::Fatal {
-            inst.state = State::Error;
-        }
-        return fmi2Status_fmi2Error;
+        return illegal_call_sequence(inst, fname);
     }
     let result = catch_unwind(AssertUnwindSafe(|| f(inst)));
     let status = match result {
@@ -123,6 +114,29 @@ fn with_instance(
         _ => {}
     }
     to_fmi(status)
+}
+
+// The two refusals of `with_instance` stay out of line: formatting their messages inline made
+// every get, set and step save more registers and spill its arguments on entry.
+#[cold]
+#[inline(never)]
+fn unknown_instance(c: fmi2Component, fname: &str) -> fmi2Status {
+    eprintln!("hevfmu: {fname} called with an unknown or freed instance pointer {c:p}");
+    fmi2Status_fmi2Error
+}
+
+#[cold]
+#[inline(never)]
+fn illegal_call_sequence(inst: &mut Instance, fname: &str) -> fmi2Status {
+    inst.logger.error(&format!(
+        "{fname}: illegal call sequence: not allowed in state {:?}",
+        inst.state
+    ));
+    // FMI 2.0 section 2.1.3: after fmi2Error only get, reset, set-state and free remain.
+    if inst.state != State::Fatal {
+        inst.state = State::Error;
+    }
+    fmi2Status_fmi2Error
 }
 
 /// Slices from C arrays, refusing NULL where the length is non-zero.
@@ -145,6 +159,8 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
+#[cold]
+#[inline(never)]
 fn null_arg(inst: &mut Instance, fname: &str, what: &str) -> Status {
     inst.logger
         .error(&format!("{fname}: argument {what} is NULL"));
