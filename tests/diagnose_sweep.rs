@@ -117,21 +117,11 @@ fn sweep_vehicle_body_every_effect_10_seeds() {
     check(&rows);
 }
 
-#[test]
-#[ignore]
-fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
-    let mut o = sized(options("phev", 2000..2003, (0.0, 200.0)));
-    o.system = Some(system_ssd(&o.dir, "hev12_iw"));
-    o.signals = [
-        "plant.vehicle_speed",
-        "plant.acceleration",
-        "plant.engine_speed",
-        "plant.battery_current",
-        "plant.battery_voltage",
-        "plant.motor1_current",
-    ]
-    .map(String::from)
-    .to_vec();
+/// A closed-loop sweep of `system` on the hilly route, measuring `signals` of its plant.
+fn closed_loop_sweep(tag: &str, seeds: std::ops::Range<u64>, system: &str, signals: &[&str]) {
+    let mut o = sized(options(tag, seeds, (0.0, 200.0)));
+    o.system = Some(system_ssd(&o.dir, system));
+    o.signals = signals.iter().map(|s| s.to_string()).collect();
     o.shared = vec![
         ("plant.grade_table".into(), GRADE_TABLE.into()),
         ("plant.effect_road_grade".into(), "true".into()),
@@ -144,25 +134,36 @@ fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
 
 #[test]
 #[ignore]
+fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
+    closed_loop_sweep(
+        "phev",
+        2000..2003,
+        "hev12_iw",
+        &[
+            "plant.vehicle_speed",
+            "plant.acceleration",
+            "plant.engine_speed",
+            "plant.battery_current",
+            "plant.battery_voltage",
+            "plant.motor1_current",
+        ],
+    );
+}
+
+#[test]
+#[ignore]
 fn sweep_power_split_bus_closed_loop_every_effect_3_seeds() {
-    let mut o = sized(options("bus", 3000..3003, (0.0, 200.0)));
-    o.system = Some(system_ssd(&o.dir, "bus_tcrl"));
-    o.signals = [
-        "plant.vehicle_speed",
-        "plant.acceleration",
-        "plant.engine_speed",
-        "plant.mg1_speed",
-        "plant.battery_current",
-        "plant.battery_voltage",
-    ]
-    .map(String::from)
-    .to_vec();
-    o.shared = vec![
-        ("plant.grade_table".into(), GRADE_TABLE.into()),
-        ("plant.effect_road_grade".into(), "true".into()),
-    ];
-    let (rows, _) = sweep(&o).unwrap();
-    println!("{}", table(&rows));
-    let _ = std::fs::remove_dir_all(&o.dir);
-    check(&rows);
+    closed_loop_sweep(
+        "bus",
+        3000..3003,
+        "bus_tcrl",
+        &[
+            "plant.vehicle_speed",
+            "plant.acceleration",
+            "plant.engine_speed",
+            "plant.mg1_speed",
+            "plant.battery_current",
+            "plant.battery_voltage",
+        ],
+    );
 }

@@ -465,23 +465,13 @@ fn misuse_returns_errors_and_never_crashes() {
         let c = instantiate(M);
         init(c, 0.0);
         let torque = vr(M, "drive_torque");
-        assert_eq!(set_real(c, torque, 10.0), OK);
-        assert_eq!(set_real(c, torque, 20.0), OK);
-        assert_eq!(
-            set_real(c, torque, f64::NAN),
-            ERROR,
-            "NaN after accepted sets"
-        );
-        assert_eq!(fmi2Reset(c), OK);
-        init(c, 0.0);
-        assert_eq!(set_real(c, torque, 10.0), OK);
-        assert_eq!(
-            set_real(c, torque, f64::INFINITY),
-            ERROR,
-            "inf after accepted set"
-        );
-        assert_eq!(fmi2Reset(c), OK);
-        init(c, 0.0);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(set_real(c, torque, 10.0), OK);
+            assert_eq!(set_real(c, torque, 20.0), OK);
+            assert_eq!(set_real(c, torque, bad), ERROR, "{bad} after accepted sets");
+            assert_eq!(fmi2Reset(c), OK);
+            init(c, 0.0);
+        }
         assert_eq!(set_real(c, torque, 10.0), OK);
         assert_eq!(fmi2Terminate(c), OK);
         assert_eq!(set_real(c, torque, 10.0), ERROR, "set after terminate");

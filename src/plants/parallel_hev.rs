@@ -1972,13 +1972,13 @@ mod tests {
         assert!(o.vehicle_speed_m_s.is_finite() && o.engine_speed_rad_s.is_finite());
     }
 
-    #[test]
-    fn electric_launch_matches_hand_calculation() {
-        // Engine off, neutral, two 12 kW in-wheel motors at 150 N m each (below the current
-        // limit, so the loop also covers the drag torque).
+    /// 0.5 s of electric launch (engine off, neutral, 150 N m per 12 kW in-wheel motor) with the
+    /// effects `fx` (below the current limit, so the loop also covers the drag torque).
+    pub(super) fn electric_launch(fx: PlantEffects) -> ParallelHevPlant {
         let params = Params {
             initial_soc: 0.8,
             initial_engine_running: false,
+            effects: fx,
             ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
         };
         let mut plant = ParallelHevPlant::new(params).unwrap();
@@ -1989,6 +1989,13 @@ mod tests {
         for _ in 0..500 {
             plant.step(&inp, 1e-3).unwrap();
         }
+        plant
+    }
+
+    #[test]
+    fn electric_launch_matches_hand_calculation() {
+        let mut plant =
+            electric_launch(Params::new(Configuration::InWheel, MotorVariant::Kw12).effects);
         let o = plant.outputs();
         // Rolling inertias at the wheels: front 1 + 9.22e-4 * 4.87^2 (neutral), rear 1 + 2 * 0.05.
         let j = 1.0 + 9.22e-4 * 4.87 * 4.87 + 1.0 + 0.1;

@@ -1,7 +1,7 @@
 //! The optional effects of the parallel-HEV plant against hand calculations, and the energy
 //! audit with each of them on.
 
-use super::tests::{hybrid_params, run_drive, Driver};
+use super::tests::{electric_launch, hybrid_params, run_drive, Driver};
 use super::*;
 use crate::components::engine_lag::EngineLag;
 use crate::components::half_shaft::HalfShaft;
@@ -21,26 +21,6 @@ fn drive_to(params: Params, t_end: f64) -> (ParallelHevPlant, Driver) {
         plant.step(&inp, dt).unwrap();
     }
     (plant, d)
-}
-
-/// 0.5 s of electric launch (engine off, neutral, 150 N m per 12 kW in-wheel motor) with the
-/// effects `fx`, as in the plant's own hand-calculated electric-launch test.
-fn electric_launch(fx: PlantEffects) -> ParallelHevPlant {
-    let params = Params {
-        initial_soc: 0.8,
-        initial_engine_running: false,
-        effects: fx,
-        ..Params::new(Configuration::InWheel, MotorVariant::Kw12)
-    };
-    let mut plant = ParallelHevPlant::new(params).unwrap();
-    let inp = Inputs {
-        motor_torque_request_n_m: 150.0,
-        ..Default::default()
-    };
-    for _ in 0..500 {
-        plant.step(&inp, 1e-3).unwrap();
-    }
-    plant
 }
 
 fn with_effects(mut p: Params, fx: PlantEffects) -> Params {
