@@ -93,11 +93,15 @@
                 parameters="driveline_stiffness driveline_damping"
                 signals="acceleration jerk engine_speed front_wheel_speed front_shaft_torque front_shaft_twist"
                 description="Half-shaft torsional stiffness and damping between the front driveline and the front wheels: the shuffle oscillation after tip-ins, shifts and clutch lock-ups, behind the jerk"/>
+        <Effect name="tyre_slip" flag="effect_tyre_slip"
+                parameters="tyre_slip_stiffness tyre_slip_shape"
+                signals="front_wheel_speed rear_wheel_speed engine_speed motor1_speed front_tyre_slip rear_tyre_slip battery_current fuel_rate"
+                description="Longitudinal tyre slip on the rising branch of the curve F = road_friction W sin(C atan(B s)), quasi-static per rolling axle: the wheels, and the engine and motors geared to them, turn faster than the vehicle under drive and slower under braking, and the slip power F (w r - v) is lost; beyond the peak the axle slides at the friction limit as without the effect"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>
           <Preset name="rigid_minimal" effects=""/>
           <Preset name="drivability" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_compliance"/>
-          <Preset name="all" effects="aero_drag rolling_speed_dependence road_grade regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_losses rotating_inertia driveline_compliance"/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence road_grade regen_limit battery_resistance motor_current_dynamics clutch_slip engine_lag engine_start_stop driveline_losses rotating_inertia driveline_compliance tyre_slip"/>
         </Presets>
       </Effects>
     </Tool>
@@ -490,6 +494,21 @@
     <ScalarVariable name="front_shaft_twist" valueReference="129" description="Front half-shaft twist, driveline minus wheel angle (effect driveline_compliance; 0 without)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_tyre_slip" valueReference="130" description="Effect tyre_slip: each rolling axle transmits its tyre force at the steady slip of the curve road_friction W sin(tyre_slip_shape atan(tyre_slip_stiffness s)), s = (w r - v) / max(|v|, |w r|), so the wheels turn at v / (r (1 - s)) under drive and v (1 + s) / r under braking; the slip follows the force of the previous internal step (quasi-static; off = rolling without slip)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_stiffness" valueReference="131" description="Slip curve stiffness factor B (the curve's initial slope is road_friction W B C per unit slip)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="50" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_shape" valueReference="132" description="Slip curve shape factor C (about 1.65 for longitudinal force; the peak mu W is at s = tan(pi / (2 C)) / B)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1.1" max="2" start="1.65"/>
+    </ScalarVariable>
+    <ScalarVariable name="front_tyre_slip" valueReference="133" description="Longitudinal slip of the front tyres: rolling, the slip at which the curve gives the axle's force (effect tyre_slip; 0 without); sliding, (w r - v) / max(|v|, |w r|, 1 m/s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_tyre_slip" valueReference="134" description="Longitudinal slip of the rear tyres: rolling, the slip at which the curve gives the axle's force (effect tyre_slip; 0 without); sliding, (w r - v) / max(|v|, |w r|, 1 m/s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -539,6 +558,8 @@
       <Unknown index="124"/>
       <Unknown index="128"/>
       <Unknown index="129"/>
+      <Unknown index="133"/>
+      <Unknown index="134"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="60"/>
@@ -587,6 +608,8 @@
       <Unknown index="124"/>
       <Unknown index="128"/>
       <Unknown index="129"/>
+      <Unknown index="133"/>
+      <Unknown index="134"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -49,13 +49,18 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
     }
 }
 
-/// `HEVFMU_SWEEP_SEEDS=N` (default 10) and `HEVFMU_SWEEP_EFFECTS=a,b` size a run by hand.
+/// `HEVFMU_SWEEP_SEEDS=N` (default 10), `HEVFMU_SWEEP_FIRST_SEED=S`, `HEVFMU_SWEEP_EFFECTS=a,b`
+/// and `HEVFMU_SWEEP_THREADS=T` (default: every core) size a run by hand.
 fn sized(mut o: SweepOptions) -> SweepOptions {
-    if let Some(n) = std::env::var("HEVFMU_SWEEP_SEEDS")
-        .ok()
-        .and_then(|s| s.parse::<u64>().ok())
-    {
+    let number = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<u64>().ok());
+    if let Some(s) = number("HEVFMU_SWEEP_FIRST_SEED") {
+        o.seeds = s..s + (o.seeds.end - o.seeds.start);
+    }
+    if let Some(n) = number("HEVFMU_SWEEP_SEEDS") {
         o.seeds = o.seeds.start..o.seeds.start + n;
+    }
+    if let Some(t) = number("HEVFMU_SWEEP_THREADS") {
+        o.threads = t as usize;
     }
     if let Ok(e) = std::env::var("HEVFMU_SWEEP_EFFECTS") {
         o.effects = Some(e.split(',').map(String::from).collect());

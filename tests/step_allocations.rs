@@ -10,7 +10,7 @@ use hevfmu::components::starter::StartStop;
 use hevfmu::components::vehicle_body::DrivelineLosses;
 use hevfmu::components::vehicle_body::GradeProfile;
 use hevfmu::plants::parallel_hev::{
-    Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, PlantEffects,
+    Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, PlantEffects, SlipCurve,
 };
 use hevfmu::plants::power_split_bus as bus;
 
@@ -34,6 +34,10 @@ fn every_effect() -> PlantEffects {
         compliance: Some(HalfShaft {
             stiffness_n_m_per_rad: 15_000.0,
             damping_n_m_s_per_rad: 100.0,
+        }),
+        tyre_slip: Some(SlipCurve {
+            stiffness_b: 10.0,
+            shape_c: 1.65,
         }),
     }
 }

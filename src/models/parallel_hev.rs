@@ -9,7 +9,7 @@ use crate::fmi2::generated::parallel_hev::{v, INFO, N_BOOLEAN, N_INTEGER, N_REAL
 use crate::fmi2::vars::{ModelInfo, Store};
 use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use crate::plants::parallel_hev::{
-    Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, State,
+    Configuration, Inputs, MotorVariant, ParallelHevPlant, Params, SlipCurve, State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -163,6 +163,12 @@ fn params(s: &Store) -> Result<Params, String> {
         p.effects.compliance = Some(HalfShaft {
             stiffness_n_m_per_rad: s[v::DRIVELINE_STIFFNESS_N_M_RAD],
             damping_n_m_s_per_rad: s[v::DRIVELINE_DAMPING_N_M_S_RAD],
+        });
+    }
+    if s[v::EFFECT_TYRE_SLIP] {
+        p.effects.tyre_slip = Some(SlipCurve {
+            stiffness_b: s[v::TYRE_SLIP_STIFFNESS],
+            shape_c: s[v::TYRE_SLIP_SHAPE],
         });
     }
     p.battery.capacity_ah = s[v::BATTERY_CAPACITY_A_H];
@@ -364,6 +370,8 @@ impl Model for ParallelHev {
         s[v::STARTER_WORK_J] = o.energy.starter_work_j;
         s[v::FRONT_SHAFT_TORQUE_N_M] = o.front_shaft_torque_n_m;
         s[v::FRONT_SHAFT_TWIST_RAD] = o.front_shaft_twist_rad;
+        s[v::FRONT_TYRE_SLIP] = o.front_tyre_slip;
+        s[v::REAR_TYRE_SLIP] = o.rear_tyre_slip;
         let e = &o.energy;
         s[v::ENGINE_SHAFT_WORK_J] = e.engine_shaft_work_j;
         s[v::FUEL_ENERGY_J] = e.fuel_energy_j;
@@ -411,6 +419,7 @@ impl Model for ParallelHev {
                 ("effect_driveline_losses", 1.0),
                 ("effect_rotating_inertia", 1.0),
                 ("effect_driveline_compliance", 1.0),
+                ("effect_tyre_slip", 1.0),
             ],
         ]
     }

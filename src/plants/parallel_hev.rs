@@ -50,7 +50,7 @@ use crate::components::gearbox::{mesh_loss_w, transmit, GearboxParams};
 use crate::components::half_shaft::{HalfShaft, ShaftTorque};
 use crate::components::starter::{StartState, StartStep, StartStop};
 use crate::components::traction::{AxleMode, TractionParams, TractionSolution};
-use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
+use crate::components::vehicle_body::{DrivelineLosses, GradeProfile, TyreSlip};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -115,6 +115,84 @@ pub struct PlantEffects {
     pub start_stop: Option<StartStop>,
     /// Compliant front half-shafts between the driveline and the front wheels.
     pub compliance: Option<HalfShaft>,
+    /// Longitudinal tyre slip of the rolling axles on the rising branch of the slip curve.
+    #[serde(default)]
+    pub tyre_slip: Option<SlipCurve>,
+}
+
+/// Effect tyre_slip: the slip curve `F = mu W sin(C atan(B s))` (the friction coefficient is
+/// the traction model's, so the curve peaks at the friction limit) with the slip
+/// `s = (w r - v) / max(|v|, |w r|)`.
+///
+/// Quasi-static: a rolling axle turns at the slip that transmits its tyre force of the previous
+/// internal step, `w r = v / (1 - s)` under drive and `v (1 + s)` under braking, with the slip
+/// held over the step (the inertia of the slip's own change is neglected; the kinetic energy
+/// it moves when the slip changes is booked with the slip loss, so the ledger still closes). A
+/// wheel-speed degree of freedom like the lone body's would need an implicit integrator: the
+/// slip settles in about `J v / (r^2 mu W B C)`, well under a millisecond for the rear wheels.
+/// At standstill the quasi-static slip speed goes to zero with the speed (the curve's floor of
+/// 1 m/s below which a real tyre creeps is not modelled). Beyond the peak the axle slides at
+/// the friction limit, as without the effect.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SlipCurve {
+    pub stiffness_b: f64,
+    pub shape_c: f64,
+}
+
+/// The largest slip a rolling axle is given (the peak of a flat curve can lie far out; the
+/// wheel speed `v / (1 - s)` must stay finite).
+const MAX_ROLLING_SLIP: f64 = 0.5;
+
+impl SlipCurve {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.stiffness_b.is_finite() && self.stiffness_b > 0.0) {
+            return Err(format!(
+                "tyre_slip_stiffness must be positive, got {}",
+                self.stiffness_b
+            ));
+        }
+        // C <= 1 never reaches the peak: every force below mu W would need an unbounded slip.
+        if !(self.shape_c > 1.0 && self.shape_c <= 2.0) {
+            return Err(format!(
+                "tyre_slip_shape must be in (1, 2], got {}",
+                self.shape_c
+            ));
+        }
+        Ok(())
+    }
+
+    /// Slip at the curve's peak `mu W`.
+    pub fn peak_slip(&self) -> f64 {
+        ((std::f64::consts::FRAC_PI_2 / self.shape_c).tan() / self.stiffness_b)
+            .min(MAX_ROLLING_SLIP)
+    }
+
+    /// The slip (sign of the force) at which the curve transmits `force_n` on normal load
+    /// `normal_n` with friction `mu`; the peak slip at or beyond the peak force.
+    pub fn steady_slip(&self, force_n: f64, normal_n: f64, mu: f64) -> f64 {
+        let limit = mu * normal_n;
+        // (NaN compares false: an unusable load gives no slip.)
+        if limit.is_nan() || limit <= 0.0 || force_n == 0.0 {
+            return 0.0;
+        }
+        let ratio = force_n / limit;
+        let peak = self.peak_slip();
+        if ratio.abs() >= 1.0 {
+            return peak.copysign(force_n);
+        }
+        ((ratio.asin() / self.shape_c).tan() / self.stiffness_b).clamp(-peak, peak)
+    }
+}
+
+/// Effect tyre_slip: wheel speed over `v / r` of an axle rolling at slip `s`: `1 / (1 - |s|)`
+/// when it drives (`s v > 0`: the wheel runs ahead), `1 - |s|` when it brakes.
+#[inline]
+fn slip_factor(s: f64, v: f64) -> f64 {
+    if s * v > 0.0 {
+        1.0 / (1.0 - s.abs())
+    } else {
+        1.0 - s.abs()
+    }
 }
 
 impl PlantEffects {
@@ -126,6 +204,9 @@ impl PlantEffects {
             s.validate()?;
         }
         if let Some(c) = &self.compliance {
+            c.validate()?;
+        }
+        if let Some(c) = &self.tyre_slip {
             c.validate()?;
         }
         let x = self.extra_rotating_inertia_kg_m2;
@@ -157,6 +238,12 @@ pub struct EffectState {
     pub front_shaft_twist_rad: f64,
     /// Mean half-shaft torque of the last step.
     pub front_shaft_torque_n_m: f64,
+    /// Effect tyre_slip: the slip each rolling axle turns at over the next step (0 while the
+    /// axle slides, or without the effect).
+    #[serde(default)]
+    pub front_tyre_slip: f64,
+    #[serde(default)]
+    pub rear_tyre_slip: f64,
 }
 
 impl Default for Params {
@@ -420,6 +507,9 @@ pub struct Outputs {
     pub starter_torque_n_m: f64,
     pub front_shaft_torque_n_m: f64,
     pub front_shaft_twist_rad: f64,
+    /// Longitudinal slip of the front and rear tyres (effect tyre_slip, or a sliding axle).
+    pub front_tyre_slip: f64,
+    pub rear_tyre_slip: f64,
     pub energy: EnergyAudit,
 }
 
@@ -604,7 +694,7 @@ impl ParallelHevPlant {
         if self.state.front_sliding {
             self.state.front_wheel_speed_rad_s
         } else {
-            self.state.vehicle_speed_m_s / self.r()
+            self.rolling_wheel_speed(self.state.fx.front_tyre_slip)
         }
     }
 
@@ -612,7 +702,101 @@ impl ParallelHevPlant {
         if self.state.rear_sliding {
             self.state.rear_wheel_speed_rad_s
         } else {
-            self.state.vehicle_speed_m_s / self.r()
+            self.rolling_wheel_speed(self.state.fx.rear_tyre_slip)
+        }
+    }
+
+    /// Speed of a rolling axle at tyre slip `s` (exactly `v / r` without slip).
+    #[inline]
+    fn rolling_wheel_speed(&self, s: f64) -> f64 {
+        let v = self.state.vehicle_speed_m_s;
+        if s == 0.0 {
+            v / self.r()
+        } else {
+            slip_factor(s, v) * v / self.r()
+        }
+    }
+
+    /// Effect tyre_slip: (front, rear) wheel speed over `v / r` of the rolling axles (1 for a
+    /// sliding axle, whose wheel speed is its own state, and without the effect).
+    #[inline]
+    fn slip_factors(&self) -> (f64, f64) {
+        let v = self.state.vehicle_speed_m_s;
+        let fx = &self.state.fx;
+        let k = |sliding: bool, s: f64| {
+            if sliding || s == 0.0 {
+                1.0
+            } else {
+                slip_factor(s, v)
+            }
+        };
+        (
+            k(self.state.front_sliding, fx.front_tyre_slip),
+            k(self.state.rear_sliding, fx.rear_tyre_slip),
+        )
+    }
+
+    /// Effect tyre_slip: the slips the rolling axles turn at for the tyre forces of `sol`.
+    fn steady_slips(&self, sol: &TractionSolution) -> (f64, f64) {
+        let Some(c) = &self.params.effects.tyre_slip else {
+            return (0.0, 0.0);
+        };
+        let mu = self.params.traction.friction_coefficient;
+        let one = |sliding: bool, f: f64, w: f64| {
+            if sliding {
+                0.0
+            } else {
+                c.steady_slip(f, w, mu)
+            }
+        };
+        (
+            one(
+                self.state.front_sliding,
+                sol.front_force_n,
+                sol.front_normal_n,
+            ),
+            one(self.state.rear_sliding, sol.rear_force_n, sol.rear_normal_n),
+        )
+    }
+
+    /// Effect tyre_slip: set the rolling axles' slips. The wheels (and an engine locked to
+    /// rigid half-shafts) change speed with them; the kinetic energy that moves is booked with
+    /// the slip loss (the quasi-static slip neglects the torque that would change it).
+    fn set_tyre_slips(&mut self, front: f64, rear: f64) {
+        let fx = &self.state.fx;
+        if fx.front_tyre_slip == front && fx.rear_tyre_slip == rear {
+            return;
+        }
+        let before = self.kinetic_energy_j();
+        self.state.fx.front_tyre_slip = front;
+        self.state.fx.rear_tyre_slip = rear;
+        let gear = self.gear();
+        if self.state.clutch_locked && gear != 0 && self.params.effects.compliance.is_none() {
+            self.state.engine.speed_rad_s =
+                self.params.gearbox.overall_ratio(gear) * self.front_wheel_speed();
+        }
+        self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
+    }
+
+    /// Slip of the front or rear tyres as the outputs report it.
+    fn tyre_slip_output(&self, front: bool) -> f64 {
+        let (sliding, w, s) = if front {
+            (
+                self.state.front_sliding,
+                self.state.front_wheel_speed_rad_s,
+                self.state.fx.front_tyre_slip,
+            )
+        } else {
+            (
+                self.state.rear_sliding,
+                self.state.rear_wheel_speed_rad_s,
+                self.state.fx.rear_tyre_slip,
+            )
+        };
+        if sliding {
+            TyreSlip::slip(self.state.vehicle_speed_m_s, w, self.r())
+        } else {
+            s
         }
     }
 
@@ -1029,6 +1213,14 @@ impl ParallelHevPlant {
         } else {
             &None
         };
+        // Effect tyre_slip: a rolling wheel turns at k v / r, so it accelerates at k a / r and
+        // its inertia weighs k J / r^2 against the car (exactly 1 without the effect).
+        let slip_on = EFFECTS && self.params.effects.tyre_slip.is_some();
+        let (kf, kr) = if EFFECTS {
+            self.slip_factors()
+        } else {
+            (1.0, 1.0)
+        };
         for _attempt in 0..6 {
             let locked = self.state.clutch_locked && gear != 0;
             jf = self.front_inertia(gear, locked);
@@ -1084,7 +1276,7 @@ impl ParallelHevPlant {
                 f_other += f_f_est;
                 tb_f_slide = friction_torque(bf_cap, wf, t_axle - f_f_est * r, jf, h);
             } else {
-                m_eq += jf / (r * r);
+                m_eq += kf * jf / (r * r);
                 f_other += t_axle / r;
                 fric_cap += bf_cap / r;
             }
@@ -1093,7 +1285,7 @@ impl ParallelHevPlant {
                 let wr = self.rear_wheel_speed();
                 tb_r_slide = friction_torque(br_cap, wr, rear_src - f_r_est * r, jr, h);
             } else {
-                m_eq += jr / (r * r);
+                m_eq += kr * jr / (r * r);
                 f_other += rear_src / r;
                 fric_cap += br_cap / r;
             }
@@ -1111,7 +1303,7 @@ impl ParallelHevPlant {
             } else {
                 AxleMode::Rolling {
                     force_n: (t_axle + rho * bf_cap) / r,
-                    inertia_kg: jf / (r * r),
+                    inertia_kg: kf * jf / (r * r),
                 }
             };
             let rear_mode = if self.state.rear_sliding {
@@ -1121,7 +1313,7 @@ impl ParallelHevPlant {
             } else {
                 AxleMode::Rolling {
                     force_n: (rear_src + rho * br_cap) / r,
-                    inertia_kg: jr / (r * r),
+                    inertia_kg: kr * jr / (r * r),
                 }
             };
             sol = self.params.traction.solve_with_loads(
@@ -1135,13 +1327,16 @@ impl ParallelHevPlant {
             if !self.state.front_sliding && sol.front_limited {
                 self.state.front_sliding = true;
                 self.state.front_slide_sign = sol.front_sign;
-                self.state.front_wheel_speed_rad_s = v0 / r;
+                // The wheel goes on at the speed it rolled at (v0 / r without tyre slip).
+                self.state.front_wheel_speed_rad_s = kf * v0 / r;
+                self.state.fx.front_tyre_slip = 0.0;
                 changed = true;
             }
             if !self.state.rear_sliding && sol.rear_limited {
                 self.state.rear_sliding = true;
                 self.state.rear_slide_sign = sol.rear_sign;
-                self.state.rear_wheel_speed_rad_s = v0 / r;
+                self.state.rear_wheel_speed_rad_s = kr * v0 / r;
+                self.state.fx.rear_tyre_slip = 0.0;
                 changed = true;
             }
             if changed {
@@ -1151,7 +1346,7 @@ impl ParallelHevPlant {
                 let mut alpha_f = if self.state.front_sliding {
                     (t_axle + tb_f_slide - sol.front_force_n * r) / jf
                 } else {
-                    sol.accel_m_s2 / r
+                    kf * sol.accel_m_s2 / r
                 };
                 if compliance.is_some() {
                     // The engine turns with the driveline, not with the wheels.
@@ -1177,7 +1372,7 @@ impl ParallelHevPlant {
         let wf1 = if self.state.front_sliding {
             wf0 + (t_axle + tb_f_slide - sol.front_force_n * r) / jf * h
         } else {
-            v1 / r
+            kf * v1 / r
         };
         let wd0 = self.driveline_speed(compliant);
         let mut shaft_damping_j = 0.0;
@@ -1185,7 +1380,7 @@ impl ParallelHevPlant {
             let alpha_w = if self.state.front_sliding {
                 (wf1 - wf0) / h
             } else {
-                a / r
+                kf * a / r
             };
             let t_s = shaft.at(alpha_w);
             let fx = &mut self.state.fx;
@@ -1209,7 +1404,7 @@ impl ParallelHevPlant {
         let wr1 = if self.state.rear_sliding {
             wr0 + (rear_src + tb_r_slide - sol.rear_force_n * r) / jr * h
         } else {
-            v1 / r
+            kr * v1 / r
         };
         let mut we1 = if locked {
             n_fd * wd1
@@ -1266,15 +1461,16 @@ impl ParallelHevPlant {
         }
         // Friction at the wheels: brakes plus, with driveline_losses, the loss torque, which
         // shares the friction element in proportion to its capacity.
+        // (A rolling wheel turns at kf v / r: exactly v / r without tyre slip.)
         let friction_f = if self.state.front_sliding {
             tb_f_slide * wf_avg
         } else {
-            rho * bf_cap / r * v_avg
+            rho * bf_cap / r * v_avg * kf
         };
         let friction_r = if self.state.rear_sliding {
             tb_r_slide * wr_avg
         } else {
-            rho * br_cap / r * v_avg
+            rho * br_cap / r * v_avg * kr
         };
         let share = |loss: f64, cap: f64| if cap > 0.0 { loss / cap } else { 0.0 };
         // Without driveline_losses both shares are exactly zero (the loss torques are).
@@ -1293,10 +1489,12 @@ impl ParallelHevPlant {
         e.rolling_loss_j += -rho * roll_cap * v_avg * h;
         e.aero_loss_j += drag * v_avg * h;
         e.potential_j += grade_f * v_avg * h;
-        if self.state.front_sliding {
+        // Sliding axles, and with tyre_slip the rolling ones: the tyre force times the slip
+        // speed.
+        if self.state.front_sliding || slip_on {
             e.tyre_slip_loss_j += sol.front_force_n * (wf_avg * r - v_avg) * h;
         }
-        if self.state.rear_sliding {
+        if self.state.rear_sliding || slip_on {
             e.tyre_slip_loss_j += sol.rear_force_n * (wr_avg * r - v_avg) * h;
         }
 
@@ -1308,13 +1506,20 @@ impl ParallelHevPlant {
         self.state.distance_m += v_avg * h;
         self.state.time_s += h;
 
-        // Events: wheel re-lock, clutch lock-up.
+        // Events: wheel re-lock, clutch lock-up. They couple rigid bodies, so with tyre_slip
+        // the slips are taken out first (and set again for the new forces below).
         if self.state.front_sliding && self.state.front_slide_sign * (wf1 * r - v1) <= 0.0 {
+            if slip_on {
+                self.set_tyre_slips(0.0, 0.0);
+            }
             let before = self.kinetic_energy_j();
             self.relock_axle(true);
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
         if self.state.rear_sliding && self.state.rear_slide_sign * (wr1 * r - v1) <= 0.0 {
+            if slip_on {
+                self.set_tyre_slips(0.0, 0.0);
+            }
             let before = self.kinetic_energy_j();
             self.relock_axle(false);
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
@@ -1332,13 +1537,21 @@ impl ParallelHevPlant {
             } else if self.state.front_sliding {
                 (wd_now - wd0) / h
             } else {
-                a / r
+                kf * a / r
             };
             if slip0 * slip1 <= 0.0 && (te - ie * n_fd * alpha_f).abs() <= cap {
+                if slip_on {
+                    self.set_tyre_slips(0.0, 0.0);
+                }
                 let before = self.kinetic_energy_j();
                 self.lock_clutch(gear);
                 self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
             }
+        }
+
+        if slip_on {
+            let (sf, sr) = self.steady_slips(&sol);
+            self.set_tyre_slips(sf, sr);
         }
 
         // Signals: the acceleration for the next sub-step's weight transfer, the rest only
@@ -1493,6 +1706,11 @@ impl ParallelHevPlant {
         // by the synchroniser, a plastic coupling with the front axle (or the whole car).
         // The clutch model has already switched the gear; measure the energy in the old one.
         self.state.clutch.gear = gear_old;
+        // A rigid coupling: with tyre_slip the slips come out first (they are set again for the
+        // new forces at the end of the sub-step).
+        if self.params.effects.tyre_slip.is_some() {
+            self.set_tyre_slips(0.0, 0.0);
+        }
         let before = self.kinetic_energy_j();
         self.state.clutch_locked = false;
         let gb = &self.params.gearbox;
@@ -1665,6 +1883,8 @@ impl ParallelHevPlant {
             starter_torque_n_m: l.starter_torque_n_m,
             front_shaft_torque_n_m: l.front_shaft_torque_n_m,
             front_shaft_twist_rad: l.front_shaft_twist_rad,
+            front_tyre_slip: self.tyre_slip_output(true),
+            rear_tyre_slip: self.tyre_slip_output(false),
             energy: s.energy.clone(),
         }
     }

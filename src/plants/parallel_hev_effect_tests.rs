@@ -545,6 +545,21 @@ fn energy_audit_closes_with_each_effect() {
                 ..Default::default()
             },
         ),
+        (
+            "tyre_slip",
+            PlantEffects {
+                tyre_slip: Some(slip_curve(10.0, 1.65)),
+                ..Default::default()
+            },
+        ),
+        (
+            "tyre_slip soft, with compliance",
+            PlantEffects {
+                tyre_slip: Some(slip_curve(3.0, 1.3)),
+                compliance: shafts(15_000.0, 100.0),
+                ..Default::default()
+            },
+        ),
     ];
     for (name, fx) in cases {
         let (rel, e) = audit(with_effects(hybrid.clone(), fx));
@@ -553,4 +568,107 @@ fn energy_audit_closes_with_each_effect() {
             "{name}: residual {rel} of the flow: {e:#?}"
         );
     }
+}
+
+fn slip_curve(b: f64, c: f64) -> SlipCurve {
+    SlipCurve {
+        stiffness_b: b,
+        shape_c: c,
+    }
+}
+
+#[test]
+fn slip_curve_inverts_the_magic_formula() {
+    let c = slip_curve(10.0, 1.65);
+    // F = mu W sin(C atan(B s)) at s = 0.02: 0.9 * 4000 * sin(1.65 atan(0.2)).
+    let f = 0.9 * 4000.0 * (1.65 * 0.2f64.atan()).sin();
+    assert!((c.steady_slip(f, 4000.0, 0.9) - 0.02).abs() < 1e-12);
+    assert!((c.steady_slip(-f, 4000.0, 0.9) + 0.02).abs() < 1e-12);
+    // At or beyond the peak: the peak slip tan(pi / (2 C)) / B.
+    let peak = (std::f64::consts::PI / 3.3).tan() / 10.0;
+    assert!((c.steady_slip(5000.0, 4000.0, 0.9) - peak).abs() < 1e-12);
+    assert_eq!(
+        c.steady_slip(100.0, 0.0, 0.9),
+        0.0,
+        "an unloaded axle has no slip"
+    );
+    assert!(slip_curve(10.0, 1.0).validate().is_err());
+    assert!(slip_curve(0.0, 1.65).validate().is_err());
+    assert!(slip_curve(10.0, 1.65).validate().is_ok());
+}
+
+#[test]
+fn tyre_slip_turns_the_driven_wheels_ahead_of_the_car_at_the_curve_slip() {
+    // The electric launch (2 x 150 N m in-wheel at the rear, front wheels free): the rear tyres
+    // carry the drive at the curve's slip, the motors turn with the slipping wheels, the front
+    // tyres brake a little (they only spin their own inertia up).
+    let curve = slip_curve(10.0, 1.65);
+    let plain = electric_launch(PlantEffects::default());
+    let plant = electric_launch(PlantEffects {
+        tyre_slip: Some(curve),
+        ..Default::default()
+    });
+    let o = plant.outputs();
+    let p = &plant.params;
+    let r = p.body.tyre_radius_m;
+    let v = o.vehicle_speed_m_s;
+    let (_, w_rear) = p.traction.axle_loads_n(
+        p.body.mass_kg,
+        p.body.gravity_m_per_s2,
+        0.0,
+        o.acceleration_m_s2,
+    );
+    let mu = p.traction.friction_coefficient;
+    let f = o.rear_tractive_force_n;
+    let s = ((f / (mu * w_rear)).asin() / 1.65).tan() / 10.0;
+    // The slip follows the previous internal step's force (1 ms behind a slowly varying force).
+    assert!(s > 0.005 && s < 0.05, "slip {s}");
+    assert!(
+        (o.rear_tyre_slip / s - 1.0).abs() < 1e-3,
+        "{} vs {s}",
+        o.rear_tyre_slip
+    );
+    let w = v / (r * (1.0 - o.rear_tyre_slip));
+    assert!((o.rear_wheel_speed_rad_s / w - 1.0).abs() < 1e-12);
+    assert!((o.motor_speed_rad_s[0] / w - 1.0).abs() < 1e-12);
+    assert!(o.front_tyre_slip < 0.0 && o.front_tyre_slip > -1e-3);
+    assert!(o.front_wheel_speed_rad_s < v / r);
+    // Slipping costs drive: the car is a little slower than without slip for the same torque,
+    // by about the slip's share of the rear wheels' inertia and the slip loss.
+    let pv = plain.outputs().vehicle_speed_m_s;
+    assert!(v < pv && v > 0.999 * pv, "{v} vs {pv}");
+    // The slip power F v s / (1 - s) is lost and the ledger still closes.
+    let e = &o.energy;
+    let t = 0.5;
+    let expect = 0.5 * f * v * s / (1.0 - s) * t;
+    assert!(
+        e.tyre_slip_loss_j > 0.5 * expect && e.tyre_slip_loss_j < 1.5 * expect,
+        "{} vs about {expect}",
+        e.tyre_slip_loss_j
+    );
+    assert!(e.residual_j().abs() < 1e-3 * e.battery_chemical_j, "{e:#?}");
+}
+
+#[test]
+fn tyre_slip_raises_the_engine_speed_by_the_front_slip_in_gear() {
+    // Engine-only drive on the test profile with a soft curve: with the clutch locked the engine
+    // turns at n w_front = n v / (r (1 - s_front)).
+    let fx = PlantEffects {
+        tyre_slip: Some(slip_curve(3.0, 1.65)),
+        ..Default::default()
+    };
+    let (plant, _) = drive_to(with_effects(Params::default(), fx), 40.0);
+    let o = plant.outputs();
+    assert!(o.clutch_locked && o.gear == 4);
+    let r = plant.params.body.tyre_radius_m;
+    let n = plant.params.gearbox.overall_ratio(4);
+    let v = o.vehicle_speed_m_s;
+    assert!(
+        o.front_tyre_slip > 0.0,
+        "cruising drives: {}",
+        o.front_tyre_slip
+    );
+    let expect = n * v / (r * (1.0 - o.front_tyre_slip));
+    assert!((o.engine_speed_rad_s / expect - 1.0).abs() < 1e-12);
+    assert!((o.front_wheel_speed_rad_s * r / v - 1.0 / (1.0 - o.front_tyre_slip)).abs() < 1e-12);
 }
