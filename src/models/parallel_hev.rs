@@ -496,6 +496,8 @@ mod effect_tests {
         s[v::EXTRA_ROTATING_INERTIA_KG_M2] = 2.5;
         s[v::EFFECT_DRIVELINE_COMPLIANCE] = true;
         s[v::DRIVELINE_STIFFNESS_N_M_RAD] = 20_000.0;
+        s[v::EFFECT_TYRE_SLIP] = true;
+        s[v::TYRE_SLIP_STIFFNESS] = 8.0;
         let fx = params(&s).unwrap().effects;
         assert_eq!(fx.engine_lag.unwrap().time_constant_s, 0.25);
         assert_eq!(fx.start_stop.unwrap().starter_torque_n_m, 30.0);
@@ -503,6 +505,12 @@ mod effect_tests {
         assert_eq!(fx.driveline_losses.unwrap().constant_n_m, 7.0);
         assert_eq!(fx.extra_rotating_inertia_kg_m2, 2.5);
         assert_eq!(fx.compliance.unwrap().stiffness_n_m_per_rad, 20_000.0);
+        let slip = fx.tyre_slip.unwrap();
+        assert_eq!((slip.stiffness_b, slip.shape_c), (8.0, 1.65));
+        // A shape that never reaches the peak is refused with the parameter's name.
+        s[v::TYRE_SLIP_SHAPE] = 1.0;
+        let e = params(&s).unwrap().validate().unwrap_err();
+        assert!(e.contains("tyre_slip_shape"), "{e}");
     }
 
     #[test]
