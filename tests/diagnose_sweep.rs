@@ -122,9 +122,18 @@ fn sweep_vehicle_body_every_effect_10_seeds() {
     check(&rows);
 }
 
-/// A closed-loop sweep of `system` on the hilly route, measuring `signals` of its plant.
-fn closed_loop_sweep(tag: &str, seeds: std::ops::Range<u64>, system: &str, signals: &[&str]) {
-    let mut o = sized(options(tag, seeds, (0.0, 200.0)));
+/// A closed-loop sweep of `system` on the hilly route, measuring `signals` of its plant; every
+/// effect of the catalogue, or `effects`.
+fn closed_loop_sweep(
+    tag: &str,
+    seeds: std::ops::Range<u64>,
+    system: &str,
+    signals: &[&str],
+    effects: Option<&[&str]>,
+) {
+    let mut o = options(tag, seeds, (0.0, 200.0));
+    o.effects = effects.map(|e| e.iter().map(|x| x.to_string()).collect());
+    let mut o = sized(o);
     o.system = Some(system_ssd(&o.dir, system));
     o.signals = signals.iter().map(|s| s.to_string()).collect();
     o.shared = vec![
@@ -152,6 +161,31 @@ fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
             "plant.battery_voltage",
             "plant.motor1_current",
         ],
+        None,
+    );
+}
+
+/// Tyre slip moves the wheels against the car by a per cent or two under UDDS's accelerations:
+/// through the driver and the PMS it hardly shows in the signals above, but the wheel-speed
+/// (ABS) sensors see it. The catalogue's tyre_slip with both axles' wheel speeds measured too.
+#[test]
+#[ignore]
+fn sweep_parallel_hev_tyre_slip_with_wheel_speeds_3_seeds() {
+    closed_loop_sweep(
+        "phev-slip",
+        2000..2003,
+        "hev12_iw",
+        &[
+            "plant.vehicle_speed",
+            "plant.acceleration",
+            "plant.engine_speed",
+            "plant.battery_current",
+            "plant.battery_voltage",
+            "plant.motor1_current",
+            "plant.front_wheel_speed",
+            "plant.rear_wheel_speed",
+        ],
+        Some(&["tyre_slip"]),
     );
 }
 
@@ -170,5 +204,6 @@ fn sweep_power_split_bus_closed_loop_every_effect_3_seeds() {
             "plant.battery_current",
             "plant.battery_voltage",
         ],
+        None,
     );
 }
