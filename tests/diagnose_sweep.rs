@@ -146,23 +146,20 @@ fn closed_loop_sweep(
     check(&rows);
 }
 
+/// What the ParallelHev closed-loop sets measure.
+const PHEV_SIGNALS: [&str; 6] = [
+    "plant.vehicle_speed",
+    "plant.acceleration",
+    "plant.engine_speed",
+    "plant.battery_current",
+    "plant.battery_voltage",
+    "plant.motor1_current",
+];
+
 #[test]
 #[ignore]
 fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
-    closed_loop_sweep(
-        "phev",
-        2000..2003,
-        "hev12_iw",
-        &[
-            "plant.vehicle_speed",
-            "plant.acceleration",
-            "plant.engine_speed",
-            "plant.battery_current",
-            "plant.battery_voltage",
-            "plant.motor1_current",
-        ],
-        None,
-    );
+    closed_loop_sweep("phev", 2000..2003, "hev12_iw", &PHEV_SIGNALS, None);
 }
 
 /// Tyre slip moves the wheels against the car by a per cent or two under UDDS's accelerations:
@@ -176,15 +173,10 @@ fn sweep_parallel_hev_tyre_slip_with_wheel_speeds_3_seeds() {
         2000..2003,
         "hev12_iw",
         &[
-            "plant.vehicle_speed",
-            "plant.acceleration",
-            "plant.engine_speed",
-            "plant.battery_current",
-            "plant.battery_voltage",
-            "plant.motor1_current",
-            "plant.front_wheel_speed",
-            "plant.rear_wheel_speed",
-        ],
+            &PHEV_SIGNALS[..],
+            &["plant.front_wheel_speed", "plant.rear_wheel_speed"],
+        ]
+        .concat(),
         Some(&["tyre_slip"]),
     );
 }

@@ -736,6 +736,16 @@ impl ParallelHevPlant {
         )
     }
 
+    /// With the clutch locked and rigid half-shafts the engine turns with the front wheels:
+    /// after their speed jumped (an axle re-locked, the tyre slip changed), it follows.
+    fn sync_locked_engine(&mut self) {
+        let gear = self.gear();
+        if self.state.clutch_locked && gear != 0 && self.params.effects.compliance.is_none() {
+            self.state.engine.speed_rad_s =
+                self.params.gearbox.overall_ratio(gear) * self.front_wheel_speed();
+        }
+    }
+
     /// Effect tyre_slip: the slips the rolling axles turn at for the tyre forces of `sol`.
     fn steady_slips(&self, sol: &TractionSolution) -> (f64, f64) {
         let Some(c) = &self.params.effects.tyre_slip else {
@@ -770,11 +780,7 @@ impl ParallelHevPlant {
         let before = self.kinetic_energy_j();
         self.state.fx.front_tyre_slip = front;
         self.state.fx.rear_tyre_slip = rear;
-        let gear = self.gear();
-        if self.state.clutch_locked && gear != 0 && self.params.effects.compliance.is_none() {
-            self.state.engine.speed_rad_s =
-                self.params.gearbox.overall_ratio(gear) * self.front_wheel_speed();
-        }
+        self.sync_locked_engine();
         self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
     }
 
@@ -1822,10 +1828,7 @@ impl ParallelHevPlant {
         } else {
             self.state.rear_sliding = false;
         }
-        if locked && !compliant {
-            let n = self.params.gearbox.overall_ratio(gear);
-            self.state.engine.speed_rad_s = n * self.front_wheel_speed();
-        }
+        self.sync_locked_engine();
     }
 
     /// Inlined: the FMU reads every field into its store once per step, and inlined the
