@@ -202,6 +202,19 @@ struct DiagnoseArgs {
     /// (by default each parameter candidate may be off by up to +-2 % in every fit).
     #[arg(long)]
     no_mismatches: bool,
+    /// How residuals are weighed in the fits and tests: squares, or huber (squares within 3
+    /// noise sigmas, linear beyond: a gear shift or engine start that a closed loop makes a
+    /// few steps earlier or later than the vehicle does not steer the fit); auto = huber for
+    /// --system, squares for --fmu.
+    #[arg(long, value_enum, default_value_t = LossArg::Auto)]
+    loss: LossArg,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum LossArg {
+    Auto,
+    Squares,
+    Huber,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -269,7 +282,7 @@ fn synth(a: SynthArgs) -> Result<(), String> {
 }
 
 fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
-    use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+    use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions, LossChoice};
     quiet_logger();
     let o = DiagnoseOptions {
         fmu: a.fmu.unwrap_or_default(),
@@ -280,6 +293,11 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         threads: a.threads,
         candidates: a.candidates,
         mismatches: !a.no_mismatches,
+        loss: match a.loss {
+            LossArg::Auto => LossChoice::Auto,
+            LossArg::Squares => LossChoice::Squares,
+            LossArg::Huber => LossChoice::Huber,
+        },
         ..Default::default()
     };
     let out = diagnose(&o)?;

@@ -94,3 +94,91 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A closed loop makes its own decisions: with the truth's small parameter mismatches, a gear
+/// shift or an engine start comes a few controller steps earlier or later than the vehicle's,
+/// and the engine speed jumps by tens of noise sigmas for a second. Least squares let that
+/// one second steer a manifold lag of 0.29 s to 0.35 s (interval [0.33, 0.37]) with a held-out
+/// residual at 3.4 times the noise; the Huber loss, which a system gets by default, fits the
+/// truth with the held-out residual at the noise floor, and finds nothing on the clean twin.
+#[test]
+fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
+    let dir = std::env::temp_dir().join(format!("hevfmu-diagnose-lag-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let ssd = system_ssd(&dir, "hev12_iw");
+    // The sweep's hilly route (tests/diagnose_sweep.rs) and seed 2001 of its ParallelHev set.
+    let nominal: Vec<(String, String)> = [
+        (
+            "plant.grade_table",
+            "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0",
+        ),
+        ("plant.effect_road_grade", "true"),
+        ("plant.effect_engine_lag", "false"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec();
+    let signals = [
+        "plant.vehicle_speed",
+        "plant.acceleration",
+        "plant.engine_speed",
+        "plant.battery_current",
+        "plant.battery_voltage",
+        "plant.motor1_current",
+    ]
+    .map(String::from)
+    .to_vec();
+    let truth_tau = 0.2900511979675578;
+    let make = |name: &str, effect: Option<String>| {
+        let csv = dir.join(name);
+        synth(&SynthOptions {
+            system: Some(ssd.clone()),
+            effect,
+            section: Some((0.0, 200.0)),
+            seed: 2001,
+            out: csv.clone(),
+            sets: nominal.clone(),
+            signals: signals.clone(),
+            ..Default::default()
+        })
+        .unwrap();
+        csv
+    };
+    let lagged = make(
+        "lag.csv",
+        Some(format!(
+            "plant.engine_lag=engine_lag_time_constant:{truth_tau}"
+        )),
+    );
+    let clean = make("clean.csv", None);
+    let run = |csv: &std::path::Path| {
+        diagnose(&DiagnoseOptions {
+            system: Some(ssd.clone()),
+            measurements: csv.to_path_buf(),
+            sets: nominal.clone(),
+            candidates: vec!["plant.engine_lag".into()],
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let out = run(&lagged);
+    assert_eq!(out.huber_threshold_sigma, Some(3.0));
+    assert_eq!(out.diagnosis.verdict, "effect");
+    let tau = &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"];
+    assert!(
+        tau.ci_low <= truth_tau && truth_tau <= tau.ci_high,
+        "{truth_tau} not in [{}, {}] (fit {})",
+        tau.ci_low,
+        tau.ci_high,
+        tau.value
+    );
+    let d = &out.details[0];
+    let per_sample = d.heldout_ssr / d.heldout_samples as f64;
+    assert!(
+        per_sample < 1.3,
+        "held-out residual {per_sample:.2} noise variances per sample"
+    );
+    let twin = run(&clean);
+    assert_eq!(twin.diagnosis.verdict, "none");
+    let _ = std::fs::remove_dir_all(&dir);
+}

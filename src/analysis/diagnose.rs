@@ -12,11 +12,29 @@
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
 //! sensitivities (one simulation per parameter per iteration, one FMU instance per worker reset
 //! with fmi2Reset between runs) in coordinates scaled by the nominal value, within the bounds.
-//! The objective is the sum of squared residuals of the fitted signals, each divided by its
-//! noise standard deviation (estimated robustly from the nominal residual's first differences,
+//! The objective is the sum of squared residuals (for a system, their Huber loss: see "Loss")
+//! of the fitted signals, each divided by its noise standard deviation (estimated robustly from the nominal residual's first differences,
 //! [`super::windows::noise_sigma`]). Fitted signals: the compared ones, except accumulated ones
 //! (distance, fuel, energies: they integrate the same errors into random walks) when others
 //! remain.
+//!
+//! # Loss
+//! A closed loop makes its own decisions: the controllers shift gears and start the engine
+//! when thresholds are crossed, and with the small parameter mismatches of a real vehicle
+//! (see "Small mismatches") the model crosses some of them a few controller steps earlier or
+//! later than the measured vehicle. Each such event leaves a second of residual tens of noise
+//! sigmas high (an engine-speed jump), heavy-tailed and unrelated to any smooth effect; under
+//! least squares one of them outweighs the rest of the record and steers the fit to whatever
+//! value happens to move the event back (a manifold lag of 0.29 s came out at 0.35 s, its
+//! held-out residual at 3.4 noise variances per sample). So for a system ([`LossChoice`],
+//! `--loss`) every fit and test uses the Huber loss on the normalised residuals: squares within
+//! [`HUBER_THRESHOLD_SIGMA`], linear beyond. It enters as the transformed residual
+//! `sign(x) sqrt(2 c |x| - c^2)`, whose sum of squares is the Huber objective, so
+//! Levenberg-Marquardt, the covariance, the lag line searches and the F test run unchanged on
+//! it, and the linear mismatch solve is reweighted (IRLS). White noise puts 0.3 % of its
+//! samples beyond 3 sigma, so for a model that agrees within the noise both losses judge
+//! alike. A lone FMU replays the measured inputs, makes no such decisions, and keeps least
+//! squares.
 //!
 //! # Sensor lag
 //! Every measured signal passed a sensor with some bandwidth; a lag the model lacks leaves a
@@ -388,6 +406,8 @@ pub struct DiagnoseOutcome {
     pub after: Option<Outcome>,
     /// Training mask on the measurement time base.
     pub train: Vec<bool>,
+    /// The Huber threshold the fits used [noise sigmas]; None: least squares.
+    pub huber_threshold_sigma: Option<f64>,
 }
 
 #[derive(Clone, Debug)]
@@ -409,7 +429,34 @@ pub struct DiagnoseOptions {
     /// Fit the other parameter candidates' small mismatches inside every fit (see "Small
     /// mismatches"); false takes them as exact.
     pub mismatches: bool,
+    /// How the residuals are weighed (see "Loss").
+    pub loss: LossChoice,
 }
+
+/// The loss of every fit and test (see the module documentation, "Loss").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LossChoice {
+    /// Huber for a closed-loop system, squares for a lone FMU.
+    #[default]
+    Auto,
+    Squares,
+    Huber,
+}
+
+impl LossChoice {
+    /// The Huber threshold in noise sigmas, or None for plain squares.
+    pub fn huber_threshold(self, closed_loop: bool) -> Option<f64> {
+        match self {
+            LossChoice::Squares => None,
+            LossChoice::Huber => Some(HUBER_THRESHOLD_SIGMA),
+            LossChoice::Auto => closed_loop.then_some(HUBER_THRESHOLD_SIGMA),
+        }
+    }
+}
+
+/// Where the Huber loss turns from squares to linear [noise sigmas]: 3 sigma, so that white
+/// noise alone (0.3 % of its samples beyond) is judged as by least squares.
+pub const HUBER_THRESHOLD_SIGMA: f64 = 3.0;
 
 impl Default for DiagnoseOptions {
     fn default() -> Self {
@@ -423,6 +470,7 @@ impl Default for DiagnoseOptions {
             threads: 0,
             alpha: ALPHA,
             mismatches: true,
+            loss: LossChoice::Auto,
         }
     }
 }
@@ -747,6 +795,8 @@ struct Problem<'a> {
     base: Vec<(String, String)>,
     /// Sensor lags of the nominal model's fit [s], one per signal: the start of every fit.
     lag0: Vec<f64>,
+    /// Huber threshold [noise sigmas]; None: least squares.
+    huber: Option<f64>,
 }
 
 impl Problem<'_> {
@@ -764,6 +814,24 @@ impl Problem<'_> {
                     .unwrap_or_else(|| vec![f64::NAN; meas.len()])
             })
             .collect()
+    }
+    /// A normalised residual as every fit and test weighs it: itself within the Huber
+    /// threshold c, beyond it `sign(x) sqrt(2 c |x| - c^2)`, whose square is Huber's loss
+    /// (so the sum of squares of these is the Huber objective, and Levenberg-Marquardt, the
+    /// covariance and the F test work on them unchanged).
+    fn robust(&self, x: f64) -> f64 {
+        match self.huber {
+            Some(c) if x.abs() > c => x.signum() * (2.0 * c * x.abs() - c * c).sqrt(),
+            _ => x,
+        }
+    }
+    /// The square root of the iteratively-reweighted-least-squares weight of a residual
+    /// under the Huber loss, `sqrt(min(1, c / |x|))` (1 for least squares).
+    fn row_weight(&self, x: f64) -> f64 {
+        match self.huber {
+            Some(c) if x.abs() > c => (c / x.abs()).sqrt(),
+            _ => 1.0,
+        }
     }
     /// [`Self::residuals`] of signals already on the measurement time base.
     fn residuals_of(&self, sampled: &[Vec<f64>], lags: &[f64]) -> Vec<Vec<f64>> {
@@ -788,7 +856,10 @@ impl Problem<'_> {
                 .zip(meas)
                 .enumerate()
                 .filter(|(i, (a, b))| self.train[*i] && a.is_finite() && b.is_finite())
-                .map(|(i, (a, b))| ((a - b) / sigma + shift.get(i).copied().unwrap_or(0.0)).powi(2))
+                .map(|(i, (a, b))| {
+                    self.robust((a - b) / sigma + shift.get(i).copied().unwrap_or(0.0))
+                        .powi(2)
+                })
                 .sum()
         };
         let g = 0.5 * (5f64.sqrt() - 1.0);
@@ -813,18 +884,26 @@ impl Problem<'_> {
             best
         }
     }
-    /// Flattened finite training residuals (fixed index set from the nominal run: a sample
-    /// that becomes non-finite counts as a large residual).
+    /// Flattened finite training residuals as the fit weighs them ([`Self::robust`]; fixed
+    /// index set from the nominal run: a sample that becomes non-finite counts as a large
+    /// residual).
     fn train_vector(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> DVector<f64> {
+        DVector::from_vec(self.train_values(r, mask, |x| self.robust(x)))
+    }
+    /// [`Self::train_vector`] without the loss's weighing (for sensitivities).
+    fn train_raw(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> Vec<f64> {
+        self.train_values(r, mask, |x| x)
+    }
+    fn train_values(&self, r: &[Vec<f64>], mask: &[Vec<bool>], f: impl Fn(f64) -> f64) -> Vec<f64> {
         let mut v = Vec::new();
         for (rs, ms) in r.iter().zip(mask) {
             for (i, x) in rs.iter().enumerate() {
                 if ms[i] && self.train[i] {
-                    v.push(if x.is_finite() { *x } else { 1e3 });
+                    v.push(if x.is_finite() { f(*x) } else { 1e3 });
                 }
             }
         }
-        DVector::from_vec(v)
+        v
     }
     fn ssr(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> (f64, usize) {
         let mut s = 0.0;
@@ -832,7 +911,12 @@ impl Problem<'_> {
         for (rs, ms) in r.iter().zip(mask) {
             for (i, x) in rs.iter().enumerate() {
                 if ms[i] && self.train[i] == train {
-                    s += if x.is_finite() { x * x } else { 1e6 };
+                    s += if x.is_finite() {
+                        let y = self.robust(*x);
+                        y * y
+                    } else {
+                        1e6
+                    };
                     n += 1;
                 }
             }
@@ -847,7 +931,7 @@ impl Problem<'_> {
                 .iter()
                 .enumerate()
                 .filter(|(i, _)| ms[*i] && self.train[*i] == train)
-                .map(|(_, x)| *x)
+                .map(|(_, x)| self.robust(*x))
                 .collect();
             total += effective_samples(part.len(), lag1_autocorrelation(&part));
         }
@@ -1055,12 +1139,25 @@ fn fit_candidate(
                 break;
             }
             let r = pb.residuals_of(sampled, &lags_of(th));
-            let rv0 = pb.train_vector(&r, mask);
-            let cols: Vec<DVector<f64>> = sens
+            let mut rv0 = DVector::from_vec(pb.train_raw(&r, mask));
+            let mut cols: Vec<DVector<f64>> = sens
                 .borrow()
                 .iter()
-                .map(|sj| pb.train_vector(sj, mask))
+                .map(|sj| DVector::from_vec(pb.train_raw(sj, mask)))
                 .collect();
+            if pb.huber.is_some() {
+                // Huber by reweighted least squares: rows weighed at the current mismatches.
+                let mut now = r.clone();
+                shift_by_mismatches(&mut now, &sens.borrow(), &deviation(th));
+                let w = DVector::from_iterator(
+                    rv0.len(),
+                    pb.train_raw(&now, mask).iter().map(|&x| pb.row_weight(x)),
+                );
+                rv0.component_mul_assign(&w);
+                for col in cols.iter_mut() {
+                    col.component_mul_assign(&w);
+                }
+            }
             let mut a = DMatrix::<f64>::zeros(nn, nn);
             let mut b = DVector::<f64>::zeros(nn);
             let base_now = base.borrow().clone();
@@ -1712,6 +1809,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         train: train.clone(),
         base: o.sets.clone(),
         lag0: vec![],
+        huber: o.loss.huber_threshold(o.system.is_some()),
     };
     // The nominal model seen through its best sensor lags: the baseline every candidate must
     // beat (a candidate gets no credit for what a lag explains).
@@ -1904,6 +2002,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         baseline,
         after,
         train,
+        huber_threshold_sigma: pb.huber,
     })
 }
 
@@ -2003,6 +2102,10 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
         "alpha": ALPHA,
         "min_explained": MIN_EXPLAINED,
         "min_removed_sigma": MIN_REMOVED_SIGMA,
+        "loss": match out.huber_threshold_sigma {
+            Some(c) => serde_json::json!({"kind": "huber", "threshold_sigma": c}),
+            None => serde_json::json!({"kind": "squares"}),
+        },
         "candidates": out.details,
         "warnings": out.warnings,
     });
@@ -2016,6 +2119,63 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn problem(m: &Measurements, huber: Option<f64>) -> Problem<'_> {
+        Problem {
+            m,
+            signals: vec![],
+            train: vec![true; m.time.len()],
+            base: vec![],
+            lag0: vec![],
+            huber,
+        }
+    }
+
+    #[test]
+    fn huber_residuals_square_to_the_huber_loss_and_reweighting_matches_its_slope() {
+        let m = Measurements {
+            file: String::new(),
+            time: vec![],
+            columns: vec![],
+            warnings: vec![],
+        };
+        let c = HUBER_THRESHOLD_SIGMA;
+        let h = problem(&m, Some(c));
+        let ls = problem(&m, None);
+        for x in [
+            -40.0, -3.5, -3.0, -1.2, 0.0, 0.7, 2.999, 3.0, 3.2, 12.0, 1e4,
+        ] {
+            // Least squares leaves every residual alone.
+            assert_eq!(ls.robust(x), x);
+            assert_eq!(ls.row_weight(x), 1.0);
+            let huber_loss = if f64::abs(x) <= c {
+                x * x
+            } else {
+                2.0 * c * x.abs() - c * c
+            };
+            let y = h.robust(x);
+            assert!(
+                (y * y - huber_loss).abs() <= 1e-9 * huber_loss.max(1.0),
+                "{x}"
+            );
+            assert_eq!(y.signum(), x.signum(), "{x}");
+            // IRLS: w x is the Huber influence, x within c, c sign(x) beyond.
+            let w = h.row_weight(x).powi(2);
+            let influence = x.clamp(-c, c);
+            assert!((w * x - influence).abs() < 1e-12 * x.abs().max(1.0), "{x}");
+        }
+        // A 47-sigma outlier (an engine start a step early) weighs like 16.5 sigmas, not 47.
+        assert!((h.robust(47.0) - (2.0 * c * 47.0 - c * c).sqrt()).abs() < 1e-12);
+        assert!(h.robust(47.0) < 17.0);
+    }
+
+    #[test]
+    fn the_loss_is_huber_for_closed_loop_systems_unless_chosen() {
+        assert_eq!(LossChoice::Auto.huber_threshold(true), Some(3.0));
+        assert_eq!(LossChoice::Auto.huber_threshold(false), None);
+        assert_eq!(LossChoice::Squares.huber_threshold(true), None);
+        assert_eq!(LossChoice::Huber.huber_threshold(false), Some(3.0));
+    }
 
     #[test]
     fn glob_patterns() {
