@@ -127,14 +127,22 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
     let _ = write!(
         h,
         "<p class=\"note\">Fitted signals (noise &sigma;): {}. Training: even tenths of the \
-         record, held out: odd tenths.</p>",
+         record, held out: odd tenths. Loss: {}.</p>",
         escape(
             &d.fitted_signals
                 .iter()
                 .map(|(n, s)| format!("{n} ({})", num(*s)))
                 .collect::<Vec<_>>()
                 .join(", ")
-        )
+        ),
+        match d.huber_threshold_sigma {
+            Some(c) => format!(
+                "Huber, squares within {} noise &sigma; and linear beyond (a closed loop's \
+                 gear shift or engine start a few steps off does not steer the fit)",
+                num(c)
+            ),
+            None => "least squares".to_string(),
+        }
     );
     h.push_str(
         "<h2>Candidate ranking</h2><table><tr><th>#</th><th class=\"l\">candidate</th>\
