@@ -58,6 +58,10 @@ fn bench_bus(c: &mut Criterion) {
             fraction: 0.03,
         }),
         engine_compression_torque_n_m: Some(300.0),
+        tyre_slip: Some(hevfmu::components::slip_curve::SlipCurve {
+            stiffness_b: 8.0,
+            shape_c: 1.65,
+        }),
     };
     for (name, params) in [("paper", bus::Params::default()), ("all_effects", all)] {
         let params = bus::Params {

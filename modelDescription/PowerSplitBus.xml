@@ -86,10 +86,14 @@
                 parameters="driveline_stiffness driveline_damping"
                 signals="acceleration jerk jerk_numeric vehicle_speed wheel_speed driveline_twist driveline_shaft_torque"
                 description="Half-shaft torsional stiffness and damping between the final drive and the wheels: every torque step excites the driveline's shuffle mode, the oscillation behind jerk"/>
+        <Effect name="tyre_slip" flag="effect_tyre_slip"
+                parameters="tyre_slip_stiffness tyre_slip_shape"
+                signals="wheel_speed mg2_speed mg1_speed ring_speed engine_speed rear_tyre_slip battery_current"
+                description="Longitudinal slip of the driven rear tyres on the slip curve mu W sin(C atan(B s)): the wheels, the ring and MG2 turn at v / (R_t (1 - s)) under drive and v (1 + s) / R_t under braking, so the machines run faster than the bus for the same speed and the slip dissipates power"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>
           <Preset name="rigid_minimal" effects=""/>
-          <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance road_grade regen_limit engine_lag driveline_losses engine_start_stop driveline_compliance"/>
+          <Preset name="all" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance road_grade regen_limit engine_lag driveline_losses engine_start_stop driveline_compliance tyre_slip"/>
         </Presets>
       </Effects>
     </Tool>
@@ -404,6 +408,18 @@
     <ScalarVariable name="driveline_shaft_torque" valueReference="103" description="Torque the half-shafts carry at the wheels (rigid: what accelerates the wheel side and overcomes the road load)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
+    <ScalarVariable name="effect_tyre_slip" valueReference="104" description="Effect tyre_slip: the driven rear tyres transmit the rear axle force at the steady slip of the curve road_friction W_r sin(tyre_slip_shape atan(tyre_slip_stiffness s)), s = (w R_t - v) / max(|v|, |w R_t|), so the wheels, the ring and MG2 turn at v / (R_t (1 - s)) under drive and v (1 + s) / R_t under braking; the slip follows the force of the previous internal step (quasi-static) and stays at the curve's peak beyond it, with traction_limited set (off = rolling without slip)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_stiffness" valueReference="105" description="Slip curve stiffness factor B (the curve's initial slope is road_friction W_r B C per unit slip)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" max="50" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tyre_slip_shape" valueReference="106" description="Slip curve shape factor C (about 1.65 for longitudinal force; the peak mu W_r is at s = tan(pi / (2 C)) / B)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1.1" max="2" start="1.65"/>
+    </ScalarVariable>
+    <ScalarVariable name="rear_tyre_slip" valueReference="107" description="Longitudinal slip of the driven rear tyres, signed like their force (effect tyre_slip; 0 without)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -448,6 +464,7 @@
       <Unknown index="101"/>
       <Unknown index="102"/>
       <Unknown index="103"/>
+      <Unknown index="107"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -491,6 +508,7 @@
       <Unknown index="101"/>
       <Unknown index="102"/>
       <Unknown index="103"/>
+      <Unknown index="107"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

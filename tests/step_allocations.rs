@@ -151,6 +151,10 @@ fn power_split_bus_step_does_not_allocate() {
             fraction: 0.03,
         }),
         engine_compression_torque_n_m: Some(300.0),
+        tyre_slip: Some(hevfmu::components::slip_curve::SlipCurve {
+            stiffness_b: 8.0,
+            shape_c: 1.65,
+        }),
     };
     for (name, params) in [("nominal", nominal), ("all effects", all)] {
         let ann = EngineAnn::from_json_str(SHIPPED_ENGINE_ANN).unwrap();

@@ -14,6 +14,7 @@ pub mod half_shaft;
 pub mod interp;
 pub mod mg_table;
 pub mod planetary;
+pub mod slip_curve;
 pub mod starter;
 pub mod step_cache;
 pub mod traction;

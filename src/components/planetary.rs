@@ -251,6 +251,9 @@ pub struct RoadLoad {
 pub struct PowerSplit {
     /// Parameters.
     pub params: PowerSplitParams,
+    /// Tyre slip of the driven wheels, quasi-static: wheel speed over `v / R_t` (1 without
+    /// slip; see [`PowerSplit::set_wheel_speed_factor`]).
+    wheel_speed_factor: f64,
 }
 
 const V_REG_M_S: f64 = 0.05;
@@ -341,13 +344,17 @@ impl PowerSplit {
             "aero_table_force_n",
             &p.aero_table_force_n,
         )?;
-        Ok(Self { params })
+        Ok(Self {
+            params,
+            wheel_speed_factor: 1.0,
+        })
     }
 
     /// The bus with Table 1 values and documented defaults.
     pub fn bus_default() -> Self {
         Self {
             params: PowerSplitParams::default(),
+            wheel_speed_factor: 1.0,
         }
     }
 
@@ -361,11 +368,23 @@ impl PowerSplit {
         self.params.mg1_inertia_kg_m2 + self.params.sun1_inertia_kg_m2
     }
 
+    /// The driven wheels turn at `k v / R_t` (tyre slip: `k = 1 / (1 - s)` under drive, `1 - s`
+    /// under braking), with `k` held over the coming steps. The car's mass then weighs
+    /// `m R_t^2 / k` at the wheels (`m dv/dt = m R_t / k dw/dt`), its speed is `w R_t / k`, and
+    /// every road-load torque stays the force times `R_t`. 1 is the rigid rolling of the paper.
+    pub fn set_wheel_speed_factor(&mut self, k: f64) {
+        self.wheel_speed_factor = k;
+    }
+
+    pub fn wheel_speed_factor(&self) -> f64 {
+        self.wheel_speed_factor
+    }
+
     /// `I'_o` (wheel-level torque per ring acceleration, eq. 16).
     pub fn output_inertia(&self) -> f64 {
         let p = &self.params;
         let i0 = p.final_drive_ratio;
-        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / i0
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / self.wheel_speed_factor / i0
             + p.wheel_count * p.tyre_inertia_kg_m2 / i0
             + p.ring1_inertia_kg_m2 * i0
             + (p.mg2_inertia_kg_m2 + p.sun2_inertia_kg_m2) * (1.0 + p.k2).powi(2) * i0
@@ -376,7 +395,8 @@ impl PowerSplit {
     /// (`i0` times its share of `I'_o`).
     pub fn wheel_side_inertia(&self) -> f64 {
         let p = &self.params;
-        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg + p.wheel_count * p.tyre_inertia_kg_m2
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / self.wheel_speed_factor
+            + p.wheel_count * p.tyre_inertia_kg_m2
     }
 
     /// The part of `I'_o` in the ring's equation: all of it when rigid, the gear sets and MG2
@@ -443,14 +463,14 @@ impl PowerSplit {
         }
     }
 
-    /// Vehicle speed `v = w_r R_t / i0`.
+    /// Vehicle speed `v = w_r R_t / (i0 k)`.
     pub fn vehicle_speed_m_s(&self, s: &PowerSplitState) -> f64 {
-        self.wheel_speed_rad_s(s) * self.params.wheel_radius_m
+        self.wheel_speed_rad_s(s) * self.params.wheel_radius_m / self.wheel_speed_factor
     }
 
     /// Ring speed for a vehicle speed.
     pub fn ring_speed_for_vehicle_speed(&self, v_m_s: f64) -> f64 {
-        v_m_s * self.params.final_drive_ratio / self.params.wheel_radius_m
+        v_m_s * self.params.final_drive_ratio / self.params.wheel_radius_m * self.wheel_speed_factor
     }
 
     /// Driving-resistance torque at the wheels `T_f` (eq. 10) and its derivative with respect to
@@ -461,7 +481,7 @@ impl PowerSplit {
         brake_torque_n_m: f64,
     ) -> (f64, f64) {
         let p = &self.params;
-        let dv_dwr = p.wheel_radius_m / p.final_drive_ratio;
+        let dv_dwr = p.wheel_radius_m / p.final_drive_ratio / self.wheel_speed_factor;
         let v = ring_speed_rad_s * dv_dwr;
         let a = v.abs();
         let (fr, dfr) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
@@ -481,7 +501,7 @@ impl PowerSplit {
     /// motion, with the same sign regularisation).
     pub fn road_load_forces_n(&self, ring_speed_rad_s: f64) -> RoadLoad {
         let p = &self.params;
-        let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio;
+        let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio / self.wheel_speed_factor;
         let a = v.abs();
         let (fr, _) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
         let (fw, _) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
@@ -618,6 +638,22 @@ impl PowerSplit {
     /// Kinetic energy of all rotating and translating masses.
     /// Behind a compliant shaft, plus the wheel side's kinetic and the shaft's spring energy.
     pub fn kinetic_energy_j(&self, s: &PowerSplitState) -> f64 {
+        let e = self.inertial_energy_j(s);
+        if self.wheel_speed_factor == 1.0 {
+            return e;
+        }
+        // With tyre slip the mass's share of `inertial_energy_j` is `k m v^2 / 2`.
+        let p = &self.params;
+        let v = self.vehicle_speed_m_s(s);
+        e - 0.5 * (self.wheel_speed_factor - 1.0) * p.mass_kg * v * v
+    }
+
+    /// `x^T M x / 2` over the speeds (plus the wheel side and the shaft's spring behind a
+    /// compliant shaft): the kinetic energy without tyre slip. With it, the car's mass weighs
+    /// `m R_t^2 / k` at the wheels, and this is `k` times its kinetic energy: what the
+    /// equations of motion conserve, the difference to [`Self::kinetic_energy_j`] being the
+    /// slip's work.
+    pub fn inertial_energy_j(&self, s: &PowerSplitState) -> f64 {
         let x = Vector2::new(s.engine_speed_rad_s, s.ring_speed_rad_s);
         let e = 0.5 * (x.transpose() * self.mass_matrix() * x)[0];
         match self.params.shaft_compliance {
@@ -742,9 +778,10 @@ impl PowerSplit {
         let dts = c.stiffness_n_m_per_rad * (s.ring_speed_rad_s / i0 - s.wheel_speed_rad_s)
             + c.damping_n_m_s_per_rad * (a.ring_rad_s2 / i0 - a.wheel_rad_s2);
         let (_, dtf_dwr) = self.resistance_torque_n_m(s.wheel_speed_rad_s * i0, u.brake_torque_n_m);
-        let v = s.wheel_speed_rad_s * p.wheel_radius_m;
+        let k = self.wheel_speed_factor;
+        let v = s.wheel_speed_rad_s * p.wheel_radius_m / k;
         let dtf = dtf_dwr * a.wheel_rad_s2 * i0 + (v / V_REG_M_S).tanh() * r.brake_n_m_s;
-        Some(p.wheel_radius_m * (dts - dtf - wheel_load_rate_n_m_s) / self.wheel_side_inertia())
+        Some(p.wheel_radius_m / k * (dts - dtf - wheel_load_rate_n_m_s) / self.wheel_side_inertia())
     }
 
     /// Coefficient of `d^2 w_r/dt^2` on the left of eq. (16) (ERRATA form).
@@ -822,9 +859,11 @@ impl PowerSplit {
         (m[(0, 0)] * dq[1] - m[(1, 0)] * dq[0]) / det
     }
 
-    /// Vehicle jerk, eq. (15): `j = (d^2 w_r/dt^2) R_t / i0`.
+    /// Vehicle jerk, eq. (15): `j = (d^2 w_r/dt^2) R_t / (i0 k)`.
     pub fn vehicle_jerk_m_s3(&self, ring_jerk_rad_s3: f64) -> f64 {
-        ring_jerk_rad_s3 * self.params.wheel_radius_m / self.params.final_drive_ratio
+        ring_jerk_rad_s3 * self.params.wheel_radius_m
+            / self.params.final_drive_ratio
+            / self.wheel_speed_factor
     }
 }
 

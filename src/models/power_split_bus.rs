@@ -2,6 +2,7 @@
 
 use crate::components::engine_ann::EngineAnn;
 use crate::components::planetary::ShaftCompliance;
+use crate::components::slip_curve::SlipCurve;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use crate::fmi2::generated::power_split_bus::{v, INFO};
 use crate::fmi2::vars::{ModelInfo, Store};
@@ -153,6 +154,12 @@ fn params(s: &Store) -> Result<Params, String> {
     }
     if s[v::EFFECT_ENGINE_START_STOP] {
         p.effects.engine_compression_torque_n_m = Some(s[v::ENGINE_COMPRESSION_TORQUE_N_M]);
+    }
+    if s[v::EFFECT_TYRE_SLIP] {
+        p.effects.tyre_slip = Some(SlipCurve {
+            stiffness_b: s[v::TYRE_SLIP_STIFFNESS],
+            shape_c: s[v::TYRE_SLIP_SHAPE],
+        });
     }
     if s[v::EFFECT_DRIVELINE_COMPLIANCE] {
         p.split.shaft_compliance = Some(ShaftCompliance {
@@ -338,6 +345,7 @@ impl Model for PowerSplitBus {
         s[v::WHEEL_SPEED_RAD_S] = o.wheel_speed_rad_s;
         s[v::DRIVELINE_TWIST_RAD] = o.driveline_twist_rad;
         s[v::DRIVELINE_SHAFT_TORQUE_N_M] = o.driveline_shaft_torque_n_m;
+        s[v::REAR_TYRE_SLIP] = o.rear_tyre_slip;
     }
 
     fn audit_scenarios() -> Vec<Vec<(&'static str, f64)>> {
@@ -476,6 +484,7 @@ mod tests {
         "mg1_torque",
         "fuel_rate",
         "carrier_held",
+        "mg2_speed",
     ];
 
     #[test]
@@ -798,6 +807,7 @@ mod tests {
                 ("driveline_loss_constant", 500.0),
                 ("engine_compression_torque", 900.0),
                 ("driveline_stiffness", 2e4),
+                ("tyre_slip_stiffness", 2.0),
             ],
             Some("0:0.05"),
             TRACE,
@@ -835,6 +845,12 @@ mod tests {
                 ("driveline_stiffness", 1e5),
                 "jerk",
                 0.5,
+            ),
+            (
+                "effect_tyre_slip",
+                ("tyre_slip_stiffness", 5.0),
+                "mg2_speed",
+                1.0,
             ),
         ] {
             let on = run(&[(flag, 1.0), set], None, TRACE);

@@ -29,8 +29,8 @@
 //! * Traction: the tyre force needed for the present acceleration,
 //!   `F = m a + F_roll + F_aero + m g sin(theta)`, is split to the driven rear axle (minus the front
 //!   brake share) and compared with `mu W` of each axle from [`TractionParams::axle_loads_n`]
-//!   (weight transfer included). The result is the flag `traction_limited` only: there is no
-//!   wheel-slip dynamics.
+//!   (weight transfer included). The result is the flag `traction_limited` (with effect
+//!   tyre_slip the rear axle force also sets the driven tyres' slip).
 //!
 //! # Integration and jerk
 //! Fixed internal step (<= 1 ms). At the start of a step the source torques are evaluated at the
@@ -72,7 +72,12 @@
 //!   angle state, added to the mean torque while it turns without fuel;
 //! * driveline compliance: half-shafts between the final drive and the wheels (see the planetary
 //!   module); the slope then acts on the wheel side, the jerk comes from the wheel equation, the
-//!   spring energy is in the kinetic energy and the damper's dissipation in the ledger.
+//!   spring energy is in the kinetic energy and the damper's dissipation in the ledger;
+//! * tyre slip: the driven rear tyres turn at the quasi-static slip of [`SlipCurve`] for the
+//!   rear axle force of the previous step ([`PowerSplitBusPlant::update_tyre_slip`]); the
+//!   planetary then weighs the car's mass as `m R_t^2 / k` at the wheels
+//!   ([`PowerSplit::set_wheel_speed_factor`]), and the slip's work is a loss in the ledger.
+//!   Beyond the curve's peak the rigid drive keeps the peak slip (the traction flag is set).
 //!
 //! With every effect at its nominal setting the arithmetic is exactly that of the plant without
 //! the catalogue (the bus study's outputs are byte-identical).
@@ -86,6 +91,7 @@ use crate::components::planetary::{
     PowerSplit, PowerSplitInputs, PowerSplitParams, PowerSplitState, RelativeTorqueRates,
     TorqueRates,
 };
+use crate::components::slip_curve::{slip_factor, SlipCurve};
 use crate::components::traction::TractionParams;
 use crate::components::vehicle_body::{DrivelineLosses, GradeProfile};
 use serde::{Deserialize, Serialize};
@@ -168,6 +174,9 @@ pub struct BusEffects {
     pub driveline_losses: Option<DrivelineLosses>,
     /// Amplitude of the unfired engine's compression pulsation.
     pub engine_compression_torque_n_m: Option<f64>,
+    /// Longitudinal slip of the driven rear tyres on the slip curve.
+    #[serde(default)]
+    pub tyre_slip: Option<SlipCurve>,
 }
 
 /// Compression strokes per crank revolution of the 4-cylinder four-stroke diesel.
@@ -230,6 +239,11 @@ pub struct Energy {
     /// Dissipated in the half-shafts' damping (effect driveline_compliance).
     #[serde(default)]
     pub shaft_damping_j: f64,
+    /// Dissipated by the driven tyres' slip (effect tyre_slip): the work of accelerating the
+    /// car's mass through the slipping contact, and the kinetic energy of the machines whose
+    /// speed a changed slip moved.
+    #[serde(default)]
+    pub tyre_slip_loss_j: f64,
     pub resistance_j: f64,
     pub kinetic_j: f64,
     pub potential_j: f64,
@@ -265,6 +279,12 @@ pub struct State {
     /// Crank angle modulo the pulsation period (effect engine_start_stop only).
     #[serde(default)]
     pub engine_crank_angle_rad: f64,
+    /// Slip of the driven rear tyres (effect tyre_slip only; signed like their force).
+    #[serde(default)]
+    pub rear_tyre_slip: f64,
+    /// Their wheel speed over `v / R_t`, minus 1 (0 without slip).
+    #[serde(default)]
+    pub wheel_speed_excess: f64,
 }
 
 /// Means over a communication interval (see [`PowerSplitBusPlant::take_interval_means`]).
@@ -326,6 +346,9 @@ pub struct Outputs {
     pub rolling_resistance_force_n: f64,
     /// Slope force `m g sin(theta)` with the grade profile included (positive uphill).
     pub grade_force_n: f64,
+    /// Slip of the driven rear tyres, `(w R_t - v) / max(|v|, |w R_t|)` (0 without effect
+    /// tyre_slip).
+    pub rear_tyre_slip: f64,
 }
 
 /// Source torques and related values at one state and input.
@@ -414,6 +437,9 @@ impl PowerSplitBusPlant {
                 return Err(format!("`engine_compression_torque` must be >= 0, got {a}"));
             }
         }
+        if let Some(c) = &p.effects.tyre_slip {
+            c.validate()?;
+        }
         if let Some(f) = p.effects.regen_fraction {
             if !(0.0..=1.0).contains(&f) {
                 return Err(format!("`regen_fraction` must be in 0..1, got {f}"));
@@ -470,6 +496,8 @@ impl PowerSplitBusPlant {
         &self.state
     }
     pub fn set_state(&mut self, state: State) {
+        self.split
+            .set_wheel_speed_factor(1.0 + state.wheel_speed_excess);
         self.state = state;
     }
     pub fn outputs(&self) -> &Outputs {
@@ -600,10 +628,12 @@ impl PowerSplitBusPlant {
         let ps = &self.split;
         let acc = ps.accelerations(&s, &pin);
         let sp = &self.params.split;
-        let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio;
+        // (With tyre slip the car moves at the wheels' speed over k.)
+        let k = ps.wheel_speed_factor();
+        let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio / k;
         let a_v = match sp.shaft_compliance {
             None => acc.ring_rad_s2 * r_over_i0,
-            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m,
+            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m / k,
         };
         let prev = self.state.out;
         let have_prev = self.state.evaluated && dt_s > 0.0;
@@ -695,6 +725,7 @@ impl PowerSplitBusPlant {
             aero_drag_force_n: road.aero_n,
             rolling_resistance_force_n: road.rolling_n,
             grade_force_n: grade_force,
+            rear_tyre_slip: self.state.rear_tyre_slip,
         };
         self.state.evaluated = true;
     }
@@ -747,6 +778,9 @@ impl PowerSplitBusPlant {
     /// is taken at the distance at the start of the step).
     pub fn step(&mut self, u: &Inputs, dt_s: f64) -> Result<(), String> {
         let u_now = self.with_grade_profile(u);
+        if self.params.effects.tyre_slip.is_some() && self.state.evaluated {
+            self.update_tyre_slip();
+        }
         self.step_effective(&u_now, dt_s)?;
         let u_next = self.with_grade_profile(u);
         self.evaluate(&u_next, dt_s);
@@ -763,6 +797,40 @@ impl PowerSplitBusPlant {
             *sum += x * dt_s;
         }
         Ok(())
+    }
+
+    /// Effect tyre_slip: the driven tyres take the slip that transmits the rear axle force of
+    /// the last evaluation, held over the coming step. The car's speed stays; the wheels, the
+    /// ring and the machines geared to it move to `k v / R_t`, and the kinetic energy that
+    /// moves is booked with the slip loss.
+    fn update_tyre_slip(&mut self) {
+        let Some(curve) = self.params.effects.tyre_slip else {
+            return;
+        };
+        let out = &self.state.out;
+        // The limit is mu W of the rear axle: the curve on a unit friction coefficient.
+        let slip = curve.steady_slip(out.rear_axle_force_n, out.rear_axle_limit_n, 1.0);
+        let v = out.vehicle_speed_m_s;
+        let k_new = if slip == 0.0 {
+            1.0
+        } else {
+            slip_factor(slip, v)
+        };
+        let k_old = self.split.wheel_speed_factor();
+        self.state.rear_tyre_slip = slip;
+        if k_new == k_old {
+            return;
+        }
+        let before = self.split.kinetic_energy_j(&self.state.split);
+        let s = &mut self.state.split;
+        let scale = k_new / k_old;
+        s.ring_speed_rad_s *= scale;
+        s.wheel_speed_rad_s *= scale;
+        self.split.set_wheel_speed_factor(k_new);
+        self.state.wheel_speed_excess = k_new - 1.0;
+        let after = self.split.kinetic_energy_j(&self.state.split);
+        self.state.energy.tyre_slip_loss_j += before - after;
+        self.state.energy.kinetic_j = after;
     }
 
     /// The step proper with the effective inputs; leaves the outputs to the caller.
@@ -841,13 +909,20 @@ impl PowerSplitBusPlant {
         }
         e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
         e.kinetic_j = ps.kinetic_energy_j(&s1);
+        if ps.wheel_speed_factor() != 1.0 {
+            // The equations of motion conserve the inertial energy (k m v^2 / 2 for the car);
+            // what it gains beyond the kinetic energy went through the slipping contact.
+            let inertial = ps.inertial_energy_j(&s1) - ps.inertial_energy_j(&s0);
+            e.tyre_slip_loss_j += inertial - (e.kinetic_j - ps.kinetic_energy_j(&s0));
+        }
         e.mechanical_residual_j = e.engine_work_j + e.mg1_work_j + e.mg2_work_j
             - (e.kinetic_j - self.state.initial_kinetic_j)
             - e.grade_work_j
             - e.resistance_j
             - e.brake_j
             - e.driveline_loss_j
-            - e.shaft_damping_j;
+            - e.shaft_damping_j
+            - e.tyre_slip_loss_j;
         if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
             // Exact first-order response to the ANN torque held over the step.
             let t = &mut self.state.engine_lag_torque_n_m;
@@ -1251,6 +1326,106 @@ mod tests {
         assert!(e.shaft_damping_j > 0.0);
         let work = e.engine_work_j + e.mg1_work_j + e.mg2_work_j;
         assert!(e.mechanical_residual_j.abs() < 1e-5 * work.abs(), "{e:?}");
+    }
+
+    #[test]
+    fn tyre_slip_turns_the_machines_faster_than_the_bus_and_the_ledger_closes() {
+        // EVT drive at 5 m/s on a 2 % slope with a soft slip curve (B 5): the driven tyres
+        // slip by the curve's slip for the rear axle force of the step before, the wheels,
+        // ring and MG2 turn at v / (R_t (1 - s)), a braking phase turns them at v (1 - |s|) / R_t,
+        // and the mechanical ledger, with the slip's loss, still closes.
+        let base = Params {
+            initial_engine_speed_rad_s: 120.0,
+            initial_vehicle_speed_m_s: 5.0,
+            ..Params::default()
+        };
+        let curve = SlipCurve {
+            stiffness_b: 5.0,
+            shape_c: 1.65,
+        };
+        let mut p = base.clone();
+        p.effects.tyre_slip = Some(curve);
+        let mut b = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let mut rigid = PowerSplitBusPlant::new(base, ann()).unwrap();
+        let drive = Inputs {
+            fuel_rate_command_kg_s: 0.005,
+            mg1_load: -0.35,
+            mg2_load: 0.4,
+            road_grade_rad: 0.02,
+            ..Default::default()
+        };
+        let brake = Inputs {
+            mg2_load: -0.3,
+            brake_pressure_pa: 2e5,
+            ..drive
+        };
+        let (r_t, i0) = (0.51, 4.88);
+        let (mut driving, mut braking) = (0, 0);
+        for k in 0..4000 {
+            let u = if k < 2500 { drive } else { brake };
+            let before = *b.outputs();
+            b.step(&u, 1e-3).unwrap();
+            rigid.step(&u, 1e-3).unwrap();
+            let o = b.outputs();
+            // The slip of this step is the curve's for the force of the last one, by hand:
+            // F / (mu W) = sin(C atan(B s)).
+            let ratio = before.rear_axle_force_n / before.rear_axle_limit_n;
+            if k > 0 && ratio.abs() < 0.9 {
+                let s_hand = (ratio.asin() / 1.65).tan() / 5.0;
+                assert!((o.rear_tyre_slip - s_hand).abs() < 1e-12, "k {k}");
+            }
+            let v = o.vehicle_speed_m_s;
+            let s = o.rear_tyre_slip;
+            let kin = if s * v > 0.0 {
+                driving += 1;
+                1.0 / (1.0 - s.abs())
+            } else {
+                braking += (s != 0.0) as usize;
+                1.0 - s.abs()
+            };
+            let w = v * kin / r_t;
+            assert!((o.wheel_speed_rad_s - w).abs() < 1e-9 * w.max(1.0), "k {k}");
+            assert!(
+                (o.ring_speed_rad_s - i0 * w).abs() < 1e-9 * w.max(1.0),
+                "k {k}"
+            );
+        }
+        assert!(driving > 2000 && braking > 1000, "{driving} {braking}");
+        // A few per cent of slip under 2 % of grade and MG2's drive.
+        let o = b.outputs();
+        assert!(
+            o.rear_tyre_slip < -0.005,
+            "braking slip {}",
+            o.rear_tyre_slip
+        );
+        // The same motion as rolling without slip, to within the slip's losses.
+        let (vs, vr) = (o.vehicle_speed_m_s, rigid.outputs().vehicle_speed_m_s);
+        assert!((vs - vr).abs() < 0.02 * vr, "{vs} vs {vr}");
+        let e = b.state().energy;
+        assert!(e.tyre_slip_loss_j > 0.0, "{e:?}");
+        let work = e.engine_work_j + e.mg1_work_j + e.mg2_work_j;
+        assert!(
+            e.mechanical_residual_j.abs() < 1e-3 * e.tyre_slip_loss_j,
+            "{e:?}"
+        );
+        assert!(e.mechanical_residual_j.abs() < 1e-5 * work.abs(), "{e:?}");
+        // The slip state travels with the FMU state.
+        let st = b.state().clone();
+        let mut c = PowerSplitBusPlant::new(b.params().clone(), ann()).unwrap();
+        c.set_state(st);
+        b.step(&brake, 1e-3).unwrap();
+        c.step(&brake, 1e-3).unwrap();
+        assert_eq!(b.outputs(), c.outputs());
+    }
+
+    #[test]
+    fn a_slip_curve_that_never_peaks_is_refused() {
+        let mut p = Params::default();
+        p.effects.tyre_slip = Some(SlipCurve {
+            stiffness_b: 10.0,
+            shape_c: 1.0,
+        });
+        assert!(PowerSplitBusPlant::new(p, ann()).is_err());
     }
 
     #[test]
