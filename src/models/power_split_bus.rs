@@ -375,6 +375,7 @@ impl Model for PowerSplitBus {
                 ("effect_driveline_losses", 1.0),
                 ("effect_engine_start_stop", 1.0),
                 ("effect_driveline_compliance", 1.0),
+                ("effect_tyre_slip", 1.0),
             ],
         ]
     }
