@@ -181,21 +181,32 @@ fn sweep_parallel_hev_tyre_slip_with_wheel_speeds_3_seeds() {
     );
 }
 
+/// What the PowerSplitBus closed-loop sets measure.
+const BUS_SIGNALS: [&str; 6] = [
+    "plant.vehicle_speed",
+    "plant.acceleration",
+    "plant.engine_speed",
+    "plant.mg1_speed",
+    "plant.battery_current",
+    "plant.battery_voltage",
+];
+
 #[test]
 #[ignore]
 fn sweep_power_split_bus_closed_loop_every_effect_3_seeds() {
+    closed_loop_sweep("bus", 3000..3003, "bus_tcrl", &BUS_SIGNALS, None);
+}
+
+/// The bus's tyre slip (a per cent or so under a city bus's accelerations) with the driven
+/// wheels' speed measured too: through MG1 and the engine alone it hardly shows.
+#[test]
+#[ignore]
+fn sweep_power_split_bus_tyre_slip_with_wheel_speed_3_seeds() {
     closed_loop_sweep(
-        "bus",
+        "bus-slip",
         3000..3003,
         "bus_tcrl",
-        &[
-            "plant.vehicle_speed",
-            "plant.acceleration",
-            "plant.engine_speed",
-            "plant.mg1_speed",
-            "plant.battery_current",
-            "plant.battery_voltage",
-        ],
-        None,
+        &[&BUS_SIGNALS[..], &["plant.wheel_speed"]].concat(),
+        Some(&["tyre_slip"]),
     );
 }
