@@ -655,7 +655,7 @@ fn mismatch_sensitivity(
 ) -> Result<Vec<Vec<f64>>, String> {
     let mut secant = |sign: f64| -> Result<Vec<Vec<f64>>, String> {
         let mut s = sets.to_vec();
-        let x = p.nominal * (1.0 + center + sign * MISMATCH_SECANT);
+        let x = secant_point(p, center, sign)?;
         s.push((p.name.clone(), format!("{x}")));
         let sim = runner
             .run(pb.m, &s)
@@ -672,13 +672,29 @@ fn mismatch_sensitivity(
             })
             .collect())
     };
-    let up = secant(1.0)?;
-    let down = secant(-1.0)?;
+    // Next to a bound (an efficiency of 0.98 mismatched by +2 %) only the inner secant exists.
+    let (up, down) = match (secant(1.0), secant(-1.0)) {
+        (Ok(u), Ok(d)) => (u, d),
+        (Ok(u), Err(_)) => (u.clone(), u),
+        (Err(_), Ok(d)) => (d.clone(), d),
+        (Err(e), Err(_)) => return Err(e),
+    };
     Ok(up
         .iter()
         .zip(&down)
         .map(|(u, d)| u.iter().zip(d).map(|(&a, &b)| minmod(a, b)).collect())
         .collect())
+}
+
+/// The value of `p` at relative mismatch `center` plus `sign` secant steps, if it lies within
+/// the parameter's range (an FMU refuses a value beyond it).
+fn secant_point(p: &FitParam, center: f64, sign: f64) -> Result<f64, String> {
+    let x = p.nominal * (1.0 + center + sign * MISMATCH_SECANT);
+    if (p.lo..=p.hi).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{} = {x} is outside [{}, {}]", p.name, p.lo, p.hi))
+    }
 }
 
 /// Points of the slice scan over an effect parameter's range (see the intervals in
@@ -2205,6 +2221,24 @@ mod tests {
         g[5] = f64::NAN;
         let z = sensor_lag(&t, &g, 0.5);
         assert!(z[5].is_nan() && (z[6] - y[6]).abs() < 0.2);
+    }
+
+    #[test]
+    fn mismatch_secants_stay_inside_the_parameter_range() {
+        // The bus's converter efficiency 0.98 at a +2 % mismatch: the outer secant point
+        // 0.98 x 1.025 = 1.0045 is beyond its maximum 1 (the FMU would refuse it), the inner
+        // one is used alone.
+        let p = FitParam {
+            name: "converter_efficiency".into(),
+            unit: None,
+            nominal: 0.98,
+            lo: 0.5,
+            hi: 1.0,
+        };
+        assert!(secant_point(&p, 0.02, 1.0).is_err());
+        let down = secant_point(&p, 0.02, -1.0).unwrap();
+        assert!((down - 0.98 * (1.0 + 0.02 - MISMATCH_SECANT)).abs() < 1e-15);
+        assert!(secant_point(&p, 0.0, 1.0).is_ok());
     }
 
     #[test]
