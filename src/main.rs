@@ -206,15 +206,8 @@ struct DiagnoseArgs {
     /// noise sigmas, linear beyond: a gear shift or engine start that a closed loop makes a
     /// few steps earlier or later than the vehicle does not steer the fit); auto = huber for
     /// --system, squares for --fmu.
-    #[arg(long, value_enum, default_value_t = LossArg::Auto)]
-    loss: LossArg,
-}
-
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-enum LossArg {
-    Auto,
-    Squares,
-    Huber,
+    #[arg(long, value_enum, default_value_t = hevfmu::analysis::diagnose::LossChoice::Auto)]
+    loss: hevfmu::analysis::diagnose::LossChoice,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -282,7 +275,7 @@ fn synth(a: SynthArgs) -> Result<(), String> {
 }
 
 fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
-    use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions, LossChoice};
+    use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
     quiet_logger();
     let o = DiagnoseOptions {
         fmu: a.fmu.unwrap_or_default(),
@@ -293,11 +286,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         threads: a.threads,
         candidates: a.candidates,
         mismatches: !a.no_mismatches,
-        loss: match a.loss {
-            LossArg::Auto => LossChoice::Auto,
-            LossArg::Squares => LossChoice::Squares,
-            LossArg::Huber => LossChoice::Huber,
-        },
+        loss: a.loss,
         ..Default::default()
     };
     let out = diagnose(&o)?;

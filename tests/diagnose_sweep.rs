@@ -9,7 +9,7 @@
 
 use hevfmu::analysis::sweep::{sweep, table, EffectRow, SweepOptions};
 mod common;
-use common::{system_ssd, vehicle_body_fmu};
+use common::{system_ssd, vehicle_body_fmu, GRADE_TABLE, PHEV_SIGNALS};
 use std::path::PathBuf;
 
 fn tmp(tag: &str) -> PathBuf {
@@ -18,13 +18,6 @@ fn tmp(tag: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
-
-/// A hilly route (distance_m:grade_rad) known to truth and nominal model alike, and on in both
-/// (the road_grade sets switch it off in the nominal model and scale it in the truth). On a
-/// flat road a rotating inertia is exactly a mass mismatch plus a rolling-coefficient
-/// mismatch that cancels the mass's rolling force: only slope forces, which scale with the
-/// mass and not with the inertia, tell them apart.
-const GRADE_TABLE: &str = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
 
 fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> SweepOptions {
     let dir = tmp(tag);
@@ -145,16 +138,6 @@ fn closed_loop_sweep(
     let _ = std::fs::remove_dir_all(&o.dir);
     check(&rows);
 }
-
-/// What the ParallelHev closed-loop sets measure.
-const PHEV_SIGNALS: [&str; 6] = [
-    "plant.vehicle_speed",
-    "plant.acceleration",
-    "plant.engine_speed",
-    "plant.battery_current",
-    "plant.battery_voltage",
-    "plant.motor1_current",
-];
 
 #[test]
 #[ignore]

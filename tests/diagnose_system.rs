@@ -7,13 +7,19 @@
 use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
-use common::system_ssd;
+use common::{system_ssd, GRADE_TABLE, PHEV_SIGNALS};
+
+/// An empty folder of this test process.
+fn fresh_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("hevfmu-diagnose-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
 
 #[test]
 fn closed_loop_battery_resistance_is_found_in_the_plant() {
-    let dir = std::env::temp_dir().join(format!("hevfmu-diagnose-system-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("system");
     let ssd = system_ssd(&dir, "hev12_iw");
     let nominal = vec![(
         "plant.effect_battery_resistance".to_string(),
@@ -103,31 +109,17 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
 /// truth with the held-out residual at the noise floor, and finds nothing on the clean twin.
 #[test]
 fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
-    let dir = std::env::temp_dir().join(format!("hevfmu-diagnose-lag-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("lag");
     let ssd = system_ssd(&dir, "hev12_iw");
-    // The sweep's hilly route (tests/diagnose_sweep.rs) and seed 2001 of its ParallelHev set.
+    // The sweep's hilly route and seed 2001 of its ParallelHev set (tests/diagnose_sweep.rs).
     let nominal: Vec<(String, String)> = [
-        (
-            "plant.grade_table",
-            "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0",
-        ),
+        ("plant.grade_table", GRADE_TABLE),
         ("plant.effect_road_grade", "true"),
         ("plant.effect_engine_lag", "false"),
     ]
     .map(|(k, v)| (k.to_string(), v.to_string()))
     .to_vec();
-    let signals = [
-        "plant.vehicle_speed",
-        "plant.acceleration",
-        "plant.engine_speed",
-        "plant.battery_current",
-        "plant.battery_voltage",
-        "plant.motor1_current",
-    ]
-    .map(String::from)
-    .to_vec();
+    let signals = PHEV_SIGNALS.map(String::from).to_vec();
     let truth_tau = 0.2900511979675578;
     let make = |name: &str, effect: Option<String>| {
         let csv = dir.join(name);

@@ -434,7 +434,7 @@ pub struct DiagnoseOptions {
 }
 
 /// The loss of every fit and test (see the module documentation, "Loss").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum LossChoice {
     /// Huber for a closed-loop system, squares for a lone FMU.
     #[default]

@@ -254,6 +254,9 @@ pub struct PowerSplit {
     /// Tyre slip of the driven wheels, quasi-static: wheel speed over `v / R_t` (1 without
     /// slip; see [`PowerSplit::set_wheel_speed_factor`]).
     wheel_speed_factor: f64,
+    /// Its reciprocal, set with it: the mass matrix, speeds and jerks of every RK4 stage
+    /// multiply by it (exactly 1 without slip) instead of dividing.
+    rolling_ratio: f64,
 }
 
 const V_REG_M_S: f64 = 0.05;
@@ -347,6 +350,7 @@ impl PowerSplit {
         Ok(Self {
             params,
             wheel_speed_factor: 1.0,
+            rolling_ratio: 1.0,
         })
     }
 
@@ -355,6 +359,7 @@ impl PowerSplit {
         Self {
             params: PowerSplitParams::default(),
             wheel_speed_factor: 1.0,
+            rolling_ratio: 1.0,
         }
     }
 
@@ -374,6 +379,12 @@ impl PowerSplit {
     /// every road-load torque stays the force times `R_t`. 1 is the rigid rolling of the paper.
     pub fn set_wheel_speed_factor(&mut self, k: f64) {
         self.wheel_speed_factor = k;
+        self.rolling_ratio = 1.0 / k;
+    }
+
+    /// `1 / k`: the car's speed over the driven wheels' `w R_t`.
+    pub fn rolling_ratio(&self) -> f64 {
+        self.rolling_ratio
     }
 
     pub fn wheel_speed_factor(&self) -> f64 {
@@ -384,7 +395,7 @@ impl PowerSplit {
     pub fn output_inertia(&self) -> f64 {
         let p = &self.params;
         let i0 = p.final_drive_ratio;
-        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / self.wheel_speed_factor / i0
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg * self.rolling_ratio / i0
             + p.wheel_count * p.tyre_inertia_kg_m2 / i0
             + p.ring1_inertia_kg_m2 * i0
             + (p.mg2_inertia_kg_m2 + p.sun2_inertia_kg_m2) * (1.0 + p.k2).powi(2) * i0
@@ -395,7 +406,7 @@ impl PowerSplit {
     /// (`i0` times its share of `I'_o`).
     pub fn wheel_side_inertia(&self) -> f64 {
         let p = &self.params;
-        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg / self.wheel_speed_factor
+        p.wheel_radius_m * p.wheel_radius_m * p.mass_kg * self.rolling_ratio
             + p.wheel_count * p.tyre_inertia_kg_m2
     }
 
@@ -465,7 +476,7 @@ impl PowerSplit {
 
     /// Vehicle speed `v = w_r R_t / (i0 k)`.
     pub fn vehicle_speed_m_s(&self, s: &PowerSplitState) -> f64 {
-        self.wheel_speed_rad_s(s) * self.params.wheel_radius_m / self.wheel_speed_factor
+        self.wheel_speed_rad_s(s) * self.params.wheel_radius_m * self.rolling_ratio
     }
 
     /// Ring speed for a vehicle speed.
@@ -481,7 +492,7 @@ impl PowerSplit {
         brake_torque_n_m: f64,
     ) -> (f64, f64) {
         let p = &self.params;
-        let dv_dwr = p.wheel_radius_m / p.final_drive_ratio / self.wheel_speed_factor;
+        let dv_dwr = p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let v = ring_speed_rad_s * dv_dwr;
         let a = v.abs();
         let (fr, dfr) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
@@ -501,7 +512,7 @@ impl PowerSplit {
     /// motion, with the same sign regularisation).
     pub fn road_load_forces_n(&self, ring_speed_rad_s: f64) -> RoadLoad {
         let p = &self.params;
-        let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio / self.wheel_speed_factor;
+        let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let a = v.abs();
         let (fr, _) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
         let (fw, _) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
@@ -778,10 +789,13 @@ impl PowerSplit {
         let dts = c.stiffness_n_m_per_rad * (s.ring_speed_rad_s / i0 - s.wheel_speed_rad_s)
             + c.damping_n_m_s_per_rad * (a.ring_rad_s2 / i0 - a.wheel_rad_s2);
         let (_, dtf_dwr) = self.resistance_torque_n_m(s.wheel_speed_rad_s * i0, u.brake_torque_n_m);
-        let k = self.wheel_speed_factor;
-        let v = s.wheel_speed_rad_s * p.wheel_radius_m / k;
+        let rho = self.rolling_ratio;
+        let v = s.wheel_speed_rad_s * p.wheel_radius_m * rho;
         let dtf = dtf_dwr * a.wheel_rad_s2 * i0 + (v / V_REG_M_S).tanh() * r.brake_n_m_s;
-        Some(p.wheel_radius_m / k * (dts - dtf - wheel_load_rate_n_m_s) / self.wheel_side_inertia())
+        Some(
+            p.wheel_radius_m * rho * (dts - dtf - wheel_load_rate_n_m_s)
+                / self.wheel_side_inertia(),
+        )
     }
 
     /// Coefficient of `d^2 w_r/dt^2` on the left of eq. (16) (ERRATA form).
@@ -861,9 +875,8 @@ impl PowerSplit {
 
     /// Vehicle jerk, eq. (15): `j = (d^2 w_r/dt^2) R_t / (i0 k)`.
     pub fn vehicle_jerk_m_s3(&self, ring_jerk_rad_s3: f64) -> f64 {
-        ring_jerk_rad_s3 * self.params.wheel_radius_m
-            / self.params.final_drive_ratio
-            / self.wheel_speed_factor
+        ring_jerk_rad_s3 * self.params.wheel_radius_m / self.params.final_drive_ratio
+            * self.rolling_ratio
     }
 }
 

@@ -629,11 +629,11 @@ impl PowerSplitBusPlant {
         let acc = ps.accelerations(&s, &pin);
         let sp = &self.params.split;
         // (With tyre slip the car moves at the wheels' speed over k.)
-        let k = ps.wheel_speed_factor();
-        let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio / k;
+        let rho = ps.rolling_ratio();
+        let r_over_i0 = sp.wheel_radius_m / sp.final_drive_ratio * rho;
         let a_v = match sp.shaft_compliance {
             None => acc.ring_rad_s2 * r_over_i0,
-            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m / k,
+            Some(_) => acc.wheel_rad_s2 * sp.wheel_radius_m * rho,
         };
         let prev = self.state.out;
         let have_prev = self.state.evaluated && dt_s > 0.0;
@@ -811,11 +811,8 @@ impl PowerSplitBusPlant {
         // The limit is mu W of the rear axle: the curve on a unit friction coefficient.
         let slip = curve.steady_slip(out.rear_axle_force_n, out.rear_axle_limit_n, 1.0);
         let v = out.vehicle_speed_m_s;
-        let k_new = if slip == 0.0 {
-            1.0
-        } else {
-            slip_factor(slip, v)
-        };
+        // (No slip gives exactly 1.)
+        let k_new = slip_factor(slip, v);
         let k_old = self.split.wheel_speed_factor();
         self.state.rear_tyre_slip = slip;
         if k_new == k_old {

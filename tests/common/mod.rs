@@ -229,3 +229,20 @@ fn this_build_cdylib() -> PathBuf {
     }
     lib
 }
+
+/// A hilly route (distance_m:grade_rad) known to truth and nominal model alike, and on in both
+/// (the road_grade sets switch it off in the nominal model and scale it in the truth). On a
+/// flat road a rotating inertia is exactly a mass mismatch plus a rolling-coefficient
+/// mismatch that cancels the mass's rolling force: only slope forces, which scale with the
+/// mass and not with the inertia, tell them apart.
+pub const GRADE_TABLE: &str = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
+
+/// What the ParallelHev closed-loop sets measure.
+pub const PHEV_SIGNALS: [&str; 6] = [
+    "plant.vehicle_speed",
+    "plant.acceleration",
+    "plant.engine_speed",
+    "plant.battery_current",
+    "plant.battery_voltage",
+    "plant.motor1_current",
+];
