@@ -25,6 +25,16 @@ if ! have_libclang; then
   apt_install libclang-dev
 fi
 
+# --pgo (scripts/demo.sh): an llvm-profdata new enough for this rustc's raw profiles, for the
+# profile-guided build (packaging/build.sh --pgo); Debian 12's newest is llvm-19. Without one
+# the build goes on without a profile.
+if [ "${1:-}" = "--pgo" ] && ! compgen -G '/usr/lib/llvm-19/bin/llvm-profdata' >/dev/null &&
+  ! compgen -G '/usr/lib/llvm-2[0-9]/bin/llvm-profdata' >/dev/null &&
+  ! compgen -G "$(rustc --print sysroot)/lib/rustlib/*/bin/llvm-profdata" >/dev/null; then
+  echo "setup: installing llvm-19 (llvm-profdata for the profile-guided build)"
+  apt_install llvm-19 || echo "setup: llvm-19 not available; the build will go without a profile"
+fi
+
 if ! command -v chromium >/dev/null 2>&1; then
   echo "setup: installing chromium (the HTML reports are checked in a real browser)"
   apt_install chromium
