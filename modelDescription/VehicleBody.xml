@@ -118,7 +118,7 @@
     <ScalarVariable name="speed" valueReference="15" description="Vehicle speed (negative = rolling backwards)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="acceleration" valueReference="16" description="Vehicle acceleration dv/dt" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="acceleration" valueReference="16" description="Vehicle acceleration: the mean dv/dt over the last communication step (as an averaging accelerometer reports; it moves continuously with the instant the vehicle comes to rest), the instantaneous value before the first step" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
     <ScalarVariable name="jerk" valueReference="17" description="Jerk: filtered derivative of the acceleration" causality="output" variability="continuous" initial="calculated">

@@ -697,6 +697,13 @@ fn secant_point(p: &FitParam, center: f64, sign: f64) -> Result<f64, String> {
     }
 }
 
+/// Gauss-Newton passes over the mismatches at most: after the first optimum each pass
+/// re-centres the simulation on the mismatches found and takes their sensitivities there.
+pub const MAX_MISMATCH_PASSES: usize = 5;
+/// From the third pass on, the passes stop once the re-centred run's SSR and the linearised
+/// one differ by at most this (noise variances: half a white-noise sample).
+pub const RECENTRE_TOLERANCE: f64 = 0.5;
+
 /// Points of the slice scan over an effect parameter's range (see the intervals in
 /// `fit_candidate`).
 pub const SCAN_POINTS: usize = 32;
@@ -1282,7 +1289,7 @@ fn fit_candidate(
         j
     };
     let mut jac = DMatrix::zeros(rv.len(), nt);
-    let passes = if nn > 0 { 2 } else { 1 };
+    let passes = if nn > 0 { MAX_MISMATCH_PASSES } else { 1 };
     // The slices of the last valley check (one per parameter, from the final optimum): the
     // intervals below reuse them.
     let mut slices: Vec<Vec<(f64, f64)>> = Vec::new();
@@ -1293,6 +1300,7 @@ fn fit_candidate(
             }
             if pass >= 1 {
                 // Re-centre: simulate with the mismatches found, sensitivities there.
+                let linear_ssr = ssr;
                 *base.borrow_mut() = th[np + ns..].to_vec();
                 let x = to_x(&th[..np]);
                 let lags = lags_of(&th);
@@ -1318,6 +1326,13 @@ fn fit_candidate(
                         (rv, rfull, sim) = (r2, rf2, s2);
                     }
                     None => break,
+                }
+                // The linearised mismatches agree with the real run at the optimum: done.
+                // They need not: a secant over +-0.5 % is no tangent where a stop, which
+                // clamps the speed at zero, moves with the parameter, and the linear model's
+                // optimum then lies off the real one (an SSR 30 noise variances short).
+                if pass >= 2 && (linear_ssr - ssr).abs() <= RECENTRE_TOLERANCE {
+                    break;
                 }
             }
             for _ in 0..20 {

@@ -16,6 +16,13 @@ pub struct VehicleBody {
     #[serde(default)]
     effects: BodyEffects,
     acceleration_m_s2: f64,
+    /// The mean acceleration over the last communication step, (v(t) - v(t - h)) / h: the
+    /// `acceleration` output once a step was taken. A point value jumps when the vehicle comes
+    /// to rest just before or just after the output instant, so a fit of any parameter that
+    /// moves the stop by a millisecond would see a 30-sigma step in one sample; the mean moves
+    /// continuously with the stop (and is what an averaging accelerometer reports).
+    #[serde(default)]
+    mean_acceleration_m_s2: Option<f64>,
     jerk_m_s3: f64,
 }
 
@@ -133,6 +140,7 @@ impl Model for VehicleBody {
             ..Default::default()
         };
         self.jerk_m_s3 = 0.0;
+        self.mean_acceleration_m_s2 = None;
         let u = inputs(s, &self.effects, 0.0, log);
         self.acceleration_m_s2 = if self.effects.extended() {
             p.extended_initial(&self.effects, &mut self.state, &u);
@@ -146,6 +154,26 @@ impl Model for VehicleBody {
 
     fn max_internal_step_s(&self, s: &Store) -> f64 {
         s[v::INTERNAL_STEP_S]
+    }
+
+    fn step_n(
+        &mut self,
+        s: &mut Store,
+        time_s: f64,
+        dt_s: f64,
+        n: u64,
+        log: &mut dyn Log,
+    ) -> Result<(), (u64, StepError)> {
+        let speed_before_m_s = self.state.speed_m_s;
+        for i in 0..n {
+            self.step(s, time_s + dt_s * i as f64, dt_s, log)
+                .map_err(|e| (i, e))?;
+        }
+        if n > 0 {
+            self.mean_acceleration_m_s2 =
+                Some((self.state.speed_m_s - speed_before_m_s) / (dt_s * n as f64));
+        }
+        Ok(())
     }
 
     fn step(
@@ -216,7 +244,7 @@ impl Model for VehicleBody {
             f.brake_n
         };
         s[v::SPEED_M_S] = st.speed_m_s;
-        s[v::ACCELERATION_M_S2] = a;
+        s[v::ACCELERATION_M_S2] = self.mean_acceleration_m_s2.unwrap_or(a);
         s[v::JERK_M_S3] = self.jerk_m_s3;
         s[v::DISTANCE_M] = st.distance_m;
         s[v::TRACTIVE_FORCE_N] = f.tractive_n;
@@ -299,6 +327,63 @@ mod tests {
             .zip(b)
             .map(|(x, y)| (x[k] - y[k]).abs())
             .fold(0.0, f64::max)
+    }
+
+    /// One communication step of `h_s` (as the FMI layer makes it: 1 ms sub-steps) from
+    /// `speed_m_s` under `brake_n_m`; returns (speed, acceleration output).
+    fn brake_one_step(speed_m_s: f64, brake_n_m: f64, h_s: f64) -> (f64, f64) {
+        let mut m = VehicleBody::instantiate(&Resources::default()).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        let mut log = NullLog::default();
+        s[v::INITIAL_SPEED_M_S] = speed_m_s;
+        s[v::BRAKE_TORQUE_N_M] = brake_n_m;
+        m.initialize(&mut s, &mut log).unwrap();
+        m.update_outputs(&mut s, &mut log);
+        let n = (h_s / 1e-3).round() as u64;
+        m.step_n(&mut s, 0.0, h_s / n as f64, n, &mut log).unwrap();
+        m.update_outputs(&mut s, &mut log);
+        (s[v::SPEED_M_S], s[v::ACCELERATION_M_S2])
+    }
+
+    #[test]
+    fn acceleration_is_the_mean_over_the_step_and_continuous_in_when_the_car_stops() {
+        // Before any step: the instantaneous value, F/m.
+        let mut m = VehicleBody::instantiate(&Resources::default()).unwrap();
+        let mut s = Store::with_start_values(&INFO);
+        let mut log = NullLog::default();
+        s[v::INITIAL_SPEED_M_S] = 10.0;
+        s[v::BRAKE_TORQUE_N_M] = 600.0;
+        m.initialize(&mut s, &mut log).unwrap();
+        m.update_outputs(&mut s, &mut log);
+        let a0 = params(&s).acceleration(&m.state, &inputs(&s, &m.effects, 0.0, &mut log));
+        assert!(a0 < -1.0);
+        assert_eq!(s[v::ACCELERATION_M_S2], a0);
+        // Moving all step: (v1 - v0) / h.
+        let (v1, a) = brake_one_step(10.0, 600.0, 0.1);
+        assert!((a - (v1 - 10.0) / 0.1).abs() < 1e-12);
+        // Comes to rest inside the step: -v0 / h, not 0 and not the deceleration.
+        let (v1, a) = brake_one_step(0.05, 600.0, 0.1);
+        assert_eq!(v1, 0.0);
+        assert!((a + 0.05 / 0.1).abs() < 1e-12);
+        // The stop moving across the output instant moves the output by a little only:
+        // starting speeds that stop just before and just after t = h.
+        let decel = -brake_one_step(0.2, 600.0, 0.001).1;
+        // The starting speed that comes to rest exactly at t = h, by bisection.
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if brake_one_step(mid, 600.0, 0.1).0 == 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let v_edge = lo;
+        let (vb, ab) = brake_one_step(v_edge * (1.0 - 1e-4), 600.0, 0.1);
+        let (va, aa) = brake_one_step(v_edge * (1.0 + 1e-4), 600.0, 0.1);
+        assert_eq!(vb, 0.0);
+        assert!(va > 0.0);
+        assert!((aa - ab).abs() < 1e-3 * decel, "{aa} {ab} {decel}");
     }
 
     #[test]

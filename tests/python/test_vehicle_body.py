@@ -44,8 +44,15 @@ def test_coast_down_from_20_m_s_matches_the_closed_form(vehicle_body, f1):
     a, b, c, m_eq = coast_down.coefficients(p)
     np.testing.assert_allclose(res["rolling_resistance_force"], a + c * res["speed"], rtol=1e-12)
     np.testing.assert_allclose(res["aero_drag_force"], b * res["speed"] ** 2, rtol=1e-12)
-    np.testing.assert_allclose(
-        res["acceleration"], -(a + c * res["speed"] + b * res["speed"] ** 2) / m_eq, rtol=1e-9)
+    # acceleration: the mean over each communication step, (v(t) - v(t - h)) / h, which is
+    # the closed form's acceleration at mid-step; the instantaneous value before the first step
+    inst = -(a + c * res["speed"] + b * res["speed"] ** 2) / m_eq
+    assert res["acceleration"][0] == pytest.approx(inst[0], rel=1e-9)
+    np.testing.assert_allclose(res["acceleration"][1:],
+                               np.diff(res["speed"]) / np.diff(res["time"]), rtol=1e-9)
+    v_mid = coast_down.analytic_speed(p, 20.0, res["time"][1:] - 0.005)
+    np.testing.assert_allclose(res["acceleration"][1:],
+                               -(a + c * v_mid + b * v_mid ** 2) / m_eq, rtol=1e-6)
 
 
 def test_coast_down_stops_at_the_predicted_time_and_stays_held(vehicle_body):
