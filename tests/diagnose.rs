@@ -249,3 +249,52 @@ fn mismatches_of_other_parameters_are_fitted_not_credited_to_the_effect() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two sweep sets (hilly route, aero_drag hidden, seeds 1008 and 1009) whose drag intervals
+/// missed the truth: in 1009 a stop that a drag 0.0001 m2 higher moved before a sample instant
+/// put a 20-sigma step into that sample's point acceleration (now the step's mean), and in
+/// 1008 two Gauss-Newton passes over the mismatches left the fit 40 noise variances above the
+/// real optimum (now re-centred until the linearisation agrees).
+#[test]
+fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
+    let dir = tmp("aero-walls");
+    let fmu = vehicle_body_fmu(&dir);
+    let sets = vec![
+        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
+        ("effect_road_grade".to_string(), "true".to_string()),
+        ("effect_aero_drag".to_string(), "false".to_string()),
+    ];
+    for (seed, truth) in [(1008, 0.9372090811341691), (1009, 0.33233089530195986)] {
+        let csv = dir.join(format!("a{seed}.csv"));
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some(SECTION),
+            seed,
+            effect: Some(format!("aero_drag=drag_area:{truth}")),
+            sets: sets.clone(),
+            signals: ["speed", "acceleration", "distance", "wheel_speed"]
+                .map(String::from)
+                .to_vec(),
+            out: csv.clone(),
+            ..Default::default()
+        })
+        .unwrap();
+        let out = diagnose(&DiagnoseOptions {
+            fmu: fmu.clone(),
+            measurements: csv,
+            sets: sets.clone(),
+            candidates: vec!["aero_drag".into()],
+            ..Default::default()
+        })
+        .unwrap();
+        let e = &out.diagnosis.ranking[0].parameters["drag_area"];
+        assert!(
+            e.ci_low <= truth && truth <= e.ci_high,
+            "seed {seed}: {truth} not in [{}, {}] (fit {})",
+            e.ci_low,
+            e.ci_high,
+            e.value
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
