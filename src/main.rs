@@ -321,6 +321,13 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             ps.join("; ")
         );
     }
+    if !d.indistinguishable_from_top.is_empty() {
+        println!(
+            "the held-out data cannot tell {} from: {}",
+            d.ranking[0].candidate,
+            d.indistinguishable_from_top.join(", ")
+        );
+    }
     if let Some(ap) = &d.apply {
         println!("applied {}:", ap.candidate);
         for s in &ap.signals {

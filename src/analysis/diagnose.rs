@@ -351,6 +351,9 @@ pub struct FitDetail {
     pub removed_beyond_tolerance_sigma: f64,
     pub significant: bool,
     pub material: bool,
+    /// Vuong's statistic of this candidate against the top one on the held-out samples (how
+    /// many standard errors its held-out SSR lies above the top's); None for the top itself.
+    pub vuong_z_vs_top: Option<f64>,
     pub error: Option<String>,
 }
 
@@ -392,6 +395,12 @@ pub struct Applied {
 pub struct Diagnosis {
     pub verdict: String,
     pub ranking: Vec<Ranked>,
+    /// Candidates the held-out data cannot tell from the top one: significant and material
+    /// themselves, their held-out SSR within [`VUONG_Z`] standard errors of the top's (the
+    /// same physics by another name, such as an extra wheel inertia and the wheels' inertia
+    /// parameter). Empty on a "none" verdict.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub indistinguishable_from_top: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub apply: Option<Applied>,
 }
@@ -928,6 +937,18 @@ impl Problem<'_> {
         }
         v
     }
+    /// The weighed held-out residuals, signal by signal (as [`Self::ssr`] sums them).
+    fn heldout_values(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> Vec<f64> {
+        let mut v = Vec::new();
+        for (rs, ms) in r.iter().zip(mask) {
+            for (i, x) in rs.iter().enumerate() {
+                if ms[i] && !self.train[i] {
+                    v.push(if x.is_finite() { self.robust(*x) } else { 1e3 });
+                }
+            }
+        }
+        v
+    }
     fn ssr(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> (f64, usize) {
         let mut s = 0.0;
         let mut n = 0;
@@ -982,6 +1003,35 @@ struct FitOut {
     ranked: Ranked,
     detail: FitDetail,
     sets: Vec<(String, String)>,
+    /// The weighed, normalised held-out residuals in a fixed order (for the comparison with
+    /// the top candidate).
+    heldout: Vec<f64>,
+}
+
+/// Standard errors (Vuong's statistic) by which a candidate's held-out SSR must exceed the
+/// top's for the data to tell them apart (two-sided 5 %).
+pub const VUONG_Z: f64 = 1.96;
+
+/// Vuong's statistic for non-nested models on paired samples: the sum of `b^2 - a^2` over its
+/// standard error, the per-sample variance scaled by `n / n_eff` for correlated residuals.
+/// Positive: `b` fits worse. Identical residuals give 0.
+fn vuong_z(a: &[f64], b: &[f64], n_over_neff: f64) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return 0.0;
+    }
+    let l: Vec<f64> = a.iter().zip(b).map(|(x, y)| y * y - x * x).collect();
+    let sum: f64 = l.iter().sum();
+    let mean = sum / n as f64;
+    let var = l.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+    let se = (n as f64 * var * n_over_neff.max(1.0)).sqrt();
+    if se > 0.0 {
+        sum / se
+    } else if sum > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    }
 }
 
 /// Fit one candidate and judge it on the held-out samples.
@@ -1573,6 +1623,7 @@ fn fit_candidate(
             heldout_ssr_null: h0,
             removed_beyond_tolerance_sigma: 0.0,
             significant: false,
+            vuong_z_vs_top: None,
             material: false,
             error: None,
         },
@@ -1588,6 +1639,7 @@ fn fit_candidate(
             }
             sets
         },
+        heldout: pb.heldout_values(&rfull, mask),
     })
 }
 
@@ -1997,9 +2049,23 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
         _ => "none".to_string(),
     };
+    // Which of the others the held-out data cannot tell from the top.
+    let mut indistinguishable = Vec::new();
+    if let Some((top, rest)) = fits.split_first_mut() {
+        let ratio =
+            top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
+        for f in rest.iter_mut() {
+            let z = vuong_z(&top.heldout, &f.heldout, ratio);
+            f.detail.vuong_z_vs_top = Some(z);
+            if verdict != "none" && f.detail.significant && f.detail.material && z < VUONG_Z {
+                indistinguishable.push(f.ranked.candidate.clone());
+            }
+        }
+    }
     let mut diagnosis = Diagnosis {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
+        indistinguishable_from_top: indistinguishable,
         apply: None,
     };
     let mut after = None;
@@ -2236,6 +2302,25 @@ mod tests {
         g[5] = f64::NAN;
         let z = sensor_lag(&t, &g, 0.5);
         assert!(z[5].is_nan() && (z[6] - y[6]).abs() < 0.2);
+    }
+
+    #[test]
+    fn vuong_statistic_tells_a_worse_fit_from_an_equal_one() {
+        let mut g = crate::analysis::stats::Rng::new(7);
+        let a: Vec<f64> = (0..2000).map(|_| g.normal()).collect();
+        // The same residuals: nothing to tell.
+        assert_eq!(vuong_z(&a, &a, 1.0), 0.0);
+        // The same predictions up to a millionth of a sigma: far inside the threshold.
+        let same: Vec<f64> = a.iter().map(|x| x + 1e-6).collect();
+        assert!(vuong_z(&a, &same, 1.0).abs() < VUONG_Z);
+        // A prediction off by a fifth of a sigma everywhere: the SSR grows by 0.04 n = 80
+        // noise variances, its standard error is 0.4 sqrt(n) = 18, so z is about 4.5 (+-1).
+        let worse: Vec<f64> = a.iter().map(|x| x + 0.2).collect();
+        let z = vuong_z(&a, &worse, 1.0);
+        assert!(z > 3.0, "{z}");
+        // Correlated residuals (n / n_eff = 16) quarter the statistic: no longer told apart.
+        assert!((vuong_z(&a, &worse, 16.0) - z / 4.0).abs() < 1e-12);
+        assert!(vuong_z(&a, &worse, 16.0) < VUONG_Z);
     }
 
     #[test]

@@ -217,6 +217,35 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
          A finding needs p &lt; 0.01 / candidates, explained &ge; 50 % and a removed RMS of at \
          least one noise &sigma;.</p>",
     );
+    if let Some(top) = r.ranking.first() {
+        if !r.indistinguishable_from_top.is_empty() {
+            let others: Vec<String> = r
+                .indistinguishable_from_top
+                .iter()
+                .map(|n| {
+                    let z = d
+                        .details
+                        .iter()
+                        .find(|x| &x.candidate == n)
+                        .and_then(|x| x.vuong_z_vs_top)
+                        .map(|z| format!(" (z = {z:.2})"))
+                        .unwrap_or_default();
+                    format!("<b>{}</b>{z}", escape(n))
+                })
+                .collect();
+            let _ = write!(
+                h,
+                "<p class=\"warn\">The held-out data cannot tell <b>{}</b> from {}: each is \
+                 significant and material on its own, and their held-out sums of squares differ \
+                 by less than 1.96 standard errors (Vuong's test on the paired samples). They may \
+                 be the same physics under two names, or the record lacks the operating points \
+                 that would separate them; a measurement that sees one without the other \
+                 decides.</p>",
+                escape(&top.candidate),
+                others.join(", ")
+            );
+        }
+    }
     if let Some(a) = &r.apply {
         let _ = write!(
             h,
