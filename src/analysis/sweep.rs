@@ -438,14 +438,19 @@ pub fn table(rows: &[EffectRow]) -> String {
     );
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {:.0} % | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.effect,
             pct(r.ranked_first, r.sets),
             pct(r.found, r.sets),
             pct(r.clean_none, r.sets),
             pct(r.apply_reduction_ok, r.sets - r.invisible),
             pct(r.within_floor_ok, r.sets - r.invisible),
-            100.0 * r.median_reduction,
+            // No visible set: no reduction to take the median of.
+            if r.median_reduction.is_finite() {
+                format!("{:.0} %", 100.0 * r.median_reduction)
+            } else {
+                "-".to_string()
+            },
             pct(r.ci_covered, r.ci_total),
             r.invisible
         ));
@@ -456,6 +461,42 @@ pub fn table(rows: &[EffectRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_row_without_visible_sets_shows_dashes_not_nan() {
+        let invisible = EffectRow {
+            effect: "tyre_slip".into(),
+            sets: 2,
+            ranked_first: 2,
+            found: 1,
+            clean_none: 2,
+            invisible: 2,
+            median_reduction: f64::NAN,
+            ci_covered: 3,
+            ci_total: 3,
+            ..Default::default()
+        };
+        let visible = EffectRow {
+            effect: "aero_drag".into(),
+            sets: 1,
+            ranked_first: 1,
+            found: 1,
+            clean_none: 1,
+            apply_reduction_ok: 1,
+            within_floor_ok: 1,
+            median_reduction: 0.834,
+            ci_covered: 1,
+            ci_total: 1,
+            ..Default::default()
+        };
+        let t = table(&[invisible, visible]);
+        assert!(!t.contains("NaN"), "{t}");
+        assert!(
+            t.contains("| tyre_slip | 100 % (2/2) | 50 % (1/2) | 100 % (2/2) | - | - | - | 100 % (3/3) | 2 |"),
+            "{t}"
+        );
+        assert!(t.contains("| 83 % |"), "{t}");
+    }
 
     #[test]
     fn truth_values_are_away_from_the_start() {
