@@ -298,3 +298,79 @@ fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Seed 1006 of the driveline_losses sweep: with every sample the loss constant comes out at
+/// 18.62 [18.32, 18.85] N m for a truth of 19.19 (the search ends in a local minimum of the
+/// faceted sum of squares along the constant, the rolling coefficient and the mass; see
+/// `near_standstill`). With the samples within 1 s of a standstill left out, both intervals
+/// cover the truth; a set without a speed column, or a window out of range, is an error.
+#[test]
+fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
+    let dir = tmp("exclude-stops");
+    let fmu = vehicle_body_fmu(&dir);
+    let sets = vec![
+        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
+        ("effect_road_grade".to_string(), "true".to_string()),
+        ("effect_driveline_losses".to_string(), "false".to_string()),
+    ];
+    let (c0, c1) = (19.192652823426904, 0.031128364108963576);
+    let synth_with = |signals: &[&str], out: &std::path::Path| {
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some(SECTION),
+            seed: 1006,
+            effect: Some(format!(
+                "driveline_losses=driveline_loss_constant:{c0},driveline_loss_fraction:{c1}"
+            )),
+            sets: sets.clone(),
+            signals: signals.iter().map(|s| s.to_string()).collect(),
+            out: out.to_path_buf(),
+            ..Default::default()
+        })
+        .unwrap();
+    };
+    let csv = dir.join("losses1006.csv");
+    synth_with(&["speed", "acceleration", "distance", "wheel_speed"], &csv);
+    let options = |measurements: PathBuf, w: f64| DiagnoseOptions {
+        fmu: fmu.clone(),
+        measurements,
+        sets: sets.clone(),
+        candidates: vec!["driveline_losses".into()],
+        exclude_stops_s: Some(w),
+        ..Default::default()
+    };
+    let out = diagnose(&options(csv.clone(), 1.0)).unwrap();
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.contains("within 1 s of a standstill")),
+        "{:?}",
+        out.warnings
+    );
+    let r = &out.diagnosis.ranking[0];
+    assert_eq!(r.candidate, "driveline_losses");
+    for (name, truth) in [
+        ("driveline_loss_constant", c0),
+        ("driveline_loss_fraction", c1),
+    ] {
+        let e = &r.parameters[name];
+        assert!(
+            e.ci_low <= truth && truth <= e.ci_high,
+            "{name}: {truth} not in [{}, {}] (fit {})",
+            e.ci_low,
+            e.ci_high,
+            e.value
+        );
+    }
+    let err = diagnose(&options(csv, 11.0))
+        .err()
+        .expect("a window of 11 s is refused");
+    assert!(err.contains("--exclude-stops 11"), "{err}");
+    let no_speed = dir.join("nospeed.csv");
+    synth_with(&["acceleration", "wheel_speed"], &no_speed);
+    let err = diagnose(&options(no_speed, 1.0))
+        .err()
+        .expect("no speed column is refused");
+    assert!(err.contains("needs a measured speed column"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

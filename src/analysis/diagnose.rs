@@ -440,6 +440,47 @@ pub struct DiagnoseOptions {
     pub mismatches: bool,
     /// How the residuals are weighed (see "Loss").
     pub loss: LossChoice,
+    /// Leave out of the fits and tests the samples within this many seconds of a standstill
+    /// (measured speed below [`STOP_SPEED_M_S`]); None keeps every sample. See
+    /// [`near_standstill`].
+    pub exclude_stops_s: Option<f64>,
+}
+
+/// Below this measured speed the vehicle counts as standing [m/s].
+pub const STOP_SPEED_M_S: f64 = 0.3;
+
+/// The longest window `exclude_stops_s` accepts [s].
+pub const MAX_EXCLUDE_STOPS_S: f64 = 10.0;
+
+/// Per sample: within `window_s` of a sample whose `speed` is below [`STOP_SPEED_M_S`] in
+/// magnitude (NaN speeds are gaps, not stops). Linear in the samples.
+///
+/// Why a user may want these samples out: at a stop the speed clamps at zero, and the instant
+/// a vehicle comes to rest moves with every resistive parameter. For a lone plant fitted
+/// with the small mismatches the sum of squares then has several local minima tens of noise
+/// variances apart along the near-collinear constant forces (a constant driveline loss, the
+/// rolling coefficient and the mass), and where the search ends depends on the base it
+/// linearises about; the constant came out short of the truth, its interval missing it.
+/// Without the samples near the stops the same fits land on the truth, with wider intervals.
+pub fn near_standstill(time: &[f64], speed: &[f64], window_s: f64) -> Vec<bool> {
+    let n = time.len().min(speed.len());
+    let stopped = |i: usize| speed[i].abs() < STOP_SPEED_M_S;
+    let mut near = vec![false; time.len()];
+    let mut last = f64::NEG_INFINITY;
+    for i in 0..n {
+        if stopped(i) {
+            last = time[i];
+        }
+        near[i] = time[i] - last <= window_s;
+    }
+    let mut next = f64::INFINITY;
+    for i in (0..n).rev() {
+        if stopped(i) {
+            next = time[i];
+        }
+        near[i] |= next - time[i] <= window_s;
+    }
+    near
 }
 
 /// The loss of every fit and test (see the module documentation, "Loss").
@@ -480,6 +521,7 @@ impl Default for DiagnoseOptions {
             alpha: ALPHA,
             mismatches: true,
             loss: LossChoice::Auto,
+            exclude_stops_s: None,
         }
     }
 }
@@ -1902,10 +1944,47 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .collect();
     let pb = pb;
     let r0 = pb.residuals(&sim0, &pb.lag0);
-    let mask: Vec<Vec<bool>> = r0
+    let mut mask: Vec<Vec<bool>> = r0
         .iter()
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
+    if let Some(w) = o.exclude_stops_s {
+        if !(w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w)) {
+            return Err(format!(
+                "--exclude-stops {w}: expected seconds in [0, {MAX_EXCLUDE_STOPS_S}]"
+            ));
+        }
+        let speed = m
+            .compared()
+            .find(|c| {
+                let v = c.name.rsplit('.').next().unwrap_or(&c.name);
+                v == "speed" || v == "vehicle_speed"
+            })
+            .ok_or_else(|| {
+                format!(
+                    "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",
+                    m.file
+                )
+            })?;
+        let near = near_standstill(&m.time, &speed.values, w);
+        let out = near.iter().filter(|&&b| b).count();
+        for mk in mask.iter_mut() {
+            for (x, &b) in mk.iter_mut().zip(&near) {
+                *x &= !b;
+            }
+        }
+        if mask.iter().all(|mk| !mk.iter().any(|&x| x)) {
+            return Err(format!(
+                "--exclude-stops {w}: every sample of {} lies within {w} s of a standstill",
+                m.file
+            ));
+        }
+        warnings.push(format!(
+            "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests",
+            m.time.len(),
+            speed.name
+        ));
+    }
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
     }
@@ -2216,6 +2295,35 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn samples_near_a_standstill_are_marked_on_both_sides() {
+        let t: Vec<f64> = (0..12).map(|i| i as f64 * 0.5).collect();
+        //            0.0  0.5  1.0  1.5  2.0  2.5  3.0  3.5  4.0  4.5  5.0  5.5
+        let v = [
+            5.0,
+            5.0,
+            5.0,
+            5.0,
+            0.1,
+            0.0,
+            4.0,
+            5.0,
+            5.0,
+            f64::NAN,
+            5.0,
+            -0.2,
+        ];
+        let near = near_standstill(&t, &v, 1.0);
+        let want = [
+            false, false, true, true, true, true, true, true, false, true, true, true,
+        ];
+        assert_eq!(near, want);
+        // No window: only the standing samples themselves.
+        let only = near_standstill(&t, &v, 0.0);
+        assert_eq!(only.iter().filter(|&&b| b).count(), 3);
+        assert!(only[4] && only[5] && only[11]);
+    }
 
     fn problem(m: &Measurements, huber: Option<f64>) -> Problem<'_> {
         Problem {
