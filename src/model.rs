@@ -132,11 +132,7 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         n: u64,
         log: &mut dyn Log,
     ) -> Result<(), (u64, StepError)> {
-        for i in 0..n {
-            self.step(s, time_s + dt_s * i as f64, dt_s, log)
-                .map_err(|e| (i, e))?;
-        }
-        Ok(())
+        step_each(self, s, time_s, dt_s, n, log)
     }
     /// Write the outputs that follow from the state and the present inputs.
     fn update_outputs(&mut self, s: &mut Store, log: &mut dyn Log);
@@ -220,4 +216,22 @@ fn clamp_input_and_warn(
     }
     log.warn_once(key, &format!("{key} {x} {unit} clamped to {lo}..{hi}"));
     x.clamp(lo, hi)
+}
+
+/// `n` calls of [`Model::step`], the `i`-th from `time_s + dt_s * i`; a failure names the step
+/// it happened in. The default [`Model::step_n`], and the building block of overrides that add
+/// bookkeeping around the same sub-steps.
+pub fn step_each<M: Model>(
+    m: &mut M,
+    s: &mut Store,
+    time_s: f64,
+    dt_s: f64,
+    n: u64,
+    log: &mut dyn Log,
+) -> Result<(), (u64, StepError)> {
+    for i in 0..n {
+        m.step(s, time_s + dt_s * i as f64, dt_s, log)
+            .map_err(|e| (i, e))?;
+    }
+    Ok(())
 }

@@ -21,6 +21,35 @@ fn tmp(tag: &str) -> PathBuf {
 /// The first 200 s of UDDS (two hills with stops), sampled at 10 Hz.
 const SECTION: (f64, f64) = (0.0, 200.0);
 
+/// The sweeps' VehicleBody signals.
+const SWEEP_SIGNALS: [&str; 4] = ["speed", "acceleration", "distance", "wheel_speed"];
+
+/// The sweeps' configuration: the hilly route on in truth and model, `effect` off in the model.
+fn hilly_sets(effect: &str) -> Vec<(String, String)> {
+    vec![
+        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
+        ("effect_road_grade".to_string(), "true".to_string()),
+        (format!("effect_{effect}"), "false".to_string()),
+    ]
+}
+
+/// A sweep set as `sweep` makes it: SECTION of UDDS on the hilly route, `effect` (NAME=params)
+/// hidden in the truth, `signals` measured.
+fn hilly_set(fmu: &Path, out: &Path, seed: u64, effect: &str, signals: &[&str]) {
+    let name = effect.split('=').next().unwrap();
+    synth(&SynthOptions {
+        fmu: fmu.to_path_buf(),
+        section: Some(SECTION),
+        seed,
+        effect: Some(effect.to_string()),
+        sets: hilly_sets(name),
+        signals: signals.iter().map(|s| s.to_string()).collect(),
+        out: out.to_path_buf(),
+        ..Default::default()
+    })
+    .unwrap();
+}
+
 struct Case {
     verdict: String,
     top: String,
@@ -259,26 +288,11 @@ fn mismatches_of_other_parameters_are_fitted_not_credited_to_the_effect() {
 fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
     let dir = tmp("aero-walls");
     let fmu = vehicle_body_fmu(&dir);
-    let sets = vec![
-        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
-        ("effect_road_grade".to_string(), "true".to_string()),
-        ("effect_aero_drag".to_string(), "false".to_string()),
-    ];
+    let sets = hilly_sets("aero_drag");
     for (seed, truth) in [(1008, 0.9372090811341691), (1009, 0.33233089530195986)] {
         let csv = dir.join(format!("a{seed}.csv"));
-        synth(&SynthOptions {
-            fmu: fmu.clone(),
-            section: Some(SECTION),
-            seed,
-            effect: Some(format!("aero_drag=drag_area:{truth}")),
-            sets: sets.clone(),
-            signals: ["speed", "acceleration", "distance", "wheel_speed"]
-                .map(String::from)
-                .to_vec(),
-            out: csv.clone(),
-            ..Default::default()
-        })
-        .unwrap();
+        let effect = format!("aero_drag=drag_area:{truth}");
+        hilly_set(&fmu, &csv, seed, &effect, &SWEEP_SIGNALS);
         let out = diagnose(&DiagnoseOptions {
             fmu: fmu.clone(),
             measurements: csv,
@@ -308,29 +322,12 @@ fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
 fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     let dir = tmp("exclude-stops");
     let fmu = vehicle_body_fmu(&dir);
-    let sets = vec![
-        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
-        ("effect_road_grade".to_string(), "true".to_string()),
-        ("effect_driveline_losses".to_string(), "false".to_string()),
-    ];
+    let sets = hilly_sets("driveline_losses");
     let (c0, c1) = (19.192652823426904, 0.031128364108963576);
-    let synth_with = |signals: &[&str], out: &std::path::Path| {
-        synth(&SynthOptions {
-            fmu: fmu.clone(),
-            section: Some(SECTION),
-            seed: 1006,
-            effect: Some(format!(
-                "driveline_losses=driveline_loss_constant:{c0},driveline_loss_fraction:{c1}"
-            )),
-            sets: sets.clone(),
-            signals: signals.iter().map(|s| s.to_string()).collect(),
-            out: out.to_path_buf(),
-            ..Default::default()
-        })
-        .unwrap();
-    };
+    let effect =
+        format!("driveline_losses=driveline_loss_constant:{c0},driveline_loss_fraction:{c1}");
     let csv = dir.join("losses1006.csv");
-    synth_with(&["speed", "acceleration", "distance", "wheel_speed"], &csv);
+    hilly_set(&fmu, &csv, 1006, &effect, &SWEEP_SIGNALS);
     let options = |measurements: PathBuf, w: f64| DiagnoseOptions {
         fmu: fmu.clone(),
         measurements,
@@ -367,7 +364,13 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         .expect("a window of 11 s is refused");
     assert!(err.contains("--exclude-stops 11"), "{err}");
     let no_speed = dir.join("nospeed.csv");
-    synth_with(&["acceleration", "wheel_speed"], &no_speed);
+    hilly_set(
+        &fmu,
+        &no_speed,
+        1006,
+        &effect,
+        &["acceleration", "wheel_speed"],
+    );
     let err = diagnose(&options(no_speed, 1.0))
         .err()
         .expect("no speed column is refused");

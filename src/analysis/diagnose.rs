@@ -962,30 +962,29 @@ impl Problem<'_> {
     /// index set from the nominal run: a sample that becomes non-finite counts as a large
     /// residual).
     fn train_vector(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> DVector<f64> {
-        DVector::from_vec(self.train_values(r, mask, |x| self.robust(x)))
+        DVector::from_vec(self.values(r, mask, true, |x| self.robust(x)))
     }
     /// [`Self::train_vector`] without the loss's weighing (for sensitivities).
     fn train_raw(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> Vec<f64> {
-        self.train_values(r, mask, |x| x)
-    }
-    fn train_values(&self, r: &[Vec<f64>], mask: &[Vec<bool>], f: impl Fn(f64) -> f64) -> Vec<f64> {
-        let mut v = Vec::new();
-        for (rs, ms) in r.iter().zip(mask) {
-            for (i, x) in rs.iter().enumerate() {
-                if ms[i] && self.train[i] {
-                    v.push(if x.is_finite() { f(*x) } else { 1e3 });
-                }
-            }
-        }
-        v
+        self.values(r, mask, true, |x| x)
     }
     /// The weighed held-out residuals, signal by signal (as [`Self::ssr`] sums them).
     fn heldout_values(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> Vec<f64> {
+        self.values(r, mask, false, |x| self.robust(x))
+    }
+    /// The training (`train`) or held-out samples of `r` inside `mask`, through `f`.
+    fn values(
+        &self,
+        r: &[Vec<f64>],
+        mask: &[Vec<bool>],
+        train: bool,
+        f: impl Fn(f64) -> f64,
+    ) -> Vec<f64> {
         let mut v = Vec::new();
         for (rs, ms) in r.iter().zip(mask) {
             for (i, x) in rs.iter().enumerate() {
-                if ms[i] && !self.train[i] {
-                    v.push(if x.is_finite() { self.robust(*x) } else { 1e3 });
+                if ms[i] && self.train[i] == train {
+                    v.push(if x.is_finite() { f(*x) } else { 1e3 });
                 }
             }
         }
@@ -1956,10 +1955,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         }
         let speed = m
             .compared()
-            .find(|c| {
-                let v = c.name.rsplit('.').next().unwrap_or(&c.name);
-                v == "speed" || v == "vehicle_speed"
-            })
+            .find(|c| super::compare::is_speed(&c.name))
             .ok_or_else(|| {
                 format!(
                     "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",

@@ -165,10 +165,7 @@ impl Model for VehicleBody {
         log: &mut dyn Log,
     ) -> Result<(), (u64, StepError)> {
         let speed_before_m_s = self.state.speed_m_s;
-        for i in 0..n {
-            self.step(s, time_s + dt_s * i as f64, dt_s, log)
-                .map_err(|e| (i, e))?;
-        }
+        crate::model::step_each(self, s, time_s, dt_s, n, log)?;
         if n > 0 {
             self.mean_acceleration_m_s2 =
                 Some((self.state.speed_m_s - speed_before_m_s) / (dt_s * n as f64));

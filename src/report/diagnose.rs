@@ -237,12 +237,13 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
                 h,
                 "<p class=\"warn\">The held-out data cannot tell <b>{}</b> from {}: each is \
                  significant and material on its own, and their held-out sums of squares differ \
-                 by less than 1.96 standard errors (Vuong's test on the paired samples). They may \
+                 by less than {} standard errors (Vuong's test on the paired samples). They may \
                  be the same physics under two names, or the record lacks the operating points \
                  that would separate them; a measurement that sees one without the other \
                  decides.</p>",
                 escape(&top.candidate),
-                others.join(", ")
+                others.join(", "),
+                crate::analysis::diagnose::VUONG_Z
             );
         }
     }
