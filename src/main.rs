@@ -209,12 +209,13 @@ struct DiagnoseArgs {
     #[arg(long, value_enum, default_value_t = hevfmu::analysis::diagnose::LossChoice::Auto)]
     loss: hevfmu::analysis::diagnose::LossChoice,
     /// Leave out of the fits and tests the samples within SECONDS of a standstill (measured
-    /// speed below 0.3 m/s): where a stop's instant moves with every resistive parameter the
+    /// speed below 0.3 m/s): where a stop's instant moves with every resistive parameter, the
     /// fit of constant forces (driveline loss constant, rolling coefficients) can end short of
-    /// the truth; without these samples it does not, at the price of wider intervals. Off by
-    /// default.
-    #[arg(long, value_name = "SECONDS")]
-    exclude_stops: Option<f64>,
+    /// the truth; without these samples it does not, at the price of wider intervals. auto =
+    /// 1 s for a lone FMU whose measurements have a speed column, every sample for --system;
+    /// off keeps every sample.
+    #[arg(long, value_name = "auto|off|SECONDS", default_value_t = hevfmu::analysis::diagnose::StopExclusion::Auto)]
+    exclude_stops: hevfmu::analysis::diagnose::StopExclusion,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -294,7 +295,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         candidates: a.candidates,
         mismatches: !a.no_mismatches,
         loss: a.loss,
-        exclude_stops_s: a.exclude_stops,
+        exclude_stops: a.exclude_stops,
         ..Default::default()
     };
     let out = diagnose(&o)?;

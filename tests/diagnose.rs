@@ -5,7 +5,7 @@
 //! The seed sweeps (20 seeds each, success rates printed) are `#[ignore]`d; run them with
 //! `cargo test --release --test diagnose -- --ignored --nocapture`.
 
-use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions, StopExclusion};
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
 use common::vehicle_body_fmu;
@@ -313,11 +313,12 @@ fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Seed 1006 of the driveline_losses sweep: with every sample the loss constant comes out at
-/// 18.62 [18.32, 18.85] N m for a truth of 19.19 (the search ends in a local minimum of the
-/// faceted sum of squares along the constant, the rolling coefficient and the mass; see
-/// `near_standstill`). With the samples within 1 s of a standstill left out, both intervals
-/// cover the truth; a set without a speed column, or a window out of range, is an error.
+/// Seed 1006 of the driveline_losses sweep: with every sample (`--exclude-stops off`) the loss
+/// constant comes out at 18.62 [18.32, 18.85] N m for a truth of 19.19 (the search ends in a
+/// local minimum of the faceted sum of squares along the constant, the rolling coefficient and
+/// the mass; see `near_standstill`). By default a lone plant's fits leave out the samples
+/// within 1 s of a standstill, and both intervals cover the truth; a set without a speed
+/// column, or a window out of range, is an error when a window is asked for explicitly.
 #[test]
 fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     let dir = tmp("exclude-stops");
@@ -328,15 +329,21 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         format!("driveline_losses=driveline_loss_constant:{c0},driveline_loss_fraction:{c1}");
     let csv = dir.join("losses1006.csv");
     hilly_set(&fmu, &csv, 1006, &effect, &SWEEP_SIGNALS);
-    let options = |measurements: PathBuf, w: f64| DiagnoseOptions {
+    let options = |measurements: PathBuf, exclude_stops: StopExclusion| DiagnoseOptions {
         fmu: fmu.clone(),
         measurements,
         sets: sets.clone(),
         candidates: vec!["driveline_losses".into()],
-        exclude_stops_s: Some(w),
+        exclude_stops,
         ..Default::default()
     };
-    let out = diagnose(&options(csv.clone(), 1.0)).unwrap();
+    let covers = |out: &hevfmu::analysis::diagnose::DiagnoseOutcome, name: &str, truth: f64| {
+        let r = &out.diagnosis.ranking[0];
+        assert_eq!(r.candidate, "driveline_losses");
+        let e = &r.parameters[name];
+        (e.ci_low <= truth && truth <= e.ci_high, e.clone())
+    };
+    let out = diagnose(&options(csv.clone(), StopExclusion::Auto)).unwrap();
     assert!(
         out.warnings
             .iter()
@@ -344,22 +351,26 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         "{:?}",
         out.warnings
     );
-    let r = &out.diagnosis.ranking[0];
-    assert_eq!(r.candidate, "driveline_losses");
     for (name, truth) in [
         ("driveline_loss_constant", c0),
         ("driveline_loss_fraction", c1),
     ] {
-        let e = &r.parameters[name];
+        let (ok, e) = covers(&out, name, truth);
         assert!(
-            e.ci_low <= truth && truth <= e.ci_high,
+            ok,
             "{name}: {truth} not in [{}, {}] (fit {})",
-            e.ci_low,
-            e.ci_high,
-            e.value
+            e.ci_low, e.ci_high, e.value
         );
     }
-    let err = diagnose(&options(csv, 11.0))
+    let all = diagnose(&options(csv.clone(), StopExclusion::Off)).unwrap();
+    assert!(!all.warnings.iter().any(|w| w.contains("standstill")));
+    let (ok, e) = covers(&all, "driveline_loss_constant", c0);
+    assert!(
+        !ok,
+        "with every sample the constant was expected short of {c0}: {} [{}, {}]",
+        e.value, e.ci_low, e.ci_high
+    );
+    let err = diagnose(&options(csv, StopExclusion::Within(11.0)))
         .err()
         .expect("a window of 11 s is refused");
     assert!(err.contains("--exclude-stops 11"), "{err}");
@@ -371,9 +382,11 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         &effect,
         &["acceleration", "wheel_speed"],
     );
-    let err = diagnose(&options(no_speed, 1.0))
+    let err = diagnose(&options(no_speed.clone(), StopExclusion::Within(1.0)))
         .err()
         .expect("no speed column is refused");
     assert!(err.contains("needs a measured speed column"), "{err}");
+    let auto = diagnose(&options(no_speed, StopExclusion::Auto)).unwrap();
+    assert!(!auto.warnings.iter().any(|w| w.contains("standstill")));
     let _ = std::fs::remove_dir_all(&dir);
 }

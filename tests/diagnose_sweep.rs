@@ -39,13 +39,13 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
         threads: 0,
         dir,
         verbose: true,
-        exclude_stops_s: None,
+        exclude_stops: Default::default(),
     }
 }
 
 /// `HEVFMU_SWEEP_SEEDS=N` (default 10), `HEVFMU_SWEEP_FIRST_SEED=S`, `HEVFMU_SWEEP_EFFECTS=a,b`
 /// and `HEVFMU_SWEEP_THREADS=T` (default: every core) size a run by hand;
-/// `HEVFMU_SWEEP_EXCLUDE_STOPS=SECONDS` diagnoses with `--exclude-stops`.
+/// `HEVFMU_SWEEP_EXCLUDE_STOPS=auto|off|SECONDS` diagnoses with `--exclude-stops`.
 fn sized(mut o: SweepOptions) -> SweepOptions {
     let number = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<u64>().ok());
     if let Some(s) = number("HEVFMU_SWEEP_FIRST_SEED") {
@@ -58,7 +58,9 @@ fn sized(mut o: SweepOptions) -> SweepOptions {
         o.threads = t as usize;
     }
     if let Ok(w) = std::env::var("HEVFMU_SWEEP_EXCLUDE_STOPS") {
-        o.exclude_stops_s = w.parse().ok();
+        o.exclude_stops = w
+            .parse()
+            .expect("HEVFMU_SWEEP_EXCLUDE_STOPS: auto, off or seconds");
     }
     if let Ok(e) = std::env::var("HEVFMU_SWEEP_EFFECTS") {
         o.effects = Some(e.split(',').map(String::from).collect());

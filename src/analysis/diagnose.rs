@@ -440,16 +440,75 @@ pub struct DiagnoseOptions {
     pub mismatches: bool,
     /// How the residuals are weighed (see "Loss").
     pub loss: LossChoice,
-    /// Leave out of the fits and tests the samples within this many seconds of a standstill
-    /// (measured speed below [`STOP_SPEED_M_S`]); None keeps every sample. See
-    /// [`near_standstill`].
-    pub exclude_stops_s: Option<f64>,
+    /// Which samples near a standstill are left out of the fits and tests (see
+    /// [`StopExclusion`] and [`near_standstill`]).
+    pub exclude_stops: StopExclusion,
 }
+
+/// Which samples near a standstill the fits and tests leave out.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum StopExclusion {
+    /// [`DEFAULT_EXCLUDE_STOPS_S`] for a lone FMU whose measurements have a speed column;
+    /// every sample for a closed-loop system (whose stops are also engine stops and gear
+    /// changes, swept too thinly to change its default) and for sets without a speed.
+    #[default]
+    Auto,
+    /// Every sample.
+    Off,
+    /// The samples within this many seconds of a standstill; an error without a speed column.
+    Within(f64),
+}
+
+impl std::str::FromStr for StopExclusion {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "auto" => Ok(StopExclusion::Auto),
+            "off" | "none" => Ok(StopExclusion::Off),
+            t => match t.parse::<f64>() {
+                Ok(w) if w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w) => {
+                    Ok(StopExclusion::Within(w))
+                }
+                _ => Err(format!(
+                    "--exclude-stops {t}: expected auto, off or seconds in [0, {MAX_EXCLUDE_STOPS_S}]"
+                )),
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for StopExclusion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopExclusion::Auto => write!(f, "auto"),
+            StopExclusion::Off => write!(f, "off"),
+            StopExclusion::Within(w) => write!(f, "{w}"),
+        }
+    }
+}
+
+impl StopExclusion {
+    /// The window to apply [s] and whether it was asked for explicitly (an explicit window
+    /// without a speed column is an error; the automatic one is then skipped).
+    pub fn window(self, closed_loop: bool) -> Option<(f64, bool)> {
+        match self {
+            StopExclusion::Auto if closed_loop => None,
+            StopExclusion::Auto => Some((DEFAULT_EXCLUDE_STOPS_S, false)),
+            StopExclusion::Off => None,
+            StopExclusion::Within(w) => Some((w, true)),
+        }
+    }
+}
+
+/// The window [`StopExclusion::Auto`] leaves out around each standstill of a lone plant [s]:
+/// over the VehicleBody sweep (seeds 1005-1009, every effect) it lifted the interval coverage
+/// from 48/55 to 55/55 with every other criterion unchanged.
+pub const DEFAULT_EXCLUDE_STOPS_S: f64 = 1.0;
 
 /// Below this measured speed the vehicle counts as standing [m/s].
 pub const STOP_SPEED_M_S: f64 = 0.3;
 
-/// The longest window `exclude_stops_s` accepts [s].
+/// The longest window [`StopExclusion::Within`] accepts [s].
 pub const MAX_EXCLUDE_STOPS_S: f64 = 10.0;
 
 /// Per sample: within `window_s` of a sample whose `speed` is below [`STOP_SPEED_M_S`] in
@@ -521,7 +580,7 @@ impl Default for DiagnoseOptions {
             alpha: ALPHA,
             mismatches: true,
             loss: LossChoice::Auto,
-            exclude_stops_s: None,
+            exclude_stops: StopExclusion::Auto,
         }
     }
 }
@@ -1947,39 +2006,42 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .iter()
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
-    if let Some(w) = o.exclude_stops_s {
-        if !(w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w)) {
+    let speed = m.compared().find(|c| super::compare::is_speed(&c.name));
+    match (o.exclude_stops.window(o.system.is_some()), speed) {
+        (None, _) | (Some((_, false)), None) => {}
+        (Some((w, true)), _) if !(w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w)) => {
             return Err(format!(
                 "--exclude-stops {w}: expected seconds in [0, {MAX_EXCLUDE_STOPS_S}]"
             ));
         }
-        let speed = m
-            .compared()
-            .find(|c| super::compare::is_speed(&c.name))
-            .ok_or_else(|| {
-                format!(
-                    "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",
-                    m.file
-                )
-            })?;
-        let near = near_standstill(&m.time, &speed.values, w);
-        let out = near.iter().filter(|&&b| b).count();
-        for mk in mask.iter_mut() {
-            for (x, &b) in mk.iter_mut().zip(&near) {
-                *x &= !b;
-            }
-        }
-        if mask.iter().all(|mk| !mk.iter().any(|&x| x)) {
+        (Some((_, true)), None) => {
             return Err(format!(
-                "--exclude-stops {w}: every sample of {} lies within {w} s of a standstill",
+                "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",
                 m.file
             ));
         }
-        warnings.push(format!(
-            "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests",
-            m.time.len(),
-            speed.name
-        ));
+        (Some((w, _)), Some(speed)) => {
+            let near = near_standstill(&m.time, &speed.values, w);
+            let out = near.iter().filter(|&&b| b).count();
+            for mk in mask.iter_mut() {
+                for (x, &b) in mk.iter_mut().zip(&near) {
+                    *x &= !b;
+                }
+            }
+            if mask.iter().all(|mk| !mk.iter().any(|&x| x)) {
+                return Err(format!(
+                    "--exclude-stops {w}: every sample of {} lies within {w} s of a standstill",
+                    m.file
+                ));
+            }
+            if out > 0 {
+                warnings.push(format!(
+                    "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests (--exclude-stops off keeps them)",
+                    m.time.len(),
+                    speed.name
+                ));
+            }
+        }
     }
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
@@ -2291,6 +2353,25 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stop_exclusion_parses_and_defaults_per_kind_of_target() {
+        use StopExclusion::*;
+        assert_eq!("auto".parse::<StopExclusion>(), Ok(Auto));
+        assert_eq!("off".parse::<StopExclusion>(), Ok(Off));
+        assert_eq!(" 2.5 ".parse::<StopExclusion>(), Ok(Within(2.5)));
+        for bad in ["11", "-1", "NaN", "inf", "soon", ""] {
+            let e = bad.parse::<StopExclusion>().unwrap_err();
+            assert!(e.contains("expected auto, off or seconds"), "{bad}: {e}");
+        }
+        assert_eq!(Auto.window(false), Some((DEFAULT_EXCLUDE_STOPS_S, false)));
+        assert_eq!(Auto.window(true), None);
+        assert_eq!(Off.window(false), None);
+        assert_eq!(Within(2.0).window(true), Some((2.0, true)));
+        for x in [Auto, Off, Within(0.5)] {
+            assert_eq!(x.to_string().parse::<StopExclusion>(), Ok(x));
+        }
+    }
 
     #[test]
     fn samples_near_a_standstill_are_marked_on_both_sides() {

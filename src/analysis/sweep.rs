@@ -68,8 +68,8 @@ pub struct SweepOptions {
     pub dir: PathBuf,
     /// Print one line per set to stderr.
     pub verbose: bool,
-    /// Passed to every diagnosis (`DiagnoseOptions::exclude_stops_s`).
-    pub exclude_stops_s: Option<f64>,
+    /// Passed to every diagnosis (`DiagnoseOptions::exclude_stops`).
+    pub exclude_stops: super::diagnose::StopExclusion,
 }
 
 /// One measurement set with a hidden effect, and its clean twin.
@@ -223,7 +223,7 @@ pub fn run_set(
         sets: sets.clone(),
         apply: true,
         threads: o.threads,
-        exclude_stops_s: o.exclude_stops_s,
+        exclude_stops: o.exclude_stops,
         ..Default::default()
     })?
     .diagnosis;
@@ -297,7 +297,7 @@ pub fn run_set(
         sets,
         apply: false,
         threads: o.threads,
-        exclude_stops_s: o.exclude_stops_s,
+        exclude_stops: o.exclude_stops,
         ..Default::default()
     })?
     .diagnosis;
