@@ -73,6 +73,16 @@
 //! a polarisation voltage that the null had mimicked by a 0.6 s lag on the voltage sensor
 //! looked worse near its truth than in a wrong valley.
 //!
+//! # Stops
+//! At a standstill the speed clamps at zero, and the instant a vehicle comes to rest moves
+//! with every resistive parameter: the sum of squares becomes faceted along the near-collinear
+//! constant forces (a constant driveline loss, the rolling coefficient, the mass), and a search
+//! linearised about one base can end tens of noise variances above the best one, short of the
+//! truth. So a lone FMU's fits and tests leave out the samples within
+//! [`DEFAULT_EXCLUDE_STOPS_S`] of a standstill ([`StopExclusion`], `--exclude-stops`; the
+//! simulation still runs over the whole record and `--apply`'s metrics cover every sample). A
+//! closed loop keeps them by default.
+//!
 //! # Training and held-out data
 //! The record is cut into [`BLOCKS`] equal blocks of time; the even ones train, the odd ones are
 //! held out. (The simulation always runs over the whole record; the split chooses which samples
