@@ -362,8 +362,15 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
             e.ci_low, e.ci_high, e.value
         );
     }
+    let left = out.stops_left_out.as_ref().expect("recorded");
+    assert_eq!((left.window_s, left.speed_signal.as_str()), (1.0, "speed"));
+    assert!(left.samples_left_out > left.samples / 5 && left.samples_left_out < left.samples / 2);
+    write_outputs(&out, &dir.join("d")).unwrap();
+    let html = std::fs::read_to_string(dir.join("d/report.html")).unwrap();
+    assert!(html.contains("within 1 s of a standstill"));
     let all = diagnose(&options(csv.clone(), StopExclusion::Off)).unwrap();
     assert!(!all.warnings.iter().any(|w| w.contains("standstill")));
+    assert!(all.stops_left_out.is_none());
     let (ok, e) = covers(&all, "driveline_loss_constant", c0);
     assert!(
         !ok,

@@ -427,6 +427,18 @@ pub struct DiagnoseOutcome {
     pub train: Vec<bool>,
     /// The Huber threshold the fits used [noise sigmas]; None: least squares.
     pub huber_threshold_sigma: Option<f64>,
+    /// The samples near a standstill left out of the fits and tests; None: every sample.
+    pub stops_left_out: Option<StopsLeftOut>,
+}
+
+/// What `--exclude-stops` left out.
+#[derive(Clone, Debug, Serialize)]
+pub struct StopsLeftOut {
+    pub window_s: f64,
+    /// The measured column that told the standstills.
+    pub speed_signal: String,
+    pub samples_left_out: usize,
+    pub samples: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -2017,6 +2029,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .map(|r| r.iter().map(|x| x.is_finite()).collect())
         .collect();
     let speed = m.compared().find(|c| super::compare::is_speed(&c.name));
+    let mut stops_left_out = None;
     match (o.exclude_stops.window(o.system.is_some()), speed) {
         (None, _) | (Some((_, false)), None) => {}
         (Some((w, true)), _) if !(w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w)) => {
@@ -2044,6 +2057,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     m.file
                 ));
             }
+            stops_left_out = Some(StopsLeftOut {
+                window_s: w,
+                speed_signal: speed.name.clone(),
+                samples_left_out: out,
+                samples: m.time.len(),
+            });
             if out > 0 {
                 warnings.push(format!(
                     "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests (--exclude-stops off keeps them)",
@@ -2247,6 +2266,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         after,
         train,
         huber_threshold_sigma: pb.huber,
+        stops_left_out,
     })
 }
 
@@ -2350,6 +2370,7 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
             Some(c) => serde_json::json!({"kind": "huber", "threshold_sigma": c}),
             None => serde_json::json!({"kind": "squares"}),
         },
+        "stops_left_out": out.stops_left_out,
         "candidates": out.details,
         "warnings": out.warnings,
     });

@@ -127,7 +127,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
     let _ = write!(
         h,
         "<p class=\"note\">Fitted signals (noise &sigma;): {}. Training: even tenths of the \
-         record, held out: odd tenths. Loss: {}.</p>",
+         record, held out: odd tenths. Loss: {}.{}</p>",
         escape(
             &d.fitted_signals
                 .iter()
@@ -142,6 +142,18 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
                 num(c)
             ),
             None => "least squares".to_string(),
+        },
+        match &d.stops_left_out {
+            Some(x) => format!(
+                " Left out of fits and tests: the {} of {} samples within {} s of a standstill \
+                 ({} below {} m/s; <code>--exclude-stops off</code> keeps them).",
+                x.samples_left_out,
+                x.samples,
+                num(x.window_s),
+                escape(&x.speed_signal),
+                num(crate::analysis::diagnose::STOP_SPEED_M_S)
+            ),
+            None => String::new(),
         }
     );
     h.push_str(
