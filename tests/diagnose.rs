@@ -397,3 +397,44 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     assert!(!auto.warnings.iter().any(|w| w.contains("standstill")));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A record that mostly stands (UDDS starts with 20 s at rest): the automatic window would
+/// leave out too much of it and keeps every sample, saying so; an explicit window still
+/// applies.
+#[test]
+fn a_record_that_mostly_stands_keeps_every_sample_unless_asked() {
+    let dir = tmp("mostly-standing");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("idle.csv");
+    synth(&SynthOptions {
+        fmu: fmu.clone(),
+        section: Some((0.0, 30.0)),
+        seed: 5,
+        out: csv.clone(),
+        ..Default::default()
+    })
+    .unwrap();
+    let run = |exclude_stops| {
+        diagnose(&DiagnoseOptions {
+            fmu: fmu.clone(),
+            measurements: csv.clone(),
+            candidates: vec!["mass".into()],
+            exclude_stops,
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let auto = run(StopExclusion::Auto);
+    assert!(auto.stops_left_out.is_none());
+    assert!(
+        auto.warnings
+            .iter()
+            .any(|w| w.contains("every sample is kept")),
+        "{:?}",
+        auto.warnings
+    );
+    let asked = run(StopExclusion::Within(1.0));
+    let left = asked.stops_left_out.expect("an explicit window applies");
+    assert!(left.samples_left_out * 10 > left.samples * 6, "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -527,6 +527,10 @@ impl StopExclusion {
 /// from 48/55 to 55/55 with every other criterion unchanged.
 pub const DEFAULT_EXCLUDE_STOPS_S: f64 = 1.0;
 
+/// [`StopExclusion::Auto`] keeps every sample of a record that stands (or is about to) for
+/// more than this share of its samples: too little would be left to fit.
+pub const AUTO_EXCLUDE_STOPS_MAX_SHARE: f64 = 0.6;
+
 /// Below this measured speed the vehicle counts as standing [m/s].
 pub const STOP_SPEED_M_S: f64 = 0.3;
 
@@ -2041,6 +2045,20 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             return Err(format!(
                 "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",
                 m.file
+            ));
+        }
+        (Some((w, false)), Some(speed))
+            if near_standstill(&m.time, &speed.values, w)
+                .iter()
+                .filter(|&&b| b)
+                .count() as f64
+                > AUTO_EXCLUDE_STOPS_MAX_SHARE * m.time.len() as f64 =>
+        {
+            warnings.push(format!(
+                "more than {:.0} % of the samples of {} lie within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s): every sample is kept (--exclude-stops {w} leaves them out anyway)",
+                100.0 * AUTO_EXCLUDE_STOPS_MAX_SHARE,
+                m.file,
+                speed.name
             ));
         }
         (Some((w, _)), Some(speed)) => {

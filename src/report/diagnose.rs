@@ -144,7 +144,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             None => "least squares".to_string(),
         },
         match &d.stops_left_out {
-            Some(x) => format!(
+            Some(x) if x.samples_left_out > 0 => format!(
                 " Left out of fits and tests: the {} of {} samples within {} s of a standstill \
                  ({} below {} m/s; <code>--exclude-stops off</code> keeps them).",
                 x.samples_left_out,
@@ -153,7 +153,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
                 escape(&x.speed_signal),
                 num(crate::analysis::diagnose::STOP_SPEED_M_S)
             ),
-            None => String::new(),
+            _ => String::new(),
         }
     );
     h.push_str(
