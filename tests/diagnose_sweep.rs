@@ -82,6 +82,13 @@ fn check(rows: &[EffectRow]) {
             ),
             ("CI coverage", r(x.ci_covered, x.ci_total)),
         ] {
+            // An effect invisible in every set has no apply criterion to judge (the table
+            // shows it as invisible); any other empty rate is a failure.
+            let no_visible_set =
+                x.sets == x.invisible && (what.starts_with("apply") || what.starts_with("within"));
+            if rate.is_nan() && no_visible_set {
+                continue;
+            }
             if rate.is_nan() || rate < 0.9 {
                 failures.push(format!("{}: {what} {:.0} %", x.effect, 100.0 * rate));
             }
