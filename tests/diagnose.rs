@@ -5,7 +5,9 @@
 //! The seed sweeps (20 seeds each, success rates printed) are `#[ignore]`d; run them with
 //! `cargo test --release --test diagnose -- --ignored --nocapture`.
 
-use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions, StopExclusion};
+use hevfmu::analysis::diagnose::{
+    diagnose, write_outputs, DiagnoseOptions, DiagnoseOutcome, StopExclusion,
+};
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
 use common::vehicle_body_fmu;
@@ -313,6 +315,11 @@ fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Whether a diagnosis warned with a message containing `text`.
+fn warned(out: &DiagnoseOutcome, text: &str) -> bool {
+    out.warnings.iter().any(|w| w.contains(text))
+}
+
 /// Seed 1006 of the driveline_losses sweep: with every sample (`--exclude-stops off`) the loss
 /// constant comes out at 18.62 [18.32, 18.85] N m for a truth of 19.19 (the search ends in a
 /// local minimum of the faceted sum of squares along the constant, the rolling coefficient and
@@ -337,7 +344,7 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         exclude_stops,
         ..Default::default()
     };
-    let covers = |out: &hevfmu::analysis::diagnose::DiagnoseOutcome, name: &str, truth: f64| {
+    let covers = |out: &DiagnoseOutcome, name: &str, truth: f64| {
         let r = &out.diagnosis.ranking[0];
         assert_eq!(r.candidate, "driveline_losses");
         let e = &r.parameters[name];
@@ -345,9 +352,7 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     };
     let out = diagnose(&options(csv.clone(), StopExclusion::Auto)).unwrap();
     assert!(
-        out.warnings
-            .iter()
-            .any(|w| w.contains("within 1 s of a standstill")),
+        warned(&out, "within 1 s of a standstill"),
         "{:?}",
         out.warnings
     );
@@ -369,7 +374,7 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     let html = std::fs::read_to_string(dir.join("d/report.html")).unwrap();
     assert!(html.contains("within 1 s of a standstill"));
     let all = diagnose(&options(csv.clone(), StopExclusion::Off)).unwrap();
-    assert!(!all.warnings.iter().any(|w| w.contains("standstill")));
+    assert!(!warned(&all, "standstill"));
     assert!(all.stops_left_out.is_none());
     let (ok, e) = covers(&all, "driveline_loss_constant", c0);
     assert!(
@@ -394,7 +399,7 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         .expect("no speed column is refused");
     assert!(err.contains("needs a measured speed column"), "{err}");
     let auto = diagnose(&options(no_speed, StopExclusion::Auto)).unwrap();
-    assert!(!auto.warnings.iter().any(|w| w.contains("standstill")));
+    assert!(!warned(&auto, "standstill"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -426,13 +431,7 @@ fn a_record_that_mostly_stands_keeps_every_sample_unless_asked() {
     };
     let auto = run(StopExclusion::Auto);
     assert!(auto.stops_left_out.is_none());
-    assert!(
-        auto.warnings
-            .iter()
-            .any(|w| w.contains("every sample is kept")),
-        "{:?}",
-        auto.warnings
-    );
+    assert!(warned(&auto, "every sample is kept"), "{:?}", auto.warnings);
     let asked = run(StopExclusion::Within(1.0));
     let left = asked.stops_left_out.expect("an explicit window applies");
     assert!(left.samples_left_out * 10 > left.samples * 6, "{left:?}");

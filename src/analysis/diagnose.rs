@@ -487,14 +487,10 @@ impl std::str::FromStr for StopExclusion {
         match s.trim() {
             "auto" => Ok(StopExclusion::Auto),
             "off" | "none" => Ok(StopExclusion::Off),
-            t => match t.parse::<f64>() {
-                Ok(w) if w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w) => {
-                    Ok(StopExclusion::Within(w))
-                }
-                _ => Err(format!(
-                    "--exclude-stops {t}: expected auto, off or seconds in [0, {MAX_EXCLUDE_STOPS_S}]"
-                )),
-            },
+            t => {
+                let w = t.parse::<f64>().map_err(|_| stop_window_error(t))?;
+                Ok(StopExclusion::Within(check_stop_window(w)?))
+            }
         }
     }
 }
@@ -536,6 +532,19 @@ pub const STOP_SPEED_M_S: f64 = 0.3;
 
 /// The longest window [`StopExclusion::Within`] accepts [s].
 pub const MAX_EXCLUDE_STOPS_S: f64 = 10.0;
+
+fn stop_window_error(given: impl std::fmt::Display) -> String {
+    format!("--exclude-stops {given}: expected auto, off or seconds in [0, {MAX_EXCLUDE_STOPS_S}]")
+}
+
+/// `w` if it is a window [`StopExclusion::Within`] accepts.
+fn check_stop_window(w: f64) -> Result<f64, String> {
+    if w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w) {
+        Ok(w)
+    } else {
+        Err(stop_window_error(w))
+    }
+}
 
 /// Per sample: within `window_s` of a sample whose `speed` is below [`STOP_SPEED_M_S`] in
 /// magnitude (NaN speeds are gaps, not stops). Linear in the samples.
@@ -2034,59 +2043,53 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .collect();
     let speed = m.compared().find(|c| super::compare::is_speed(&c.name));
     let mut stops_left_out = None;
-    match (o.exclude_stops.window(o.system.is_some()), speed) {
+    let window = o.exclude_stops.window(o.system.is_some());
+    if let Some((w, true)) = window {
+        check_stop_window(w)?;
+    }
+    match (window, speed) {
         (None, _) | (Some((_, false)), None) => {}
-        (Some((w, true)), _) if !(w.is_finite() && (0.0..=MAX_EXCLUDE_STOPS_S).contains(&w)) => {
-            return Err(format!(
-                "--exclude-stops {w}: expected seconds in [0, {MAX_EXCLUDE_STOPS_S}]"
-            ));
-        }
         (Some((_, true)), None) => {
             return Err(format!(
                 "--exclude-stops needs a measured speed column (speed or vehicle_speed) in {}",
                 m.file
             ));
         }
-        (Some((w, false)), Some(speed))
-            if near_standstill(&m.time, &speed.values, w)
-                .iter()
-                .filter(|&&b| b)
-                .count() as f64
-                > AUTO_EXCLUDE_STOPS_MAX_SHARE * m.time.len() as f64 =>
-        {
-            warnings.push(format!(
-                "more than {:.0} % of the samples of {} lie within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s): every sample is kept (--exclude-stops {w} leaves them out anyway)",
-                100.0 * AUTO_EXCLUDE_STOPS_MAX_SHARE,
-                m.file,
-                speed.name
-            ));
-        }
-        (Some((w, _)), Some(speed)) => {
+        (Some((w, explicit)), Some(speed)) => {
             let near = near_standstill(&m.time, &speed.values, w);
             let out = near.iter().filter(|&&b| b).count();
-            for mk in mask.iter_mut() {
-                for (x, &b) in mk.iter_mut().zip(&near) {
-                    *x &= !b;
-                }
-            }
-            if mask.iter().all(|mk| !mk.iter().any(|&x| x)) {
-                return Err(format!(
-                    "--exclude-stops {w}: every sample of {} lies within {w} s of a standstill",
-                    m.file
-                ));
-            }
-            stops_left_out = Some(StopsLeftOut {
-                window_s: w,
-                speed_signal: speed.name.clone(),
-                samples_left_out: out,
-                samples: m.time.len(),
-            });
-            if out > 0 {
+            if !explicit && out as f64 > AUTO_EXCLUDE_STOPS_MAX_SHARE * m.time.len() as f64 {
                 warnings.push(format!(
-                    "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests (--exclude-stops off keeps them)",
-                    m.time.len(),
+                    "more than {:.0} % of the samples of {} lie within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s): every sample is kept (--exclude-stops {w} leaves them out anyway)",
+                    100.0 * AUTO_EXCLUDE_STOPS_MAX_SHARE,
+                    m.file,
                     speed.name
                 ));
+            } else {
+                for mk in mask.iter_mut() {
+                    for (x, &b) in mk.iter_mut().zip(&near) {
+                        *x &= !b;
+                    }
+                }
+                if mask.iter().all(|mk| !mk.iter().any(|&x| x)) {
+                    return Err(format!(
+                        "--exclude-stops {w}: every sample of {} lies within {w} s of a standstill",
+                        m.file
+                    ));
+                }
+                stops_left_out = Some(StopsLeftOut {
+                    window_s: w,
+                    speed_signal: speed.name.clone(),
+                    samples_left_out: out,
+                    samples: m.time.len(),
+                });
+                if out > 0 {
+                    warnings.push(format!(
+                        "{out} of {} samples within {w} s of a standstill (measured {} below {STOP_SPEED_M_S} m/s) are left out of the fits and tests (--exclude-stops off keeps them)",
+                        m.time.len(),
+                        speed.name
+                    ));
+                }
             }
         }
     }
