@@ -15,7 +15,10 @@
 //!
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect; found: additionally
-//!   the verdict is "effect";
+//!   the verdict is "effect"; first or tied: ranked first, or among the candidates the held-out
+//!   data cannot tell from the top (`indistinguishable_from_top`, Vuong's test): a miss of
+//!   "ranked first" that is tied is one the data could not have decided, not a wrong call
+//!   (shown beside the criterion, never counted for it);
 //! * none on clean sets: the verdict on the effect-free set is "none";
 //! * noise floor of a signal: the NRMSE of the measured signal against the truth run's own
 //!   noise-free output (sensor lag, noise and quantisation are all a perfect model cannot
@@ -81,6 +84,8 @@ pub struct SetResult {
     pub verdict: String,
     pub top: String,
     pub ranked_first: bool,
+    /// Ranked first, or indistinguishable from the top on the held-out data.
+    pub tied_first: bool,
     /// (parameter, truth, fitted, ci_low, ci_high).
     pub estimates: Vec<(String, f64, f64, f64, f64)>,
     /// (signal, noise floor, NRMSE before, NRMSE after) of the affected signals.
@@ -97,6 +102,8 @@ pub struct EffectRow {
     pub effect: String,
     pub sets: usize,
     pub ranked_first: usize,
+    /// Ranked first or indistinguishable from the top (not an acceptance criterion).
+    pub tied_first: usize,
     pub found: usize,
     pub clean_none: usize,
     pub invisible: usize,
@@ -232,6 +239,7 @@ pub fn run_set(
         .first()
         .map(|r| r.candidate.clone())
         .unwrap_or_default();
+    let tied_first = top == effect || d.indistinguishable_from_top.iter().any(|c| c == effect);
     let mut estimates = Vec::new();
     if let Some(r) = d.ranking.iter().find(|r| r.candidate == effect) {
         for (p, t) in &truth {
@@ -309,6 +317,7 @@ pub fn run_set(
         truth,
         verdict: d.verdict.clone(),
         ranked_first: top == effect,
+        tied_first,
         top,
         estimates,
         affected,
@@ -366,6 +375,7 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
             }
             row.sets += 1;
             row.ranked_first += r.ranked_first as usize;
+            row.tied_first += r.tied_first as usize;
             row.found += (r.ranked_first && r.verdict == "effect") as usize;
             row.clean_none += (r.clean_verdict == "none") as usize;
             row.invisible += r.affected.is_empty() as usize;
@@ -413,11 +423,16 @@ pub fn describe(r: &SetResult) -> String {
         .map(|(s, fl, b, a)| format!("{s} floor {fl:.5} {b:.5}->{a:.5}"))
         .collect();
     format!(
-        "{} seed {}: verdict {} top {} | {} | {} | clean: {} ({})",
+        "{} seed {}: verdict {} top {}{} | {} | {} | clean: {} ({})",
         r.effect,
         r.seed,
         r.verdict,
         r.top,
+        if !r.ranked_first && r.tied_first {
+            " (tied with the effect)"
+        } else {
+            ""
+        },
         est.join("; "),
         aff.join("; "),
         r.clean_verdict,
@@ -436,15 +451,17 @@ pub fn table(rows: &[EffectRow]) -> String {
         }
     };
     let mut s = String::from(
-        "| effect | ranked first | found (first + verdict effect) | none on clean sets | \
-         apply: NRMSE -70 % (visible sets) | within 1.5x noise floor (visible sets) | median \
-         reduction | CI covers truth | invisible sets |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| effect | ranked first | first or tied | found (first + verdict effect) | none on clean \
+         sets | apply: NRMSE -70 % (visible sets) | within 1.5x noise floor (visible sets) | \
+         median reduction | CI covers truth | invisible sets |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.effect,
             pct(r.ranked_first, r.sets),
+            pct(r.tied_first, r.sets),
             pct(r.found, r.sets),
             pct(r.clean_none, r.sets),
             pct(r.apply_reduction_ok, r.sets - r.invisible),
@@ -471,7 +488,8 @@ mod tests {
         let invisible = EffectRow {
             effect: "tyre_slip".into(),
             sets: 2,
-            ranked_first: 2,
+            ranked_first: 1,
+            tied_first: 2,
             found: 1,
             clean_none: 2,
             invisible: 2,
@@ -484,6 +502,7 @@ mod tests {
             effect: "aero_drag".into(),
             sets: 1,
             ranked_first: 1,
+            tied_first: 1,
             found: 1,
             clean_none: 1,
             apply_reduction_ok: 1,
@@ -496,7 +515,7 @@ mod tests {
         let t = table(&[invisible, visible]);
         assert!(!t.contains("NaN"), "{t}");
         assert!(
-            t.contains("| tyre_slip | 100 % (2/2) | 50 % (1/2) | 100 % (2/2) | - | - | - | 100 % (3/3) | 2 |"),
+            t.contains("| tyre_slip | 50 % (1/2) | 100 % (2/2) | 50 % (1/2) | 100 % (2/2) | - | - | - | 100 % (3/3) | 2 |"),
             "{t}"
         );
         assert!(t.contains("| 83 % |"), "{t}");
