@@ -301,13 +301,27 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         .ok_or_else(|| format!("{} has no output speed", md.model_name))?
         .vr;
     for s in &o.signals {
-        if md.var(s).is_none() {
-            return Err(format!(
-                "--signal {s}: {} has no such variable",
-                md.model_name
-            ));
+        match md.var(s) {
+            None => {
+                return Err(format!(
+                    "--signal {s}: {} has no such variable",
+                    md.model_name
+                ))
+            }
+            Some(v) if v.ty != VarType::Real => {
+                return Err(format!(
+                    "--signal {s}: a {:?} variable; a lone FMU's measured signals are Reals",
+                    v.ty
+                ))
+            }
+            Some(_) => {}
         }
     }
+    let discrete: Vec<bool> = o
+        .signals
+        .iter()
+        .map(|s| md.var(s).is_some_and(is_discrete))
+        .collect();
     let cyc = cycle(&o.cycle)?;
     let (t0, t1) = o
         .section
@@ -485,7 +499,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         brake.push(b);
     }
     let _ = fmu.terminate();
-    let measured = sensors(o, &noise, &clean);
+    let measured = sensors(o, &noise, &clean, &discrete);
     let truth = Truth {
         fmu: o.fmu.display().to_string(),
         cycle: o.cycle.clone(),
@@ -508,16 +522,31 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     finish(o, truth, time, inputs, measured, clean)
 }
 
-/// The sensors on the clean outputs: first-order lag, seeded noise, quantisation.
+/// Whether a variable is discrete (an Integer or Boolean, or a Real of discrete variability:
+/// a gear, an engine-on flag, a held command).
+fn is_discrete(v: &crate::runner::fmu::VarDesc) -> bool {
+    v.ty != VarType::Real || v.variability == "discrete"
+}
+
+/// The sensors on the clean outputs: first-order lag, seeded noise, quantisation. A discrete
+/// signal (`discrete[i]`) is logged as the value itself, the way a data logger records a gear
+/// or a flag from the bus: no lag (a filtered gear of 0.83 is no gear), and noise only if
+/// `--noise` names it.
 fn sensors(
     o: &SynthOptions,
     noise: &BTreeMap<String, Sensor>,
     clean: &[Vec<f64>],
+    discrete: &[bool],
 ) -> Vec<(String, Vec<f64>)> {
     let alpha = o.sample_s / (SENSOR_LAG_S + o.sample_s);
     let mut measured = Vec::new();
     for (i, s) in o.signals.iter().enumerate() {
         let sensor = noise[s];
+        let alpha = if discrete.get(i).copied().unwrap_or(false) {
+            1.0
+        } else {
+            alpha
+        };
         let mut g = Rng::new(
             o.seed
                 .wrapping_mul(1_000_003)
@@ -780,7 +809,16 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                 .ok_or_else(|| format!("the system run recorded no {s}"))
         })
         .collect::<Result<_, _>>()?;
-    let measured = sensors(o, &noise, &clean);
+    let discrete: Vec<bool> = o
+        .signals
+        .iter()
+        .map(|s| {
+            s.split_once('.')
+                .and_then(|(c, v)| md_of(c)?.var(v))
+                .is_some_and(is_discrete)
+        })
+        .collect();
+    let measured = sensors(o, &noise, &clean, &discrete);
     let truth = Truth {
         fmu: path.display().to_string(),
         cycle: "the system's own".into(),
@@ -849,5 +887,21 @@ mod tests {
             [("drag_area".into(), "0.7".into()), ("x".into(), "2".into())]
         );
         assert!(parse_effect_spec("a=b").is_err());
+    }
+
+    #[test]
+    fn a_discrete_signal_is_logged_as_it_is_and_a_continuous_one_through_the_lag() {
+        let o = SynthOptions {
+            signals: vec!["plant.gear_request".into(), "plant.engine_speed".into()],
+            noise: "none".into(),
+            ..Default::default()
+        };
+        let noise = parse_noise(&o.noise, &o.signals).unwrap();
+        let step: Vec<f64> = (0..20).map(|k| if k < 10 { 1.0 } else { 2.0 }).collect();
+        let m = sensors(&o, &noise, &[step.clone(), step.clone()], &[true, false]);
+        assert_eq!(m[0].1, step, "a gear keeps its integer values");
+        // The lag: the first sample after the step is part of the way up, not there.
+        let first = m[1].1[10];
+        assert!(first > 1.0 && first < 2.0, "{first}");
     }
 }
