@@ -169,6 +169,11 @@ struct SynthArgs {
     /// Largest relative mismatch of the other candidate parameters in the truth run.
     #[arg(long, default_value_t = hevfmu::analysis::synth::DEFAULT_MISMATCH)]
     mismatch: f64,
+    /// With --system: a record for this component's FMU alone (its connected inputs as exact
+    /// input columns, its outputs measured, its own names); the truth JSON says which --set
+    /// to give `diagnose --fmu`. Sample at the controllers' period (--sample 0.01).
+    #[arg(long, value_name = "COMPONENT", requires = "system")]
+    replay: Option<String>,
 }
 
 /// Arguments of `hevfmu diagnose`.
@@ -268,8 +273,22 @@ fn synth(a: SynthArgs) -> Result<(), String> {
         signals: a.signals.split(',').map(|s| s.trim().to_string()).collect(),
         sample_s: a.sample,
         mismatch: a.mismatch,
+        replay: a.replay,
     };
     let r = synth(&o)?;
+    if let Some(n) = &r.truth.replay {
+        let sets: Vec<String> = n
+            .sets
+            .iter()
+            .map(|(k, v)| format!("--set {k}={v}"))
+            .collect();
+        println!(
+            "the record is for {} alone: replay it with --fmu on its FMU ({} in the system) and {}",
+            n.component,
+            n.fmu,
+            sets.join(" ")
+        );
+    }
     println!(
         "wrote {} ({} samples, hidden cause: {}){}",
         a.out.display(),

@@ -174,3 +174,75 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     assert_eq!(twin.diagnosis.verdict, "none");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `synth --system --replay plant`: a record for the plant FMU alone, made by the closed loop.
+/// Replaying its command columns into the lone plant reproduces the closed loop's own run
+/// (before the sensors): the commands are logged exactly and each row holds the value in
+/// effect until the next. Logged as sampled at the end of each step instead, they would act a
+/// step late and the engine speed would be off by about 0.7 rad/s RMS.
+#[test]
+fn a_replay_record_drives_the_lone_plant_as_the_closed_loop_did() {
+    use hevfmu::analysis::compare::{fmu_classifier, load_fmu, simulate_fmu};
+    let dir = fresh_dir("replay");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("m.csv");
+    let s = synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        replay: Some("plant".into()),
+        section: Some((0.0, 40.0)),
+        sample_s: 0.01,
+        noise: "none".into(),
+        mismatch: 0.0,
+        out: csv.clone(),
+        sets: vec![
+            ("plant.grade_table".into(), GRADE_TABLE.into()),
+            ("plant.effect_road_grade".into(), "true".into()),
+        ],
+        signals: ["plant.vehicle_speed", "plant.engine_speed"]
+            .map(String::from)
+            .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let names: Vec<&str> = s.inputs.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "throttle",
+            "gear_request",
+            "motor_torque_request",
+            "brake_torque_request",
+            "engine_on"
+        ]
+    );
+    let gears = &s.inputs[1].1;
+    assert!(
+        gears.iter().all(|g| g.fract() == 0.0) && gears.iter().any(|&g| g >= 2.0),
+        "the gear request is logged as whole gears, and the record shifts"
+    );
+    let header = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        header.starts_with("time,throttle,gear_request,"),
+        "{}",
+        &header[..80]
+    );
+    let note = s.truth.replay.as_ref().expect("the truth names the replay");
+    assert_eq!(note.component, "plant");
+    assert!(note.sets.contains(&("configuration".into(), "2".into())));
+    let mut lf = load_fmu(&ssd.parent().unwrap().join(&note.fmu)).unwrap();
+    let m = hevfmu::analysis::measurements::read(&csv, &fmu_classifier(&lf.fmu)).unwrap();
+    let sim = simulate_fmu(&mut lf.fmu, &m, &note.sets, None, false).unwrap();
+    for (signal, tolerance) in [("vehicle_speed", 0.002), ("engine_speed", 0.1)] {
+        let lone = sim.at_times(signal, &s.time).unwrap();
+        let (_, closed) = s.clean.iter().find(|(n, _)| n == signal).unwrap();
+        let rms = (lone
+            .iter()
+            .zip(closed)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / lone.len() as f64)
+            .sqrt();
+        assert!(rms < tolerance, "{signal}: RMS {rms} off the closed loop");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -84,6 +84,9 @@ pub struct SynthOptions {
     /// Sample interval [s].
     pub sample_s: f64,
     pub mismatch: f64,
+    /// `synth --system` only: make the record for this component alone (see
+    /// [`synth_system`], "Replay").
+    pub replay: Option<String>,
 }
 
 impl Default for SynthOptions {
@@ -103,6 +106,7 @@ impl Default for SynthOptions {
             signals: vec!["speed".into(), "acceleration".into(), "distance".into()],
             sample_s: 0.1,
             mismatch: DEFAULT_MISMATCH,
+            replay: None,
         }
     }
 }
@@ -150,6 +154,19 @@ pub struct Truth {
     pub sensor_lag_s: f64,
     pub sample_s: f64,
     pub sets: Vec<(String, String)>,
+    /// With `replay`: the component, its FMU inside the system, and the configuration the
+    /// system gives it (pass it to `compare`/`diagnose --fmu` as `--set`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay: Option<ReplayNote>,
+}
+
+/// What a replay record was made for (see [`synth_system`], "Replay").
+#[derive(Clone, Debug, Serialize)]
+pub struct ReplayNote {
+    pub component: String,
+    pub fmu: String,
+    pub sets: Vec<(String, String)>,
+    pub inputs: Vec<String>,
 }
 
 /// The synthesised record (also written to `out`).
@@ -276,6 +293,11 @@ pub fn parse_effect_spec(spec: &str) -> Result<(String, Vec<(String, String)>), 
 pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     if o.system.is_some() {
         return synth_system(o);
+    }
+    if let Some(c) = &o.replay {
+        return Err(format!(
+            "--replay {c}: needs --system (the record of one component of a closed loop)"
+        ));
     }
     let mut lf = load_fmu(&o.fmu)?;
     let fmu = &mut lf.fmu;
@@ -514,6 +536,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         sensor_lag_s: SENSOR_LAG_S,
         sample_s: h,
         sets: o.sets.clone(),
+        replay: None,
     };
     let inputs = vec![
         ("drive_torque".to_string(), drive),
@@ -600,6 +623,18 @@ fn finish(
 /// effect is `component.effect` (or an effect name only one component declares); the small
 /// mismatches apply to the parameter candidates of the components with an effect catalogue
 /// (the physical models).
+///
+/// # Replay
+/// With `replay` = a component, the record is for that component's FMU alone, the way an
+/// engineer logs a vehicle's bus: its connected inputs (the controllers' commands) as input
+/// columns, exact (a logged command has no sensor), each row holding the value in effect from
+/// that sample to the next; its measured outputs through the sensors; every column under the
+/// component's own names. `compare`/`diagnose --fmu` on that FMU then replay the commands:
+/// no controller decides anything, so a gear shift or an engine start cannot happen a step
+/// earlier or later than in the record. The truth JSON's `replay` names the FMU and the
+/// configuration the system gives it (pass it as `--set`). The system runs at the sample
+/// interval, so the sample interval must be the controllers' period for the held commands to
+/// be exact.
 pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     use super::compare::{run_system, system_descriptions};
     use super::diagnose::component_sets;
@@ -666,6 +701,51 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     let o = &SynthOptions {
         signals,
         ..o.clone()
+    };
+    let replay: Option<(ReplayNote, Vec<String>)> = match &o.replay {
+        None => None,
+        Some(comp) => {
+            let c = decl
+                .components
+                .iter()
+                .find(|c| &c.name == comp)
+                .ok_or_else(|| {
+                    format!(
+                        "--replay {comp}: the system has no component {comp} (it has {})",
+                        decl.components
+                            .iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })?;
+            let prefix = format!("{comp}.");
+            if let Some(s) = o.signals.iter().find(|s| !s.starts_with(&prefix)) {
+                return Err(format!(
+                    "--replay {comp}: the measured signal {s} is not {comp}'s; a record for \
+                     {comp} alone measures its outputs only"
+                ));
+            }
+            let mut inputs: Vec<String> = Vec::new();
+            for k in decl.connections.iter().filter(|k| &k.end_element == comp) {
+                let n = format!("{prefix}{}", k.end_connector);
+                if !inputs.contains(&n) {
+                    inputs.push(n);
+                }
+            }
+            if inputs.is_empty() {
+                return Err(format!(
+                    "--replay {comp}: no connection drives {comp}; nothing to replay"
+                ));
+            }
+            let note = ReplayNote {
+                component: comp.clone(),
+                fmu: c.source.clone(),
+                sets: component_sets(&decl, comp, &o.sets),
+                inputs: inputs.clone(),
+            };
+            Some((note, inputs))
+        }
     };
     let (t0, t1) = o.section.unwrap_or((
         decl.start_time.unwrap_or(0.0),
@@ -795,7 +875,12 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         stop_time: Some(time[n - 1]),
         step_size: h,
         overrides: o.sets.iter().chain(&truth_sets).cloned().collect(),
-        record: o.signals.clone(),
+        record: o
+            .signals
+            .iter()
+            .chain(replay.iter().flat_map(|(_, i)| i))
+            .cloned()
+            .collect(),
         progress: false,
         ..Options::default()
     };
@@ -833,8 +918,50 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         sensor_lag_s: SENSOR_LAG_S,
         sample_s: h,
         sets: o.sets.clone(),
+        replay: replay.as_ref().map(|(note, _)| note.clone()),
     };
-    finish(o, truth, time, vec![], measured, clean)
+    match replay {
+        None => finish(o, truth, time, vec![], measured, clean),
+        Some((note, vrs)) => {
+            // The component's own names: the record is for its FMU alone.
+            let prefix = format!("{}.", note.component);
+            let bare = |n: &str| n.strip_prefix(&prefix).unwrap_or(n).to_string();
+            let inputs: Vec<(String, Vec<f64>)> = note
+                .inputs
+                .iter()
+                .map(|n| bare(n))
+                .zip(held_inputs(&sim, &vrs, &time)?)
+                .collect();
+            let measured = measured.into_iter().map(|(n, v)| (bare(&n), v)).collect();
+            let o = SynthOptions {
+                signals: o.signals.iter().map(|n| bare(n)).collect(),
+                ..o.clone()
+            };
+            finish(&o, truth, time, inputs, measured, clean)
+        }
+    }
+}
+
+/// The replayed component's inputs, sampled so that row k holds the value in effect over
+/// `[t_k, t_k+1)`: a component's input is written before its step, so the value recorded at
+/// the end of step k (at `t_k+1`) is the one the step used. The last row repeats its
+/// predecessor's.
+fn held_inputs(
+    sim: &super::compare::SimTraces,
+    names: &[String],
+    time: &[f64],
+) -> Result<Vec<Vec<f64>>, String> {
+    names
+        .iter()
+        .map(|n| {
+            let x = sim
+                .at_times(n, time)
+                .ok_or_else(|| format!("the system run recorded no {n}"))?;
+            let mut held: Vec<f64> = x.iter().skip(1).copied().collect();
+            held.push(*held.last().unwrap_or(&x[0]));
+            Ok(held)
+        })
+        .collect()
 }
 
 fn write_csv(s: &Synthesised, path: &std::path::Path) -> Result<(), String> {
