@@ -349,27 +349,42 @@ pub fn simulate_fmu(
             .map(|r| (r.0.clone(), Vec::with_capacity(grid.len())))
             .collect(),
     };
-    let record = |fmu: &Fmu, t: f64, out: &mut SimTraces| -> Result<(), String> {
+    // One fmi2Get call per type and step (a call per variable cost as much as the steps).
+    let of_type = |want: VarType| -> (Vec<usize>, Vec<u32>) {
+        rec.iter()
+            .enumerate()
+            .filter(|(_, r)| r.1 == want)
+            .map(|(k, r)| (k, r.2))
+            .unzip()
+    };
+    let (real_cols, real_vrs) = of_type(VarType::Real);
+    let (int_cols, int_vrs) = of_type(VarType::Integer);
+    let (bool_cols, bool_vrs) = of_type(VarType::Boolean);
+    let mut reals = vec![0.0; real_vrs.len()];
+    let mut ints = vec![0; int_vrs.len()];
+    let mut bools = vec![0; bool_vrs.len()];
+    let mut record = |fmu: &Fmu, t: f64, out: &mut SimTraces| -> Result<(), String> {
         out.time.push(t);
-        for (k, (_, ty, vr)) in rec.iter().enumerate() {
-            let x = match ty {
-                VarType::Real => {
-                    let mut x = [0.0];
-                    fmu.get_real(&[*vr], &mut x).map_err(|e| call(e, t))?;
-                    x[0]
-                }
-                VarType::Integer => {
-                    let mut x = [0];
-                    fmu.get_integer(&[*vr], &mut x).map_err(|e| call(e, t))?;
-                    x[0] as f64
-                }
-                _ => {
-                    let mut x = [0];
-                    fmu.get_boolean(&[*vr], &mut x).map_err(|e| call(e, t))?;
-                    (x[0] != 0) as i32 as f64
-                }
-            };
+        if !real_vrs.is_empty() {
+            fmu.get_real(&real_vrs, &mut reals)
+                .map_err(|e| call(e, t))?;
+        }
+        if !int_vrs.is_empty() {
+            fmu.get_integer(&int_vrs, &mut ints)
+                .map_err(|e| call(e, t))?;
+        }
+        if !bool_vrs.is_empty() {
+            fmu.get_boolean(&bool_vrs, &mut bools)
+                .map_err(|e| call(e, t))?;
+        }
+        for (&k, &x) in real_cols.iter().zip(&reals) {
             out.columns[k].1.push(x);
+        }
+        for (&k, &x) in int_cols.iter().zip(&ints) {
+            out.columns[k].1.push(x as f64);
+        }
+        for (&k, &x) in bool_cols.iter().zip(&bools) {
+            out.columns[k].1.push((x != 0) as i32 as f64);
         }
         Ok(())
     };
