@@ -237,6 +237,10 @@ pub struct Replay<'a> {
     values: &'a [f64],
     /// Indices of the valid samples.
     valid: Vec<usize>,
+    /// The last answer's position in `valid`: a run asks at increasing times, so the next
+    /// answer is almost always there or one further (a binary search per input and step cost
+    /// a tenth of a lone plant's run).
+    hint: std::cell::Cell<usize>,
 }
 
 impl<'a> Replay<'a> {
@@ -248,7 +252,27 @@ impl<'a> Replay<'a> {
             time,
             values,
             valid,
+            hint: std::cell::Cell::new(0),
         }
+    }
+
+    /// Number of valid samples with time <= t (what `partition_point` gives), starting from
+    /// the hint.
+    fn count_at_or_before(&self, t: f64) -> usize {
+        let v = &self.valid;
+        let le = |k: usize| self.time[v[k]] <= t;
+        let h = self.hint.get().min(v.len());
+        // The answer k satisfies: every index below k is <= t, index k (if any) is > t.
+        let fits = |k: usize| (k == 0 || le(k - 1)) && (k == v.len() || !le(k));
+        let k = if fits(h) {
+            h
+        } else if h < v.len() && fits(h + 1) {
+            h + 1
+        } else {
+            v.partition_point(|&i| self.time[i] <= t)
+        };
+        self.hint.set(k);
+        k
     }
 
     /// Value at `t` and whether it is held across a gap (None: no valid sample at all).
@@ -258,7 +282,7 @@ impl<'a> Replay<'a> {
             return None;
         }
         // First valid sample with time > t.
-        let k = v.partition_point(|&i| self.time[i] <= t);
+        let k = self.count_at_or_before(t);
         if k == 0 {
             return Some((self.values[v[0]], false));
         }
@@ -375,5 +399,21 @@ mod tests {
         assert_eq!(r.at(1.0), Some((2.0, false)));
         let none = [f64::NAN; 7];
         assert_eq!(Replay::new(&t, &none).at(1.0), None);
+    }
+
+    #[test]
+    fn replay_hint_gives_the_binary_search_answer_in_any_query_order() {
+        let t: Vec<f64> = (0..50).map(|k| 0.1 * k as f64).collect();
+        let x: Vec<f64> = (0..50)
+            .map(|k| if k % 7 == 3 { f64::NAN } else { (k * k) as f64 })
+            .collect();
+        let r = Replay::new(&t, &x);
+        let fresh = |q: f64| Replay::new(&t, &x).at(q);
+        // Stepping forward on and between the samples, then jumps both ways.
+        let mut queries: Vec<f64> = (0..120).map(|k| -0.2 + 0.045 * k as f64).collect();
+        queries.extend([4.0, 0.05, 0.3, 6.0, -1.0, 2.45, 2.5, 2.5, 0.0]);
+        for q in queries {
+            assert_eq!(r.at(q), fresh(q), "at {q}");
+        }
     }
 }
