@@ -171,7 +171,7 @@ struct SynthArgs {
     mismatch: f64,
     /// With --system: a record for this component's FMU alone (its connected inputs as exact
     /// input columns, its outputs measured, its own names); the truth JSON says which --set
-    /// to give `diagnose --fmu`. Sample at the controllers' period (--sample 0.01).
+    /// to give `diagnose --fmu`. The system runs at --sample, so the commands are exact.
     #[arg(long, value_name = "COMPONENT", requires = "system")]
     replay: Option<String>,
 }

@@ -40,6 +40,7 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
         dir,
         verbose: true,
         exclude_stops: Default::default(),
+        replay: None,
     }
 }
 
@@ -157,6 +158,27 @@ fn closed_loop_sweep(
 #[ignore]
 fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
     closed_loop_sweep("phev", 2000..2003, "hev12_iw", &PHEV_SIGNALS, None);
+}
+
+/// The same closed-loop records, but for the ParallelHev FMU alone (`synth --replay plant`):
+/// the PMS's commands logged as inputs and replayed, the plant diagnosed on its own, as an
+/// engineer with a bus log of the commands would. No controller decides anything in the
+/// replay, so an engine start or a gear shift cannot move.
+#[test]
+#[ignore]
+fn sweep_parallel_hev_replayed_plant_every_effect_3_seeds() {
+    let mut o = sized(options("phev-replay", 2000..2003, (0.0, 200.0)));
+    o.system = Some(system_ssd(&o.dir, "hev12_iw"));
+    o.replay = Some("plant".into());
+    o.signals = PHEV_SIGNALS.iter().map(|s| s.to_string()).collect();
+    o.shared = vec![
+        ("plant.grade_table".into(), GRADE_TABLE.into()),
+        ("plant.effect_road_grade".into(), "true".into()),
+    ];
+    let (rows, _) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    check(&rows);
 }
 
 /// Tyre slip moves the wheels against the car by a per cent or two under UDDS's accelerations:

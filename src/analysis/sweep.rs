@@ -73,6 +73,10 @@ pub struct SweepOptions {
     pub verbose: bool,
     /// Passed to every diagnosis (`DiagnoseOptions::exclude_stops`).
     pub exclude_stops: super::diagnose::StopExclusion,
+    /// With `system` (a bare `.ssd`): the closed loop makes each record, but for this
+    /// component's FMU alone (`synth --replay`), and the diagnosis is of that FMU with the
+    /// logged commands replayed; the effects are then named without the component.
+    pub replay: Option<String>,
 }
 
 /// One measurement set with a hidden effect, and its clean twin.
@@ -207,6 +211,7 @@ pub fn run_set(
         seed,
         sets: sets.clone(),
         signals: o.signals.clone(),
+        replay: o.replay.clone(),
         ..Default::default()
     };
     let csv = o.dir.join(format!("{tag}.csv"));
@@ -215,6 +220,35 @@ pub fn run_set(
         out: csv.clone(),
         ..base.clone()
     })?;
+    // A replay record is diagnosed on the component's FMU alone, under its own names.
+    let (model_fmu, model_system, sets, effect, truth) = match &s.truth.replay {
+        None => (
+            o.fmu.clone(),
+            o.system.clone(),
+            sets,
+            effect.to_string(),
+            truth,
+        ),
+        Some(note) => {
+            let root = o
+                .system
+                .as_ref()
+                .and_then(|p| p.parent())
+                .ok_or("a replay sweep needs --system")?;
+            let truth = truth
+                .into_iter()
+                .map(|(k, v)| (k[prefix.len()..].to_string(), v))
+                .collect();
+            (
+                root.join(&note.fmu),
+                None,
+                note.sets.clone(),
+                bare.to_string(),
+                truth,
+            )
+        }
+    };
+    let effect = effect.as_str();
     let floor: Vec<(String, f64)> = s
         .measured
         .iter()
@@ -224,8 +258,8 @@ pub fn run_set(
         })
         .collect();
     let d = diagnose(&DiagnoseOptions {
-        fmu: o.fmu.clone(),
-        system: o.system.clone(),
+        fmu: model_fmu.clone(),
+        system: model_system.clone(),
         measurements: csv.clone(),
         sets: sets.clone(),
         apply: true,
@@ -271,9 +305,9 @@ pub fn run_set(
     } else {
         // No apply (verdict none): the affected signals still tell whether the effect showed.
         let before = super::compare::compare(&super::compare::CompareOptions {
-            model: match &o.system {
+            model: match &model_system {
                 Some(p) => super::compare::ModelSource::System(p.clone()),
-                None => super::compare::ModelSource::Fmu(o.fmu.clone()),
+                None => super::compare::ModelSource::Fmu(model_fmu.clone()),
             },
             measurements: csv.clone(),
             sets: sets.clone(),
@@ -299,8 +333,8 @@ pub fn run_set(
         ..base
     })?;
     let dc = diagnose(&DiagnoseOptions {
-        fmu: o.fmu.clone(),
-        system: o.system.clone(),
+        fmu: model_fmu,
+        system: model_system,
         measurements: clean_csv.clone(),
         sets,
         apply: false,

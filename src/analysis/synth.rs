@@ -633,8 +633,8 @@ fn finish(
 /// no controller decides anything, so a gear shift or an engine start cannot happen a step
 /// earlier or later than in the record. The truth JSON's `replay` names the FMU and the
 /// configuration the system gives it (pass it as `--set`). The system runs at the sample
-/// interval, so the sample interval must be the controllers' period for the held commands to
-/// be exact.
+/// interval, so the held commands are exactly what the component saw at any interval (the
+/// controllers then act at that period).
 pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     use super::compare::{run_system, system_descriptions};
     use super::diagnose::component_sets;
