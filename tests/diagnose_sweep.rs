@@ -123,22 +123,18 @@ fn one_seed_driveline_losses_meets_every_criterion() {
 #[test]
 #[ignore]
 fn sweep_vehicle_body_every_effect_10_seeds() {
-    let o = sized(options("vb", 1000..1010, (0.0, 200.0)));
-    let (rows, _) = sweep(&o).unwrap();
-    println!("{}", table(&rows));
-    let _ = std::fs::remove_dir_all(&o.dir);
-    check(&rows);
+    sweep_and_check(&sized(options("vb", 1000..1010, (0.0, 200.0))));
 }
 
-/// A closed-loop sweep of `system` on the hilly route, measuring `signals` of its plant; every
-/// effect of the catalogue, or `effects`.
-fn closed_loop_sweep(
+/// The options of a closed-loop sweep of `system` on the hilly route, measuring `signals` of
+/// its plant; every effect of the catalogue, or `effects`.
+fn closed_loop_options(
     tag: &str,
     seeds: std::ops::Range<u64>,
     system: &str,
     signals: &[&str],
     effects: Option<&[&str]>,
-) {
+) -> SweepOptions {
     let mut o = options(tag, seeds, (0.0, 200.0));
     o.effects = effects.map(|e| e.iter().map(|x| x.to_string()).collect());
     let mut o = sized(o);
@@ -148,10 +144,26 @@ fn closed_loop_sweep(
         ("plant.grade_table".into(), GRADE_TABLE.into()),
         ("plant.effect_road_grade".into(), "true".into()),
     ];
-    let (rows, _) = sweep(&o).unwrap();
+    o
+}
+
+/// Sweep, print the table, clean up, check every criterion.
+fn sweep_and_check(o: &SweepOptions) {
+    let (rows, _) = sweep(o).unwrap();
     println!("{}", table(&rows));
     let _ = std::fs::remove_dir_all(&o.dir);
     check(&rows);
+}
+
+/// A closed-loop sweep (see [`closed_loop_options`]).
+fn closed_loop_sweep(
+    tag: &str,
+    seeds: std::ops::Range<u64>,
+    system: &str,
+    signals: &[&str],
+    effects: Option<&[&str]>,
+) {
+    sweep_and_check(&closed_loop_options(tag, seeds, system, signals, effects));
 }
 
 #[test]
@@ -167,18 +179,9 @@ fn sweep_parallel_hev_closed_loop_every_effect_3_seeds() {
 #[test]
 #[ignore]
 fn sweep_parallel_hev_replayed_plant_every_effect_3_seeds() {
-    let mut o = sized(options("phev-replay", 2000..2003, (0.0, 200.0)));
-    o.system = Some(system_ssd(&o.dir, "hev12_iw"));
+    let mut o = closed_loop_options("phev-replay", 2000..2003, "hev12_iw", &PHEV_SIGNALS, None);
     o.replay = Some("plant".into());
-    o.signals = PHEV_SIGNALS.iter().map(|s| s.to_string()).collect();
-    o.shared = vec![
-        ("plant.grade_table".into(), GRADE_TABLE.into()),
-        ("plant.effect_road_grade".into(), "true".into()),
-    ];
-    let (rows, _) = sweep(&o).unwrap();
-    println!("{}", table(&rows));
-    let _ = std::fs::remove_dir_all(&o.dir);
-    check(&rows);
+    sweep_and_check(&o);
 }
 
 /// Tyre slip moves the wheels against the car by a per cent or two under UDDS's accelerations:
