@@ -5,6 +5,7 @@
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
 use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::metrics::signal_metrics;
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
 use common::{system_ssd, GRADE_TABLE, PHEV_SIGNALS};
@@ -244,5 +245,92 @@ fn a_replay_record_drives_the_lone_plant_as_the_closed_loop_did() {
             .sqrt();
         assert!(rms < tolerance, "{signal}: RMS {rms} off the closed loop");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A slow polarisation (r1 0.00052 ohm over c1 33391 F: a 17 s branch) beside a small ohmic
+/// resistance, in the replayed plant of the closed loop (seed 2002 of the closed-loop sweep).
+/// The greedy slices before the local search, one parameter after the other, led it into a
+/// 0.24 s branch with no ohmic part (r0 0, r1 0.00101, c1 241 F, the voltage left at 3.5 noise
+/// floors) which no one-parameter slice leaves; the start itself lies in the truth's valley.
+/// The local search runs from both and keeps the lower optimum.
+#[test]
+fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
+    let dir = fresh_dir("polarisation");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("m.csv");
+    let truth = [
+        ("battery_r0_cell", 0.000_823_024_666_548_975_4),
+        ("battery_r1_cell", 0.000_521_531_489_320_574_2),
+        ("battery_c1_cell", 33_390.709_808_684_05),
+    ];
+    let effect = truth
+        .iter()
+        .map(|(n, v)| format!("{n}:{v}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let s = synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        replay: Some("plant".into()),
+        effect: Some(format!("plant.battery_resistance={effect}")),
+        section: Some((0.0, 200.0)),
+        sample_s: 0.1,
+        seed: 2002,
+        out: csv.clone(),
+        sets: vec![
+            ("plant.grade_table".into(), GRADE_TABLE.into()),
+            ("plant.effect_road_grade".into(), "true".into()),
+            ("plant.effect_battery_resistance".into(), "false".into()),
+        ],
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let note = s.truth.replay.as_ref().expect("the truth names the replay");
+    let out = diagnose(&DiagnoseOptions {
+        fmu: ssd.parent().unwrap().join(&note.fmu),
+        measurements: csv,
+        sets: note.sets.clone(),
+        apply: true,
+        candidates: vec!["battery_resistance".into()],
+        ..Default::default()
+    })
+    .unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.verdict, "effect");
+    let top = &d.ranking[0];
+    assert_eq!(top.candidate, "battery_resistance");
+    for (name, value) in truth {
+        let p = &top.parameters[name];
+        assert!(
+            p.ci_low <= value && value <= p.ci_high,
+            "{name}: {value} not in [{}, {}] (fit {})",
+            p.ci_low,
+            p.ci_high,
+            p.value
+        );
+    }
+    let a = d.apply.as_ref().unwrap();
+    let v = a
+        .signals
+        .iter()
+        .find(|s| s.signal == "battery_voltage")
+        .unwrap();
+    let (_, measured) = s
+        .measured
+        .iter()
+        .find(|(n, _)| n == "battery_voltage")
+        .unwrap();
+    let (_, clean) = s
+        .clean
+        .iter()
+        .find(|(n, _)| n == "battery_voltage")
+        .unwrap();
+    let floor = signal_metrics(&s.time, measured, clean).nrmse.unwrap();
+    assert!(
+        v.nrmse_after.unwrap() <= 1.5 * floor,
+        "battery voltage NRMSE {} after, noise floor {floor}",
+        v.nrmse_after.unwrap()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

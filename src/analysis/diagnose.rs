@@ -65,9 +65,12 @@
 //! its capacitance without a gradient, a half-shaft mode near the sampling rate aliases. So an
 //! effect with several parameters is first sliced across each parameter's whole range from the
 //! start ([`SCAN_POINTS`] points, the lowest valleys refined, [`scan_valleys`]), and the local
-//! search starts from the best point; after it, every effect is sliced again through the
-//! optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`] restarts the local search
-//! there (at most [`MAX_VALLEY_HOPS`] times); the last slices widen the intervals. Every point
+//! search starts from the best point and, when the slices moved it, from the start as well (the
+//! slices are greedy, one parameter after the other, and can lead away from a valley where the
+//! parameters must move together); the lower optimum goes on. After it, every effect is
+//! sliced again through the optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`]
+//! restarts the local search there (at most [`MAX_VALLEY_HOPS`] times); the last slices widen
+//! the intervals. Every point
 //! of a slice (and the start itself) is judged with its own best lags and mismatches (line
 //! searches and a linear least-squares solve, no extra simulation): judged with the start's,
 //! a polarisation voltage that the null had mimicked by a 0.6 s lag on the voltage sensor
@@ -1134,6 +1137,19 @@ type Point = Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
 /// A candidate's fit and the number of simulations it took.
 type FitSlot = Option<Result<(FitOut, usize), String>>;
 
+/// Where a local search stands: the point, its evaluation and the damping.
+struct Search {
+    th: Vec<f64>,
+    rv: DVector<f64>,
+    rfull: Vec<Vec<f64>>,
+    sim: Rc<SimTraces>,
+    ssr: f64,
+    lambda: f64,
+}
+
+/// The damping a local search starts with.
+const INITIAL_DAMPING: f64 = 1e-2;
+
 struct FitOut {
     ranked: Ranked,
     detail: FitDetail,
@@ -1413,6 +1429,14 @@ fn fit_candidate(
         t[i] = ((xg - c.params[i].nominal) / scale[i]).clamp(lo[i], hi[i]);
         t
     };
+    let start_point = Search {
+        th: th.clone(),
+        rv: rv.clone(),
+        rfull: rfull.clone(),
+        sim: sim.clone(),
+        ssr,
+        lambda: INITIAL_DAMPING,
+    };
     // An effect with several parameters can have several valleys (see the intervals below):
     // before the local search, a slice across each parameter's range from the start point,
     // each point with its nuisance profiled; the search starts from the best point found.
@@ -1436,7 +1460,12 @@ fn fit_candidate(
             }
         }
     }
-    let mut lambda = 1e-2;
+    // The slices are greedy, one parameter after the other: where the truth's valley needs the
+    // parameters to move together (an RC branch whose resistance and capacitance trade against
+    // the ohmic resistance), the first slice's best point can lead the search into a valley
+    // the start would not have entered. The local search then runs from both, and the lower
+    // optimum goes on.
+    let mut plain_start = (th != start_point.th).then_some(start_point);
     let mut iterations = 0;
     let mut hops = 0;
     let fd = 1e-3;
@@ -1473,23 +1502,24 @@ fn fit_candidate(
         }
         j
     };
-    let mut jac = DMatrix::zeros(rv.len(), nt);
     let passes = if nn > 0 { MAX_MISMATCH_PASSES } else { 1 };
-    // The slices of the last valley check (one per parameter, from the final optimum): the
-    // intervals below reuse them.
-    let mut slices: Vec<Vec<(f64, f64)>> = Vec::new();
-    for hop in 0..=MAX_VALLEY_HOPS {
+    // The local search from `s`: damped Gauss-Newton, with the mismatches re-centred between
+    // passes (the simulations carry `base`, the sensitivities `sens` are taken there).
+    let local_search = |s: &mut Search,
+                        iterations: &mut usize,
+                        runner: &mut Runner,
+                        eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval| {
         for pass in 0..passes {
             if nt == 0 {
                 break;
             }
             if pass >= 1 {
                 // Re-centre: simulate with the mismatches found, sensitivities there.
-                let linear_ssr = ssr;
-                *base.borrow_mut() = th[np + ns..].to_vec();
-                let x = to_x(&th[..np]);
-                let lags = lags_of(&th);
-                let Some((_, _, s_here)) = eval(&th, runner) else {
+                let linear_ssr = s.ssr;
+                *base.borrow_mut() = s.th[np + ns..].to_vec();
+                let x = to_x(&s.th[..np]);
+                let lags = lags_of(&s.th);
+                let Some((_, _, s_here)) = eval(&s.th, runner) else {
                     *base.borrow_mut() = vec![0.0; nn];
                     break;
                 };
@@ -1505,10 +1535,10 @@ fn fit_candidate(
                     }
                 }
                 *sens.borrow_mut() = fresh;
-                match eval(&th, runner) {
+                match eval(&s.th, runner) {
                     Some((r2, rf2, s2)) => {
-                        ssr = r2.norm_squared();
-                        (rv, rfull, sim) = (r2, rf2, s2);
+                        s.ssr = r2.norm_squared();
+                        (s.rv, s.rfull, s.sim) = (r2, rf2, s2);
                     }
                     None => break,
                 }
@@ -1516,39 +1546,40 @@ fn fit_candidate(
                 // They need not: a secant over +-0.5 % is no tangent where a stop, which
                 // clamps the speed at zero, moves with the parameter, and the linear model's
                 // optimum then lies off the real one (an SSR 30 noise variances short).
-                if pass >= 2 && (linear_ssr - ssr).abs() <= RECENTRE_TOLERANCE {
+                if pass >= 2 && (linear_ssr - s.ssr).abs() <= RECENTRE_TOLERANCE {
                     break;
                 }
             }
             for _ in 0..20 {
-                iterations += 1;
+                *iterations += 1;
                 if ns > 0 {
-                    let mut t2 = th.clone();
-                    refit_lags(&mut t2, &pb.sampled(&sim));
+                    let mut t2 = s.th.clone();
+                    refit_lags(&mut t2, &pb.sampled(&s.sim));
                     if let Some((r2, rf2, s2)) = eval(&t2, runner) {
-                        let s = r2.norm_squared();
-                        if s < ssr {
-                            (th, rv, rfull, sim, ssr) = (t2, r2, rf2, s2, s);
+                        let v = r2.norm_squared();
+                        if v < s.ssr {
+                            (s.th, s.rv, s.rfull, s.sim, s.ssr) = (t2, r2, rf2, s2, v);
                         }
                     }
                 }
-                jac = jacobian(&th, &rv, runner, &mut eval);
+                let jac = jacobian(&s.th, &s.rv, runner, eval);
                 let a = jac.transpose() * &jac;
-                let g = jac.transpose() * &rv;
+                let g = jac.transpose() * &s.rv;
                 // Coordinates at a bound that the descent direction pushes further out stay
                 // there for this step (projected steps along them would only be clipped and
                 // stall the damping).
+                let th = &s.th;
                 let free: Vec<bool> = (0..nt)
                     .map(|i| !((th[i] <= lo[i] && g[i] > 0.0) || (th[i] >= hi[i] && g[i] < 0.0)))
                     .collect();
                 let mut accepted = false;
                 let mut step_norm = 0.0;
-                let ssr_old = ssr;
-                while lambda < 1e10 {
+                let ssr_old = s.ssr;
+                while s.lambda < 1e10 {
                     let mut m = a.clone();
                     let mut rhs = -&g;
                     for i in 0..nt {
-                        m[(i, i)] += lambda * a[(i, i)].max(1e-12);
+                        m[(i, i)] += s.lambda * a[(i, i)].max(1e-12);
                         if !free[i] {
                             for k in 0..nt {
                                 m[(i, k)] = 0.0;
@@ -1559,15 +1590,15 @@ fn fit_candidate(
                         }
                     }
                     let Some(d) = m.lu().solve(&rhs) else {
-                        lambda *= 10.0;
+                        s.lambda *= 10.0;
                         continue;
                     };
                     let tn: Vec<f64> = (0..nt)
-                        .map(|i| (th[i] + d[i]).clamp(lo[i], hi[i]))
+                        .map(|i| (s.th[i] + d[i]).clamp(lo[i], hi[i]))
                         .collect();
                     step_norm = tn
                         .iter()
-                        .zip(&th)
+                        .zip(&s.th)
                         .map(|(a, b)| (a - b) * (a - b))
                         .sum::<f64>()
                         .sqrt();
@@ -1575,22 +1606,50 @@ fn fit_candidate(
                         break;
                     }
                     if let Some((r2, rf2, s2)) = eval(&tn, runner) {
-                        let s = r2.norm_squared();
-                        if s < ssr {
-                            (th, rv, rfull, sim, ssr) = (tn, r2, rf2, s2, s);
-                            lambda = (lambda / 3.0).max(1e-7);
+                        let v = r2.norm_squared();
+                        if v < s.ssr {
+                            (s.th, s.rv, s.rfull, s.sim, s.ssr) = (tn, r2, rf2, s2, v);
+                            s.lambda = (s.lambda / 3.0).max(1e-7);
                             accepted = true;
                             break;
                         }
                     }
-                    lambda *= 4.0;
+                    s.lambda *= 4.0;
                 }
                 // Converged when the SSR falls by less than a hundredth of one noise sample's
                 // share (statistically nothing) or the step is negligible.
-                if !accepted || (ssr_old - ssr) <= (1e-7 * ssr_old).max(1e-2) || step_norm < 1e-6 {
+                if !accepted || (ssr_old - s.ssr) <= (1e-7 * ssr_old).max(1e-2) || step_norm < 1e-6
+                {
                     break;
                 }
             }
+        }
+    };
+    let mut cur = Search {
+        th,
+        rv,
+        rfull,
+        sim,
+        ssr,
+        lambda: INITIAL_DAMPING,
+    };
+    // The slices of the last valley check (one per parameter, from the final optimum): the
+    // intervals below reuse them.
+    let mut slices: Vec<Vec<(f64, f64)>> = Vec::new();
+    for hop in 0..=MAX_VALLEY_HOPS {
+        if let Some(mut other) = plain_start.take() {
+            // Both starts from the same nominal mismatches and their sensitivities.
+            let (base0, sens0) = (base.borrow().clone(), sens.borrow().clone());
+            local_search(&mut other, &mut iterations, runner, &mut eval);
+            let (base1, sens1) = (base.replace(base0), sens.replace(sens0));
+            local_search(&mut cur, &mut iterations, runner, &mut eval);
+            if other.ssr < cur.ssr {
+                cur = other;
+                *base.borrow_mut() = base1;
+                *sens.borrow_mut() = sens1;
+            }
+        } else {
+            local_search(&mut cur, &mut iterations, runner, &mut eval);
         }
         // Several valleys (an RC branch whose resistance went to zero leaves its capacitance
         // without a gradient; an aliased half-shaft mode): a slice across each parameter's whole
@@ -1603,7 +1662,7 @@ fn fit_candidate(
             .map(|i| {
                 let p = &c.params[i];
                 scan_valleys(&scan_grid(p.lo, p.hi, SCAN_POINTS), |xg| {
-                    profiled(slice_point(&th, i, xg), runner, &mut eval)
+                    profiled(slice_point(&cur.th, i, xg), runner, &mut eval)
                         .map_or(f64::INFINITY, |e| e.1.norm_squared())
                 })
             })
@@ -1612,21 +1671,30 @@ fn fit_candidate(
             .iter()
             .enumerate()
             .flat_map(|(i, pts)| pts.iter().map(move |&(xg, sg)| (i, xg, sg)))
-            .filter(|&(_, _, sg)| sg < ssr - VALLEY_HOP_MIN_DROP)
+            .filter(|&(_, _, sg)| sg < cur.ssr - VALLEY_HOP_MIN_DROP)
             .min_by(|a, b| a.2.total_cmp(&b.2));
         let Some((i, xg, _)) = lower else { break };
         if hop == MAX_VALLEY_HOPS {
             break;
         }
-        match profiled(slice_point(&th, i, xg), runner, &mut eval) {
+        match profiled(slice_point(&cur.th, i, xg), runner, &mut eval) {
             Some((t, r2, rf2, s2)) => {
-                ssr = r2.norm_squared();
-                (th, rv, rfull, sim) = (t, r2, rf2, s2);
+                cur.ssr = r2.norm_squared();
+                (cur.th, cur.rv, cur.rfull, cur.sim) = (t, r2, rf2, s2);
                 hops += 1;
             }
             None => break,
         }
     }
+    let Search {
+        th,
+        rv,
+        rfull,
+        sim,
+        ssr,
+        ..
+    } = cur;
+    let mut jac = DMatrix::zeros(rv.len(), nt);
     if nt > 0 {
         // Sensitivities at the optimum for the interval.
         jac = jacobian(&th, &rv, runner, &mut eval);
