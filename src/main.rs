@@ -221,6 +221,12 @@ struct DiagnoseArgs {
     /// off keeps every sample.
     #[arg(long, value_name = "auto|off|SECONDS", default_value_t = hevfmu::analysis::diagnose::StopExclusion::Auto)]
     exclude_stops: hevfmu::analysis::diagnose::StopExclusion,
+    /// Compare or diagnose this component of the system alone, its connected inputs replayed
+    /// from the record's `COMPONENT.x` columns (a log of the commands it received): the
+    /// controllers' own decisions cannot blur the result. The component's record (and its FMU,
+    /// out of an .ssp) go to OUT/replay/.
+    #[arg(long, value_name = "COMPONENT", requires = "system")]
+    replay: Option<String>,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -304,11 +310,32 @@ fn synth(a: SynthArgs) -> Result<(), String> {
 fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
     quiet_logger();
+    let mut sets = pairs(&a.set, "--set")?;
+    let (mut fmu, mut system, mut measurements) =
+        (a.fmu.unwrap_or_default(), a.system, a.measurements);
+    if let (Some(comp), None) = (&a.replay, &system) {
+        return Err(format!(
+            "--replay {comp}: needs --system (the closed loop whose record logs {comp}'s inputs)"
+        ));
+    }
+    if let (Some(comp), Some(sys)) = (&a.replay, &system) {
+        let p = hevfmu::analysis::lone::prepare(
+            sys,
+            comp,
+            &measurements,
+            &sets,
+            &a.out.join("replay"),
+        )?;
+        for w in &p.warnings {
+            eprintln!("hevfmu: warning: {w}");
+        }
+        (fmu, system, measurements, sets) = (p.fmu, None, p.measurements, p.sets);
+    }
     let o = DiagnoseOptions {
-        fmu: a.fmu.unwrap_or_default(),
-        system: a.system,
-        measurements: a.measurements,
-        sets: pairs(&a.set, "--set")?,
+        fmu,
+        system,
+        measurements,
+        sets,
         apply: a.apply,
         threads: a.threads,
         candidates: a.candidates,
@@ -409,6 +436,12 @@ struct CompareArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Compare or diagnose this component of the system alone, its connected inputs replayed
+    /// from the record's `COMPONENT.x` columns (a log of the commands it received): the
+    /// controllers' own decisions cannot blur the result. The component's record (and its FMU,
+    /// out of an .ssp) go to OUT/replay/.
+    #[arg(long, value_name = "COMPONENT", requires = "system")]
+    replay: Option<String>,
 }
 
 fn compare(a: CompareArgs) -> Result<(), String> {
@@ -417,17 +450,30 @@ fn compare(a: CompareArgs) -> Result<(), String> {
         verbose: false,
     }));
     log::set_max_level(log::LevelFilter::Warn);
-    let model = match (a.fmu, a.system) {
+    let mut model = match (a.fmu, a.system) {
         (Some(f), None) => ModelSource::Fmu(f),
         (None, Some(s)) => ModelSource::System(s),
         _ => return Err("give exactly one of --fmu and --system".into()),
     };
-    let mut sets = Vec::new();
-    for s in a.set {
-        let (k, v) = s
-            .split_once('=')
-            .ok_or_else(|| format!("--set {s}: expected name=value"))?;
-        sets.push((k.trim().to_string(), v.trim().to_string()));
+    let mut sets = pairs(&a.set, "--set")?;
+    let mut measurements = a.measurements;
+    if let (Some(comp), ModelSource::Fmu(_)) = (&a.replay, &model) {
+        return Err(format!(
+            "--replay {comp}: needs --system (the closed loop whose record logs {comp}'s inputs)"
+        ));
+    }
+    if let (Some(comp), ModelSource::System(sys)) = (&a.replay, &model) {
+        let p = hevfmu::analysis::lone::prepare(
+            sys,
+            comp,
+            &measurements,
+            &sets,
+            &a.out.join("replay"),
+        )?;
+        for w in &p.warnings {
+            eprintln!("hevfmu: warning: {w}");
+        }
+        (model, measurements, sets) = (ModelSource::Fmu(p.fmu), p.measurements, p.sets);
     }
     let road_load = match a.road_load {
         None => None,
@@ -456,7 +502,7 @@ fn compare(a: CompareArgs) -> Result<(), String> {
     };
     let opts = CompareOptions {
         model,
-        measurements: a.measurements,
+        measurements,
         sets,
         step: a.step,
         progress: !a.quiet,

@@ -164,3 +164,29 @@ fn cli_names_file_line_and_column() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn cli_replay_of_a_component_needs_a_system() {
+    let dir = tmp("cli-replay");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("m.csv");
+    std::fs::write(&csv, "time,drive_torque,speed\n0,1,0\n0.1,1,0\n").unwrap();
+    for verb in ["compare", "diagnose"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_hevfmu"))
+            .args([verb, "--replay", "plant", "--fmu"])
+            .arg(&fmu)
+            .arg("--measurements")
+            .arg(&csv)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{verb}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--replay plant: needs --system"),
+            "{verb}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,7 @@
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
 use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::lone::prepare;
 use hevfmu::analysis::metrics::signal_metrics;
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
@@ -287,10 +288,30 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
     })
     .unwrap();
     let note = s.truth.replay.as_ref().expect("the truth names the replay");
+    // As a log of the closed loop would name its columns: `plant.` first, and a controller's
+    // signal beside them (`diagnose --system --replay plant` takes it from there).
+    let logged = dir.join("logged.csv");
+    prefix_columns(&csv, &logged, "plant.", "driver.accelerator_pedal");
+    let user_sets = [
+        ("plant.grade_table", GRADE_TABLE),
+        ("plant.effect_road_grade", "true"),
+        ("plant.effect_battery_resistance", "false"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()));
+    let p = prepare(&ssd, "plant", &logged, &user_sets, &dir.join("replay")).unwrap();
+    assert_eq!(p.sets, note.sets, "the system's configuration of the plant");
+    assert_eq!(p.fmu, ssd.parent().unwrap().join(&note.fmu));
+    assert!(
+        p.warnings
+            .iter()
+            .any(|w| w.contains("driver.accelerator_pedal")),
+        "{:?}",
+        p.warnings
+    );
     let out = diagnose(&DiagnoseOptions {
-        fmu: ssd.parent().unwrap().join(&note.fmu),
-        measurements: csv,
-        sets: note.sets.clone(),
+        fmu: p.fmu.clone(),
+        measurements: p.measurements.clone(),
+        sets: p.sets.clone(),
         apply: true,
         candidates: vec!["battery_resistance".into()],
         ..Default::default()
@@ -332,5 +353,111 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
         "battery voltage NRMSE {} after, noise floor {floor}",
         v.nrmse_after.unwrap()
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `file` with `prefix` before every column name but `time`, and a column `extra` of zeros.
+fn prefix_columns(file: &std::path::Path, to: &std::path::Path, prefix: &str, extra: &str) {
+    let text = std::fs::read_to_string(file).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .enumerate()
+        .map(|(i, n)| {
+            if i == 0 {
+                n.to_string()
+            } else {
+                format!("{prefix}{n}")
+            }
+        })
+        .collect();
+    let mut out = format!("{},{extra}\n", header.join(","));
+    for l in lines.filter(|l| !l.is_empty()) {
+        out.push_str(l);
+        out.push_str(",0\n");
+    }
+    std::fs::write(to, out).unwrap();
+}
+
+/// A closed loop's log with the plant's commands: `compare --system` says the plant can be
+/// replayed alone; `--replay plant` compares exactly what the lone plant with the replayed
+/// commands gives, and a log that lacks one of the commands is refused, naming it.
+#[test]
+fn a_log_of_the_plants_commands_replays_the_plant_alone() {
+    use hevfmu::analysis::compare::{compare, CompareOptions, ModelSource};
+    let dir = fresh_dir("lone");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("m.csv");
+    let sets = vec![
+        ("plant.grade_table".to_string(), GRADE_TABLE.to_string()),
+        ("plant.effect_road_grade".to_string(), "true".to_string()),
+    ];
+    let s = synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        replay: Some("plant".into()),
+        section: Some((0.0, 30.0)),
+        seed: 7,
+        out: csv.clone(),
+        sets: sets.clone(),
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let note = s.truth.replay.as_ref().unwrap();
+    let logged = dir.join("logged.csv");
+    prefix_columns(&csv, &logged, "plant.", "driver.accelerator_pedal");
+    let options = |model, measurements, sets| CompareOptions {
+        model,
+        measurements,
+        sets,
+        step: None,
+        progress: false,
+        windows: Default::default(),
+        road_load: None,
+    };
+    let closed = compare(&options(
+        ModelSource::System(ssd.clone()),
+        logged.clone(),
+        sets.clone(),
+    ))
+    .unwrap();
+    assert!(
+        closed
+            .report
+            .warnings
+            .iter()
+            .any(|w| w.contains("every input the system connects into plant")
+                && w.contains("--replay plant")),
+        "{:?}",
+        closed.report.warnings
+    );
+    let p = prepare(&ssd, "plant", &logged, &sets, &dir.join("replay")).unwrap();
+    let lone = compare(&options(
+        ModelSource::Fmu(ssd.parent().unwrap().join(&note.fmu)),
+        csv.clone(),
+        note.sets.clone(),
+    ))
+    .unwrap();
+    let replayed = compare(&options(ModelSource::Fmu(p.fmu), p.measurements, p.sets)).unwrap();
+    assert_eq!(lone.report.signals.len(), PHEV_SIGNALS.len());
+    for (a, b) in lone.report.signals.iter().zip(&replayed.report.signals) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.metrics.rmse, b.metrics.rmse, "{}", a.name);
+    }
+    // Without the gear request the plant alone would run in its start gear: refused.
+    let text = std::fs::read_to_string(&logged).unwrap();
+    let header = text
+        .lines()
+        .next()
+        .unwrap()
+        .replace("plant.gear_request", "gear");
+    let cut = format!("{header}\n{}", text.split_once('\n').unwrap().1);
+    std::fs::write(&logged, cut).unwrap();
+    let e = prepare(&ssd, "plant", &logged, &sets, &dir.join("replay2")).unwrap_err();
+    assert!(e.contains("no column for plant.gear_request"), "{e}");
+    let e = prepare(&ssd, "pump", &csv, &sets, &dir.join("replay3")).unwrap_err();
+    assert!(e.contains("no component pump"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -163,7 +163,7 @@ pub const ANNOTATION_VARIABLES: &[&str] = &[
     "vehicle_speed",
 ];
 
-fn classify_var(v: Option<&crate::runner::fmu::VarDesc>) -> VarClass {
+pub(crate) fn classify_var(v: Option<&crate::runner::fmu::VarDesc>) -> VarClass {
     let Some(v) = v else {
         return VarClass::Unknown;
     };
@@ -626,6 +626,14 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                     "inputs of a system are not replayed (the system's own connections drive it); \
                      skipped: {}",
                     skipped.join(", ")
+                ));
+            }
+            for c in super::lone::replayable_components(&decl, &o.measurements) {
+                warnings.push(format!(
+                    "{} logs every input the system connects into {c}: --replay {c} compares or \
+                     diagnoses {c} alone with them replayed, where the controllers' own decisions \
+                     (a shift or an engine start a step off) cannot blur the result",
+                    o.measurements.display()
                 ));
             }
             let mut units = HashMap::new();

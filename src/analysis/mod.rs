@@ -3,6 +3,7 @@
 
 pub mod compare;
 pub mod diagnose;
+pub mod lone;
 pub mod measurements;
 pub mod metrics;
 pub mod stats;
