@@ -307,28 +307,37 @@ fn synth(a: SynthArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `--replay COMPONENT` of compare and diagnose: the component's record, FMU and sets (in
+/// OUT/replay/), its warnings printed; `None` without `--replay`.
+fn replayed(
+    replay: &Option<String>,
+    system: Option<&std::path::Path>,
+    measurements: &std::path::Path,
+    sets: &[(String, String)],
+    out: &std::path::Path,
+) -> Result<Option<hevfmu::analysis::lone::Prepared>, String> {
+    let Some(comp) = replay else {
+        return Ok(None);
+    };
+    let Some(sys) = system else {
+        return Err(format!(
+            "--replay {comp}: needs --system (the closed loop whose record logs {comp}'s inputs)"
+        ));
+    };
+    let p = hevfmu::analysis::lone::prepare(sys, comp, measurements, sets, &out.join("replay"))?;
+    for w in &p.warnings {
+        eprintln!("hevfmu: warning: {w}");
+    }
+    Ok(Some(p))
+}
+
 fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
     quiet_logger();
     let mut sets = pairs(&a.set, "--set")?;
     let (mut fmu, mut system, mut measurements) =
         (a.fmu.unwrap_or_default(), a.system, a.measurements);
-    if let (Some(comp), None) = (&a.replay, &system) {
-        return Err(format!(
-            "--replay {comp}: needs --system (the closed loop whose record logs {comp}'s inputs)"
-        ));
-    }
-    if let (Some(comp), Some(sys)) = (&a.replay, &system) {
-        let p = hevfmu::analysis::lone::prepare(
-            sys,
-            comp,
-            &measurements,
-            &sets,
-            &a.out.join("replay"),
-        )?;
-        for w in &p.warnings {
-            eprintln!("hevfmu: warning: {w}");
-        }
+    if let Some(p) = replayed(&a.replay, system.as_deref(), &measurements, &sets, &a.out)? {
         (fmu, system, measurements, sets) = (p.fmu, None, p.measurements, p.sets);
     }
     let o = DiagnoseOptions {
@@ -457,22 +466,11 @@ fn compare(a: CompareArgs) -> Result<(), String> {
     };
     let mut sets = pairs(&a.set, "--set")?;
     let mut measurements = a.measurements;
-    if let (Some(comp), ModelSource::Fmu(_)) = (&a.replay, &model) {
-        return Err(format!(
-            "--replay {comp}: needs --system (the closed loop whose record logs {comp}'s inputs)"
-        ));
-    }
-    if let (Some(comp), ModelSource::System(sys)) = (&a.replay, &model) {
-        let p = hevfmu::analysis::lone::prepare(
-            sys,
-            comp,
-            &measurements,
-            &sets,
-            &a.out.join("replay"),
-        )?;
-        for w in &p.warnings {
-            eprintln!("hevfmu: warning: {w}");
-        }
+    let system = match &model {
+        ModelSource::System(sys) => Some(sys.as_path()),
+        ModelSource::Fmu(_) => None,
+    };
+    if let Some(p) = replayed(&a.replay, system, &measurements, &sets, &a.out)? {
         (model, measurements, sets) = (ModelSource::Fmu(p.fmu), p.measurements, p.sets);
     }
     let road_load = match a.road_load {

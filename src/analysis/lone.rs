@@ -30,7 +30,10 @@ pub struct Prepared {
 }
 
 /// The inputs of `component` that the system's connections drive, `component.variable`.
-fn connected_inputs(decl: &crate::runner::ssd::SystemDecl, component: &str) -> Vec<String> {
+pub(crate) fn connected_inputs(
+    decl: &crate::runner::ssd::SystemDecl,
+    component: &str,
+) -> Vec<String> {
     let mut inputs: Vec<String> = Vec::new();
     for k in decl
         .connections
@@ -67,6 +70,26 @@ pub fn replayable_components(decl: &crate::runner::ssd::SystemDecl, path: &Path)
         .collect()
 }
 
+/// The component named `component` of the system, or an error listing the ones it has.
+pub(crate) fn find_component<'a>(
+    decl: &'a crate::runner::ssd::SystemDecl,
+    component: &str,
+) -> Result<&'a crate::runner::ssd::ComponentDecl, String> {
+    decl.components
+        .iter()
+        .find(|c| c.name == component)
+        .ok_or_else(|| {
+            format!(
+                "--replay {component}: the system has no component {component} (it has {})",
+                decl.components
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
 /// Write the record of `component` alone into `dir` (`DIR/COMPONENT.csv`, and its FMU when
 /// the system is an `.ssp`). `sets` are the caller's, named `component.variable`.
 pub fn prepare(
@@ -77,16 +100,7 @@ pub fn prepare(
     dir: &Path,
 ) -> Result<Prepared, String> {
     let (decl, mds) = system_descriptions(system)?;
-    let Some(comp) = decl.components.iter().find(|c| c.name == component) else {
-        return Err(format!(
-            "--replay {component}: the system has no component {component} (it has {})",
-            decl.components
-                .iter()
-                .map(|c| c.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
-    };
+    let comp = find_component(&decl, component)?;
     let md = &mds.iter().find(|(n, _)| n == component).unwrap().1;
     let prefix = format!("{component}.");
     let classify = |n: &str| -> VarClass {

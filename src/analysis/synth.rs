@@ -705,20 +705,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     let replay: Option<(ReplayNote, Vec<String>)> = match &o.replay {
         None => None,
         Some(comp) => {
-            let c = decl
-                .components
-                .iter()
-                .find(|c| &c.name == comp)
-                .ok_or_else(|| {
-                    format!(
-                        "--replay {comp}: the system has no component {comp} (it has {})",
-                        decl.components
-                            .iter()
-                            .map(|c| c.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                })?;
+            let c = super::lone::find_component(&decl, comp)?;
             let prefix = format!("{comp}.");
             if let Some(s) = o.signals.iter().find(|s| !s.starts_with(&prefix)) {
                 return Err(format!(
@@ -726,13 +713,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                      {comp} alone measures its outputs only"
                 ));
             }
-            let mut inputs: Vec<String> = Vec::new();
-            for k in decl.connections.iter().filter(|k| &k.end_element == comp) {
-                let n = format!("{prefix}{}", k.end_connector);
-                if !inputs.contains(&n) {
-                    inputs.push(n);
-                }
-            }
+            let inputs = super::lone::connected_inputs(&decl, comp);
             if inputs.is_empty() {
                 return Err(format!(
                     "--replay {comp}: no connection drives {comp}; nothing to replay"
