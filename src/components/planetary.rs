@@ -41,6 +41,9 @@
 //! clutch, which only resists reverse rotation, would not help there; it matters when MG1 adds
 //! traction with `T_g < 0`, which pushes the carrier backwards. The same hold model covers both.
 //! Holding by MG1 alone is impossible: with `w_e = 0` MG1's torque is exactly what loads the carrier.
+//! Once slipped, the engine's own friction (the bus's unfuelled engine torque, which opposes the
+//! motion in either direction) slows it, and a step that would cross zero ends at rest, where the
+//! hold can catch it again.
 //!
 //! # Resistance (eqs. 10-12)
 //! `T_f = T_fb + m g f_r(v) R_t + F_w(v) R_t` at the wheels, all opposing motion; `f_r(v)` and the
@@ -225,6 +228,10 @@ pub struct PowerSplitAccel {
     pub wheel_rad_s2: f64,
     /// Half-shaft torque at the wheels (the torque the rigid shaft transmits without compliance).
     pub shaft_torque_n_m: f64,
+    /// Kinetic energy the carrier hold took when it stopped the engine in this step (set by
+    /// [`PowerSplit::step`]; 0 from [`PowerSplit::accelerations`]).
+    #[serde(default)]
+    pub engine_stop_loss_j: f64,
 }
 
 /// Relative torque changing rates, eqs. (17)-(19), in rad/s^3 (contributions to
@@ -260,6 +267,25 @@ pub struct PowerSplit {
 }
 
 const V_REG_M_S: f64 = 0.05;
+
+/// Below this backward speed [rad/s] (about 5 rpm) a dead engine turning backwards stops: its
+/// compression and breakaway friction (the hold) take over from the motoring torque, which
+/// vanishes with the speed and would let it creep for ever against the smallest torque.
+pub const BACKWARD_STICK_SPEED_RAD_S: f64 = 0.5;
+
+/// The engine speed after a step from `before` to `after`: a step that would cross zero ends at
+/// rest, where the carrier hold can catch it, and so does one that ends slower than
+/// [`BACKWARD_STICK_SPEED_RAD_S`] backwards (dragged past the hold, the engine's friction brings
+/// it back; forwards, a dying engine crosses zero and is caught there).
+fn come_to_rest(before: f64, after: f64) -> f64 {
+    let crosses = before * after < 0.0;
+    let creeps_backwards = before < 0.0 && after > -BACKWARD_STICK_SPEED_RAD_S;
+    if crosses || creeps_backwards {
+        0.0
+    } else {
+        after
+    }
+}
 
 fn check_table(name_x: &str, xs: &[f64], name_y: &str, ys: &[f64]) -> Result<(), String> {
     if xs.len() < 2 || xs.len() != ys.len() {
@@ -596,6 +622,7 @@ impl PowerSplit {
                     carrier_held: true,
                     wheel_rad_s2: aw,
                     shaft_torque_n_m: ts,
+                    engine_stop_loss_j: 0.0,
                 };
             }
         }
@@ -614,6 +641,7 @@ impl PowerSplit {
             carrier_held: false,
             wheel_rad_s2: aw,
             shaft_torque_n_m: ts,
+            engine_stop_loss_j: 0.0,
         }
     }
 
@@ -677,7 +705,7 @@ impl PowerSplit {
     }
 
     /// Advances the state by `dt_s` with classical RK4, inputs held over the step. Allocation-free.
-    /// The engine speed may not cross zero downwards (the carrier hold catches it).
+    /// The engine speed may not cross zero (see [`come_to_rest`]).
     pub fn step(
         &self,
         s: &mut PowerSplitState,
@@ -703,17 +731,30 @@ impl PowerSplit {
         let k4 = f(&add(s, k3, dt_s));
         let held = a0.carrier_held;
         s.ring_speed_rad_s += dt_s / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        let mut a0 = a0;
         if held {
             s.engine_speed_rad_s = 0.0;
         } else {
             let we = s.engine_speed_rad_s + dt_s / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 {
-                0.0
-            } else {
-                we
-            };
+            a0.engine_stop_loss_j = self.advance_engine(s, we);
         }
         a0
+    }
+
+    /// Sets the engine speed to `after` (from the speed in `s`), or brings the engine to rest
+    /// where [`come_to_rest`] says so. The hold stops it with an impulse on the carrier alone,
+    /// so the ring row's momentum `M_10 w_e + M_11 w_r` is kept: `w_r += M_10 / M_11 w_e` (the
+    /// machines geared to the engine carry the ring along). Returns the kinetic energy this
+    /// plastic stop takes, `w_e^2 det(M) / (2 M_11)`, for the ledger.
+    fn advance_engine(&self, s: &mut PowerSplitState, after: f64) -> f64 {
+        if come_to_rest(s.engine_speed_rad_s, after) != 0.0 || after == 0.0 {
+            s.engine_speed_rad_s = after;
+            return 0.0;
+        }
+        let m = self.mass_matrix();
+        s.ring_speed_rad_s += m[(1, 0)] / m[(1, 1)] * after;
+        s.engine_speed_rad_s = 0.0;
+        0.5 * after * after * m.determinant() / m[(1, 1)]
     }
 
     /// RK4 over `(w_e, w_r, w_w, phi)` with a compliant shaft, inputs held; the carrier hold and
@@ -758,15 +799,12 @@ impl PowerSplit {
         s.ring_speed_rad_s += inc(1);
         s.wheel_speed_rad_s += inc(2);
         s.twist_rad += inc(3);
+        let mut a0 = a0;
         if held {
             s.engine_speed_rad_s = 0.0;
         } else {
             let we = s.engine_speed_rad_s + inc(0);
-            s.engine_speed_rad_s = if s.engine_speed_rad_s > 0.0 && we < 0.0 {
-                0.0
-            } else {
-                we
-            };
+            a0.engine_stop_loss_j = self.advance_engine(s, we);
         }
         a0
     }

@@ -244,6 +244,10 @@ pub struct Energy {
     /// speed a changed slip moved.
     #[serde(default)]
     pub tyre_slip_loss_j: f64,
+    /// Taken by the carrier hold when it stops a turning engine (a plastic stop, see
+    /// `PowerSplit::step`).
+    #[serde(default)]
+    pub engine_stop_loss_j: f64,
     pub resistance_j: f64,
     pub kinetic_j: f64,
     pub potential_j: f64,
@@ -514,7 +518,14 @@ impl PowerSplitBusPlant {
     /// its input range (clamped, like a look-up table) and never gives drive torque without fuel.
     /// Without both guards an unfuelled engine spun above the training speeds extrapolates to a
     /// positive torque and runs away.
+    /// Turned backwards (the gear set drags a dead engine past its hold under hard braking), the
+    /// engine fires nothing and its friction opposes the motion: the motoring torque of the same
+    /// speed forwards, mirrored. The network knows no negative speeds; clamped to zero, it would
+    /// give no drag and let the engine spin backwards for ever.
     pub fn engine_torque_n_m(&self, engine_speed_rad_s: f64, fuel_rate_kg_s: f64) -> f64 {
+        if engine_speed_rad_s < 0.0 {
+            return -self.engine_torque_n_m(-engine_speed_rad_s, 0.0);
+        }
         let (lo, hi) = self.ann.input_range();
         let t = self.ann.predict(
             engine_speed_rad_s.clamp(lo[0], hi[0]),
@@ -848,7 +859,7 @@ impl PowerSplitBusPlant {
         let sp = &self.params.split;
         // Electrical side: mean DC power of the step (torques held, speeds trapezoidal).
         let mut s1 = s0;
-        ps.step(&mut s1, &pin, dt_s);
+        let stop_loss_j = ps.step(&mut s1, &pin, dt_s).engine_stop_loss_j;
         if !(s1.engine_speed_rad_s.is_finite() && s1.ring_speed_rad_s.is_finite()) {
             return Err("non-finite speed".into());
         }
@@ -905,11 +916,12 @@ impl PowerSplitBusPlant {
             e.shaft_damping_j += c.damping_n_m_s_per_rad * 0.5 * (d0 * d0 + d1 * d1) * dt_s;
         }
         e.potential_j += sp.mass_kg * sp.gravity_m_s2 * u.road_grade_rad.sin() * dx;
+        e.engine_stop_loss_j += stop_loss_j;
         e.kinetic_j = ps.kinetic_energy_j(&s1);
         if ps.wheel_speed_factor() != 1.0 {
             // The equations of motion conserve the inertial energy (k m v^2 / 2 for the car);
             // what it gains beyond the kinetic energy went through the slipping contact.
-            let inertial = ps.inertial_energy_j(&s1) - ps.inertial_energy_j(&s0);
+            let inertial = ps.inertial_energy_j(&s1) - ps.inertial_energy_j(&s0) + stop_loss_j;
             e.tyre_slip_loss_j += inertial - (e.kinetic_j - ps.kinetic_energy_j(&s0));
         }
         e.mechanical_residual_j = e.engine_work_j + e.mg1_work_j + e.mg2_work_j
@@ -919,7 +931,8 @@ impl PowerSplitBusPlant {
             - e.brake_j
             - e.driveline_loss_j
             - e.shaft_damping_j
-            - e.tyre_slip_loss_j;
+            - e.tyre_slip_loss_j
+            - e.engine_stop_loss_j;
         if let Some(tau) = self.params.effects.engine_lag_time_constant_s {
             // Exact first-order response to the ANN torque held over the step.
             let t = &mut self.state.engine_lag_torque_n_m;
@@ -1088,6 +1101,50 @@ mod tests {
         assert!(v > 6.0 && v < 7.2, "{v}");
         eprintln!("EV launch: {got} rad/s vs hand {wr} rad/s, v = {v} m/s");
         assert!(b.soc() < 0.6 && b.state().battery_out.current_a > 0.0);
+    }
+
+    #[test]
+    fn an_engine_driven_backwards_past_the_hold_comes_back_to_rest_and_is_held() {
+        // At standstill MG1 at full generating load pushes the stopped carrier backwards with
+        // (1 + k1) |T_g|, far beyond the hold; released, nothing but the engine's own friction
+        // acts on it (about 7 s from -73 rad/s). Without that friction it would spin backwards
+        // for ever, and without the stick speed creep at a few hundredths of a rad/s.
+        let mut b = PowerSplitBusPlant::new(Params::default(), ann()).unwrap();
+        let push = Inputs {
+            mg1_load: -1.0,
+            brake_pressure_pa: 8e5,
+            ..Default::default()
+        };
+        for _ in 0..300 {
+            b.step(&push, 1e-3).unwrap();
+        }
+        let pushed = b.outputs().engine_speed_rad_s;
+        assert!(pushed < -5.0, "the hold must slip: {pushed} rad/s");
+        let rest = Inputs {
+            brake_pressure_pa: 8e5,
+            ..Default::default()
+        };
+        for _ in 0..10_000 {
+            b.step(&rest, 1e-3).unwrap();
+            assert!(b.outputs().engine_speed_rad_s <= 0.0);
+        }
+        let o = b.outputs();
+        assert_eq!(o.engine_speed_rad_s, 0.0, "pushed to {pushed} rad/s");
+        assert!(o.carrier_held);
+        // The stop is booked: what the ledger leaves is quadrature error.
+        let e = &b.state().energy;
+        assert!(e.engine_stop_loss_j > 0.1, "{e:?}");
+        assert!(
+            e.mechanical_residual_j.abs() < 1e-6 * e.mg1_work_j.abs(),
+            "{e:?}"
+        );
+        for w in [1.0, 10.0, 55.0] {
+            let drag = b.engine_torque_n_m(-w, 0.0);
+            assert!(
+                drag > 0.0 && drag == -b.engine_torque_n_m(w, 0.0),
+                "{w}: {drag}"
+            );
+        }
     }
 
     #[test]

@@ -69,8 +69,9 @@ def check_physical(r):
     # Open loop: an uphill grade or extra losses slow the bus (no driver makes up for them), so
     # this only checks that it moves (the nominal replay covers about 750 m, with the grade table about 220 m).
     assert r["distance"][-1] > 100, "the replayed commands move the bus"
-    # The ledger books every source and sink: what is left is the engine's stop clamp.
-    assert abs(r["energy_residual"][-1]) < 1e-4 * r["engine_work"][-1] + 50.0
+    # The ledger books every source and sink (the carrier hold's stops of the engine too):
+    # what is left is quadrature error.
+    assert abs(r["energy_residual"][-1]) < 1e-5 * r["engine_work"][-1] + 5.0
 
 
 def test_nominal_replay_is_physical(nominal):
