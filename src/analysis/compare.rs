@@ -632,7 +632,9 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 warnings.push(format!(
                     "{} logs every input the system connects into {c}: --replay {c} compares or \
                      diagnoses {c} alone with them replayed, where the controllers' own decisions \
-                     (a shift or an engine start a step off) cannot blur the result",
+                     (a shift or an engine start a step off) cannot blur the result; but what a \
+                     controller's loop held (the bus's engine speed) is then held by nothing, and \
+                     a small mismatch can move it onto another branch",
                     o.measurements.display()
                 ));
             }
