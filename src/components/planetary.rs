@@ -273,18 +273,14 @@ const V_REG_M_S: f64 = 0.05;
 /// vanishes with the speed and would let it creep for ever against the smallest torque.
 pub const BACKWARD_STICK_SPEED_RAD_S: f64 = 0.5;
 
-/// The engine speed after a step from `before` to `after`: a step that would cross zero ends at
-/// rest, where the carrier hold can catch it, and so does one that ends slower than
-/// [`BACKWARD_STICK_SPEED_RAD_S`] backwards (dragged past the hold, the engine's friction brings
-/// it back; forwards, a dying engine crosses zero and is caught there).
-fn come_to_rest(before: f64, after: f64) -> f64 {
+/// Whether a step of the engine speed from `before` to `after` ends at rest: one that would
+/// cross zero does (forwards, the carrier hold catches a dying engine there), and so does one
+/// that ends slower than [`BACKWARD_STICK_SPEED_RAD_S`] backwards (dragged past the hold, the
+/// engine's friction brings it back).
+fn comes_to_rest(before: f64, after: f64) -> bool {
     let crosses = before * after < 0.0;
     let creeps_backwards = before < 0.0 && after > -BACKWARD_STICK_SPEED_RAD_S;
-    if crosses || creeps_backwards {
-        0.0
-    } else {
-        after
-    }
+    crosses || creeps_backwards
 }
 
 fn check_table(name_x: &str, xs: &[f64], name_y: &str, ys: &[f64]) -> Result<(), String> {
@@ -705,7 +701,7 @@ impl PowerSplit {
     }
 
     /// Advances the state by `dt_s` with classical RK4, inputs held over the step. Allocation-free.
-    /// The engine speed may not cross zero (see [`come_to_rest`]).
+    /// The engine speed may not cross zero (see [`comes_to_rest`]).
     pub fn step(
         &self,
         s: &mut PowerSplitState,
@@ -742,12 +738,12 @@ impl PowerSplit {
     }
 
     /// Sets the engine speed to `after` (from the speed in `s`), or brings the engine to rest
-    /// where [`come_to_rest`] says so. The hold stops it with an impulse on the carrier alone,
+    /// where [`comes_to_rest`] says so. The hold stops it with an impulse on the carrier alone,
     /// so the ring row's momentum `M_10 w_e + M_11 w_r` is kept: `w_r += M_10 / M_11 w_e` (the
     /// machines geared to the engine carry the ring along). Returns the kinetic energy this
     /// plastic stop takes, `w_e^2 det(M) / (2 M_11)`, for the ledger.
     fn advance_engine(&self, s: &mut PowerSplitState, after: f64) -> f64 {
-        if come_to_rest(s.engine_speed_rad_s, after) != 0.0 || after == 0.0 {
+        if !comes_to_rest(s.engine_speed_rad_s, after) {
             s.engine_speed_rad_s = after;
             return 0.0;
         }
@@ -758,7 +754,7 @@ impl PowerSplit {
     }
 
     /// RK4 over `(w_e, w_r, w_w, phi)` with a compliant shaft, inputs held; the carrier hold and
-    /// the engine's no-reverse rule as in the rigid step. The torsional mode
+    /// the engine's stop as in the rigid step. The torsional mode
     /// `sqrt(k (1/J_ring + 1/J_w))` is at most about 150 rad/s over the documented parameter
     /// ranges (J_ring ~ 90-130 kg m2 at the wheels), so `|lambda h| < 0.3` at the 1 ms step, deep
     /// inside RK4's stability region: no sub-steps.
@@ -1115,6 +1111,46 @@ mod tests {
         assert!(v > 13.5 && v < 15.5, "{v}");
         // MG1 freewheels backwards at k1 times the ring speed.
         assert!((ps.mg1_speed_rad_s(&s) + p.k1 * s.ring_speed_rad_s).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_holds_stop_keeps_the_ring_rows_momentum_and_books_what_it_takes() {
+        let ps = PowerSplit::bus_default();
+        let m = ps.mass_matrix();
+        let momentum =
+            |s: &PowerSplitState| m[(1, 0)] * s.engine_speed_rad_s + m[(1, 1)] * s.ring_speed_rad_s;
+        // Backwards and slower than the stick speed after the step; then a forward crossing.
+        for (before, after) in [(-0.8, -0.3), (0.2, -0.1)] {
+            let moving = PowerSplitState {
+                engine_speed_rad_s: after,
+                ring_speed_rad_s: 40.0,
+                ..Default::default()
+            };
+            let mut s = PowerSplitState {
+                engine_speed_rad_s: before,
+                ..moving
+            };
+            let loss = ps.advance_engine(&mut s, after);
+            assert_eq!(s.engine_speed_rad_s, 0.0);
+            assert!((momentum(&s) - momentum(&moving)).abs() < 1e-12 * momentum(&moving).abs());
+            // (The difference of two large energies: rounding at 1e-15 of them.)
+            let total = ps.kinetic_energy_j(&moving);
+            let taken = total - ps.kinetic_energy_j(&s);
+            assert!(
+                loss > 0.0 && (loss - taken).abs() < 1e-13 * total,
+                "{loss} {taken}"
+            );
+        }
+        // Neither crossing nor creeping: the speed is taken as it is, nothing is lost.
+        for (before, after) in [(-5.0, -4.0), (3.0, 2.0), (0.0, -0.1)] {
+            let mut s = PowerSplitState {
+                engine_speed_rad_s: before,
+                ring_speed_rad_s: 40.0,
+                ..Default::default()
+            };
+            assert_eq!(ps.advance_engine(&mut s, after), 0.0);
+            assert_eq!((s.engine_speed_rad_s, s.ring_speed_rad_s), (after, 40.0));
+        }
     }
 
     #[test]
