@@ -728,21 +728,21 @@ impl PowerSplit {
         let held = a0.carrier_held;
         s.ring_speed_rad_s += dt_s / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
         let mut a0 = a0;
-        if held {
-            s.engine_speed_rad_s = 0.0;
-        } else {
-            let we = s.engine_speed_rad_s + dt_s / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            a0.engine_stop_loss_j = self.advance_engine(s, we);
-        }
+        let we = s.engine_speed_rad_s + dt_s / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        a0.engine_stop_loss_j = self.advance_engine(s, held, we);
         a0
     }
 
-    /// Sets the engine speed to `after` (from the speed in `s`), or brings the engine to rest
-    /// where [`comes_to_rest`] says so. The hold stops it with an impulse on the carrier alone,
+    /// Sets the engine speed to `after` (from the speed in `s`): 0 while the carrier is `held`;
+    /// otherwise brings the engine to rest where [`comes_to_rest`] says so. The hold stops it with an impulse on the carrier alone,
     /// so the ring row's momentum `M_10 w_e + M_11 w_r` is kept: `w_r += M_10 / M_11 w_e` (the
     /// machines geared to the engine carry the ring along). Returns the kinetic energy this
     /// plastic stop takes, `w_e^2 det(M) / (2 M_11)`, for the ledger.
-    fn advance_engine(&self, s: &mut PowerSplitState, after: f64) -> f64 {
+    fn advance_engine(&self, s: &mut PowerSplitState, held: bool, after: f64) -> f64 {
+        if held {
+            s.engine_speed_rad_s = 0.0;
+            return 0.0;
+        }
         if !comes_to_rest(s.engine_speed_rad_s, after) {
             s.engine_speed_rad_s = after;
             return 0.0;
@@ -796,12 +796,7 @@ impl PowerSplit {
         s.wheel_speed_rad_s += inc(2);
         s.twist_rad += inc(3);
         let mut a0 = a0;
-        if held {
-            s.engine_speed_rad_s = 0.0;
-        } else {
-            let we = s.engine_speed_rad_s + inc(0);
-            a0.engine_stop_loss_j = self.advance_engine(s, we);
-        }
+        a0.engine_stop_loss_j = self.advance_engine(s, held, s.engine_speed_rad_s + inc(0));
         a0
     }
 
@@ -1130,7 +1125,7 @@ mod tests {
                 engine_speed_rad_s: before,
                 ..moving
             };
-            let loss = ps.advance_engine(&mut s, after);
+            let loss = ps.advance_engine(&mut s, false, after);
             assert_eq!(s.engine_speed_rad_s, 0.0);
             assert!((momentum(&s) - momentum(&moving)).abs() < 1e-12 * momentum(&moving).abs());
             // (The difference of two large energies: rounding at 1e-15 of them.)
@@ -1148,7 +1143,7 @@ mod tests {
                 ring_speed_rad_s: 40.0,
                 ..Default::default()
             };
-            assert_eq!(ps.advance_engine(&mut s, after), 0.0);
+            assert_eq!(ps.advance_engine(&mut s, false, after), 0.0);
             assert_eq!((s.engine_speed_rad_s, s.ring_speed_rad_s), (after, 40.0));
         }
     }
