@@ -253,6 +253,31 @@ pub struct RoadLoad {
     pub aero_n: f64,
 }
 
+/// The speed-dependent parts of the driving resistance at one ring speed
+/// ([`PowerSplit::resistance_at`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ResistanceAt {
+    /// The regularised sign of the speed, `tanh(v / 0.05 m/s)`, and its derivative in v.
+    sgn: f64,
+    dsgn: f64,
+    rolling_torque_n_m: f64,
+    aero_torque_n_m: f64,
+    dmag_dv: f64,
+    dv_dwr: f64,
+}
+
+impl ResistanceAt {
+    /// `T_f` with the mechanical brake torque `brake_torque_n_m` and its derivative with
+    /// respect to the ring speed.
+    #[inline]
+    pub fn torque_n_m(&self, brake_torque_n_m: f64) -> (f64, f64) {
+        let mag = brake_torque_n_m.max(0.0) + self.rolling_torque_n_m + self.aero_torque_n_m;
+        let tf = self.sgn * mag;
+        let dtf_dv = self.dsgn * mag + self.sgn * self.dmag_dv;
+        (tf, dtf_dv * self.dv_dwr)
+    }
+}
+
 /// The power-split model; construct with [`PowerSplit::new`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PowerSplit {
@@ -513,6 +538,13 @@ impl PowerSplit {
         ring_speed_rad_s: f64,
         brake_torque_n_m: f64,
     ) -> (f64, f64) {
+        self.resistance_at(ring_speed_rad_s)
+            .torque_n_m(brake_torque_n_m)
+    }
+
+    /// The road-load part of `T_f` at one ring speed, for several brake torques: the look-ups
+    /// and the sign regularisation once.
+    pub fn resistance_at(&self, ring_speed_rad_s: f64) -> ResistanceAt {
         let p = &self.params;
         let dv_dwr = p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let v = ring_speed_rad_s * dv_dwr;
@@ -520,14 +552,14 @@ impl PowerSplit {
         let (fr, dfr) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
         let (fw, dfw) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
         let sgn = (v / V_REG_M_S).tanh();
-        let dsgn = (1.0 - sgn * sgn) / V_REG_M_S;
-        let mag = brake_torque_n_m.max(0.0)
-            + p.mass_kg * p.gravity_m_s2 * fr * p.wheel_radius_m
-            + fw * p.wheel_radius_m;
-        let dmag_dv = (p.mass_kg * p.gravity_m_s2 * dfr + dfw) * p.wheel_radius_m * v.signum();
-        let tf = sgn * mag;
-        let dtf_dv = dsgn * mag + sgn * dmag_dv;
-        (tf, dtf_dv * dv_dwr)
+        ResistanceAt {
+            sgn,
+            dsgn: (1.0 - sgn * sgn) / V_REG_M_S,
+            rolling_torque_n_m: p.mass_kg * p.gravity_m_s2 * fr * p.wheel_radius_m,
+            aero_torque_n_m: fw * p.wheel_radius_m,
+            dmag_dv: (p.mass_kg * p.gravity_m_s2 * dfr + dfw) * p.wheel_radius_m * v.signum(),
+            dv_dwr,
+        }
     }
 
     /// The rolling-resistance and aerodynamic parts of `T_f / R_t` (N, positive against forward

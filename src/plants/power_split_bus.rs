@@ -380,7 +380,19 @@ pub struct PowerSplitBusPlant {
     battery: Battery,
     ann: EngineAnn,
     state: State,
+    /// The sources of the last evaluation and what they were computed from. The outputs are
+    /// evaluated at the end of every internal step, and the next step starts from the very same
+    /// state and (held) inputs: reusing them saves one ANN engine evaluation (35 `tanh`) and two
+    /// machine-map look-ups per internal step, half the plant's cost. Bit-compared, so a state
+    /// set from outside (tyre slip, FMU state restore) or a changed input misses.
+    sources_memo: Option<(SourcesKey, Sources)>,
+    /// The last network evaluation, by its clamped inputs' bits: a stopped or unfuelled engine
+    /// below the data's speed range asks the same question every step.
+    ann_memo: std::cell::Cell<Option<([u64; 2], f64)>>,
 }
+
+/// Everything `sources` reads that changes during a run, as bit patterns.
+type SourcesKey = [u64; 12];
 
 fn positive(name: &str, v: f64) -> Result<(), String> {
     if v.is_finite() && v > 0.0 {
@@ -482,6 +494,8 @@ impl PowerSplitBusPlant {
             battery,
             ann,
             state,
+            sources_memo: None,
+            ann_memo: std::cell::Cell::new(None),
         };
         plant.state.battery_out.voltage_v = plant.battery.ocv_pack_v(plant.state.battery.soc);
         Ok(plant)
@@ -527,10 +541,19 @@ impl PowerSplitBusPlant {
             return -self.engine_torque_n_m(-engine_speed_rad_s, 0.0);
         }
         let (lo, hi) = self.ann.input_range();
-        let t = self.ann.predict(
+        let x = [
             engine_speed_rad_s.clamp(lo[0], hi[0]),
             fuel_rate_kg_s.clamp(lo[1], hi[1]),
-        );
+        ];
+        let key = x.map(f64::to_bits);
+        let t = match self.ann_memo.get() {
+            Some((k, t)) if k == key => t,
+            _ => {
+                let t = self.ann.predict(x[0], x[1]);
+                self.ann_memo.set(Some((key, t)));
+                t
+            }
+        };
         if fuel_rate_kg_s <= 0.0 {
             t.min(0.0)
         } else {
@@ -552,6 +575,33 @@ impl PowerSplitBusPlant {
         } else {
             0.0
         }
+    }
+
+    /// `sources`, reused when nothing it reads has changed since the last call.
+    fn sources_memoised(&mut self, s: &PowerSplitState, u: &Inputs) -> Sources {
+        let key: SourcesKey = [
+            s.engine_speed_rad_s,
+            s.ring_speed_rad_s,
+            s.wheel_speed_rad_s,
+            s.twist_rad,
+            u.fuel_rate_command_kg_s,
+            u.mg1_load,
+            u.mg2_load,
+            u.brake_pressure_pa,
+            u.road_grade_rad,
+            self.state.engine_lag_torque_n_m,
+            self.state.engine_crank_angle_rad,
+            self.split.wheel_speed_factor(),
+        ]
+        .map(f64::to_bits);
+        if let Some((k, src)) = &self.sources_memo {
+            if *k == key {
+                return *src;
+            }
+        }
+        let src = self.sources(s, u);
+        self.sources_memo = Some((key, src));
+        src
     }
 
     fn sources(&self, s: &PowerSplitState, u: &Inputs) -> Sources {
@@ -634,7 +684,7 @@ impl PowerSplitBusPlant {
             self.state.engine_lag_torque_n_m =
                 self.engine_torque_n_m(we, self.injected_fuel_kg_s(we, u));
         }
-        let src = self.sources(&s, u);
+        let src = self.sources_memoised(&s, u);
         let pin = Self::split_inputs(&src);
         let ps = &self.split;
         let acc = ps.accelerations(&s, &pin);
@@ -853,7 +903,7 @@ impl PowerSplitBusPlant {
             self.evaluate(u, 0.0);
         }
         let s0 = self.state.split;
-        let src = self.sources(&s0, u);
+        let src = self.sources_memoised(&s0, u);
         let pin = Self::split_inputs(&src);
         let ps = &self.split;
         let sp = &self.params.split;
@@ -876,16 +926,14 @@ impl PowerSplitBusPlant {
         // Mechanical bookkeeping (trapezoidal in the speeds; torques held).
         let wheel = |s: &PowerSplitState| ps.wheel_speed_rad_s(s);
         let (wr0, wr1) = (ps.load_ring_speed_rad_s(&s0), ps.load_ring_speed_rad_s(&s1));
-        let (tf0, _) = ps.resistance_torque_n_m(wr0, 0.0);
-        let (tf1, _) = ps.resistance_torque_n_m(wr1, 0.0);
-        let (tb0, _) = ps.resistance_torque_n_m(wr0, pin.brake_torque_n_m);
-        let (tb1, _) = ps.resistance_torque_n_m(wr1, pin.brake_torque_n_m);
+        let (r0, r1) = (ps.resistance_at(wr0), ps.resistance_at(wr1));
+        let (tf0, _) = r0.torque_n_m(0.0);
+        let (tf1, _) = r1.torque_n_m(0.0);
+        let (tb0, _) = r0.torque_n_m(pin.brake_torque_n_m);
+        let (tb1, _) = r1.torque_n_m(pin.brake_torque_n_m);
         // The loss part of the friction-like torque (exactly T_f without it when there is none).
         let (tl0, tl1) = if src.loss_n_m > 0.0 {
-            (
-                ps.resistance_torque_n_m(wr0, src.loss_n_m).0,
-                ps.resistance_torque_n_m(wr1, src.loss_n_m).0,
-            )
+            (r0.torque_n_m(src.loss_n_m).0, r1.torque_n_m(src.loss_n_m).0)
         } else {
             (tf0, tf1)
         };
