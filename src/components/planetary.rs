@@ -945,6 +945,27 @@ impl PowerSplit {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_table_interpolates_inside_and_extends_its_end_segments() {
+        let xs = [0.0, 1.0, 3.0, 6.0];
+        let ys = [2.0, 4.0, 0.0, 3.0];
+        // Hand values: on a breakpoint the lower segment is used (its slope is reported).
+        for (x, y, slope) in [
+            (0.5, 3.0, 2.0),
+            (1.0, 4.0, 2.0),
+            (2.0, 2.0, -2.0),
+            (3.0, 0.0, -2.0),
+            (4.5, 1.5, 1.0),
+            (8.0, 5.0, 1.0),
+            (-1.0, 0.0, 2.0),
+        ] {
+            assert_eq!(table(&xs, &ys, x), (y, slope), "x = {x}");
+        }
+        assert_eq!(table(&[0.0, 2.0], &[1.0, 5.0], 7.0), (15.0, 2.0));
+        assert!(table(&xs, &ys, f64::NAN).0.is_nan());
+        assert_eq!(table(&xs, &ys, f64::NAN).1, 2.0);
+    }
+
     fn lossless() -> PowerSplit {
         let mut p = PowerSplitParams::default();
         p.rolling_table_coefficient
