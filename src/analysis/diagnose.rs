@@ -323,7 +323,7 @@ pub struct Estimate {
 }
 
 /// One entry of the ranking, exactly as in `diagnosis.json`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Ranked {
     pub candidate: String,
     pub kind: String,
@@ -334,7 +334,7 @@ pub struct Ranked {
 }
 
 /// How a candidate's fit went (`diagnosis_details.json` and the report).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct FitDetail {
     pub candidate: String,
     pub nominal: BTreeMap<String, f64>,
@@ -354,6 +354,13 @@ pub struct FitDetail {
     /// Fitted first-order sensor lag per fitted signal [s].
     pub sensor_lags_s: BTreeMap<String, f64>,
     pub removed_rms_sigma: f64,
+    /// 1 - SSR_candidate / SSR_nominal on the held-out samples inside the candidate's acting
+    /// windows only (NaN without windows or held-out samples in them). The verdict's rules
+    /// judge the whole record; an effect that acts in one window of a long record can explain
+    /// all of it there and still too little of the record.
+    pub explained_in_windows: f64,
+    /// Held-out samples (over the signals) inside the acting windows.
+    pub heldout_samples_in_windows: usize,
     pub f_statistic: f64,
     /// p-value of the F-test against the nominal model.
     pub p_value_nominal: f64,
@@ -1788,6 +1795,14 @@ fn fit_candidate(
     let p_value = f_sf(f, p_eff, neff_h.max(1.0));
     let removed = ((h0 - h1).max(0.0) / nh.max(1) as f64).sqrt();
     let windows = acting_windows(&pb.m.time, pb, sim0, &sim);
+    let in_windows = mask_within_windows(mask, &pb.m.time, &windows);
+    let (h0_w, nh_w) = pb.ssr(r0, &in_windows, false);
+    let (h1_w, _) = pb.ssr(&rfull, &in_windows, false);
+    let explained_in_windows = if nh_w > 0 && h0_w > 0.0 {
+        1.0 - h1_w / h0_w
+    } else {
+        f64::NAN
+    };
     Ok(FitOut {
         ranked: Ranked {
             candidate: c.name.clone(),
@@ -1821,6 +1836,8 @@ fn fit_candidate(
                 .map(|(s, l)| (s.0.clone(), l))
                 .collect(),
             removed_rms_sigma: removed,
+            explained_in_windows,
+            heldout_samples_in_windows: nh_w,
             f_statistic: f,
             p_value_nominal: p_value,
             heldout_ssr_null: h0,
@@ -1883,6 +1900,47 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
         }
     }
     out
+}
+
+/// `mask` restricted to the samples whose time lies in one of `windows` ([t0, t1], inclusive).
+fn mask_within_windows(mask: &[Vec<bool>], time: &[f64], windows: &[[f64; 2]]) -> Vec<Vec<bool>> {
+    mask.iter()
+        .map(|ms| {
+            ms.iter()
+                .zip(time)
+                .map(|(&m, &t)| m && windows.iter().any(|w| t >= w[0] && t <= w[1]))
+                .collect()
+        })
+        .collect()
+}
+
+/// The note for a "none" verdict whose top candidate is significant and explains at least
+/// [`MIN_EXPLAINED`] of the held-out residual inside its own acting windows: the record-wide
+/// rules may have missed an effect that acts in a small part of a long record.
+fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
+    let d = &top.detail;
+    // (A NaN share, no windows, gives no hint.)
+    let explains_its_windows = d.explained_in_windows >= MIN_EXPLAINED;
+    if verdict != "none" || !d.significant || !explains_its_windows {
+        return None;
+    }
+    let spans: Vec<String> = top
+        .ranked
+        .windows
+        .iter()
+        .map(|w| format!("{:.1}-{:.1} s", w[0], w[1]))
+        .collect();
+    Some(format!(
+        "verdict none, but the top candidate {} is significant (p = {:.1e}) and explains {:.0} % \
+         of the held-out residual inside the windows where it acts ({}), {:.0} % of the whole \
+         record: it may act only there. Diagnosing a record cut to end soon after its last \
+         window lets the rules judge it where it acts",
+        top.ranked.candidate,
+        top.ranked.p_value,
+        100.0 * d.explained_in_windows,
+        spans.join(", "),
+        100.0 * top.ranked.explained_fraction,
+    ))
 }
 
 /// A first-order sensor lag with time constant `tau` [s] on samples at times `t` (exact
@@ -2317,6 +2375,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             }
         }
     }
+    if let Some(hint) = fits
+        .first()
+        .and_then(|top| local_effect_hint(&verdict, top))
+    {
+        warnings.push(hint);
+    }
     let mut diagnosis = Diagnosis {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
@@ -2586,6 +2650,56 @@ mod tests {
         assert!(glob("rolling_f*", "rolling_f1"));
         assert!(glob("*efficiency*", "motor_efficiency_peak"));
         assert!(glob("initial_*", "initial_speed"));
+    }
+
+    #[test]
+    fn the_window_mask_keeps_only_masked_samples_inside_the_windows() {
+        let time = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let mask = vec![vec![true, true, true, false, true, true], vec![true; 6]];
+        let w = mask_within_windows(&mask, &time, &[[1.0, 3.0], [5.0, 6.0]]);
+        assert_eq!(
+            w,
+            vec![
+                vec![false, true, true, false, false, true],
+                vec![false, true, true, true, false, true]
+            ]
+        );
+        assert!(mask_within_windows(&mask, &time, &[])
+            .iter()
+            .all(|m| m.iter().all(|&x| !x)));
+    }
+
+    #[test]
+    fn a_significant_candidate_that_explains_its_windows_is_pointed_out_on_a_none_verdict() {
+        let top = |significant: bool, local: f64| FitOut {
+            ranked: Ranked {
+                candidate: "plant.engine_lag".into(),
+                kind: "effect".into(),
+                explained_fraction: 0.235,
+                p_value: 5e-15,
+                windows: vec![[2.8, 14.3]],
+                ..Default::default()
+            },
+            detail: FitDetail {
+                significant,
+                explained_in_windows: local,
+                ..Default::default()
+            },
+            sets: Vec::new(),
+            heldout: Vec::new(),
+        };
+        let hint = local_effect_hint("none", &top(true, 0.9)).expect("a hint");
+        assert!(
+            hint.contains("plant.engine_lag") && hint.contains("2.8-14.3 s"),
+            "{hint}"
+        );
+        assert!(hint.contains("90 %") && hint.contains("24 %"), "{hint}");
+        // No hint when the verdict already names it, the candidate is not significant, it
+        // explains too little even where it acts, or it acts nowhere (NaN).
+        assert!(local_effect_hint("effect", &top(true, 0.9)).is_none());
+        assert!(local_effect_hint("none", &top(false, 0.9)).is_none());
+        assert!(local_effect_hint("none", &top(true, 0.3)).is_none());
+        assert!(local_effect_hint("none", &top(true, f64::NAN)).is_none());
     }
 
     #[test]
