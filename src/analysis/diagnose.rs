@@ -1933,8 +1933,8 @@ fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
     Some(format!(
         "verdict none, but the top candidate {} is significant (p = {:.1e}) and explains {:.0} % \
          of the held-out residual inside the windows where it acts ({}), {:.0} % of the whole \
-         record: it may act only there. Diagnosing a record cut to end soon after its last \
-         window lets the rules judge it where it acts",
+         record: it may act only there. Diagnosing a record that ends soon after one of these \
+         windows lets the rules judge it where it acts",
         top.ranked.candidate,
         top.ranked.p_value,
         100.0 * d.explained_in_windows,
