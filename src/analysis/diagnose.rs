@@ -2675,7 +2675,7 @@ mod tests {
             ranked: Ranked {
                 candidate: "plant.engine_lag".into(),
                 kind: "effect".into(),
-                explained_fraction: 0.235,
+                explained_fraction: 0.25,
                 p_value: 5e-15,
                 windows: vec![[2.8, 14.3]],
                 ..Default::default()
@@ -2693,7 +2693,7 @@ mod tests {
             hint.contains("plant.engine_lag") && hint.contains("2.8-14.3 s"),
             "{hint}"
         );
-        assert!(hint.contains("90 %") && hint.contains("24 %"), "{hint}");
+        assert!(hint.contains("90 %") && hint.contains("25 %"), "{hint}");
         // No hint when the verdict already names it, the candidate is not significant, it
         // explains too little even where it acts, or it acts nowhere (NaN).
         assert!(local_effect_hint("effect", &top(true, 0.9)).is_none());

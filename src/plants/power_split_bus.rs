@@ -383,8 +383,8 @@ pub struct PowerSplitBusPlant {
     /// The sources of the last evaluation and what they were computed from. The outputs are
     /// evaluated at the end of every internal step, and the next step starts from the very same
     /// state and (held) inputs: reusing them saves one ANN engine evaluation (35 `tanh`) and two
-    /// machine-map look-ups per internal step, half the plant's cost. Bit-compared, so a state
-    /// set from outside (tyre slip, FMU state restore) or a changed input misses.
+    /// machine-map look-ups per internal step, about a third of the plant's cost. Bit-compared,
+    /// so a state set from outside (tyre slip, FMU state restore) or a changed input misses.
     sources_memo: Option<(SourcesKey, Sources)>,
     /// The last network evaluation, by its clamped inputs' bits: a stopped or unfuelled engine
     /// below the data's speed range asks the same question every step.
@@ -1049,6 +1049,59 @@ mod tests {
             ..p
         };
         PowerSplitBusPlant::new(p, ann()).unwrap()
+    }
+
+    #[test]
+    fn the_memoised_sources_give_the_steps_of_a_plant_that_recomputes_them() {
+        // The effects that feed the sources on (lag, compression pulsation, losses; tyre slip
+        // moves the state between steps, so the memo never hits with it),
+        // inputs held over ten internal steps and then one of them changed (each in turn, as
+        // an FMU host may set a single input), a stop and start of the fuel, and a state
+        // restored from earlier: the plant with its memos must step exactly as one whose
+        // memos are emptied before every step.
+        let mut p = Params {
+            initial_engine_speed_rad_s: 120.0,
+            initial_vehicle_speed_m_s: 5.0,
+            ..Params::default()
+        };
+        p.effects.engine_lag_time_constant_s = Some(0.2);
+        p.effects.engine_compression_torque_n_m = Some(300.0);
+        p.effects.driveline_losses = Some(DrivelineLosses {
+            constant_n_m: 100.0,
+            fraction: 0.03,
+        });
+        let mut memo = PowerSplitBusPlant::new(p.clone(), ann()).unwrap();
+        let mut fresh = PowerSplitBusPlant::new(p, ann()).unwrap();
+        let mut saved = None;
+        let mut u = evt(0.0);
+        for k in 0..3000 {
+            if k % 10 == 0 {
+                let b = (k / 10) as f64;
+                match (k / 10) % 5 {
+                    0 => u.fuel_rate_command_kg_s = 0.006 + 0.002 * b.sin(),
+                    1 => u.mg1_load = -0.4 - 0.1 * b.cos(),
+                    2 => u.mg2_load = 0.3 + 0.2 * (0.7 * b).sin(),
+                    3 => u.brake_pressure_pa = 2e4 * (1.0 + b.sin()),
+                    _ => u.road_grade_rad = 0.01 * b.sin(),
+                }
+                if (1200..1800).contains(&k) {
+                    u.fuel_rate_command_kg_s = 0.0;
+                }
+            }
+            if k == 1000 {
+                saved = Some(memo.state().clone());
+            }
+            if k == 2000 {
+                let s = saved.clone().unwrap();
+                memo.set_state(s.clone());
+                fresh.set_state(s);
+            }
+            fresh.sources_memo = None;
+            fresh.ann_memo.set(None);
+            memo.step(&u, 1e-3).unwrap();
+            fresh.step(&u, 1e-3).unwrap();
+            assert_eq!(memo.state(), fresh.state(), "step {k}");
+        }
     }
 
     #[test]
