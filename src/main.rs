@@ -360,6 +360,9 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     }
     let d = &out.diagnosis;
     println!("verdict: {}", d.verdict);
+    if let Some(basis) = hevfmu::analysis::diagnose::judged_where_acting(&out) {
+        println!("  {basis}");
+    }
     println!(
         "{:<4} {:<28} {:<10} {:>10} {:>10}  parameters",
         "#", "candidate", "kind", "explained", "p-value"

@@ -4,7 +4,7 @@
 //! cuts the battery-voltage error. Short section and a few candidates, so the debug build stays
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
-use hevfmu::analysis::diagnose::{diagnose, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::diagnose::{diagnose, judged_where_acting, write_outputs, DiagnoseOptions};
 use hevfmu::analysis::lone::prepare;
 use hevfmu::analysis::metrics::signal_metrics;
 use hevfmu::analysis::synth::{synth, SynthOptions};
@@ -174,6 +174,75 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     );
     let twin = run(&clean);
     assert_eq!(twin.diagnosis.verdict, "none");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// On the highway the engine runs only in the first seconds of the cycle, so a lag it lacks is
+/// all of the error there and a small part of a 300 s record's: the record-wide rules alone
+/// call it "none"; judged where it acts it is found (and the lag-free twin stays "none").
+#[test]
+fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_found() {
+    let dir = fresh_dir("hwlag");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let nominal = vec![("driver.cycle".to_string(), "hwfet".to_string())];
+    let truth_tau = 0.4;
+    let make = |name: &str, effect: Option<String>| {
+        let csv = dir.join(name);
+        synth(&SynthOptions {
+            system: Some(ssd.clone()),
+            effect,
+            section: Some((0.0, 300.0)),
+            seed: 43,
+            out: csv.clone(),
+            sets: nominal.clone(),
+            signals: PHEV_SIGNALS.map(String::from).to_vec(),
+            ..Default::default()
+        })
+        .unwrap();
+        csv
+    };
+    let lagged = make(
+        "lag.csv",
+        Some(format!(
+            "plant.engine_lag=engine_lag_time_constant:{truth_tau}"
+        )),
+    );
+    let clean = make("clean.csv", None);
+    let run = |csv: &std::path::Path| {
+        diagnose(&DiagnoseOptions {
+            system: Some(ssd.clone()),
+            measurements: csv.to_path_buf(),
+            sets: nominal.clone(),
+            candidates: vec!["plant.engine_lag".into()],
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let out = run(&lagged);
+    let d = &out.details[0];
+    assert!(d.significant, "{d:?}");
+    // The record-wide rule misses it; the window rule finds it.
+    assert!(
+        out.diagnosis.ranking[0].explained_fraction < 0.5,
+        "{}",
+        out.diagnosis.ranking[0].explained_fraction
+    );
+    assert!(d.material_where_acting, "{d:?}");
+    assert_eq!(out.diagnosis.verdict, "effect");
+    let basis = judged_where_acting(&out).expect("the verdict says the window rule made it");
+    assert!(basis.contains("2.8-14.3 s"), "{basis}");
+    let tau = &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"];
+    assert!(
+        tau.ci_low <= truth_tau && truth_tau <= tau.ci_high,
+        "{truth_tau} not in [{}, {}] (fit {})",
+        tau.ci_low,
+        tau.ci_high,
+        tau.value
+    );
+    let windows = &out.diagnosis.ranking[0].windows;
+    assert!(windows.iter().any(|w| w[0] < 12.0), "{windows:?}");
+    let twin = run(&clean);
+    assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

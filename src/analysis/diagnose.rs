@@ -115,7 +115,12 @@
 //! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
 //! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
 //! [`MIN_REMOVED_SIGMA`] noise standard deviations RMS (below that the model already agrees
-//! within the noise); otherwise "none".
+//! within the noise), or it passes the same two thresholds on every sample inside its own
+//! acting windows (training and held out: how big a change is there is a question of size; the
+//! held-out test has already ruled out a fit to noise); otherwise "none". The window rule is for
+//! effects that act in a small part of a long record: an engine that runs only in the first
+//! seconds of a highway cycle is all of the error there and a quarter of the record's, and its
+//! seconds can lie in a training block.
 //!
 //! # Where it acts
 //! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
@@ -361,6 +366,15 @@ pub struct FitDetail {
     pub explained_in_windows: f64,
     /// Held-out samples (over the signals) inside the acting windows.
     pub heldout_samples_in_windows: usize,
+    /// 1 - SSR_candidate / SSR_nominal on every sample (training and held out) inside the
+    /// acting windows (NaN without windows).
+    pub explained_where_acting: f64,
+    /// RMS removed beyond the null on every sample inside the acting windows, in noise sigmas.
+    pub removed_where_acting_sigma: f64,
+    /// Samples (over the signals) inside the acting windows.
+    pub samples_where_acting: usize,
+    /// Material by the window rule (see [`MIN_EXPLAINED`]), whatever the record-wide one said.
+    pub material_where_acting: bool,
     pub f_statistic: f64,
     /// p-value of the F-test against the nominal model.
     pub p_value_nominal: f64,
@@ -770,6 +784,9 @@ struct FitContext<'a> {
     r0: &'a [Vec<f64>],
     mask: &'a [Vec<bool>],
     sim0: &'a SimTraces,
+    /// The null's residual (None while the null itself is fitted): what a candidate removes
+    /// inside its acting windows is measured beyond it.
+    null_residual: Option<&'a [Vec<f64>]>,
 }
 
 /// Where the lag and mismatch coordinates of a fit start: the null's optimum (so that a
@@ -1164,6 +1181,8 @@ struct FitOut {
     /// The weighed, normalised held-out residuals in a fixed order (for the comparison with
     /// the top candidate).
     heldout: Vec<f64>,
+    /// The residual over every sample, kept for the null only (see `FitContext::null_residual`).
+    residual: Option<Vec<Vec<f64>>>,
 }
 
 /// Standard errors (Vuong's statistic) by which a candidate's held-out SSR must exceed the
@@ -1205,6 +1224,7 @@ fn fit_candidate(
         r0,
         mask,
         sim0,
+        null_residual,
     } = *ctx;
     let np = c.params.len();
     let scale: Vec<f64> = c
@@ -1803,6 +1823,22 @@ fn fit_candidate(
     } else {
         f64::NAN
     };
+    // The size of the change where it acts, on every sample there (training and held out): a
+    // question of magnitude, not of overfitting, which the held-out test answers.
+    let every = |r: &[Vec<f64>]| {
+        let (a, n) = pb.ssr(r, &in_windows, true);
+        let (b, m) = pb.ssr(r, &in_windows, false);
+        (a + b, n + m)
+    };
+    let (a0_w, na_w) = every(r0);
+    let (a1_w, _) = every(&rfull);
+    let an_w = null_residual.map_or(a0_w, |rn| every(rn).0.min(a0_w));
+    let explained_where_acting = if na_w > 0 && a0_w > 0.0 {
+        1.0 - a1_w / a0_w
+    } else {
+        f64::NAN
+    };
+    let removed_where_acting_sigma = ((an_w - a1_w).max(0.0) / na_w.max(1) as f64).sqrt();
     Ok(FitOut {
         ranked: Ranked {
             candidate: c.name.clone(),
@@ -1838,6 +1874,10 @@ fn fit_candidate(
             removed_rms_sigma: removed,
             explained_in_windows,
             heldout_samples_in_windows: nh_w,
+            explained_where_acting,
+            removed_where_acting_sigma,
+            samples_where_acting: na_w,
+            material_where_acting: false,
             f_statistic: f,
             p_value_nominal: p_value,
             heldout_ssr_null: h0,
@@ -1860,6 +1900,7 @@ fn fit_candidate(
             sets
         },
         heldout: pb.heldout_values(&rfull, mask),
+        residual: null_residual.is_none().then_some(rfull),
     })
 }
 
@@ -1900,6 +1941,46 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
         }
     }
     out
+}
+
+/// Whether a candidate is big enough to be a finding, and whether the window rule made it so:
+/// it explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA`] beyond the
+/// null, either over the held-out samples of the whole record or over every sample inside its
+/// own acting windows. (An effect that acts in one window of a long record, an engine that runs
+/// only in the first seconds of a highway cycle, is all of the error there and little of the
+/// record; and its window may lie in a training block.) NaN never passes.
+fn materiality(explained_fraction: f64, d: &FitDetail) -> (bool, bool) {
+    let record = explained_fraction >= MIN_EXPLAINED
+        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
+    let where_acting = d.explained_where_acting >= MIN_EXPLAINED
+        && d.removed_where_acting_sigma >= MIN_REMOVED_SIGMA;
+    (record || where_acting, where_acting)
+}
+
+/// When the window rule made the verdict (the record-wide rule alone would have said "none"):
+/// one sentence saying so, for the console and the report.
+pub fn judged_where_acting(out: &DiagnoseOutcome) -> Option<String> {
+    let (top, d) = (out.diagnosis.ranking.first()?, out.details.first()?);
+    let record_wide = top.explained_fraction >= MIN_EXPLAINED
+        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
+    if out.diagnosis.verdict == "none" || record_wide || !d.material_where_acting {
+        return None;
+    }
+    let spans: Vec<String> = top
+        .windows
+        .iter()
+        .map(|w| format!("{:.1}-{:.1} s", w[0], w[1]))
+        .collect();
+    Some(format!(
+        "judged where it acts ({}): there it explains {:.1} % of the residual and removes {:.1} \
+         noise sigmas RMS beyond the nominal model; over the whole record's held-out samples \
+         {:.1} % and {:.2} sigmas, too little for the record-wide rule",
+        spans.join(", "),
+        100.0 * d.explained_where_acting,
+        d.removed_where_acting_sigma,
+        100.0 * top.explained_fraction,
+        d.removed_beyond_tolerance_sigma,
+    ))
 }
 
 /// `mask` restricted to the samples whose time lies in one of `windows` ([t0, t1], inclusive).
@@ -2254,8 +2335,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         r0: &r0,
         mask: &mask,
         sim0: &sim0,
+        null_residual: None,
     };
-    let (null, start) = match fit_candidate(&pb, &mut first, &null_spec, &ctx0) {
+    let (null, start, null_residual) = match fit_candidate(&pb, &mut first, &null_spec, &ctx0) {
         Ok(f) => {
             let d = &f.detail;
             let start = Start {
@@ -2270,7 +2352,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     .map(|p| d.mismatches.get(&p.name).copied().unwrap_or(0.0))
                     .collect(),
             };
-            (d.heldout_ssr.min(heldout_nominal), start)
+            (d.heldout_ssr.min(heldout_nominal), start, f.residual)
         }
         Err(e) => {
             warnings.push(format!(
@@ -2279,11 +2361,13 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             (
                 heldout_nominal,
                 Start::nominal(&pb.lag0, nuisance.params.len()),
+                None,
             )
         }
     };
     let ctx = FitContext {
         start: &start,
+        null_residual: Some(null_residual.as_deref().unwrap_or(&r0)),
         ..ctx0
     };
     let threads = if o.threads == 0 {
@@ -2345,8 +2429,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         d.removed_beyond_tolerance_sigma = ((null - h1).max(0.0) / nh.max(1.0)).sqrt();
         f.ranked.p_value = f_sf(fstat, np, ne.max(1.0));
         d.significant = f.ranked.p_value < o.alpha / k;
-        d.material = f.ranked.explained_fraction >= MIN_EXPLAINED
-            && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
+        (d.material, d.material_where_acting) = materiality(f.ranked.explained_fraction, d);
     }
     fits.sort_by(|a, b| {
         let key = |f: &FitOut| {
@@ -2687,6 +2770,7 @@ mod tests {
             },
             sets: Vec::new(),
             heldout: Vec::new(),
+            residual: None,
         };
         let hint = local_effect_hint("none", &top(true, 0.9)).expect("a hint");
         assert!(
@@ -2700,6 +2784,36 @@ mod tests {
         assert!(local_effect_hint("none", &top(false, 0.9)).is_none());
         assert!(local_effect_hint("none", &top(true, 0.3)).is_none());
         assert!(local_effect_hint("none", &top(true, f64::NAN)).is_none());
+    }
+
+    #[test]
+    fn a_candidate_is_material_over_the_record_or_where_it_acts() {
+        let detail = |removed: f64, local: f64, removed_local: f64| FitDetail {
+            removed_beyond_tolerance_sigma: removed,
+            explained_where_acting: local,
+            removed_where_acting_sigma: removed_local,
+            ..Default::default()
+        };
+        // The record-wide rule alone.
+        assert_eq!(materiality(0.6, &detail(1.2, f64::NAN, 0.0)), (true, false));
+        // Too little of the record, or too small against the noise, and nowhere acting.
+        assert_eq!(
+            materiality(0.4, &detail(1.2, f64::NAN, 0.0)),
+            (false, false)
+        );
+        assert_eq!(
+            materiality(0.6, &detail(0.8, f64::NAN, 0.0)),
+            (false, false)
+        );
+        // The highway engine lag: a quarter of the record, all of its window.
+        assert_eq!(materiality(0.235, &detail(0.2, 0.9, 3.0)), (true, true));
+        // Where it acts it must pass both halves of the rule too.
+        assert_eq!(materiality(0.235, &detail(0.2, 0.4, 3.0)), (false, false));
+        assert_eq!(materiality(0.235, &detail(0.2, 0.9, 0.9)), (false, false));
+        assert_eq!(
+            materiality(f64::NAN, &detail(f64::NAN, f64::NAN, f64::NAN)),
+            (false, false)
+        );
     }
 
     #[test]

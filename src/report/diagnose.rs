@@ -121,6 +121,13 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
         ),
     };
     h.push_str(&verdict);
+    if let Some(basis) = crate::analysis::diagnose::judged_where_acting(d) {
+        let _ = write!(
+            h,
+            "<p class=\"note\">The verdict was {}.</p>",
+            escape(&basis)
+        );
+    }
     for w in &d.warnings {
         let _ = write!(h, "<div class=\"warn\">warning: {}</div>", escape(w));
     }
