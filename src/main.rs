@@ -397,6 +397,9 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     }
     if let Some(ap) = &d.apply {
         println!("applied {}:", ap.candidate);
+        if let Some(m) = &ap.mismatches_refined {
+            println!("  {}", hevfmu::analysis::diagnose::describe_refinement(m));
+        }
         for s in &ap.signals {
             println!(
                 "  {:<24} RMSE {:.5} -> {:.5} ({:+.1} %)",

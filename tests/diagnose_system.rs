@@ -177,6 +177,71 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Seed 2003 of the closed-loop sweep's road_grade set: the fit of the grade scale is right, but
+/// the small mismatch corrections it solves linearly leave the rolling force 0.3 % off, and the
+/// power management starts the engine at 43.8 s 0.15 s early: that one start was 74 % of the
+/// engine-speed error left by `--apply` (1.68 noise floors). The search on real runs before the
+/// rerun finds the start, and the engine speed ends at the floor.
+#[test]
+fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
+    let dir = fresh_dir("refine");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let nominal: Vec<(String, String)> = [
+        ("plant.grade_table", GRADE_TABLE),
+        ("plant.effect_road_grade", "false"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec();
+    let csv = dir.join("grade.csv");
+    let s = synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        effect: Some("plant.road_grade=grade_scale:1.5622292113562997".into()),
+        section: Some((0.0, 200.0)),
+        seed: 2003,
+        out: csv.clone(),
+        sets: nominal.clone(),
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let k = s
+        .measured
+        .iter()
+        .position(|(n, _)| n == "plant.engine_speed")
+        .unwrap();
+    let floor = signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
+        .nrmse
+        .unwrap();
+    let out = diagnose(&DiagnoseOptions {
+        system: Some(ssd),
+        measurements: csv,
+        sets: nominal,
+        apply: true,
+        candidates: vec!["plant.road_grade".into()],
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(out.diagnosis.verdict, "effect");
+    let a = out.diagnosis.apply.as_ref().unwrap();
+    let refined = a.mismatches_refined.as_ref().expect("a refinement");
+    assert!(
+        refined.ssr_after < refined.ssr_before - 1000.0,
+        "{refined:?}"
+    );
+    let engine = a
+        .signals
+        .iter()
+        .find(|c| c.signal == "plant.engine_speed")
+        .unwrap();
+    let after = engine.nrmse_after.unwrap();
+    assert!(
+        after <= 1.2 * floor,
+        "engine speed after --apply {after:.5}, {:.2} noise floors",
+        after / floor
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// On the highway the engine runs only in the first seconds of the cycle, so a lag it lacks is
 /// all of the error there and a small part of a 300 s record's: the record-wide rules alone
 /// call it "none"; judged where it acts it is found (and the lag-free twin stays "none").

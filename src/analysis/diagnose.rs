@@ -126,6 +126,14 @@
 //! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
 //! deviations (1 s moving average of the largest normalised change, runs merged across 2 s gaps,
 //! at least 1 s long; the 12 strongest, in time order).
+//!
+//! # --apply
+//! Reruns `compare` with the top candidate at its fitted parameters and the small mismatch
+//! corrections fitted alongside it, after a coordinate search on real runs over every sample
+//! (steps of 0.4, 0.2 and 0.1 %, each kept only when it takes at least [`REFINE_MIN_GAIN`] noise
+//! variances off the SSR): in a closed loop an engine start or a gear shift can move by tenths
+//! of a second with a mismatch the linear solve leaves a few tenths of a per cent off. The
+//! ranking, intervals and verdict come before it and do not see it.
 
 use super::compare::{
     compare, is_total, run_system, simulate_fmu, system_classifier, system_descriptions,
@@ -176,6 +184,16 @@ pub const NOT_CANDIDATES: &[&str] = &[
 
 /// Fraction of the held-out residual the top candidate must explain for a finding.
 pub const MIN_EXPLAINED: f64 = 0.5;
+/// Fraction of the whole record's held-out residual an effect judged where it acts must still
+/// explain (see [`materiality`]).
+pub const MIN_EXPLAINED_LOCAL: f64 = 0.1;
+/// RMS an effect judged where it acts must remove there, in noise sigmas: as much as the change
+/// that marks its windows.
+pub const MIN_REMOVED_SIGMA_LOCAL: f64 = 3.0;
+/// Total length of the acting windows an effect judged where it acts needs [s]: an event that
+/// moves (a gear shift, an engine start) lasts a second or three; a missing effect acts as long
+/// as its operating regime lasts.
+pub const MIN_ACTING_S: f64 = 5.0;
 /// RMS of what the candidate removes from the held-out residual, in noise sigmas, for a finding.
 pub const MIN_REMOVED_SIGMA: f64 = 1.0;
 /// A parameter candidate is a finding only when its fitted value is off the nominal by more
@@ -423,7 +441,50 @@ pub struct Applied {
     pub signals: Vec<SignalChange>,
     /// The nominal model's failing windows, residual RMS before and after.
     pub windows: Vec<WindowChange>,
+    /// The small mismatch corrections that a search on real runs moved before the rerun
+    /// (None: it moved none; see [`refine_mismatches`]).
+    pub mismatches_refined: Option<MismatchesRefined>,
 }
+
+/// What [`refine_mismatches`] changed.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct MismatchesRefined {
+    /// Parameter, relative mismatch fitted, relative mismatch after the search.
+    pub moved: Vec<(String, f64, f64)>,
+    /// SSR over every sample (the fits' loss, noise variances) before and after.
+    pub ssr_before: f64,
+    pub ssr_after: f64,
+    pub simulations: usize,
+}
+
+/// One sentence on what [`refine_mismatches`] moved, for the console and the report.
+pub fn describe_refinement(m: &MismatchesRefined) -> String {
+    let moved: Vec<String> = m
+        .moved
+        .iter()
+        .map(|(n, a, b)| format!("{n} {:+.2} -> {:+.2} %", 100.0 * a, 100.0 * b))
+        .collect();
+    format!(
+        "the mismatch corrections were refined on real runs before the rerun ({} runs; SSR \
+         {:.0} -> {:.0} noise variances): {}",
+        m.simulations,
+        m.ssr_before,
+        m.ssr_after,
+        moved.join(", ")
+    )
+}
+
+struct Refined {
+    sets: Vec<(String, String)>,
+    report: MismatchesRefined,
+}
+
+/// Relative steps of the search in [`refine_mismatches`], largest first.
+const REFINE_STEPS: [f64; 3] = [0.004, 0.002, 0.001];
+/// What a step of [`refine_mismatches`] must take off the training SSR [noise variances]: one
+/// coordinate fitted to pure noise gains a chi-square with one degree of freedom, below 4 in
+/// 95 % of cases.
+const REFINE_MIN_GAIN: f64 = 4.0;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Diagnosis {
@@ -1945,15 +2006,27 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
 
 /// Whether a candidate is big enough to be a finding, and whether the window rule made it so:
 /// it explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA`] beyond the
-/// null, either over the held-out samples of the whole record or over every sample inside its
-/// own acting windows. (An effect that acts in one window of a long record, an engine that runs
-/// only in the first seconds of a highway cycle, is all of the error there and little of the
-/// record; and its window may lie in a training block.) NaN never passes.
-fn materiality(explained_fraction: f64, d: &FitDetail) -> (bool, bool) {
-    let record = explained_fraction >= MIN_EXPLAINED
+/// null over the held-out samples of the whole record; or it is an effect that, over every
+/// sample inside its own acting windows (at least [`MIN_ACTING_S`] of them), explains at least
+/// [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA_LOCAL`] beyond the null, while it
+/// explains at least [`MIN_EXPLAINED_LOCAL`] of the whole record. (An effect that acts in one
+/// window of a long record, an engine that runs only in the first seconds of a highway cycle,
+/// is all of the error there and little of the record's; and its window may lie in a training
+/// block.) The window rule is strict because a closed loop's own small mismatches move its
+/// events: on effect-free closed-loop sets a candidate that put one gear shift or engine start
+/// back in place explained 90-94 % of a 3 s window, removed 1.9-2.5 noise sigmas there and
+/// up to 38 % of the record (a parameter, and an engine start-stop effect just behind it); the
+/// highway engine lag explained 97 % of 12.7 s and removed 5.2 sigmas. Parameters act wherever
+/// the vehicle moves, so the window rule is not for them. NaN never passes.
+fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
+    let record = r.explained_fraction >= MIN_EXPLAINED
         && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
-    let where_acting = d.explained_where_acting >= MIN_EXPLAINED
-        && d.removed_where_acting_sigma >= MIN_REMOVED_SIGMA;
+    let acting_s: f64 = r.windows.iter().map(|w| w[1] - w[0]).sum();
+    let where_acting = r.kind == "effect"
+        && acting_s >= MIN_ACTING_S
+        && r.explained_fraction >= MIN_EXPLAINED_LOCAL
+        && d.explained_where_acting >= MIN_EXPLAINED
+        && d.removed_where_acting_sigma >= MIN_REMOVED_SIGMA_LOCAL;
     (record || where_acting, where_acting)
 }
 
@@ -2429,7 +2502,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         d.removed_beyond_tolerance_sigma = ((null - h1).max(0.0) / nh.max(1.0)).sqrt();
         f.ranked.p_value = f_sf(fstat, np, ne.max(1.0));
         d.significant = f.ranked.p_value < o.alpha / k;
-        (d.material, d.material_where_acting) = materiality(f.ranked.explained_fraction, d);
+        (d.material, d.material_where_acting) = materiality(&f.ranked, d);
     }
     fits.sort_by(|a, b| {
         let key = |f: &FitOut| {
@@ -2482,13 +2555,18 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         top.ranked.candidate
                     ));
                 }
+                let mut runner = Runner::new(&model);
+                let refined = refine_mismatches(&pb, &mut runner, &mask, &nuisance, top);
+                let top_sets = refined.as_ref().map_or(&top.sets, |r| &r.sets);
                 let mut sets = o.sets.clone();
-                sets.extend(top.sets.iter().cloned());
+                sets.extend(top_sets.iter().cloned());
                 let a = compare(&CompareOptions {
                     sets: sets.clone(),
                     ..copts.clone()
                 })?;
-                diagnosis.apply = Some(applied(&baseline, &a, &top.ranked.candidate, &top.sets, o));
+                let mut ap = applied(&baseline, &a, &top.ranked.candidate, top_sets, o);
+                ap.mismatches_refined = refined.map(|r| r.report);
+                diagnosis.apply = Some(ap);
                 after = Some(a);
             }
         }
@@ -2503,6 +2581,126 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         train,
         huber_threshold_sigma: pb.huber,
         stops_left_out,
+    })
+}
+
+/// The top candidate's mismatch corrections for `--apply`, refined by a coordinate search on
+/// the real SSR over every sample (runs, not the fit's linearisation; the candidate's own
+/// parameters and the sensor lags stay as fitted; the held-out judgement is made before and
+/// does not see it, and an event in a held-out block counts as much as one in a training
+/// block). The fits solve the mismatches linearly around each
+/// run. In a closed loop an event's instant can depend on them far from linearly: an engine
+/// start that the power management triggers when a slowly rising demand crosses a threshold
+/// moved 0.15 s with a rolling-force error of 0.3 %, and that one start was three quarters of
+/// the engine-speed error left after applying the right effect. None when no step lowers the
+/// SSR.
+fn refine_mismatches(
+    pb: &Problem,
+    runner: &mut Runner,
+    mask: &[Vec<bool>],
+    nuisance: &Nuisance,
+    top: &FitOut,
+) -> Option<Refined> {
+    if nuisance.params.is_empty() {
+        return None;
+    }
+    let lags: Vec<f64> = pb
+        .signals
+        .iter()
+        .map(|s| top.detail.sensor_lags_s.get(&s.0).copied().unwrap_or(0.0))
+        .collect();
+    // The candidate's own parameters (a parameter candidate is also a mismatch of the others'
+    // fits) stay as fitted.
+    let params: Vec<&FitParam> = nuisance
+        .params
+        .iter()
+        .filter(|p| !top.ranked.parameters.contains_key(&p.name))
+        .collect();
+    if params.is_empty() {
+        return None;
+    }
+    let is_nuisance = |n: &str| params.iter().any(|p| p.name == n);
+    let fixed: Vec<(String, String)> = top
+        .sets
+        .iter()
+        .filter(|(n, _)| !is_nuisance(n))
+        .cloned()
+        .collect();
+    let fitted: Vec<f64> = params
+        .iter()
+        .map(|p| {
+            top.sets
+                .iter()
+                .rev()
+                .find(|(n, _)| *n == p.name)
+                .and_then(|(_, v)| v.parse::<f64>().ok())
+                .filter(|_| p.nominal != 0.0)
+                .map_or(0.0, |v| v / p.nominal - 1.0)
+        })
+        .collect();
+    let sets_at = |e: &[f64]| -> Vec<(String, String)> {
+        let mut sets = fixed.clone();
+        for (p, &x) in params.iter().zip(e) {
+            if x != 0.0 {
+                sets.push((p.name.clone(), format!("{}", p.nominal * (1.0 + x))));
+            }
+        }
+        sets
+    };
+    let prior_w = 1.0 / prior_sigma();
+    let mut simulations = 0;
+    let mut loss = |e: &[f64], runner: &mut Runner| -> f64 {
+        simulations += 1;
+        let mut sets = pb.base.clone();
+        sets.extend(sets_at(e));
+        let Ok(sim) = runner.run(pb.m, &sets) else {
+            return f64::INFINITY;
+        };
+        let r = pb.residuals_of(&pb.sampled(&sim), &lags);
+        let prior: f64 = e.iter().map(|x| (prior_w * x).powi(2)).sum();
+        pb.ssr(&r, mask, true).0 + pb.ssr(&r, mask, false).0 + prior
+    };
+    let before = loss(&fitted, runner);
+    if !before.is_finite() {
+        return None;
+    }
+    let (mut e, mut best) = (fitted.clone(), before);
+    for step in REFINE_STEPS {
+        for j in 0..e.len() {
+            let mut tried = None;
+            for sign in [1.0, -1.0] {
+                let x = (e[j] + sign * step).clamp(-PARAMETER_TOLERANCE, PARAMETER_TOLERANCE);
+                if x == e[j] {
+                    continue;
+                }
+                let mut t = e.clone();
+                t[j] = x;
+                let v = loss(&t, runner);
+                if v < best - REFINE_MIN_GAIN && tried.is_none_or(|(_, b)| v < b) {
+                    tried = Some((x, v));
+                }
+            }
+            if let Some((x, v)) = tried {
+                (e[j], best) = (x, v);
+            }
+        }
+    }
+    if best >= before {
+        return None;
+    }
+    Some(Refined {
+        sets: sets_at(&e),
+        report: MismatchesRefined {
+            moved: params
+                .iter()
+                .zip(fitted.iter().zip(&e))
+                .filter(|(_, (a, b))| a != b)
+                .map(|(p, (&a, &b))| (p.name.clone(), a, b))
+                .collect(),
+            ssr_before: before,
+            ssr_after: best,
+            simulations,
+        },
     })
 }
 
@@ -2581,6 +2779,7 @@ fn applied(
         compare_command,
         signals,
         windows,
+        mismatches_refined: None,
     }
 }
 
@@ -2788,32 +2987,51 @@ mod tests {
 
     #[test]
     fn a_candidate_is_material_over_the_record_or_where_it_acts() {
-        let detail = |removed: f64, local: f64, removed_local: f64| FitDetail {
-            removed_beyond_tolerance_sigma: removed,
-            explained_where_acting: local,
-            removed_where_acting_sigma: removed_local,
-            ..Default::default()
+        let m = |kind: &str,
+                 explained: f64,
+                 windows: &[[f64; 2]],
+                 removed: f64,
+                 local: f64,
+                 removed_local: f64| {
+            let r = Ranked {
+                kind: kind.into(),
+                explained_fraction: explained,
+                windows: windows.to_vec(),
+                ..Default::default()
+            };
+            let d = FitDetail {
+                removed_beyond_tolerance_sigma: removed,
+                explained_where_acting: local,
+                removed_where_acting_sigma: removed_local,
+                ..Default::default()
+            };
+            materiality(&r, &d)
         };
-        // The record-wide rule alone.
-        assert_eq!(materiality(0.6, &detail(1.2, f64::NAN, 0.0)), (true, false));
+        let nan = f64::NAN;
+        // The record-wide rule alone, for either kind.
+        assert_eq!(m("effect", 0.6, &[], 1.2, nan, 0.0), (true, false));
+        assert_eq!(m("parameter", 0.6, &[], 1.2, nan, 0.0), (true, false));
         // Too little of the record, or too small against the noise, and nowhere acting.
+        assert_eq!(m("effect", 0.4, &[], 1.2, nan, 0.0), (false, false));
+        assert_eq!(m("effect", 0.6, &[], 0.8, nan, 0.0), (false, false));
+        // The highway engine lag: a quarter of the record, all of its 12.7 s.
+        let lag = [[2.8, 14.3], [298.8, 300.0]];
+        assert_eq!(m("effect", 0.235, &lag, 0.2, 0.97, 5.2), (true, true));
+        // Where it acts it must pass every part of the rule.
+        assert_eq!(m("effect", 0.235, &lag, 0.2, 0.4, 5.2), (false, false));
+        assert_eq!(m("effect", 0.235, &lag, 0.2, 0.97, 2.9), (false, false));
+        assert_eq!(m("effect", 0.05, &lag, 0.2, 0.97, 5.2), (false, false));
         assert_eq!(
-            materiality(0.4, &detail(1.2, f64::NAN, 0.0)),
+            m("effect", 0.235, &[[2.8, 7.0]], 0.2, 0.97, 5.2),
             (false, false)
         );
+        assert_eq!(m("parameter", 0.235, &lag, 0.2, 0.97, 5.2), (false, false));
+        // An engine start put back in place on an effect-free closed loop.
         assert_eq!(
-            materiality(0.6, &detail(0.8, f64::NAN, 0.0)),
+            m("effect", 0.38, &[[192.2, 195.3]], 0.37, 0.94, 1.9),
             (false, false)
         );
-        // The highway engine lag: a quarter of the record, all of its window.
-        assert_eq!(materiality(0.235, &detail(0.2, 0.9, 3.0)), (true, true));
-        // Where it acts it must pass both halves of the rule too.
-        assert_eq!(materiality(0.235, &detail(0.2, 0.4, 3.0)), (false, false));
-        assert_eq!(materiality(0.235, &detail(0.2, 0.9, 0.9)), (false, false));
-        assert_eq!(
-            materiality(f64::NAN, &detail(f64::NAN, f64::NAN, f64::NAN)),
-            (false, false)
-        );
+        assert_eq!(m("effect", nan, &lag, nan, nan, nan), (false, false));
     }
 
     #[test]

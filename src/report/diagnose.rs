@@ -282,6 +282,13 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             ),
             escape(&a.compare_command)
         );
+        if let Some(m) = &a.mismatches_refined {
+            let _ = write!(
+                h,
+                "<p class=\"note\">{}</p>",
+                escape(&crate::analysis::diagnose::describe_refinement(m))
+            );
+        }
         for s in &a.signals {
             let _ = write!(
                 h,
