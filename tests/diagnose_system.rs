@@ -224,6 +224,16 @@ fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
     assert_eq!(out.diagnosis.verdict, "effect");
     let a = out.diagnosis.apply.as_ref().unwrap();
     let refined = a.mismatches_refined.as_ref().expect("a refinement");
+    // The real run at the fitted point (the refinement's start, prior rows aside) is also what
+    // the linearisation check measures; here it is above what the linear mismatches promised.
+    let d = &out.details[0];
+    let real = d.real_run_ssr.expect("the top's real run");
+    assert!(
+        (real - refined.ssr_before).abs() < 0.01 * refined.ssr_before,
+        "{real} against {}",
+        refined.ssr_before
+    );
+    assert!(real > d.train_ssr + d.heldout_ssr, "{real} {d:?}");
     assert!(
         refined.ssr_after < refined.ssr_before - 1000.0,
         "{refined:?}"

@@ -403,6 +403,9 @@ pub struct FitDetail {
     pub removed_beyond_tolerance_sigma: f64,
     pub significant: bool,
     pub material: bool,
+    /// The loss over every sample of a real run at the fitted point, the top candidate only
+    /// (`train_ssr + heldout_ssr` is what the linearised mismatches promised there).
+    pub real_run_ssr: Option<f64>,
     /// Vuong's statistic of this candidate against the top one on the held-out samples (how
     /// many standard errors its held-out SSR lies above the top's); None for the top itself.
     pub vuong_z_vs_top: Option<f64>,
@@ -456,6 +459,37 @@ pub struct MismatchesRefined {
     pub ssr_after: f64,
     pub simulations: usize,
 }
+
+/// The fits' loss over every sample (training and held out) of a real run with `sets` on top
+/// of the model as configured, seen through the sensor `lags` (one per fitted signal);
+/// infinite when the run fails.
+fn real_run_ssr(
+    pb: &Problem,
+    runner: &mut Runner,
+    mask: &[Vec<bool>],
+    sets: &[(String, String)],
+    lags: &[f64],
+) -> f64 {
+    let mut all = pb.base.clone();
+    all.extend(sets.iter().cloned());
+    let Ok(sim) = runner.run(pb.m, &all) else {
+        return f64::INFINITY;
+    };
+    let r = pb.residuals_of(&pb.sampled(&sim), lags);
+    pb.ssr(&r, mask, true).0 + pb.ssr(&r, mask, false).0
+}
+
+/// The fitted sensor lags of `f`, one per fitted signal of `pb`.
+fn lags_of_fit(pb: &Problem, f: &FitOut) -> Vec<f64> {
+    pb.signals
+        .iter()
+        .map(|s| f.detail.sensor_lags_s.get(&s.0).copied().unwrap_or(0.0))
+        .collect()
+}
+
+/// A real run's loss above this multiple of what the fit's linearised mismatches promise, at
+/// the same point, makes a warning.
+pub const LINEARISATION_WARN_RATIO: f64 = 1.25;
 
 /// One sentence on what [`refine_mismatches`] moved, for the console and the report.
 pub fn describe_refinement(m: &MismatchesRefined) -> String {
@@ -1945,6 +1979,7 @@ fn fit_candidate(
             removed_beyond_tolerance_sigma: 0.0,
             significant: false,
             vuong_z_vs_top: None,
+            real_run_ssr: None,
             material: false,
             error: None,
         },
@@ -2537,6 +2572,28 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     {
         warnings.push(hint);
     }
+    // The judgement rests on residuals with the mismatches applied linearly around the fit's
+    // last run: a real run at the top's point tells how far that holds.
+    let mut runner = Runner::new(&model);
+    if let Some(top) = fits.first_mut() {
+        let lags = lags_of_fit(&pb, top);
+        let real = real_run_ssr(&pb, &mut runner, &mask, &top.sets, &lags);
+        let promised = top.detail.train_ssr + top.detail.heldout_ssr;
+        top.detail.real_run_ssr = Some(real);
+        if real > LINEARISATION_WARN_RATIO * promised {
+            warnings.push(format!(
+                "the fit of {} solves the small mismatches linearly around its runs: they \
+                 promise a loss of {:.0} noise variances over every sample, a real run at the \
+                 same point gives {:.0} ({:.1}x). In a closed loop an event that moves with a \
+                 mismatch (an engine start, a gear shift) does this; the explained fraction \
+                 and p-value are then optimistic",
+                top.ranked.candidate,
+                promised,
+                real,
+                real / promised.max(f64::MIN_POSITIVE)
+            ));
+        }
+    }
     let mut diagnosis = Diagnosis {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
@@ -2555,7 +2612,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         top.ranked.candidate
                     ));
                 }
-                let mut runner = Runner::new(&model);
                 let refined = refine_mismatches(&pb, &mut runner, &mask, &nuisance, top);
                 let top_sets = refined.as_ref().map_or(&top.sets, |r| &r.sets);
                 let mut sets = o.sets.clone();
@@ -2604,11 +2660,7 @@ fn refine_mismatches(
     if nuisance.params.is_empty() {
         return None;
     }
-    let lags: Vec<f64> = pb
-        .signals
-        .iter()
-        .map(|s| top.detail.sensor_lags_s.get(&s.0).copied().unwrap_or(0.0))
-        .collect();
+    let lags = lags_of_fit(pb, top);
     // The candidate's own parameters (a parameter candidate is also a mismatch of the others'
     // fits) stay as fitted.
     let params: Vec<&FitParam> = nuisance
@@ -2651,14 +2703,8 @@ fn refine_mismatches(
     let mut simulations = 0;
     let mut loss = |e: &[f64], runner: &mut Runner| -> f64 {
         simulations += 1;
-        let mut sets = pb.base.clone();
-        sets.extend(sets_at(e));
-        let Ok(sim) = runner.run(pb.m, &sets) else {
-            return f64::INFINITY;
-        };
-        let r = pb.residuals_of(&pb.sampled(&sim), &lags);
         let prior: f64 = e.iter().map(|x| (prior_w * x).powi(2)).sum();
-        pb.ssr(&r, mask, true).0 + pb.ssr(&r, mask, false).0 + prior
+        real_run_ssr(pb, runner, mask, &sets_at(e), &lags) + prior
     };
     let before = loss(&fitted, runner);
     if !before.is_finite() {
