@@ -4,10 +4,13 @@
 //! cuts the battery-voltage error. Short section and a few candidates, so the debug build stays
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
-use hevfmu::analysis::diagnose::{diagnose, judged_where_acting, write_outputs, DiagnoseOptions};
+use hevfmu::analysis::diagnose::{
+    diagnose, judged_where_acting, write_outputs, DiagnoseOptions, DiagnoseOutcome, Estimate,
+};
 use hevfmu::analysis::lone::prepare;
 use hevfmu::analysis::metrics::signal_metrics;
-use hevfmu::analysis::synth::{synth, SynthOptions};
+use hevfmu::analysis::synth::{synth, SynthOptions, Synthesised};
+use std::path::Path;
 mod common;
 use common::{system_ssd, GRADE_TABLE, PHEV_SIGNALS};
 
@@ -17,6 +20,59 @@ fn fresh_dir(tag: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// A closed-loop record of the system `ssd` in `csv`, measuring the ParallelHev sweep signals,
+/// with `effect` hidden in the truth (None: effect-free) and `sets` shared by truth and model.
+fn closed_loop_set(
+    ssd: &Path,
+    csv: &Path,
+    effect: Option<&str>,
+    section: (f64, f64),
+    seed: u64,
+    sets: &[(String, String)],
+) -> Synthesised {
+    synth(&SynthOptions {
+        system: Some(ssd.to_path_buf()),
+        effect: effect.map(String::from),
+        section: Some(section),
+        seed,
+        out: csv.to_path_buf(),
+        sets: sets.to_vec(),
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// `diagnose` of the system `ssd` on `csv` with `candidate` alone.
+fn diagnose_alone(
+    ssd: &Path,
+    csv: &Path,
+    sets: &[(String, String)],
+    candidate: &str,
+    apply: bool,
+) -> DiagnoseOutcome {
+    diagnose(&DiagnoseOptions {
+        system: Some(ssd.to_path_buf()),
+        measurements: csv.to_path_buf(),
+        sets: sets.to_vec(),
+        candidates: vec![candidate.into()],
+        apply,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// The interval of `e` covers `truth`.
+fn assert_covers(e: &Estimate, truth: f64) {
+    assert!(
+        e.ci_low <= truth && truth <= e.ci_high,
+        "{truth} not in [{}, {}] (fit {})",
+        e.ci_low,
+        e.ci_high,
+        e.value
+    );
 }
 
 #[test]
@@ -79,14 +135,7 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     assert_eq!(d.verdict, "effect");
     let top = &d.ranking[0];
     assert_eq!(top.candidate, "plant.battery_resistance");
-    let r0 = &top.parameters["plant.battery_r0_cell"];
-    assert!(
-        r0.ci_low <= truth_r0 && truth_r0 <= r0.ci_high,
-        "{truth_r0} not in [{}, {}] (fit {})",
-        r0.ci_low,
-        r0.ci_high,
-        r0.value
-    );
+    assert_covers(&top.parameters["plant.battery_r0_cell"], truth_r0);
     let a = d.apply.as_ref().unwrap();
     assert!(a.compare_command.contains("--system"));
     let v = a
@@ -121,50 +170,18 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     ]
     .map(|(k, v)| (k.to_string(), v.to_string()))
     .to_vec();
-    let signals = PHEV_SIGNALS.map(String::from).to_vec();
     let truth_tau = 0.2900511979675578;
-    let make = |name: &str, effect: Option<String>| {
-        let csv = dir.join(name);
-        synth(&SynthOptions {
-            system: Some(ssd.clone()),
-            effect,
-            section: Some((0.0, 200.0)),
-            seed: 2001,
-            out: csv.clone(),
-            sets: nominal.clone(),
-            signals: signals.clone(),
-            ..Default::default()
-        })
-        .unwrap();
-        csv
-    };
-    let lagged = make(
-        "lag.csv",
-        Some(format!(
-            "plant.engine_lag=engine_lag_time_constant:{truth_tau}"
-        )),
-    );
-    let clean = make("clean.csv", None);
-    let run = |csv: &std::path::Path| {
-        diagnose(&DiagnoseOptions {
-            system: Some(ssd.clone()),
-            measurements: csv.to_path_buf(),
-            sets: nominal.clone(),
-            candidates: vec!["plant.engine_lag".into()],
-            ..Default::default()
-        })
-        .unwrap()
-    };
+    let (lagged, clean) = (dir.join("lag.csv"), dir.join("clean.csv"));
+    let effect = format!("plant.engine_lag=engine_lag_time_constant:{truth_tau}");
+    closed_loop_set(&ssd, &lagged, Some(&effect), (0.0, 200.0), 2001, &nominal);
+    closed_loop_set(&ssd, &clean, None, (0.0, 200.0), 2001, &nominal);
+    let run = |csv: &Path| diagnose_alone(&ssd, csv, &nominal, "plant.engine_lag", false);
     let out = run(&lagged);
     assert_eq!(out.huber_threshold_sigma, Some(3.0));
     assert_eq!(out.diagnosis.verdict, "effect");
-    let tau = &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"];
-    assert!(
-        tau.ci_low <= truth_tau && truth_tau <= tau.ci_high,
-        "{truth_tau} not in [{}, {}] (fit {})",
-        tau.ci_low,
-        tau.ci_high,
-        tau.value
+    assert_covers(
+        &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
+        truth_tau,
     );
     let d = &out.details[0];
     let per_sample = d.heldout_ssr / d.heldout_samples as f64;
@@ -193,17 +210,8 @@ fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
     .map(|(k, v)| (k.to_string(), v.to_string()))
     .to_vec();
     let csv = dir.join("grade.csv");
-    let s = synth(&SynthOptions {
-        system: Some(ssd.clone()),
-        effect: Some("plant.road_grade=grade_scale:1.5622292113562997".into()),
-        section: Some((0.0, 200.0)),
-        seed: 2003,
-        out: csv.clone(),
-        sets: nominal.clone(),
-        signals: PHEV_SIGNALS.map(String::from).to_vec(),
-        ..Default::default()
-    })
-    .unwrap();
+    let effect = "plant.road_grade=grade_scale:1.5622292113562997";
+    let s = closed_loop_set(&ssd, &csv, Some(effect), (0.0, 200.0), 2003, &nominal);
     let k = s
         .measured
         .iter()
@@ -212,15 +220,7 @@ fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
     let floor = signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
         .nrmse
         .unwrap();
-    let out = diagnose(&DiagnoseOptions {
-        system: Some(ssd),
-        measurements: csv,
-        sets: nominal,
-        apply: true,
-        candidates: vec!["plant.road_grade".into()],
-        ..Default::default()
-    })
-    .unwrap();
+    let out = diagnose_alone(&ssd, &csv, &nominal, "plant.road_grade", true);
     assert_eq!(out.diagnosis.verdict, "effect");
     let a = out.diagnosis.apply.as_ref().unwrap();
     let refined = a.mismatches_refined.as_ref().expect("a refinement");
@@ -261,38 +261,11 @@ fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_foun
     let ssd = system_ssd(&dir, "hev12_iw");
     let nominal = vec![("driver.cycle".to_string(), "hwfet".to_string())];
     let truth_tau = 0.4;
-    let make = |name: &str, effect: Option<String>| {
-        let csv = dir.join(name);
-        synth(&SynthOptions {
-            system: Some(ssd.clone()),
-            effect,
-            section: Some((0.0, 300.0)),
-            seed: 43,
-            out: csv.clone(),
-            sets: nominal.clone(),
-            signals: PHEV_SIGNALS.map(String::from).to_vec(),
-            ..Default::default()
-        })
-        .unwrap();
-        csv
-    };
-    let lagged = make(
-        "lag.csv",
-        Some(format!(
-            "plant.engine_lag=engine_lag_time_constant:{truth_tau}"
-        )),
-    );
-    let clean = make("clean.csv", None);
-    let run = |csv: &std::path::Path| {
-        diagnose(&DiagnoseOptions {
-            system: Some(ssd.clone()),
-            measurements: csv.to_path_buf(),
-            sets: nominal.clone(),
-            candidates: vec!["plant.engine_lag".into()],
-            ..Default::default()
-        })
-        .unwrap()
-    };
+    let (lagged, clean) = (dir.join("lag.csv"), dir.join("clean.csv"));
+    let effect = format!("plant.engine_lag=engine_lag_time_constant:{truth_tau}");
+    closed_loop_set(&ssd, &lagged, Some(&effect), (0.0, 300.0), 43, &nominal);
+    closed_loop_set(&ssd, &clean, None, (0.0, 300.0), 43, &nominal);
+    let run = |csv: &Path| diagnose_alone(&ssd, csv, &nominal, "plant.engine_lag", false);
     let out = run(&lagged);
     let d = &out.details[0];
     assert!(d.significant, "{d:?}");
@@ -306,13 +279,9 @@ fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_foun
     assert_eq!(out.diagnosis.verdict, "effect");
     let basis = judged_where_acting(&out).expect("the verdict says the window rule made it");
     assert!(basis.contains("2.8-14.3 s"), "{basis}");
-    let tau = &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"];
-    assert!(
-        tau.ci_low <= truth_tau && truth_tau <= tau.ci_high,
-        "{truth_tau} not in [{}, {}] (fit {})",
-        tau.ci_low,
-        tau.ci_high,
-        tau.value
+    assert_covers(
+        &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
+        truth_tau,
     );
     let windows = &out.diagnosis.ranking[0].windows;
     assert!(windows.iter().any(|w| w[0] < 12.0), "{windows:?}");

@@ -115,12 +115,12 @@
 //! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
 //! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
 //! [`MIN_REMOVED_SIGMA`] noise standard deviations RMS (below that the model already agrees
-//! within the noise), or it passes the same two thresholds on every sample inside its own
-//! acting windows (training and held out: how big a change is there is a question of size; the
-//! held-out test has already ruled out a fit to noise); otherwise "none". The window rule is for
-//! effects that act in a small part of a long record: an engine that runs only in the first
-//! seconds of a highway cycle is all of the error there and a quarter of the record's, and its
-//! seconds can lie in a training block.
+//! within the noise), or, for an effect, a stricter version of the two on every sample inside its
+//! own acting windows (training and held out: how big a change is there is a question of size;
+//! the held-out test has already ruled out a fit to noise; see [`materiality`]); otherwise
+//! "none". The window rule is for effects that act in a small part of a long record: an engine
+//! that runs only in the first seconds of a highway cycle is all of the error there and a
+//! quarter of the record's, and its seconds can lie in a training block.
 //!
 //! # Where it acts
 //! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
@@ -391,7 +391,7 @@ pub struct FitDetail {
     pub removed_where_acting_sigma: f64,
     /// Samples (over the signals) inside the acting windows.
     pub samples_where_acting: usize,
-    /// Material by the window rule (see [`MIN_EXPLAINED`]), whatever the record-wide one said.
+    /// Material by the window rule (see [`materiality`]), whatever the record-wide one said.
     pub material_where_acting: bool,
     pub f_statistic: f64,
     /// p-value of the F-test against the nominal model.
@@ -476,7 +476,7 @@ fn real_run_ssr(
         return f64::INFINITY;
     };
     let r = pb.residuals_of(&pb.sampled(&sim), lags);
-    pb.ssr(&r, mask, true).0 + pb.ssr(&r, mask, false).0
+    pb.ssr_every(&r, mask).0
 }
 
 /// The fitted sensor lags of `f`, one per fitted signal of `pb`.
@@ -515,7 +515,7 @@ struct Refined {
 
 /// Relative steps of the search in [`refine_mismatches`], largest first.
 const REFINE_STEPS: [f64; 3] = [0.004, 0.002, 0.001];
-/// What a step of [`refine_mismatches`] must take off the training SSR [noise variances]: one
+/// What a step of [`refine_mismatches`] must take off the SSR [noise variances]: one
 /// coordinate fitted to pure noise gains a chi-square with one degree of freedom, below 4 in
 /// 95 % of cases.
 const REFINE_MIN_GAIN: f64 = 4.0;
@@ -1224,6 +1224,12 @@ impl Problem<'_> {
         }
         (s, n)
     }
+    /// [`Problem::ssr`] over the training and the held-out samples together.
+    fn ssr_every(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> (f64, usize) {
+        let (a, n) = self.ssr(r, mask, true);
+        let (b, m) = self.ssr(r, mask, false);
+        (a + b, n + m)
+    }
     /// Mean effective sample size over the signals of the part (train or held out).
     fn n_eff(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> f64 {
         let mut total = 0.0;
@@ -1920,14 +1926,9 @@ fn fit_candidate(
     };
     // The size of the change where it acts, on every sample there (training and held out): a
     // question of magnitude, not of overfitting, which the held-out test answers.
-    let every = |r: &[Vec<f64>]| {
-        let (a, n) = pb.ssr(r, &in_windows, true);
-        let (b, m) = pb.ssr(r, &in_windows, false);
-        (a + b, n + m)
-    };
-    let (a0_w, na_w) = every(r0);
-    let (a1_w, _) = every(&rfull);
-    let an_w = null_residual.map_or(a0_w, |rn| every(rn).0.min(a0_w));
+    let (a0_w, na_w) = pb.ssr_every(r0, &in_windows);
+    let (a1_w, _) = pb.ssr_every(&rfull, &in_windows);
+    let an_w = null_residual.map_or(a0_w, |rn| pb.ssr_every(rn, &in_windows).0.min(a0_w));
     let explained_where_acting = if na_w > 0 && a0_w > 0.0 {
         1.0 - a1_w / a0_w
     } else {
@@ -2054,8 +2055,7 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
 /// highway engine lag explained 97 % of 12.7 s and removed 5.2 sigmas. Parameters act wherever
 /// the vehicle moves, so the window rule is not for them. NaN never passes.
 fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
-    let record = r.explained_fraction >= MIN_EXPLAINED
-        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
+    let record = material_over_the_record(r, d);
     let acting_s: f64 = r.windows.iter().map(|w| w[1] - w[0]).sum();
     let where_acting = r.kind == "effect"
         && acting_s >= MIN_ACTING_S
@@ -2065,13 +2065,19 @@ fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
     (record || where_acting, where_acting)
 }
 
+/// The record-wide half of [`materiality`].
+fn material_over_the_record(r: &Ranked, d: &FitDetail) -> bool {
+    r.explained_fraction >= MIN_EXPLAINED && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA
+}
+
 /// When the window rule made the verdict (the record-wide rule alone would have said "none"):
 /// one sentence saying so, for the console and the report.
 pub fn judged_where_acting(out: &DiagnoseOutcome) -> Option<String> {
     let (top, d) = (out.diagnosis.ranking.first()?, out.details.first()?);
-    let record_wide = top.explained_fraction >= MIN_EXPLAINED
-        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
-    if out.diagnosis.verdict == "none" || record_wide || !d.material_where_acting {
+    if out.diagnosis.verdict == "none"
+        || material_over_the_record(top, d)
+        || !d.material_where_acting
+    {
         return None;
     }
     let spans: Vec<String> = top
@@ -2449,11 +2455,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         Ok(f) => {
             let d = &f.detail;
             let start = Start {
-                lags: pb
-                    .signals
-                    .iter()
-                    .map(|s| d.sensor_lags_s.get(&s.0).copied().unwrap_or(0.0))
-                    .collect(),
+                lags: lags_of_fit(&pb, &f),
                 mismatches: nuisance
                     .params
                     .iter()
@@ -2657,9 +2659,6 @@ fn refine_mismatches(
     nuisance: &Nuisance,
     top: &FitOut,
 ) -> Option<Refined> {
-    if nuisance.params.is_empty() {
-        return None;
-    }
     let lags = lags_of_fit(pb, top);
     // The candidate's own parameters (a parameter candidate is also a mismatch of the others'
     // fits) stay as fitted.
@@ -2700,13 +2699,17 @@ fn refine_mismatches(
         sets
     };
     let prior_w = 1.0 / prior_sigma();
+    let prior = |e: &[f64]| -> f64 { e.iter().map(|x| (prior_w * x).powi(2)).sum() };
     let mut simulations = 0;
     let mut loss = |e: &[f64], runner: &mut Runner| -> f64 {
         simulations += 1;
-        let prior: f64 = e.iter().map(|x| (prior_w * x).powi(2)).sum();
-        real_run_ssr(pb, runner, mask, &sets_at(e), &lags) + prior
+        real_run_ssr(pb, runner, mask, &sets_at(e), &lags) + prior(e)
     };
-    let before = loss(&fitted, runner);
+    // The start is the fitted point, whose real run the diagnosis has made already.
+    let before = match top.detail.real_run_ssr {
+        Some(real) => real + prior(&fitted),
+        None => loss(&fitted, runner),
+    };
     if !before.is_finite() {
         return None;
     }
