@@ -195,13 +195,14 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
 }
 
 /// Seed 2003 of the closed-loop sweep's road_grade set: the fit of the grade scale is right, but
-/// the small mismatch corrections it solves linearly leave the rolling force 0.3 % off, and the
-/// power management starts the engine at 43.8 s 0.15 s early: that one start was 74 % of the
-/// engine-speed error left by `--apply` (1.68 noise floors). The search on real runs before the
-/// rerun finds the start, and the engine speed ends at the floor.
+/// the small mismatch corrections its search solves linearly leave the rolling force 0.3 % off,
+/// and a real run there starts the engine at 43.8 s 0.15 s early (74 % of the engine-speed error
+/// left by `--apply`, 1.68 noise floors, when the judgement and `--apply` took that point). The
+/// judgement runs the mismatches the last run carried too, and keeps the better real run on the
+/// training samples: there the start falls in place, and the engine speed ends at the floor.
 #[test]
-fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
-    let dir = fresh_dir("refine");
+fn the_judged_real_run_puts_an_engine_start_in_place_that_the_linearised_mismatches_moved() {
+    let dir = fresh_dir("judged");
     let ssd = system_ssd(&dir, "hev12_iw");
     let nominal: Vec<(String, String)> = [
         ("plant.grade_table", GRADE_TABLE),
@@ -222,22 +223,17 @@ fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
         .unwrap();
     let out = diagnose_alone(&ssd, &csv, &nominal, "plant.road_grade", true);
     assert_eq!(out.diagnosis.verdict, "effect");
-    let a = out.diagnosis.apply.as_ref().unwrap();
-    let refined = a.mismatches_refined.as_ref().expect("a refinement");
-    // The real run at the fitted point (the refinement's start, prior rows aside) is also what
-    // the linearisation check measures; here it is above what the linear mismatches promised.
+    // The judged run is a real one (its loss is the held-out test's), and here it keeps what
+    // the linearised mismatches promised (a real run at their point gives 20 % more).
     let d = &out.details[0];
-    let real = d.real_run_ssr.expect("the top's real run");
+    let real = d.real_run_ssr;
     assert!(
-        (real - refined.ssr_before).abs() < 0.01 * refined.ssr_before,
-        "{real} against {}",
-        refined.ssr_before
+        (real - (d.train_ssr + d.heldout_ssr)).abs() < 0.01 * real,
+        "{real} {d:?}"
     );
-    assert!(real > d.train_ssr + d.heldout_ssr, "{real} {d:?}");
-    assert!(
-        refined.ssr_after < refined.ssr_before - 1000.0,
-        "{refined:?}"
-    );
+    let promised = d.train_ssr_linearised + d.heldout_ssr_linearised;
+    assert!(real < 1.05 * promised, "{real} against {promised}");
+    let a = out.diagnosis.apply.as_ref().unwrap();
     let engine = a
         .signals
         .iter()
@@ -249,6 +245,49 @@ fn apply_refines_the_mismatches_until_an_engine_start_falls_in_place() {
         "engine speed after --apply {after:.5}, {:.2} noise floors",
         after / floor
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Seed 2004 of the closed-loop sweep's rolling_speed_dependence set: even the better of the
+/// judgement's real runs loses 1.3 times what the linearised mismatches promised, as engine
+/// starts move with them. `--apply` searches the mismatches on real runs before the rerun and
+/// takes a third off that loss.
+#[test]
+fn apply_refines_the_mismatches_on_real_runs() {
+    let dir = fresh_dir("refine");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let nominal: Vec<(String, String)> = [
+        ("plant.grade_table", GRADE_TABLE),
+        ("plant.effect_road_grade", "true"),
+        ("plant.effect_rolling_speed_dependence", "false"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec();
+    let csv = dir.join("rolling.csv");
+    let effect = "plant.rolling_speed_dependence=rolling_f1:0.012723803439073717";
+    closed_loop_set(&ssd, &csv, Some(effect), (0.0, 200.0), 2004, &nominal);
+    let out = diagnose_alone(&ssd, &csv, &nominal, "plant.rolling_speed_dependence", true);
+    let d = &out.details[0];
+    let a = out.diagnosis.apply.as_ref().unwrap();
+    let refined = a.mismatches_refined.as_ref().expect("a refinement");
+    // The refinement starts from the judged real run (prior rows aside).
+    assert!(
+        (d.real_run_ssr - refined.ssr_before).abs() < 0.01 * refined.ssr_before,
+        "{} against {}",
+        d.real_run_ssr,
+        refined.ssr_before
+    );
+    assert!(refined.ssr_after < 0.8 * refined.ssr_before, "{refined:?}");
+    assert!(!refined.moved.is_empty());
+    // It starts from the judged fit's corrections.
+    for (name, before, _) in &refined.moved {
+        // (read back from the sets it was given, so up to their decimal rounding)
+        let fitted = d.mismatches[name];
+        assert!(
+            (fitted - before).abs() < 1e-12,
+            "{name}: {fitted} against {before}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

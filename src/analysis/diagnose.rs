@@ -366,9 +366,17 @@ pub struct FitDetail {
     pub valley_hops: usize,
     pub simulations: usize,
     pub train_ssr_nominal: f64,
+    /// The training loss of the judged real run (prior rows of the mismatches included).
     pub train_ssr: f64,
     pub heldout_ssr_nominal: f64,
+    /// The held-out loss of the judged real run: what the held-out test, the explained
+    /// fraction and the windows rest on.
     pub heldout_ssr: f64,
+    /// What the search's linearised mismatches promised at its optimum, training (prior rows
+    /// included) and held out; a real run can be far worse in a closed loop (see
+    /// [`LINEARISATION_WARN_RATIO`]).
+    pub train_ssr_linearised: f64,
+    pub heldout_ssr_linearised: f64,
     pub heldout_samples: usize,
     pub heldout_effective_samples: f64,
     /// Fitted relative mismatches of the other parameter candidates (within
@@ -403,9 +411,8 @@ pub struct FitDetail {
     pub removed_beyond_tolerance_sigma: f64,
     pub significant: bool,
     pub material: bool,
-    /// The loss over every sample of a real run at the fitted point, the top candidate only
-    /// (`train_ssr + heldout_ssr` is what the linearised mismatches promised there).
-    pub real_run_ssr: Option<f64>,
+    /// The loss over every sample (no prior rows) of the judged real run.
+    pub real_run_ssr: f64,
     /// Vuong's statistic of this candidate against the top one on the held-out samples (how
     /// many standard errors its held-out SSR lies above the top's); None for the top itself.
     pub vuong_z_vs_top: Option<f64>,
@@ -1900,6 +1907,38 @@ fn fit_candidate(
         );
         nominal.insert(p.name.clone(), p.nominal);
     }
+    // The judgement rests on a real run. The search solves the mismatches linearly around its
+    // last run, and in a closed loop an event that moves with a mismatch (an engine start the
+    // power management triggers on a threshold) can make a real run at the optimum far worse
+    // than the linearisation promised (a closed-loop rolling-resistance fit: 3.3x). Of two real
+    // runs, at the fitted mismatches and at those the last run carried (each with its sensor
+    // lags refitted), the one with the lower training loss is judged, and is what `--apply`
+    // sets; the intervals above keep the local curvature.
+    let (train_ssr_linearised, heldout_ssr_linearised) = (ssr, pb.ssr(&rfull, mask, false).0);
+    let (th, rfull, sim, ssr) = if nn == 0 {
+        (th, rfull, sim, ssr)
+    } else {
+        let carried = base.borrow().clone();
+        let mut judged: Option<(Vec<f64>, Vec<Vec<f64>>, Rc<SimTraces>, f64)> = None;
+        for mismatches in [th[np + ns..].to_vec(), carried] {
+            *base.borrow_mut() = mismatches.clone();
+            let mut t = th.clone();
+            t[np + ns..].copy_from_slice(&mismatches);
+            let Some((_, _, s)) = eval(&t, runner) else {
+                continue;
+            };
+            refit_lags(&mut t, &pb.sampled(&s));
+            let Some((r2, rf2, s2)) = eval(&t, runner) else {
+                continue;
+            };
+            let v = r2.norm_squared();
+            if judged.as_ref().is_none_or(|j| v < j.3) {
+                judged = Some((t, rf2, s2, v));
+            }
+        }
+        judged.ok_or("the model fails in a real run at the fitted point")?
+    };
+    let real_run = pb.ssr_every(&rfull, mask).0;
     // Held-out judgement.
     let (h0, nh) = pb.ssr(r0, mask, false);
     let (h1, _) = pb.ssr(&rfull, mask, false);
@@ -1954,6 +1993,8 @@ fn fit_candidate(
             train_ssr: ssr,
             heldout_ssr_nominal: h0,
             heldout_ssr: h1,
+            train_ssr_linearised,
+            heldout_ssr_linearised,
             heldout_samples: nh,
             heldout_effective_samples: neff_h,
             mismatches: active
@@ -1980,7 +2021,7 @@ fn fit_candidate(
             removed_beyond_tolerance_sigma: 0.0,
             significant: false,
             vuong_z_vs_top: None,
-            real_run_ssr: None,
+            real_run_ssr: real_run,
             material: false,
             error: None,
         },
@@ -2574,28 +2615,27 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     {
         warnings.push(hint);
     }
-    // The judgement rests on residuals with the mismatches applied linearly around the fit's
-    // last run: a real run at the top's point tells how far that holds.
-    let mut runner = Runner::new(&model);
-    if let Some(top) = fits.first_mut() {
-        let lags = lags_of_fit(&pb, top);
-        let real = real_run_ssr(&pb, &mut runner, &mask, &top.sets, &lags);
-        let promised = top.detail.train_ssr + top.detail.heldout_ssr;
-        top.detail.real_run_ssr = Some(real);
-        if real > LINEARISATION_WARN_RATIO * promised {
+    // Every fit was judged on a real run; how far its linearised mismatches were off says
+    // whether the search ended near the real optimum (`--apply` refines the mismatches then).
+    if let Some(top) = fits.first() {
+        let d = &top.detail;
+        let promised = d.train_ssr_linearised + d.heldout_ssr_linearised;
+        if d.real_run_ssr > LINEARISATION_WARN_RATIO * promised {
             warnings.push(format!(
                 "the fit of {} solves the small mismatches linearly around its runs: they \
-                 promise a loss of {:.0} noise variances over every sample, a real run at the \
-                 same point gives {:.0} ({:.1}x). In a closed loop an event that moves with a \
-                 mismatch (an engine start, a gear shift) does this; the explained fraction \
-                 and p-value are then optimistic",
+                 promised a loss of {:.0} noise variances over every sample, the real run at \
+                 the same point gives {:.0} ({:.1}x). In a closed loop an event that moves \
+                 with a mismatch (an engine start, a gear shift) does this. The verdict rests \
+                 on the real run, so the fit may lie off the real optimum and understate the \
+                 candidate",
                 top.ranked.candidate,
                 promised,
-                real,
-                real / promised.max(f64::MIN_POSITIVE)
+                d.real_run_ssr,
+                d.real_run_ssr / promised.max(f64::MIN_POSITIVE)
             ));
         }
     }
+    let mut runner = Runner::new(&model);
     let mut diagnosis = Diagnosis {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
@@ -2706,10 +2746,7 @@ fn refine_mismatches(
         real_run_ssr(pb, runner, mask, &sets_at(e), &lags) + prior(e)
     };
     // The start is the fitted point, whose real run the diagnosis has made already.
-    let before = match top.detail.real_run_ssr {
-        Some(real) => real + prior(&fitted),
-        None => loss(&fitted, runner),
-    };
+    let before = top.detail.real_run_ssr + prior(&fitted);
     if !before.is_finite() {
         return None;
     }
