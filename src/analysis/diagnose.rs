@@ -1919,7 +1919,7 @@ fn fit_candidate(
         (th, rfull, sim, ssr)
     } else {
         let carried = base.borrow().clone();
-        let mut judged: Option<(Vec<f64>, Vec<Vec<f64>>, Rc<SimTraces>, f64)> = None;
+        let mut judged: Option<Search> = None;
         for mismatches in [th[np + ns..].to_vec(), carried] {
             *base.borrow_mut() = mismatches.clone();
             let mut t = th.clone();
@@ -1928,15 +1928,23 @@ fn fit_candidate(
                 continue;
             };
             refit_lags(&mut t, &pb.sampled(&s));
-            let Some((r2, rf2, s2)) = eval(&t, runner) else {
+            let Some((rv, rfull, sim)) = eval(&t, runner) else {
                 continue;
             };
-            let v = r2.norm_squared();
-            if judged.as_ref().is_none_or(|j| v < j.3) {
-                judged = Some((t, rf2, s2, v));
+            let ssr = rv.norm_squared();
+            if judged.as_ref().is_none_or(|j| ssr < j.ssr) {
+                judged = Some(Search {
+                    th: t,
+                    rv,
+                    rfull,
+                    sim,
+                    ssr,
+                    lambda: 0.0,
+                });
             }
         }
-        judged.ok_or("the model fails in a real run at the fitted point")?
+        let j = judged.ok_or("the model fails in a real run at the fitted point")?;
+        (j.th, j.rfull, j.sim, j.ssr)
     };
     let real_run = pb.ssr_every(&rfull, mask).0;
     // Held-out judgement.
