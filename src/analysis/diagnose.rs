@@ -2631,10 +2631,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         if d.real_run_ssr > LINEARISATION_WARN_RATIO * promised {
             warnings.push(format!(
                 "the fit of {} solves the small mismatches linearly around its runs: they \
-                 promised a loss of {:.0} noise variances over every sample, the real run at \
-                 the same point gives {:.0} ({:.1}x). In a closed loop an event that moves \
-                 with a mismatch (an engine start, a gear shift) does this. The verdict rests \
-                 on the real run, so the fit may lie off the real optimum and understate the \
+                 promised a loss of {:.0} noise variances over every sample, the better of \
+                 its real runs gives {:.0} ({:.1}x). In a closed loop an event that moves with \
+                 a mismatch (an engine start, a gear shift) does this. The verdict rests on \
+                 the real run, so the fit may lie off the real optimum and understate the \
                  candidate",
                 top.ranked.candidate,
                 promised,
