@@ -219,6 +219,24 @@ pub fn median_dt(t: &[f64]) -> f64 {
     d[d.len() / 2]
 }
 
+/// The communication step a record's time base implies: its median interval, snapped to the
+/// span divided by a whole number of steps when that is within 1e-6 of it. Times written in
+/// decimal (0.1, 0.2, ... 40.1) differ by intervals a few ulps either side of 0.1, and their
+/// median is one of those: a system run at 0.09999999999999432 s instead of 0.1 s counts its
+/// controllers' timers one step longer (5 s of 0.1 s steps add up to just under 5), and in a
+/// closed loop that moved an engine start by a step and then cancelled it, where the record
+/// made at 0.1 s had the engine run for 5 s.
+pub fn record_step(t: &[f64]) -> f64 {
+    let med = median_dt(t);
+    let span = t[t.len() - 1] - t[0];
+    let n = (span / med).round();
+    if n >= 1.0 && ((span / n) - med).abs() <= 1e-6 * med {
+        span / n
+    } else {
+        med
+    }
+}
+
 fn progress_bar(n: u64, msg: &str, on: bool) -> Option<indicatif::ProgressBar> {
     on.then(|| {
         let b = indicatif::ProgressBar::new(n);
@@ -446,7 +464,7 @@ pub fn system_options(
     Options {
         start_time: Some(m.time[0]),
         stop_time: Some(*m.time.last().unwrap()),
-        step_size: step.unwrap_or_else(|| median_dt(&m.time)),
+        step_size: step.unwrap_or_else(|| record_step(&m.time)),
         overrides: sets.to_vec(),
         record,
         progress: false,
@@ -806,6 +824,20 @@ mod tests {
         assert!(
             !is_total("speed") && !is_total("kinetic_energy") && !is_total("hev.potential_energy")
         );
+    }
+
+    #[test]
+    fn a_decimal_time_base_gives_the_step_it_was_written_with() {
+        // Times as a CSV holds them: decimals read back, not multiples of a float step.
+        let t: Vec<f64> = (0..=2000)
+            .map(|k| format!("{}", k as f64 * 0.1).parse::<f64>().unwrap())
+            .collect();
+        let med = median_dt(&t);
+        assert_ne!(med, 0.1, "the median interval is a few ulps off ({med:e})");
+        assert_eq!(record_step(&t), 0.1);
+        // A time base that is not uniform keeps its median interval.
+        let uneven = [0.0, 0.1, 0.25, 0.4, 0.5];
+        assert_eq!(record_step(&uneven), median_dt(&uneven));
     }
 
     #[test]
