@@ -194,12 +194,12 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Seed 2003 of the closed-loop sweep's road_grade set: the fit of the grade scale is right, but
-/// the small mismatch corrections its search solves linearly leave the rolling force 0.3 % off,
-/// and a real run there starts the engine at 43.8 s 0.15 s early (74 % of the engine-speed error
-/// left by `--apply`, 1.68 noise floors, when the judgement and `--apply` took that point). The
-/// judgement runs the mismatches the last run carried too, and keeps the better real run on the
-/// training samples: there the start falls in place, and the engine speed ends at the floor.
+/// Seed 2003 of the closed-loop sweep's road_grade set: the fit of the grade scale was right,
+/// but `--apply` left one engine start at 43.8 s 0.15 s early (74 % of the engine-speed error
+/// left, 1.68 noise floors), and a real run at the fit's point lost 20 % more than its
+/// linearised mismatches promised. Judged on the better of two real runs (the fitted mismatches
+/// and those the last run carried), at the step the record was written with, the judged run
+/// keeps the promise and the engine speed ends at the floor.
 #[test]
 fn the_judged_real_run_puts_an_engine_start_in_place_that_the_linearised_mismatches_moved() {
     let dir = fresh_dir("judged");
@@ -248,13 +248,18 @@ fn the_judged_real_run_puts_an_engine_start_in_place_that_the_linearised_mismatc
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Seed 2004 of the closed-loop sweep's rolling_speed_dependence set: even the better of the
-/// judgement's real runs loses 1.3 times what the linearised mismatches promised, as engine
-/// starts move with them. `--apply` searches the mismatches on real runs before the rerun and
-/// takes a third off that loss.
+/// Seed 2004 of the closed-loop sweep's rolling_speed_dependence set. The record's times are
+/// decimals (0.1, 0.2, ...), whose median interval is a few ulps short of 0.1 s; run at that
+/// step, the system's controllers counted their timers one step longer than when the record
+/// was made, an engine start at 45 s was cancelled where the record has the engine run for 5 s,
+/// and even the truth's own parameters missed it by 31 rad/s RMSE. The verdict was "none"
+/// (0.86 noise sigmas removed beyond the null) and the engine speed stayed at 1.67 noise
+/// floors after `--apply`. Run at the step the record was written with, the effect is found,
+/// the real run keeps what the linearised mismatches promised, and the engine speed ends at the
+/// floor.
 #[test]
-fn apply_refines_the_mismatches_on_real_runs() {
-    let dir = fresh_dir("refine");
+fn a_closed_loop_record_runs_at_the_step_it_was_written_with() {
+    let dir = fresh_dir("step");
     let ssd = system_ssd(&dir, "hev12_iw");
     let nominal: Vec<(String, String)> = [
         ("plant.grade_table", GRADE_TABLE),
@@ -264,30 +269,42 @@ fn apply_refines_the_mismatches_on_real_runs() {
     .map(|(k, v)| (k.to_string(), v.to_string()))
     .to_vec();
     let csv = dir.join("rolling.csv");
-    let effect = "plant.rolling_speed_dependence=rolling_f1:0.012723803439073717";
-    closed_loop_set(&ssd, &csv, Some(effect), (0.0, 200.0), 2004, &nominal);
+    let truth_f1 = 0.012723803439073717;
+    let effect = format!("plant.rolling_speed_dependence=rolling_f1:{truth_f1}");
+    let s = closed_loop_set(&ssd, &csv, Some(&effect), (0.0, 200.0), 2004, &nominal);
+    let k = s
+        .measured
+        .iter()
+        .position(|(n, _)| n == "plant.engine_speed")
+        .unwrap();
+    let floor = signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
+        .nrmse
+        .unwrap();
     let out = diagnose_alone(&ssd, &csv, &nominal, "plant.rolling_speed_dependence", true);
-    let d = &out.details[0];
-    let a = out.diagnosis.apply.as_ref().unwrap();
-    let refined = a.mismatches_refined.as_ref().expect("a refinement");
-    // The refinement starts from the judged real run (prior rows aside).
-    assert!(
-        (d.real_run_ssr - refined.ssr_before).abs() < 0.01 * refined.ssr_before,
-        "{} against {}",
-        d.real_run_ssr,
-        refined.ssr_before
+    assert_eq!(out.diagnosis.verdict, "effect");
+    assert_covers(
+        &out.diagnosis.ranking[0].parameters["plant.rolling_f1"],
+        truth_f1,
     );
-    assert!(refined.ssr_after < 0.8 * refined.ssr_before, "{refined:?}");
-    assert!(!refined.moved.is_empty());
-    // It starts from the judged fit's corrections.
-    for (name, before, _) in &refined.moved {
-        // (read back from the sets it was given, so up to their decimal rounding)
-        let fitted = d.mismatches[name];
-        assert!(
-            (fitted - before).abs() < 1e-12,
-            "{name}: {fitted} against {before}"
-        );
-    }
+    let d = &out.details[0];
+    let promised = d.train_ssr_linearised + d.heldout_ssr_linearised;
+    assert!(
+        d.real_run_ssr < 1.05 * promised,
+        "{} against {promised}",
+        d.real_run_ssr
+    );
+    let a = out.diagnosis.apply.as_ref().unwrap();
+    let engine = a
+        .signals
+        .iter()
+        .find(|c| c.signal == "plant.engine_speed")
+        .unwrap();
+    let after = engine.nrmse_after.unwrap();
+    assert!(
+        after <= 1.2 * floor,
+        "engine speed after --apply {after:.5}, {:.2} noise floors",
+        after / floor
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
