@@ -2104,6 +2104,13 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
 /// highway engine lag explained 97 % of 12.7 s and removed 5.2 sigmas. Parameters act wherever
 /// the vehicle moves, so the window rule is not for them. NaN never passes.
 fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
+    // A parameter fitted inside the tolerance every fit allows is a mismatch, not a mis-set
+    // parameter: the null covers it, except that the null moves its mismatches linearly and a
+    // real run of the parameter can put a closed-loop event back in place (an effect-free
+    // record: the mass at +0.3 % explained 94 % of one 3 s window, 3.8 sigmas there).
+    if r.kind == "parameter" && !beyond_tolerance(r, d) {
+        return (false, false);
+    }
     let record = material_over_the_record(r, d);
     let acting_s: f64 = r.windows.iter().map(|w| w[1] - w[0]).sum();
     let where_acting = r.kind == "effect"
@@ -2112,6 +2119,20 @@ fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
         && d.explained_where_acting >= MIN_EXPLAINED
         && d.removed_where_acting_sigma >= MIN_REMOVED_SIGMA_LOCAL;
     (record || where_acting, where_acting)
+}
+
+/// Whether some fitted parameter of `r` lies beyond +-[`PARAMETER_TOLERANCE`] of its nominal
+/// value.
+fn beyond_tolerance(r: &Ranked, d: &FitDetail) -> bool {
+    r.parameters
+        .iter()
+        .any(|(name, e)| match d.nominal.get(name) {
+            Some(&nominal) if nominal != 0.0 => {
+                (e.value / nominal - 1.0).abs() > PARAMETER_TOLERANCE
+            }
+            Some(_) => e.value != 0.0,
+            None => true,
+        })
 }
 
 /// The record-wide half of [`materiality`].
@@ -3087,16 +3108,27 @@ mod tests {
                  removed: f64,
                  local: f64,
                  removed_local: f64| {
+            // A parameter candidate fitted 10 % off its nominal value.
             let r = Ranked {
                 kind: kind.into(),
                 explained_fraction: explained,
                 windows: windows.to_vec(),
+                parameters: BTreeMap::from([(
+                    "mass".to_string(),
+                    Estimate {
+                        value: 1243.0,
+                        ci_low: 1240.0,
+                        ci_high: 1246.0,
+                        unit: "kg".into(),
+                    },
+                )]),
                 ..Default::default()
             };
             let d = FitDetail {
                 removed_beyond_tolerance_sigma: removed,
                 explained_where_acting: local,
                 removed_where_acting_sigma: removed_local,
+                nominal: BTreeMap::from([("mass".to_string(), 1130.0)]),
                 ..Default::default()
             };
             materiality(&r, &d)
@@ -3126,6 +3158,33 @@ mod tests {
             (false, false)
         );
         assert_eq!(m("effect", nan, &lag, nan, nan, nan), (false, false));
+        // A parameter fitted inside the tolerance is a mismatch, however much it explains.
+        let inside = |value: f64| {
+            let mut r = Ranked {
+                kind: "parameter".into(),
+                explained_fraction: 0.9,
+                ..Default::default()
+            };
+            r.parameters.insert(
+                "mass".into(),
+                Estimate {
+                    value,
+                    ci_low: value - 3.0,
+                    ci_high: value + 3.0,
+                    unit: "kg".into(),
+                },
+            );
+            let d = FitDetail {
+                removed_beyond_tolerance_sigma: 5.0,
+                nominal: BTreeMap::from([("mass".to_string(), 1130.0)]),
+                ..Default::default()
+            };
+            materiality(&r, &d).0
+        };
+        assert!(!inside(1133.3));
+        assert!(!inside(1130.0 * 0.985));
+        assert!(inside(1130.0 * 1.025));
+        assert!(inside(1130.0 * 0.97));
     }
 
     #[test]
