@@ -75,6 +75,34 @@ fn assert_covers(e: &Estimate, truth: f64) {
     );
 }
 
+/// The noise floor of the record's engine speed: the NRMSE of the measured signal against the
+/// truth run's noise-free one.
+fn engine_speed_floor(s: &Synthesised) -> f64 {
+    let k = s
+        .measured
+        .iter()
+        .position(|(n, _)| n == "plant.engine_speed")
+        .unwrap();
+    signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
+        .nrmse
+        .unwrap()
+}
+
+/// `--apply` left the engine speed's NRMSE at most `limit`.
+fn assert_engine_speed_after_apply_within(out: &DiagnoseOutcome, limit: f64) {
+    let a = out.diagnosis.apply.as_ref().unwrap();
+    let engine = a
+        .signals
+        .iter()
+        .find(|c| c.signal == "plant.engine_speed")
+        .unwrap();
+    let after = engine.nrmse_after.unwrap();
+    assert!(
+        after <= limit,
+        "engine speed after --apply {after:.5}, limit {limit:.5}"
+    );
+}
+
 #[test]
 fn closed_loop_battery_resistance_is_found_in_the_plant() {
     let dir = fresh_dir("system");
@@ -213,14 +241,7 @@ fn the_judged_real_run_puts_an_engine_start_in_place_that_the_linearised_mismatc
     let csv = dir.join("grade.csv");
     let effect = "plant.road_grade=grade_scale:1.5622292113562997";
     let s = closed_loop_set(&ssd, &csv, Some(effect), (0.0, 200.0), 2003, &nominal);
-    let k = s
-        .measured
-        .iter()
-        .position(|(n, _)| n == "plant.engine_speed")
-        .unwrap();
-    let floor = signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
-        .nrmse
-        .unwrap();
+    let floor = engine_speed_floor(&s);
     let out = diagnose_alone(&ssd, &csv, &nominal, "plant.road_grade", true);
     assert_eq!(out.diagnosis.verdict, "effect");
     // The judged run is a real one (its loss is the held-out test's), and here it keeps what
@@ -233,18 +254,7 @@ fn the_judged_real_run_puts_an_engine_start_in_place_that_the_linearised_mismatc
     );
     let promised = d.train_ssr_linearised + d.heldout_ssr_linearised;
     assert!(real < 1.05 * promised, "{real} against {promised}");
-    let a = out.diagnosis.apply.as_ref().unwrap();
-    let engine = a
-        .signals
-        .iter()
-        .find(|c| c.signal == "plant.engine_speed")
-        .unwrap();
-    let after = engine.nrmse_after.unwrap();
-    assert!(
-        after <= 1.2 * floor,
-        "engine speed after --apply {after:.5}, {:.2} noise floors",
-        after / floor
-    );
+    assert_engine_speed_after_apply_within(&out, 1.2 * floor);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -272,14 +282,7 @@ fn a_closed_loop_record_runs_at_the_step_it_was_written_with() {
     let truth_f1 = 0.012723803439073717;
     let effect = format!("plant.rolling_speed_dependence=rolling_f1:{truth_f1}");
     let s = closed_loop_set(&ssd, &csv, Some(&effect), (0.0, 200.0), 2004, &nominal);
-    let k = s
-        .measured
-        .iter()
-        .position(|(n, _)| n == "plant.engine_speed")
-        .unwrap();
-    let floor = signal_metrics(&s.time, &s.measured[k].1, &s.clean[k].1)
-        .nrmse
-        .unwrap();
+    let floor = engine_speed_floor(&s);
     let out = diagnose_alone(&ssd, &csv, &nominal, "plant.rolling_speed_dependence", true);
     assert_eq!(out.diagnosis.verdict, "effect");
     assert_covers(
@@ -293,18 +296,7 @@ fn a_closed_loop_record_runs_at_the_step_it_was_written_with() {
         "{} against {promised}",
         d.real_run_ssr
     );
-    let a = out.diagnosis.apply.as_ref().unwrap();
-    let engine = a
-        .signals
-        .iter()
-        .find(|c| c.signal == "plant.engine_speed")
-        .unwrap();
-    let after = engine.nrmse_after.unwrap();
-    assert!(
-        after <= 1.2 * floor,
-        "engine speed after --apply {after:.5}, {:.2} noise floors",
-        after / floor
-    );
+    assert_engine_speed_after_apply_within(&out, 1.2 * floor);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -3102,13 +3102,8 @@ mod tests {
 
     #[test]
     fn a_candidate_is_material_over_the_record_or_where_it_acts() {
-        let m = |kind: &str,
-                 explained: f64,
-                 windows: &[[f64; 2]],
-                 removed: f64,
-                 local: f64,
-                 removed_local: f64| {
-            // A parameter candidate fitted 10 % off its nominal value.
+        // A candidate whose one parameter (a mass, nominal 1130 kg) is fitted at `value`.
+        let fitted = |kind: &str, explained: f64, windows: &[[f64; 2]], value: f64| {
             let r = Ranked {
                 kind: kind.into(),
                 explained_fraction: explained,
@@ -3116,21 +3111,31 @@ mod tests {
                 parameters: BTreeMap::from([(
                     "mass".to_string(),
                     Estimate {
-                        value: 1243.0,
-                        ci_low: 1240.0,
-                        ci_high: 1246.0,
+                        value,
+                        ci_low: value - 3.0,
+                        ci_high: value + 3.0,
                         unit: "kg".into(),
                     },
                 )]),
                 ..Default::default()
             };
             let d = FitDetail {
-                removed_beyond_tolerance_sigma: removed,
-                explained_where_acting: local,
-                removed_where_acting_sigma: removed_local,
                 nominal: BTreeMap::from([("mass".to_string(), 1130.0)]),
                 ..Default::default()
             };
+            (r, d)
+        };
+        // Fitted 10 % off its nominal value (beyond the tolerance).
+        let m = |kind: &str,
+                 explained: f64,
+                 windows: &[[f64; 2]],
+                 removed: f64,
+                 local: f64,
+                 removed_local: f64| {
+            let (r, mut d) = fitted(kind, explained, windows, 1243.0);
+            d.removed_beyond_tolerance_sigma = removed;
+            d.explained_where_acting = local;
+            d.removed_where_acting_sigma = removed_local;
             materiality(&r, &d)
         };
         let nan = f64::NAN;
@@ -3160,25 +3165,8 @@ mod tests {
         assert_eq!(m("effect", nan, &lag, nan, nan, nan), (false, false));
         // A parameter fitted inside the tolerance is a mismatch, however much it explains.
         let inside = |value: f64| {
-            let mut r = Ranked {
-                kind: "parameter".into(),
-                explained_fraction: 0.9,
-                ..Default::default()
-            };
-            r.parameters.insert(
-                "mass".into(),
-                Estimate {
-                    value,
-                    ci_low: value - 3.0,
-                    ci_high: value + 3.0,
-                    unit: "kg".into(),
-                },
-            );
-            let d = FitDetail {
-                removed_beyond_tolerance_sigma: 5.0,
-                nominal: BTreeMap::from([("mass".to_string(), 1130.0)]),
-                ..Default::default()
-            };
+            let (r, mut d) = fitted("parameter", 0.9, &[], value);
+            d.removed_beyond_tolerance_sigma = 5.0;
             materiality(&r, &d).0
         };
         assert!(!inside(1133.3));
