@@ -16,8 +16,11 @@ apt_install() {
   export DEBIAN_FRONTEND=noninteractive
   local SUDO=""
   [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq "$@" >/dev/null
+  # Wait for a dpkg lock held by another apt (a second setup, unattended upgrades at boot)
+  # instead of failing at once.
+  local wait=(-o DPkg::Lock::Timeout=600)
+  $SUDO apt-get "${wait[@]}" update -qq
+  $SUDO apt-get "${wait[@]}" install -y -qq "$@" >/dev/null
 }
 
 if ! have_libclang; then
