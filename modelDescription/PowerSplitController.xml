@@ -204,6 +204,12 @@
     <ScalarVariable name="regen_entry_wheel_torque" valueReference="58" description="Regenerative braking starts when the wheel torque demand falls below minus this (and ends when it exceeds plus this); smaller decelerating demands are served by MG2 in the current mode, so a cruise demand that wanders around zero does not toggle braking and stop the engine" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0" max="100000" start="1000.0"/>
     </ScalarVariable>
+    <ScalarVariable name="soc_target" valueReference="59" description="State of charge that EVT-E sustains: below it the engine charges harder, above it less (see evte_soc_gain)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="evte_soc_gain" valueReference="60" description="Charge sustaining: the EVT-E engine torque is evte_engine_torque - evte_soc_gain (SoC - soc_target), within zero and full load; 0 holds evte_engine_torque whatever the SoC (the battery then charges on every EVT-E stretch)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" max="1000000" start="20000.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -23,8 +23,9 @@
 //!   the fuel that holds zero brake torque; complete at 95 % of `idle_speed`, into EVT-S or EVT-E.
 //! - 3 EVT-S (`T_w >= evts_wheel_torque`): engine at `evts_load_fraction` of full load, speed
 //!   target `evts_engine_speed`.
-//! - 4 EVT-E (below `evte_wheel_torque`, hysteresis): engine at `evte_engine_torque`, speed target
-//!   `evte_engine_speed`. In 3 and 4 MG1 runs a PI loop on the engine speed,
+//! - 4 EVT-E (below `evte_wheel_torque`, hysteresis): engine at `evte_engine_torque` less
+//!   `evte_soc_gain (SoC - soc_target)` (charge sustaining, within zero and full load), speed
+//!   target `evte_engine_speed`. In 3 and 4 MG1 runs a PI loop on the engine speed,
 //!   `T_g = (-T_e + tau_c) / (1 + k1)`, `tau_c = Kp e + I` (conditional integration), and MG2
 //!   fills the rest.
 //! - 5 regenerative braking (`T_w < -regen_entry_wheel_torque` while moving, until `T_w` exceeds
@@ -138,6 +139,8 @@ pub struct Params {
     pub evts_load_fraction: f64,
     pub evte_engine_speed_rad_s: f64,
     pub evte_engine_torque_n_m: f64,
+    pub soc_target: f64,
+    pub evte_soc_gain_n_m: f64,
     pub idle_speed_rad_s: f64,
     pub start_fuel_speed_rad_s: f64,
     pub crank_torque_n_m: f64,
@@ -211,6 +214,8 @@ fn read_params(s: &Store, engine: &DieselMve) -> Result<Params, String> {
         evts_load_fraction: s[v::EVTS_LOAD_FRACTION],
         evte_engine_speed_rad_s: s[v::EVTE_ENGINE_SPEED_RAD_S],
         evte_engine_torque_n_m: s[v::EVTE_ENGINE_TORQUE_N_M],
+        soc_target: s[v::SOC_TARGET],
+        evte_soc_gain_n_m: s[v::EVTE_SOC_GAIN_N_M],
         idle_speed_rad_s: s[v::IDLE_SPEED_RAD_S],
         start_fuel_speed_rad_s: s[v::START_FUEL_SPEED_RAD_S],
         crank_torque_n_m: s[v::CRANK_TORQUE_N_M],
@@ -247,6 +252,7 @@ fn read_params(s: &Store, engine: &DieselMve) -> Result<Params, String> {
         ("jerk_threshold", p.jerk_threshold_m_s3),
         ("tcrl_hold_time", p.tcrl_hold_time_s),
         ("evte_engine_torque", p.evte_engine_torque_n_m),
+        ("evte_soc_gain", p.evte_soc_gain_n_m),
     ];
     for (n, x) in nonneg {
         if !(x.is_finite() && x >= 0.0) {
@@ -394,6 +400,17 @@ impl Controller<'_> {
     /// MG2's motoring envelope at the wheels.
     pub fn mg2_wheel_envelope_n_m(&self, u: &Inputs) -> f64 {
         self.mg2.max_torque_n_m(u.mg2_speed_rad_s) * (1.0 + self.p.k2()) * self.p.i0()
+    }
+
+    /// EVT-E's engine torque request before the full-load limit: the efficient point, less
+    /// what keeps the state of charge at its target. At a fixed torque every EVT-E stretch
+    /// charges the battery with what the demand leaves (on the city cycle the SoC climbed from
+    /// 0.60 to 0.89); with the proportional correction the SoC settles near the target, a
+    /// little above it where the cycle's regeneration must be spent. The SoC moves by parts per
+    /// million per sample, so the correction adds no jerk.
+    pub fn evte_engine_torque_n_m(&self, soc: f64) -> f64 {
+        let p = self.p;
+        (p.evte_engine_torque_n_m - p.evte_soc_gain_n_m * (soc - p.soc_target)).max(0.0)
     }
 
     fn engine_needed(&self, u: &Inputs) -> bool {
@@ -560,7 +577,7 @@ impl Controller<'_> {
                         p.evts_engine_speed_rad_s,
                     ),
                     _ => (
-                        p.evte_engine_torque_n_m
+                        self.evte_engine_torque_n_m(u.soc)
                             .min(self.engine.max_brake_torque_n_m(we))
                             .max(0.0),
                         p.evte_engine_speed_rad_s,

@@ -90,6 +90,43 @@ fn relative_rate_coefficients_match_eqs_17_to_19() {
     });
 }
 
+/// EVT-E's engine torque from its efficient point by the SoC feedback (defaults: 700 N.m at
+/// the 0.6 target, 20000 N.m per unit of SoC), by hand; then through a sample of the model,
+/// where the full-load limit applies.
+#[test]
+fn evte_engine_torque_falls_above_the_soc_target_and_rises_below_it() {
+    let mut s = store();
+    with_controller(&s, |c| {
+        assert!(close(c.evte_engine_torque_n_m(0.6), 700.0, 1e-12));
+        assert!(close(c.evte_engine_torque_n_m(0.61), 500.0, 1e-9));
+        assert!(close(c.evte_engine_torque_n_m(0.58), 1100.0, 1e-9));
+        assert_eq!(c.evte_engine_torque_n_m(0.7), 0.0);
+    });
+    let evte_demand = |s: &mut Store, soc: f64| {
+        let mut m = fresh();
+        set_inputs(s, &inputs(4000.0, 12.0, 136.0, soc));
+        m.initialize(s, &mut NullLog::default()).unwrap();
+        for k in 1..=5 {
+            sample_at(&mut m, s, 0.01 * k as f64);
+        }
+        assert_eq!(s[v::MODE], Mode::EvtE as i32);
+        s[v::ENGINE_TORQUE_DEMAND_N_M]
+    };
+    assert!(close(evte_demand(&mut s, 0.61), 500.0, 1e-9));
+    // Below the target the request is capped by the diesel's full load at 136 rad/s.
+    let m = fresh();
+    let full = m.engine.max_brake_torque_n_m(136.0);
+    assert!(full < 700.0 + 20000.0 * 0.2);
+    assert!(close(evte_demand(&mut s, 0.4), full, 1e-9));
+    // Without the feedback, the efficient point at any SoC.
+    s[v::EVTE_SOC_GAIN_N_M] = 0.0;
+    with_controller(&s, |c| {
+        assert_eq!(c.evte_engine_torque_n_m(0.9), 700.0);
+        assert_eq!(c.evte_engine_torque_n_m(0.3), 700.0);
+    });
+    assert!(close(evte_demand(&mut s, 0.8), 700.0, 1e-9));
+}
+
 #[test]
 fn mode_selection_at_known_demand_speed_soc() {
     let s = store();

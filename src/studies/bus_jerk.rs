@@ -36,6 +36,11 @@ pub struct Summary {
     pub peaks_after_above_threshold: usize,
     pub distance_before_m: f64,
     pub distance_after_m: f64,
+    /// Battery state of charge at the start and at the end of each run: the strategy is
+    /// charge-sustaining (`evte_soc_gain` of the controller), so the ends stay near the start.
+    pub soc_start: f64,
+    pub soc_end_before: f64,
+    pub soc_end_after: f64,
     pub paper: PaperFigures,
 }
 
@@ -194,6 +199,13 @@ pub fn run(out: &Path, dist: &Path, progress: bool) -> Result<Summary, String> {
         max_abs_jerk_after: max_abs(ja),
         distance_before_m: before.last("plant.distance")?,
         distance_after_m: after.last("plant.distance")?,
+        soc_start: before
+            .col("plant.battery_soc")?
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN),
+        soc_end_before: before.last("plant.battery_soc")?,
+        soc_end_after: after.last("plant.battery_soc")?,
         paper: PaperFigures {
             peaks_before_m_s3: [6.851, -5.806, -5.133, 11.99],
             peaks_after_m_s3: [2.129, -2.365, -0.728, 2.133],
@@ -293,6 +305,10 @@ pub fn print_table(s: &Summary) {
         s.max_abs_jerk_before,
         s.max_abs_jerk_after,
         s.speed_rms_diff_mps
+    );
+    println!(
+        "battery SoC {:.3} at the start, {:.3} at the end without TCRL, {:.3} with it",
+        s.soc_start, s.soc_end_before, s.soc_end_after
     );
 }
 
