@@ -480,9 +480,13 @@ impl Instance {
             return Err(self.fail(
                 fname,
                 &format!(
-                    "`{}` = {x} {} is outside its range [{}, {}]",
+                    "`{}` = {x}{} is outside its range [{}, {}]",
                     v.name,
-                    v.unit.unwrap_or(""),
+                    // A dimensionless "1" after the value reads as a second number.
+                    match v.unit {
+                        Some(u) if u != "1" => format!(" {u}"),
+                        _ => String::new(),
+                    },
                     v.min.map(|m| m.to_string()).unwrap_or("-inf".into()),
                     v.max.map(|m| m.to_string()).unwrap_or("inf".into())
                 ),
