@@ -227,6 +227,11 @@ struct DiagnoseArgs {
     /// out of an .ssp) go to OUT/replay/.
     #[arg(long, value_name = "COMPONENT", requires = "system")]
     replay: Option<String>,
+    /// The system's communication step [s] (default: the record's time base, its median
+    /// interval): the controllers count time in these steps, so a record whose intervals are
+    /// uneven (a logger's jitter) or slower than the vehicle's controllers needs it.
+    #[arg(long, requires = "system", conflicts_with = "replay")]
+    step: Option<f64>,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -351,6 +356,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         mismatches: !a.no_mismatches,
         loss: a.loss,
         exclude_stops: a.exclude_stops,
+        step: a.step,
         ..Default::default()
     };
     let out = diagnose(&o)?;

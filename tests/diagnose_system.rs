@@ -622,3 +622,63 @@ fn a_log_of_the_plants_commands_replays_the_plant_alone() {
     assert!(e.contains("no component pump"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A logger's jitter: the record's intervals are not one step. The closed loop's controllers
+/// count time in communication steps, so `diagnose` names the spread and the step it took, and
+/// `--step` (here the 0.1 s the record was made at) sets it and silences the warning.
+#[test]
+fn a_jittered_time_base_is_named_and_the_step_can_be_given() {
+    let dir = fresh_dir("jitter");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("clean.csv");
+    closed_loop_set(&ssd, &csv, None, (0.0, 30.0), 7, &[]);
+    // Move every seventh sample 3 ms late (times stay increasing).
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let mut jittered = format!("{}\n", lines.next().unwrap());
+    for (k, line) in lines.enumerate() {
+        let (t, rest) = line.split_once(',').unwrap();
+        let t: f64 = t.parse().unwrap();
+        let t = if k % 7 == 3 { t + 0.003 } else { t };
+        jittered.push_str(&format!("{t},{rest}\n"));
+    }
+    let csv_j = dir.join("jittered.csv");
+    std::fs::write(&csv_j, jittered).unwrap();
+    let run = |step: Option<f64>| {
+        diagnose(&DiagnoseOptions {
+            system: Some(ssd.clone()),
+            measurements: csv_j.clone(),
+            candidates: vec!["plant.mass".into()],
+            step,
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let uneven = |o: &DiagnoseOutcome| {
+        o.warnings
+            .iter()
+            .any(|w| w.contains("sample intervals range") && w.contains("--step"))
+    };
+    let default_step = run(None);
+    assert!(uneven(&default_step), "{:?}", default_step.warnings);
+    let given = run(Some(0.1));
+    assert!(!uneven(&given), "{:?}", given.warnings);
+    assert_eq!(given.diagnosis.verdict, "none");
+    // The step reaches every run of the fits, not only the baseline comparison.
+    let finer = run(Some(0.05));
+    assert_ne!(
+        finer.details[0].real_run_ssr, given.details[0].real_run_ssr,
+        "the fits ran at the same step"
+    );
+    // A step that cannot be is refused with a message naming it.
+    let e = diagnose(&DiagnoseOptions {
+        system: Some(ssd.clone()),
+        measurements: csv_j.clone(),
+        step: Some(-0.1),
+        ..Default::default()
+    })
+    .err()
+    .unwrap();
+    assert!(e.contains("--step -0.1"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -237,6 +237,36 @@ pub fn record_step(t: &[f64]) -> f64 {
     }
 }
 
+/// A closed loop runs at one communication step, and its controllers count time in steps: a
+/// record whose intervals are not one step (a logger's jitter, dropped samples) does not say
+/// which step its vehicle ran at. The warning names the spread and the step taken.
+pub fn uneven_time_base_warning(t: &[f64]) -> Option<String> {
+    if t.len() < 3 {
+        return None;
+    }
+    let h = record_step(t);
+    let (lo_f, hi_f) = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), d| {
+            (a.min(d), b.max(d))
+        });
+    // Decimal times differ from the step by ulps; anything beyond 1e-6 is the record's own.
+    // Microseconds are what a logger's jitter is read in.
+    let us = |x: f64| {
+        let s = format!("{x:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    let (lo, hi) = (us(lo_f), us(hi_f));
+    ((hi_f - h).max(h - lo_f) > 1e-6 * h).then(|| {
+        format!(
+            "the record's sample intervals range from {lo} s to {hi} s; the system runs at one \
+             communication step, {h} s (the median interval), and its controllers count time in \
+             such steps: give --step with the step the vehicle's controllers ran at"
+        )
+    })
+}
+
 fn progress_bar(n: u64, msg: &str, on: bool) -> Option<indicatif::ProgressBar> {
     on.then(|| {
         let b = indicatif::ProgressBar::new(n);
@@ -693,6 +723,9 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 }
             }
             let name = decl.name.clone();
+            if o.step.is_none() {
+                warnings.extend(uneven_time_base_warning(&m.time));
+            }
             let mut run_opts = system_options(&m, &o.sets, record, o.step);
             run_opts.progress = o.progress;
             let mut sys = System::load(path, &run_opts)?;
@@ -838,6 +871,29 @@ mod tests {
         // A time base that is not uniform keeps its median interval.
         let uneven = [0.0, 0.1, 0.25, 0.4, 0.5];
         assert_eq!(record_step(&uneven), median_dt(&uneven));
+    }
+
+    #[test]
+    fn an_uneven_time_base_is_named_and_a_decimal_one_is_not() {
+        let decimal: Vec<f64> = (0..=401)
+            .map(|k| format!("{:.1}", k as f64 * 0.1).parse().unwrap())
+            .collect();
+        assert_eq!(uneven_time_base_warning(&decimal), None);
+        // A logger's 2 ms jitter on a 0.1 s period.
+        let jitter: Vec<f64> = (0..=400)
+            .map(|k| k as f64 * 0.1 + if k % 7 == 3 { 0.002 } else { 0.0 })
+            .collect();
+        let w = uneven_time_base_warning(&jitter).expect("jitter is named");
+        assert!(
+            w.contains("--step") && w.contains("0.098") && w.contains("0.102"),
+            "{w}"
+        );
+        // A dropped sample.
+        let dropped: Vec<f64> = (0..=400)
+            .filter(|&k| k != 200)
+            .map(|k| k as f64 * 0.1)
+            .collect();
+        assert!(uneven_time_base_warning(&dropped).is_some());
     }
 
     #[test]

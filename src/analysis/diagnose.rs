@@ -591,6 +591,10 @@ pub struct DiagnoseOptions {
     /// Which samples near a standstill are left out of the fits and tests (see
     /// [`StopExclusion`] and [`near_standstill`]).
     pub exclude_stops: StopExclusion,
+    /// A system's communication step [s]; default: the record's time base
+    /// ([`record_step`](super::compare::record_step)). Ignored for a lone FMU, which replays
+    /// the record's own times.
+    pub step: Option<f64>,
 }
 
 /// Which samples near a standstill the fits and tests leave out.
@@ -742,6 +746,7 @@ impl Default for DiagnoseOptions {
             mismatches: true,
             loss: LossChoice::Auto,
             exclude_stops: StopExclusion::Auto,
+            step: None,
         }
     }
 }
@@ -750,7 +755,7 @@ impl Default for DiagnoseOptions {
 /// variables to record).
 enum Model<'a> {
     Fmu(&'a Path),
-    System(&'a Path, &'a [String]),
+    System(&'a Path, &'a [String], Option<f64>),
 }
 
 /// One FMU instance (or one loaded system) re-run many times (fmi2Reset between runs; reloaded
@@ -785,8 +790,8 @@ impl<'a> Runner<'a> {
                 }
                 r
             }
-            Model::System(path, record) => {
-                let opts = system_options(m, sets, record.to_vec(), None);
+            Model::System(path, record, step) => {
+                let opts = system_options(m, sets, record.to_vec(), *step);
                 if self.system.is_none() {
                     self.system = Some(System::load(path, &opts)?);
                 }
@@ -2291,6 +2296,18 @@ fn acting_windows(t: &[f64], pb: &Problem, sim0: &SimTraces, sim1: &SimTraces) -
 /// Run the diagnosis (and `--apply`).
 pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let mut warnings = Vec::new();
+    if let Some(h) = o.step {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!(
+                "--step {h}: the communication step must be a positive number of seconds"
+            ));
+        }
+        if o.system.is_none() {
+            warnings.push(format!(
+                "--step {h} is ignored: a lone FMU replays the record on its own times"
+            ));
+        }
+    }
     // Unpack once; every worker instantiates from the folder.
     let _tmp;
     let dir: PathBuf = if o.system.is_some() {
@@ -2315,7 +2332,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         },
         measurements: o.measurements.clone(),
         sets: o.sets.clone(),
-        step: None,
+        step: o.step.filter(|_| o.system.is_some()),
         progress: false,
         windows: WindowOptions::default(),
         road_load: None,
@@ -2358,7 +2375,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     }
     let model = match &o.system {
         None => Model::Fmu(&dir),
-        Some(p) => Model::System(p, &record),
+        Some(p) => Model::System(p, &record, o.step),
     };
     let mut first = Runner::new(&model);
     let sim0 = first.run(&m, &o.sets)?;
