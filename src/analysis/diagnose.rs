@@ -2186,7 +2186,9 @@ fn mask_within_windows(mask: &[Vec<bool>], time: &[f64], windows: &[[f64; 2]]) -
 
 /// The note for a "none" verdict whose top candidate is significant and explains at least
 /// [`MIN_EXPLAINED`] of the held-out residual inside its own acting windows: the record-wide
-/// rules may have missed an effect that acts in a small part of a long record.
+/// rules may have missed an effect that acts in a small part of a long record. A parameter is
+/// never judged by its windows, so for one the note says instead what a fit inside the
+/// tolerance is (a mismatch that moved an event), and a parameter beyond it gets none.
 fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
     let d = &top.detail;
     // (A NaN share, no windows, gives no hint.)
@@ -2200,6 +2202,33 @@ fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
         .iter()
         .map(|w| format!("{:.1}-{:.1} s", w[0], w[1]))
         .collect();
+    if top.ranked.kind == "parameter" {
+        if beyond_tolerance(&top.ranked, d) {
+            return None;
+        }
+        let offsets: Vec<String> = top
+            .ranked
+            .parameters
+            .iter()
+            .filter_map(|(n, e)| {
+                let x0 = *d.nominal.get(n)?;
+                (x0 != 0.0).then(|| format!("{n} {:+.2} %", 100.0 * (e.value / x0 - 1.0)))
+            })
+            .collect();
+        return Some(format!(
+            "verdict none; the top candidate {} is significant (p = {:.1e}) but fitted inside the \
+             +-{:.0} % that every fit allows its parameters ({}): a mismatch, not a mis-set \
+             parameter. It explains {:.0} % of the held-out residual where it acts ({}): the \
+             closed loop's events there (a gear shift, an engine start) move with mismatches this \
+             small",
+            top.ranked.candidate,
+            top.ranked.p_value,
+            100.0 * PARAMETER_TOLERANCE,
+            offsets.join(", "),
+            100.0 * d.explained_in_windows,
+            spans.join(", "),
+        ));
+    }
     Some(format!(
         "verdict none, but the top candidate {} is significant (p = {:.1e}) and explains {:.0} % \
          of the held-out residual inside the windows where it acts ({}), {:.0} % of the whole \
@@ -3115,6 +3144,31 @@ mod tests {
         assert!(local_effect_hint("none", &top(false, 0.9)).is_none());
         assert!(local_effect_hint("none", &top(true, 0.3)).is_none());
         assert!(local_effect_hint("none", &top(true, f64::NAN)).is_none());
+        // A parameter is never judged by its windows: inside the tolerance the note says it
+        // is a mismatch (the effect-free closed loop's mass at +0.3 %); beyond it, no note.
+        let parameter = |value: f64| {
+            let mut t = top(true, 0.94);
+            t.ranked.candidate = "plant.mass".into();
+            t.ranked.kind = "parameter".into();
+            t.ranked.parameters = BTreeMap::from([(
+                "plant.mass".to_string(),
+                Estimate {
+                    value,
+                    ci_low: value - 3.0,
+                    ci_high: value + 3.0,
+                    unit: "kg".into(),
+                },
+            )]);
+            t.detail.nominal = BTreeMap::from([("plant.mass".to_string(), 1130.0)]);
+            t
+        };
+        let hint = local_effect_hint("none", &parameter(1133.3)).expect("a note");
+        assert!(
+            hint.contains("a mismatch") && hint.contains("plant.mass +0.29 %"),
+            "{hint}"
+        );
+        assert!(!hint.contains("may act only there"), "{hint}");
+        assert!(local_effect_hint("none", &parameter(1243.0)).is_none());
     }
 
     #[test]
