@@ -2126,18 +2126,29 @@ fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
     (record || where_acting, where_acting)
 }
 
+/// Each fitted parameter of `r` with its offset from the nominal value, relative (`Some`)
+/// where the nominal is known and non-zero.
+fn relative_offsets<'a>(
+    r: &'a Ranked,
+    d: &'a FitDetail,
+) -> impl Iterator<Item = (&'a String, Option<f64>)> + 'a {
+    r.parameters.iter().map(|(name, e)| {
+        let rel = d
+            .nominal
+            .get(name)
+            .filter(|&&x0| x0 != 0.0)
+            .map(|&x0| e.value / x0 - 1.0);
+        (name, rel)
+    })
+}
+
 /// Whether some fitted parameter of `r` lies beyond +-[`PARAMETER_TOLERANCE`] of its nominal
-/// value.
+/// value (one without a relative offset counts as beyond, unless it sits at a zero nominal).
 fn beyond_tolerance(r: &Ranked, d: &FitDetail) -> bool {
-    r.parameters
-        .iter()
-        .any(|(name, e)| match d.nominal.get(name) {
-            Some(&nominal) if nominal != 0.0 => {
-                (e.value / nominal - 1.0).abs() > PARAMETER_TOLERANCE
-            }
-            Some(_) => e.value != 0.0,
-            None => true,
-        })
+    relative_offsets(r, d).any(|(name, rel)| match rel {
+        Some(rel) => rel.abs() > PARAMETER_TOLERANCE,
+        None => !d.nominal.contains_key(name) || r.parameters[name].value != 0.0,
+    })
 }
 
 /// The record-wide half of [`materiality`].
@@ -2206,14 +2217,8 @@ fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
         if beyond_tolerance(&top.ranked, d) {
             return None;
         }
-        let offsets: Vec<String> = top
-            .ranked
-            .parameters
-            .iter()
-            .filter_map(|(n, e)| {
-                let x0 = *d.nominal.get(n)?;
-                (x0 != 0.0).then(|| format!("{n} {:+.2} %", 100.0 * (e.value / x0 - 1.0)))
-            })
+        let offsets: Vec<String> = relative_offsets(&top.ranked, d)
+            .filter_map(|(n, rel)| Some(format!("{n} {:+.2} %", 100.0 * rel?)))
             .collect();
         return Some(format!(
             "verdict none; the top candidate {} is significant (p = {:.1e}) but fitted inside the \
@@ -3112,6 +3117,16 @@ mod tests {
             .all(|m| m.iter().all(|&x| !x)));
     }
 
+    /// A fitted mass at `value` with a +-3 kg interval.
+    fn mass_estimate(value: f64) -> Estimate {
+        Estimate {
+            value,
+            ci_low: value - 3.0,
+            ci_high: value + 3.0,
+            unit: "kg".into(),
+        }
+    }
+
     #[test]
     fn a_significant_candidate_that_explains_its_windows_is_pointed_out_on_a_none_verdict() {
         let top = |significant: bool, local: f64| FitOut {
@@ -3150,15 +3165,8 @@ mod tests {
             let mut t = top(true, 0.94);
             t.ranked.candidate = "plant.mass".into();
             t.ranked.kind = "parameter".into();
-            t.ranked.parameters = BTreeMap::from([(
-                "plant.mass".to_string(),
-                Estimate {
-                    value,
-                    ci_low: value - 3.0,
-                    ci_high: value + 3.0,
-                    unit: "kg".into(),
-                },
-            )]);
+            t.ranked.parameters =
+                BTreeMap::from([("plant.mass".to_string(), mass_estimate(value))]);
             t.detail.nominal = BTreeMap::from([("plant.mass".to_string(), 1130.0)]);
             t
         };
@@ -3179,15 +3187,7 @@ mod tests {
                 kind: kind.into(),
                 explained_fraction: explained,
                 windows: windows.to_vec(),
-                parameters: BTreeMap::from([(
-                    "mass".to_string(),
-                    Estimate {
-                        value,
-                        ci_low: value - 3.0,
-                        ci_high: value + 3.0,
-                        unit: "kg".into(),
-                    },
-                )]),
+                parameters: BTreeMap::from([("mass".to_string(), mass_estimate(value))]),
                 ..Default::default()
             };
             let d = FitDetail {
