@@ -17,6 +17,7 @@
 //! `w1` is H x 2 (row h holds the weights from speed and fuel into hidden neuron h), all weights act
 //! on normalised values.
 
+use crate::components::tansig::{tansig, tansig_lanes};
 use serde::{Deserialize, Serialize};
 
 /// Schema identifier written to and required in every network file.
@@ -292,9 +293,24 @@ impl EngineAnn {
     /// Network output in the normalised domain for normalised inputs.
     #[inline]
     pub fn predict_normalised(&self, xs: f64, xf: f64) -> f64 {
+        // Four neurons' activations at a time (vector instructions), summed in neuron order.
+        const LANES: usize = 4;
         let mut y = self.b2;
-        for ((w, b), v) in self.w1.iter().zip(&self.b1).zip(&self.w2) {
-            y += v * (b + w[0] * xs + w[1] * xf).tanh();
+        let (w1, b1, w2) = (&self.w1, &self.b1, &self.w2);
+        let full = w1.len() / LANES * LANES;
+        for ((w, b), v) in w1[..full]
+            .chunks_exact(LANES)
+            .zip(b1[..full].chunks_exact(LANES))
+            .zip(w2[..full].chunks_exact(LANES))
+        {
+            let a: [f64; LANES] =
+                tansig_lanes(std::array::from_fn(|i| b[i] + w[i][0] * xs + w[i][1] * xf));
+            for (v, a) in v.iter().zip(a) {
+                y += v * a;
+            }
+        }
+        for ((w, b), v) in w1[full..].iter().zip(&b1[full..]).zip(&w2[full..]) {
+            y += v * tansig(b + w[0] * xs + w[1] * xf);
         }
         y
     }
@@ -335,6 +351,38 @@ mod tests {
         let yn = 0.05 + 0.7 * a1 - 0.4 * a2;
         let expect = (yn + 1.0) * 600.0 - 100.0;
         assert!((ann.predict(150.0, 0.0025) - expect).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_four_lane_loop_sums_the_same_activations_in_the_same_order() {
+        // 7 neurons: one chunk of four and a remainder of three.
+        let h = 7;
+        let f = |k: usize, s: f64| ((k as f64 + 1.0) * s).sin() * 3.0;
+        let ann = EngineAnn::new(
+            [0.0, 0.0],
+            [200.0, 0.01],
+            -100.0,
+            1100.0,
+            (0..h).map(|k| [f(k, 0.7), f(k, 1.3)]).collect(),
+            (0..h).map(|k| f(k, 2.1)).collect(),
+            (0..h).map(|k| f(k, 0.4)).collect(),
+            -0.1,
+        )
+        .unwrap();
+        let (w1, b1, w2, b2) = ann.weights();
+        for (xs, xf) in [(0.3, -0.8), (-1.2, 0.9), (0.0, 0.0), (2.5, 1.5)] {
+            let mut y = b2;
+            for k in 0..h {
+                y += w2[k]
+                    * crate::components::tansig::tansig(b1[k] + w1[k][0] * xs + w1[k][1] * xf);
+            }
+            assert_eq!(ann.predict_normalised(xs, xf).to_bits(), y.to_bits());
+            let libm: f64 = b2
+                + (0..h)
+                    .map(|k| w2[k] * (b1[k] + w1[k][0] * xs + w1[k][1] * xf).tanh())
+                    .sum::<f64>();
+            assert!((ann.predict_normalised(xs, xf) - libm).abs() < 1e-14);
+        }
     }
 
     #[test]

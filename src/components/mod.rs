@@ -17,5 +17,6 @@ pub mod planetary;
 pub mod slip_curve;
 pub mod starter;
 pub mod step_cache;
+pub mod tansig;
 pub mod traction;
 pub mod vehicle_body;
