@@ -373,6 +373,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn locate_finds_the_segment_and_its_fraction() {
+        let xs = [0.0, 10.0, 30.0, 60.0, 100.0];
+        // On a breakpoint the lower segment, at its end (fraction 1).
+        for (x, i, f) in [
+            (-5.0, 0, 0.0),
+            (0.0, 0, 0.0),
+            (5.0, 0, 0.5),
+            (10.0, 0, 1.0),
+            (20.0, 1, 0.5),
+            (30.0, 1, 1.0),
+            (45.0, 2, 0.5),
+            (90.0, 3, 0.75),
+            (100.0, 3, 1.0),
+            (250.0, 3, 1.0),
+        ] {
+            assert_eq!(locate(&xs, x), (i, f), "x = {x}");
+        }
+        assert_eq!(locate(&[0.0, 4.0], 1.0), (0, 0.25));
+        let (i, f) = locate(&xs, f64::NAN);
+        assert!(i == 0 && f.is_nan());
+    }
+
+    #[test]
     fn envelopes_respect_torque_and_power_ratings() {
         for (mg, tpk, pmax) in [
             (MgTable::bus_mg1(), 400.0, 100e3),
