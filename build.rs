@@ -545,6 +545,28 @@ fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>,
                     _ => {}
                 }
             }
+            // Parameter candidates the effect's fit covers exactly (the plant uses only a sum):
+            // diagnose names the effect first when the data cannot tell the two fits apart.
+            for q in list(e, "same_physics_as") {
+                match find(&q) {
+                    None => {
+                        return Err(format!(
+                            "effect {name}: same_physics_as {q} is not a variable"
+                        ))
+                    }
+                    Some(v) if v.kind != "Real" || v.causality != "parameter" => {
+                        return Err(format!(
+                            "effect {name}: same_physics_as {q} must be a Real parameter"
+                        ))
+                    }
+                    _ if parameters.contains(&q) => {
+                        return Err(format!(
+                            "effect {name}: same_physics_as {q} is one of its own parameters"
+                        ))
+                    }
+                    _ => {}
+                }
+            }
             let signals = list(e, "signals");
             if signals.is_empty() {
                 return Err(format!("effect {name}: no signals"));

@@ -78,9 +78,9 @@
                 signals="acceleration vehicle_speed fuel_rate battery_current driveline_loss_torque"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting, on top of the driveline efficiency"/>
         <Effect name="rotating_inertia" flag="effect_rotating_inertia"
-                parameters="extra_rotating_inertia"
+                parameters="extra_rotating_inertia" same_physics_as="wheels_inertia"
                 signals="acceleration vehicle_speed engine_speed fuel_rate battery_current"
-                description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift"/>
+                description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift. The plant uses only wheels_inertia + extra_rotating_inertia, so it is the same physics as a larger wheels_inertia"/>
         <Effect name="clutch_slip" flag="effect_clutch_slip"
                 parameters="shift_disengage_time shift_synchronise_time shift_engage_time"
                 signals="clutch_slip_speed clutch_phase clutch_torque engine_speed acceleration jerk vehicle_speed"

@@ -239,6 +239,9 @@ pub struct CandidateSpec {
     /// Extra sets that switch it on (the effect flag).
     pub switch: Vec<(String, String)>,
     pub params: Vec<FitParam>,
+    /// Parameter candidates that are this effect by another name (see
+    /// [`same_physics_first`]).
+    pub same_physics_as: Vec<String>,
 }
 
 fn nominal_value(md: &ModelDescription, sets: &[(String, String)], name: &str) -> Option<f64> {
@@ -324,6 +327,7 @@ pub fn candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<Candi
             kind: "effect",
             switch: vec![(e.flag.clone(), "true".into())],
             params,
+            same_physics_as: e.same_physics_as.clone(),
         });
     }
     for p in parameter_candidates(md, sets) {
@@ -332,6 +336,7 @@ pub fn candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<Candi
             kind: "parameter",
             switch: vec![],
             params: vec![p],
+            same_physics_as: vec![],
         });
     }
     out
@@ -861,6 +866,7 @@ fn system_candidates(
                 kind: c.kind,
                 switch: c.switch.iter().map(|(k, v)| (q(k), v.clone())).collect(),
                 params: c.params.into_iter().map(fp).collect(),
+                same_physics_as: c.same_physics_as.iter().map(|n| q(n)).collect(),
             });
         }
         nuisance.extend(parameter_candidates(md, &cs).into_iter().map(fp));
@@ -1296,6 +1302,33 @@ struct FitOut {
     heldout: Vec<f64>,
     /// The residual over every sample, kept for the null only (see `FitContext::null_residual`).
     residual: Option<Vec<Vec<f64>>>,
+}
+
+/// When the top of the ranking (`ranked`: candidate and kind, best first) is a parameter that
+/// an effect further down declares as the same physics (`same_physics_as`: the model uses only
+/// the sum of the two, e.g. an extra wheel inertia and the wheels' inertia), and the data
+/// cannot tell that effect's fit from the top's (`tied(i)`: significant, material and within
+/// [`VUONG_Z`]), the index of the effect to put first. The catalogue names the physics the
+/// model lacks; a parameter fitted off its tolerance in the direction the effect adds is that
+/// physics. A parameter fitted the other way (below the nominal wheel inertia, which no extra
+/// inertia reaches) leaves the effect's fit behind and keeps its place.
+fn same_physics_first<'a>(
+    ranked: &[(&str, &str)],
+    same_physics_as: impl Fn(&str) -> &'a [String],
+    tied: impl Fn(usize) -> bool,
+) -> Option<usize> {
+    let (top, kind) = *ranked.first()?;
+    if kind != "parameter" {
+        return None;
+    }
+    ranked
+        .iter()
+        .enumerate()
+        .skip(1)
+        .find_map(|(i, (name, kind))| {
+            (*kind == "effect" && same_physics_as(name).iter().any(|p| p == top) && tied(i))
+                .then_some(i)
+        })
 }
 
 /// Standard errors (Vuong's statistic) by which a candidate's held-out SSR must exceed the
@@ -2561,6 +2594,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         kind: "null",
         switch: vec![],
         params: vec![],
+        same_physics_as: vec![],
     };
     let nominal_start = Start::nominal(&pb.lag0, nuisance.params.len());
     let heldout_nominal = pb.ssr(&r0, &mask, false).0;
@@ -2672,6 +2706,41 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         };
         key(b).total_cmp(&key(a))
     });
+    // An effect that is the top parameter by another name comes first when the data cannot
+    // tell their fits apart.
+    if let Some((top, rest)) = fits.split_first() {
+        let ratio =
+            top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
+        let ranked: Vec<(&str, &str)> = fits
+            .iter()
+            .map(|f| (f.ranked.candidate.as_str(), f.ranked.kind.as_str()))
+            .collect();
+        let no_names: &[String] = &[];
+        let same = |name: &str| {
+            cands
+                .iter()
+                .find(|c| c.name == name)
+                .map_or(no_names, |c| c.same_physics_as.as_slice())
+        };
+        let tied = |i: usize| {
+            let f = &rest[i - 1];
+            f.detail.significant
+                && f.detail.material
+                && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
+        };
+        if let Some(i) = same_physics_first(&ranked, same, tied) {
+            let effect = fits.remove(i);
+            let param = &fits[0].ranked;
+            let fitted = param.parameters.values().next().map_or(String::new(), |e| {
+                format!(" (fitted {:.4} {})", e.value, e.unit)
+            });
+            warnings.push(format!(
+                "{} is the same physics as the parameter {}{}: the model uses only their sum,                  and the held-out data cannot tell the two fits apart, so the catalogue's effect                  is named first and the parameter follows it",
+                effect.ranked.candidate, param.candidate, fitted
+            ));
+            fits.insert(0, effect);
+        }
+    }
     let verdict = match fits.first() {
         Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
         _ => "none".to_string(),
@@ -3089,6 +3158,55 @@ mod tests {
         assert_eq!(LossChoice::Auto.huber_threshold(false), None);
         assert_eq!(LossChoice::Squares.huber_threshold(true), None);
         assert_eq!(LossChoice::Huber.huber_threshold(false), Some(3.0));
+    }
+
+    #[test]
+    fn an_effect_that_is_the_top_parameter_by_another_name_comes_first_when_tied() {
+        let wheels = vec!["plant.wheels_inertia".to_string()];
+        let same = |n: &str| -> &[String] {
+            if n == "plant.rotating_inertia" {
+                &wheels
+            } else {
+                &[]
+            }
+        };
+        let ranked = [
+            ("plant.wheels_inertia", "parameter"),
+            ("plant.mass", "parameter"),
+            ("plant.rotating_inertia", "effect"),
+            ("plant.aero_drag", "effect"),
+        ];
+        assert_eq!(same_physics_first(&ranked, same, |_| true), Some(2));
+        // The data tell them apart (or the effect's fit is not a finding): no change.
+        assert_eq!(same_physics_first(&ranked, same, |i| i != 2), None);
+        // Only a parameter on top gives way, and only to the effect that declares it.
+        let effect_top = [
+            ("plant.aero_drag", "effect"),
+            ("plant.rotating_inertia", "effect"),
+        ];
+        assert_eq!(same_physics_first(&effect_top, same, |_| true), None);
+        let other_top = [
+            ("plant.mass", "parameter"),
+            ("plant.rotating_inertia", "effect"),
+        ];
+        assert_eq!(same_physics_first(&other_top, same, |_| true), None);
+        assert_eq!(same_physics_first(&[], same, |_| true), None);
+    }
+
+    #[test]
+    fn the_parallel_hev_declares_its_wheel_inertia_the_same_physics_as_rotating_inertia() {
+        let md = crate::runner::fmu::parse_model_description(
+            include_str!("../../modelDescription/ParallelHev.xml"),
+            "ParallelHev.xml",
+        )
+        .unwrap();
+        let c = candidates(&md, &[]);
+        let ri = c.iter().find(|c| c.name == "rotating_inertia").unwrap();
+        assert_eq!(ri.same_physics_as, ["wheels_inertia"]);
+        // Both stay candidates: a wheel inertia below Table 1's is the parameter's alone.
+        assert!(c
+            .iter()
+            .any(|c| c.name == "wheels_inertia" && c.kind == "parameter"));
     }
 
     #[test]

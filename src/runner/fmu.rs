@@ -35,6 +35,9 @@ pub struct EffectDesc {
     pub name: String,
     pub flag: String,
     pub parameters: Vec<String>,
+    /// Parameters whose change is exactly this effect (the model uses only their sum with the
+    /// effect's parameter), from the optional `same_physics_as` attribute.
+    pub same_physics_as: Vec<String>,
     pub signals: Vec<String>,
     pub description: String,
 }
@@ -164,6 +167,7 @@ fn parse_effects(root: &roxmltree::Node) -> (Vec<EffectDesc>, Vec<PresetDesc>) {
                                 .unwrap_or_else(|| format!("effect_{name}")),
                             name,
                             parameters: words(e.attribute("parameters")),
+                            same_physics_as: words(e.attribute("same_physics_as")),
                             signals: words(e.attribute("signals")),
                             description: e.attribute("description").unwrap_or_default().to_string(),
                         })
