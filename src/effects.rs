@@ -29,6 +29,9 @@ pub struct Effect {
     /// Start value of the flag: whether the nominal model has the effect.
     pub nominal: bool,
     pub parameters: Vec<EffectParameter>,
+    /// Parameters whose change is this effect by another name (the model uses their sum).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub same_physics_as: Vec<String>,
     pub signals: Vec<String>,
     pub description: String,
 }
@@ -118,7 +121,14 @@ pub fn parse_model_description(xml: &str) -> Result<Catalogue, String> {
         for s in &signals {
             var(s).ok_or(format!("effect {name}: signal {s} is not a variable"))?;
         }
+        let same_physics_as = words(e, "same_physics_as");
+        for q in &same_physics_as {
+            var(q).ok_or(format!(
+                "effect {name}: same_physics_as {q} is not a variable"
+            ))?;
+        }
         cat.effects.push(Effect {
+            same_physics_as,
             description: e.attribute("description").unwrap_or("").to_string(),
             name,
             flag,
@@ -194,6 +204,12 @@ pub fn render_text(cats: &[Catalogue]) -> String {
                     fmt_num(p.min),
                     fmt_num(p.max),
                     p.unit.as_deref().unwrap_or("")
+                ));
+            }
+            if !e.same_physics_as.is_empty() {
+                out.push_str(&format!(
+                    "      same physics as: {} (diagnose names the effect first on a tie)\n",
+                    e.same_physics_as.join(" ")
                 ));
             }
         }
@@ -282,6 +298,15 @@ mod tests {
         }
         let text = render_text(std::slice::from_ref(vb));
         assert!(text.contains("driveline_stiffness") && text.contains("N.m/rad"));
+        let lib = library();
+        let phev = lib.iter().find(|c| c.model == "ParallelHev").unwrap();
+        let ri = phev
+            .effects
+            .iter()
+            .find(|e| e.name == "rotating_inertia")
+            .unwrap();
+        assert_eq!(ri.same_physics_as, ["wheels_inertia"]);
+        assert!(render_text(std::slice::from_ref(phev)).contains("same physics as: wheels_inertia"));
     }
 
     #[test]
