@@ -1307,8 +1307,8 @@ struct FitOut {
 /// When the top of the ranking (`ranked`: candidate and kind, best first) is a parameter that
 /// an effect further down declares as the same physics (`same_physics_as`: the model uses only
 /// the sum of the two, e.g. an extra wheel inertia and the wheels' inertia), and the data
-/// cannot tell that effect's fit from the top's (`tied(i)`: significant, material and within
-/// [`VUONG_Z`]), the index of the effect to put first. The catalogue names the physics the
+/// cannot tell that effect's fit from the top's (`tied(i)`: within [`VUONG_Z`], and a finding
+/// whenever the parameter is one), the index of the effect to put first. The catalogue names the physics the
 /// model lacks; a parameter fitted off its tolerance in the direction the effect adds is that
 /// physics. A parameter fitted the other way (below the nominal wheel inertia, which no extra
 /// inertia reaches) leaves the effect's fit behind and keeps its place.
@@ -2722,11 +2722,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 .find(|c| c.name == name)
                 .map_or(no_names, |c| c.same_physics_as.as_slice())
         };
+        let finding = |f: &FitOut| f.detail.significant && f.detail.material;
+        // Tied: the data cannot tell the fits apart, and the effect is a finding whenever the
+        // parameter is one (so the verdict never falls to "none" by the swap).
         let tied = |i: usize| {
             let f = &rest[i - 1];
-            f.detail.significant
-                && f.detail.material
-                && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
+            (finding(f) || !finding(top)) && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
         };
         if let Some(i) = same_physics_first(&ranked, same, tied) {
             let effect = fits.remove(i);
@@ -2735,7 +2736,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 format!(" (fitted {:.4} {})", e.value, e.unit)
             });
             warnings.push(format!(
-                "{} is the same physics as the parameter {}{}: the model uses only their sum,                  and the held-out data cannot tell the two fits apart, so the catalogue's effect                  is named first and the parameter follows it",
+                "{} is the same physics as the parameter {}{}: the model uses only their sum, \
+                 and the held-out data cannot tell the two fits apart, so the catalogue's effect \
+                 is ranked first and the parameter follows it",
                 effect.ranked.candidate, param.candidate, fitted
             ));
             fits.insert(0, effect);
