@@ -1308,10 +1308,10 @@ struct FitOut {
 /// an effect further down declares as the same physics (`same_physics_as`: the model uses only
 /// the sum of the two, e.g. an extra wheel inertia and the wheels' inertia), and the data
 /// cannot tell that effect's fit from the top's (`tied(i)`: within [`VUONG_Z`], and a finding
-/// whenever the parameter is one), the index of the effect to put first. The catalogue names the physics the
-/// model lacks; a parameter fitted off its tolerance in the direction the effect adds is that
-/// physics. A parameter fitted the other way (below the nominal wheel inertia, which no extra
-/// inertia reaches) leaves the effect's fit behind and keeps its place.
+/// whenever the parameter is one), the index of the effect to put first. The catalogue names
+/// the physics the model lacks; a parameter fitted off its tolerance in the direction the
+/// effect adds is that physics. A parameter fitted the other way (below the nominal wheel
+/// inertia, which no extra inertia reaches) leaves the effect's fit behind and keeps its place.
 fn same_physics_first<'a>(
     ranked: &[(&str, &str)],
     same_physics_as: impl Fn(&str) -> &'a [String],
@@ -2730,8 +2730,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             (finding(f) || !finding(top)) && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
         };
         if let Some(i) = same_physics_first(&ranked, same, tied) {
-            let effect = fits.remove(i);
-            let param = &fits[0].ranked;
+            let (param, effect) = (&top.ranked, &fits[i].ranked);
             let fitted = param.parameters.values().next().map_or(String::new(), |e| {
                 format!(" (fitted {:.4} {})", e.value, e.unit)
             });
@@ -2739,9 +2738,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 "{} is the same physics as the parameter {}{}: the model uses only their sum, \
                  and the held-out data cannot tell the two fits apart, so the catalogue's effect \
                  is ranked first and the parameter follows it",
-                effect.ranked.candidate, param.candidate, fitted
+                effect.candidate, param.candidate, fitted
             ));
-            fits.insert(0, effect);
+            // The effect to the top, the others (the parameter first) one place down.
+            fits[..=i].rotate_right(1);
         }
     }
     let verdict = match fits.first() {
