@@ -2289,6 +2289,9 @@ pub fn sensor_lag(t: &[f64], x: &[f64], tau: f64) -> Vec<f64> {
     }
     let mut y = f64::NAN;
     let mut out = Vec::with_capacity(x.len());
+    // A logger's time base is nearly uniform: the factor of the last interval serves the next
+    // one of the same length (the same value, without an exp per sample).
+    let (mut last_dt, mut last_gain) = (f64::NAN, f64::NAN);
     for (i, &v) in x.iter().enumerate() {
         if !v.is_finite() {
             out.push(v);
@@ -2296,7 +2299,10 @@ pub fn sensor_lag(t: &[f64], x: &[f64], tau: f64) -> Vec<f64> {
         }
         if y.is_finite() && i > 0 {
             let dt = (t[i] - t[i - 1]).max(0.0);
-            y += (1.0 - (-dt / tau).exp()) * (v - y);
+            if dt != last_dt {
+                (last_dt, last_gain) = (dt, 1.0 - (-dt / tau).exp());
+            }
+            y += last_gain * (v - y);
         } else {
             y = v;
         }

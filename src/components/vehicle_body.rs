@@ -113,14 +113,25 @@ pub struct Forces {
     pub loss_n: f64,
 }
 
+/// sin and cos of a road grade. A level road, the common case, calls no libm: every RK4 stage
+/// asks for both, and sin(+-0) = +-0, cos(0) = 1 exactly, so the values are the same.
+fn slope(grade_rad: f64) -> (f64, f64) {
+    if grade_rad == 0.0 {
+        (grade_rad, 1.0)
+    } else {
+        grade_rad.sin_cos()
+    }
+}
+
 impl BodyParams {
     pub fn forces(&self, speed_m_s: f64, u: &BodyInputs) -> Forces {
-        let normal = self.mass_kg * self.gravity_m_s2 * u.road_grade_rad.cos();
+        let (sin, cos) = slope(u.road_grade_rad);
+        let normal = self.mass_kg * self.gravity_m_s2 * cos;
         Forces {
             tractive_n: u.drive_torque_n_m / self.wheel_radius_m,
             rolling_n: self.rolling_f0 * (1.0 + self.rolling_f1_s_m * speed_m_s.abs()) * normal,
             aero_n: 0.5 * self.air_density_kg_m3 * self.drag_area_m2 * speed_m_s * speed_m_s.abs(),
-            grade_n: self.mass_kg * self.gravity_m_s2 * u.road_grade_rad.sin(),
+            grade_n: self.mass_kg * self.gravity_m_s2 * sin,
             brake_n: u.brake_torque_n_m.max(0.0) / self.wheel_radius_m,
             loss_n: u.loss_torque_n_m.max(0.0) / self.wheel_radius_m,
         }
@@ -162,7 +173,7 @@ impl BodyParams {
         [
             a,
             v,
-            v * u.road_grade_rad.sin(),
+            v * slope(u.road_grade_rad).0,
             dissipation,
             f.tractive_n * v,
         ]
@@ -491,7 +502,7 @@ impl BodyParams {
         match fx.tyre {
             Some(t) => {
                 let slip = TyreSlip::slip(y[0], y[1], r);
-                let normal = self.mass_kg * self.gravity_m_s2 * u.road_grade_rad.cos();
+                let normal = self.mass_kg * self.gravity_m_s2 * slope(u.road_grade_rad).1;
                 ExtendedForces {
                     shaft_torque_n_m: shaft,
                     tractive_n: t.force_n(slip, normal),
@@ -553,7 +564,7 @@ impl BodyParams {
             }
         }
         d[4] = y[0];
-        d[5] = y[0] * u.road_grade_rad.sin();
+        d[5] = y[0] * slope(u.road_grade_rad).0;
         d[6] += f.aero_n * y[0];
         d
     }

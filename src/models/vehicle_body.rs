@@ -117,6 +117,43 @@ fn inputs(s: &Store, fx: &BodyEffects, distance_m: f64, log: &mut dyn Log) -> Bo
     }
 }
 
+impl VehicleBody {
+    /// One internal step with the parameters `p` of this communication step.
+    fn substep(
+        &mut self,
+        p: &BodyParams,
+        s: &mut Store,
+        dt: f64,
+        log: &mut dyn Log,
+    ) -> Result<(), StepError> {
+        let u = inputs(s, &self.effects, self.state.distance_m, log);
+        let was_held = self.state.held;
+        let a = if self.effects.extended() {
+            p.step_extended(&self.effects, &mut self.state, &u, dt)
+        } else {
+            p.step(&mut self.state, &u, dt)
+        };
+        if self.state.held != was_held {
+            log.event(if self.state.held {
+                "vehicle at rest, held"
+            } else {
+                "vehicle starts moving"
+            });
+        }
+        let raw_jerk = (a - self.acceleration_m_s2) / dt;
+        let tau = s[v::JERK_FILTER_TIME_S];
+        self.jerk_m_s3 += dt / (tau + dt) * (raw_jerk - self.jerk_m_s3);
+        self.acceleration_m_s2 = a;
+        if !self.state.speed_m_s.is_finite() {
+            return Err(StepError::Discard(format!(
+                "speed became {}",
+                self.state.speed_m_s
+            )));
+        }
+        Ok(())
+    }
+}
+
 impl Model for VehicleBody {
     fn info() -> &'static ModelInfo {
         &INFO
@@ -159,13 +196,17 @@ impl Model for VehicleBody {
     fn step_n(
         &mut self,
         s: &mut Store,
-        time_s: f64,
+        _time_s: f64,
         dt_s: f64,
         n: u64,
         log: &mut dyn Log,
     ) -> Result<(), (u64, StepError)> {
         let speed_before_m_s = self.state.speed_m_s;
-        crate::model::step_each(self, s, time_s, dt_s, n, log)?;
+        // Parameters change only between communication steps (air_density is tunable).
+        let p = params(s);
+        for i in 0..n {
+            self.substep(&p, s, dt_s, log).map_err(|e| (i, e))?;
+        }
         if n > 0 {
             self.mean_acceleration_m_s2 =
                 Some((self.state.speed_m_s - speed_before_m_s) / (dt_s * n as f64));
@@ -180,32 +221,7 @@ impl Model for VehicleBody {
         dt: f64,
         log: &mut dyn Log,
     ) -> Result<(), StepError> {
-        let p = params(s);
-        let u = inputs(s, &self.effects, self.state.distance_m, log);
-        let was_held = self.state.held;
-        let a = if self.effects.extended() {
-            p.step_extended(&self.effects, &mut self.state, &u, dt)
-        } else {
-            p.step(&mut self.state, &u, dt)
-        };
-        if self.state.held != was_held {
-            log.event(if self.state.held {
-                "vehicle at rest, held"
-            } else {
-                "vehicle starts moving"
-            });
-        }
-        let raw_jerk = (a - self.acceleration_m_s2) / dt;
-        let tau = s[v::JERK_FILTER_TIME_S];
-        self.jerk_m_s3 += dt / (tau + dt) * (raw_jerk - self.jerk_m_s3);
-        self.acceleration_m_s2 = a;
-        if !self.state.speed_m_s.is_finite() {
-            return Err(StepError::Discard(format!(
-                "speed became {}",
-                self.state.speed_m_s
-            )));
-        }
-        Ok(())
+        self.substep(&params(s), s, dt, log)
     }
 
     fn update_outputs(&mut self, s: &mut Store, log: &mut dyn Log) {
