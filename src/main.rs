@@ -309,6 +309,20 @@ fn synth(a: SynthArgs) -> Result<(), String> {
             .map(|p| format!("; truth in {}", p.display()))
             .unwrap_or_default()
     );
+    if !r.visibility.is_empty() {
+        let v: Vec<String> = r
+            .visibility
+            .iter()
+            .map(|v| match v.max_change_sigma {
+                Some(z) => format!("{} {z:.3} sigma", v.signal),
+                None => format!("{} {:.3e}", v.signal, v.max_change),
+            })
+            .collect();
+        println!("largest change the hidden cause makes: {}", v.join(", "));
+    }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(())
 }
 

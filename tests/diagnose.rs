@@ -437,3 +437,52 @@ fn a_record_that_mostly_stands_keeps_every_sample_unless_asked() {
     assert!(left.samples_left_out * 10 > left.samples * 6, "{left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// synth runs the record again without the hidden cause: a road_grade on the default flat
+/// grade table changes nothing and is warned about (naming the table), the hilly route's is
+/// not, and a mis-set mass shows in the speed.
+#[test]
+fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
+    let dir = tmp("visibility");
+    let fmu = vehicle_body_fmu(&dir);
+    let make = |effect: Option<&str>, params: Vec<(String, String)>, sets| {
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some((0.0, 120.0)),
+            seed: 4,
+            effect: effect.map(String::from),
+            params,
+            sets,
+            out: dir.join("m.csv"),
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let flat = make(Some("road_grade=grade_scale:-1.5"), vec![], vec![]);
+    assert_eq!(flat.visibility.len(), 3, "{:?}", flat.visibility);
+    assert!(flat.visibility.iter().all(|v| v.max_change == 0.0));
+    assert_eq!(flat.warnings.len(), 1, "{:?}", flat.warnings);
+    assert!(
+        flat.warnings[0].contains("road_grade") && flat.warnings[0].contains("grade_table"),
+        "{}",
+        flat.warnings[0]
+    );
+    let hilly = make(
+        Some("road_grade=grade_scale:-1.5"),
+        vec![],
+        hilly_sets("road_grade"),
+    );
+    assert!(hilly.warnings.is_empty(), "{:?}", hilly.warnings);
+    let speed = hilly
+        .visibility
+        .iter()
+        .find(|v| v.signal == "speed")
+        .unwrap();
+    assert!(speed.max_change_sigma.unwrap() > 10.0, "{speed:?}");
+    let mass = make(None, vec![("mass".into(), "1250".into())], vec![]);
+    assert!(mass.warnings.is_empty(), "{:?}", mass.warnings);
+    assert!(mass.visibility[0].max_change_sigma.unwrap() > 1.0);
+    let clean = make(None, vec![], vec![]);
+    assert!(clean.visibility.is_empty() && clean.warnings.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -177,6 +177,134 @@ pub struct Synthesised {
     pub measured: Vec<(String, Vec<f64>)>,
     /// The truth run's outputs before the sensors.
     pub clean: Vec<(String, Vec<f64>)>,
+    /// How far the hidden cause moves each measured signal: a run with everything but the
+    /// cause (the same inputs, sets and small mismatches) against the truth run, before the
+    /// sensors. Empty for a set without a hidden cause.
+    pub visibility: Vec<Visibility>,
+    /// What the user should know about the set (a cause that no signal shows).
+    pub warnings: Vec<String>,
+}
+
+/// The largest change a hidden cause makes in one measured signal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Visibility {
+    pub signal: String,
+    /// max |truth - cause-free| over the samples, in the signal's unit.
+    pub max_change: f64,
+    /// The same in noise sigmas (None without noise on the signal).
+    pub max_change_sigma: Option<f64>,
+}
+
+/// Below this many noise sigmas at every sample of every signal, a cause is out of reach: even
+/// summed over ten thousand samples its squares stay under one noise variance.
+pub const INVISIBLE_SIGMA: f64 = 0.01;
+
+/// The visibility of the cause in each signal, and a warning when it shows in none.
+fn visibility(
+    signals: &[String],
+    noise: &BTreeMap<String, Sensor>,
+    truth: &[Vec<f64>],
+    free: &[Vec<f64>],
+) -> Vec<Visibility> {
+    signals
+        .iter()
+        .zip(truth.iter().zip(free))
+        .map(|(s, (a, b))| {
+            let max_change = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .filter(|d| !d.is_nan())
+                .fold(0.0, f64::max);
+            let sigma = noise.get(s).map(|n| n.sigma).unwrap_or(0.0);
+            Visibility {
+                signal: s.clone(),
+                max_change,
+                max_change_sigma: (sigma > 0.0).then(|| max_change / sigma),
+            }
+        })
+        .collect()
+}
+
+/// A warning when the cause moves no signal beyond [`INVISIBLE_SIGMA`] (without noise: not at
+/// all), naming what would make it visible.
+fn invisible_warning(cause: &str, vis: &[Visibility], hints: &[String]) -> Option<String> {
+    let hidden = |v: &Visibility| match v.max_change_sigma {
+        Some(z) => z < INVISIBLE_SIGMA,
+        None => v.max_change == 0.0,
+    };
+    if vis.is_empty() || !vis.iter().all(hidden) {
+        return None;
+    }
+    let names: Vec<&str> = vis.iter().map(|v| v.signal.as_str()).collect();
+    let how = if vis.iter().all(|v| v.max_change == 0.0) {
+        "at all".to_string()
+    } else {
+        let largest: Vec<String> = vis
+            .iter()
+            .map(|v| match v.max_change_sigma {
+                Some(z) => format!("{} {z:.4} sigma", v.signal),
+                None => format!("{} {:.3e}", v.signal, v.max_change),
+            })
+            .collect();
+        format!(
+            "beyond {INVISIBLE_SIGMA} noise sigma (largest change: {})",
+            largest.join(", ")
+        )
+    };
+    let mut w = format!(
+        "the hidden {cause} changes none of the measured signals ({}) {how}: no diagnosis can \
+         find it in this record",
+        names.join(", ")
+    );
+    for h in hints {
+        w.push_str("; ");
+        w.push_str(h);
+    }
+    Some(w)
+}
+
+/// Hints for an invisible effect: a flat grade table for road_grade, and the signals the
+/// catalogue says the effect acts on when none of them is measured.
+fn effect_hints(
+    effect: &str,
+    grade_table: Option<&str>,
+    acts_on: &[String],
+    measured: &[String],
+) -> Vec<String> {
+    let mut hints = Vec::new();
+    let bare = effect.rsplit('.').next().unwrap_or(effect);
+    if bare == "road_grade" && grade_table.is_some_and(flat_table) {
+        let key = match effect.rsplit_once('.') {
+            Some((c, _)) => format!("{c}.grade_table"),
+            None => "grade_table".to_string(),
+        };
+        hints.push(format!(
+            "road_grade scales the grade_table, which is flat ({}): give the route with --set \
+             {key}=d0:g0,d1:g1,... (distance in m, grade in rad)",
+            grade_table.unwrap_or_default()
+        ));
+    }
+    let bare_measured: Vec<&str> = measured
+        .iter()
+        .map(|m| m.rsplit('.').next().unwrap_or(m))
+        .collect();
+    if !acts_on.is_empty() && !acts_on.iter().any(|a| bare_measured.contains(&a.as_str())) {
+        hints.push(format!(
+            "the catalogue says it acts on {}: measure one of them with --signals",
+            acts_on.join(", ")
+        ));
+    }
+    hints
+}
+
+/// Whether a `distance:grade,...` table has no grade but zero (or does not parse).
+fn flat_table(text: &str) -> bool {
+    text.split(',').filter(|p| !p.trim().is_empty()).all(|p| {
+        p.split_once(':')
+            .and_then(|(_, g)| g.trim().parse::<f64>().ok())
+            .is_none_or(|g| g == 0.0)
+    })
 }
 
 fn cycle(spec: &str) -> Result<DriveCycle, String> {
@@ -521,6 +649,63 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         brake.push(b);
     }
     let _ = fmu.terminate();
+    // The same inputs without the cause: what it changes in each measured signal.
+    let mut vis = Vec::new();
+    let mut warnings = Vec::new();
+    if effect.is_some() || !mis.is_empty() {
+        let free_sets: Vec<(String, String)> = mismatches
+            .iter()
+            .map(|(k, m)| (k.clone(), format!("{}", m.truth)))
+            .collect();
+        fmu.reset().map_err(|e| call(e, time[0]))?;
+        fmu.setup_and_enter_init(time[0], Some(tn))
+            .map_err(|e| call(e, time[0]))?;
+        for (k, v) in o.sets.iter().chain(&free_sets) {
+            set_value(fmu, k, v)?;
+        }
+        let mut free: Vec<Vec<f64>> = vec![Vec::with_capacity(n); o.signals.len()];
+        fmu.set_real(&[drive_vr, brake_vr], &[drive[0], brake[0]])
+            .map_err(|e| call(e, time[0]))?;
+        fmu.exit_init().map_err(|e| call(e, time[0]))?;
+        for k in 0..n {
+            if k > 0 {
+                fmu.do_step(time[k - 1], time[k] - time[k - 1])
+                    .map_err(|e| call(e, time[k - 1]))?;
+                fmu.set_real(&[drive_vr, brake_vr], &[drive[k], brake[k]])
+                    .map_err(|e| call(e, time[k]))?;
+            }
+            fmu.get_real(&out_vrs, &mut buf)
+                .map_err(|e| call(e, time[k]))?;
+            for (c, x) in free.iter_mut().zip(&buf) {
+                c.push(*x);
+            }
+        }
+        let _ = fmu.terminate();
+        vis = visibility(&o.signals, &noise, &clean, &free);
+        let (cause, hints) = match &effect {
+            Some(e) => {
+                let acts_on = md
+                    .effects
+                    .iter()
+                    .find(|d| d.name == e.name)
+                    .map(|d| d.signals.clone())
+                    .unwrap_or_default();
+                let table = o
+                    .sets
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| k == "grade_table")
+                    .map(|(_, v)| v.clone())
+                    .or_else(|| md.var("grade_table").and_then(|v| v.start.clone()));
+                (
+                    format!("effect {}", e.name),
+                    effect_hints(&e.name, table.as_deref(), &acts_on, &o.signals),
+                )
+            }
+            None => ("parameter change".to_string(), vec![]),
+        };
+        warnings.extend(invisible_warning(&cause, &vis, &hints));
+    }
     let measured = sensors(o, &noise, &clean, &discrete);
     let truth = Truth {
         fmu: o.fmu.display().to_string(),
@@ -542,7 +727,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         ("drive_torque".to_string(), drive),
         ("brake_torque".to_string(), brake),
     ];
-    finish(o, truth, time, inputs, measured, clean)
+    finish(o, truth, time, inputs, measured, clean, (vis, warnings))
 }
 
 /// Whether a variable is discrete (an Integer or Boolean, or a Real of discrete variability:
@@ -600,6 +785,7 @@ fn finish(
     inputs: Vec<(String, Vec<f64>)>,
     measured: Vec<(String, Vec<f64>)>,
     clean: Vec<Vec<f64>>,
+    (visibility, warnings): (Vec<Visibility>, Vec<String>),
 ) -> Result<Synthesised, String> {
     let clean: Vec<(String, Vec<f64>)> = o.signals.iter().cloned().zip(clean).collect();
     let out = Synthesised {
@@ -608,6 +794,8 @@ fn finish(
         inputs,
         measured,
         clean,
+        visibility,
+        warnings,
     };
     write_csv(&out, &o.out)?;
     if let Some(p) = &o.truth {
@@ -867,14 +1055,68 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     };
     let mut sys = System::load(path, &opts)?;
     let sim = run_system(&mut sys, &opts)?;
-    let clean: Vec<Vec<f64>> = o
-        .signals
-        .iter()
-        .map(|s| {
-            sim.at_times(s, &time)
-                .ok_or_else(|| format!("the system run recorded no {s}"))
-        })
-        .collect::<Result<_, _>>()?;
+    let sampled = |sim: &super::compare::SimTraces| -> Result<Vec<Vec<f64>>, String> {
+        o.signals
+            .iter()
+            .map(|s| {
+                sim.at_times(s, &time)
+                    .ok_or_else(|| format!("the system run recorded no {s}"))
+            })
+            .collect()
+    };
+    let clean = sampled(&sim)?;
+    // The same loop without the cause (its controllers answer the difference, as in a
+    // diagnosis of the record): what the cause changes in each measured signal.
+    let mut vis = Vec::new();
+    let mut warnings = Vec::new();
+    if effect.is_some() || !mis.is_empty() {
+        let free_opts = Options {
+            overrides: o
+                .sets
+                .iter()
+                .cloned()
+                .chain(
+                    mismatches
+                        .iter()
+                        .map(|(k, m)| (k.clone(), format!("{}", m.truth))),
+                )
+                .collect(),
+            ..opts.clone()
+        };
+        let mut free_sys = System::load(path, &free_opts)?;
+        let free = sampled(&run_system(&mut free_sys, &free_opts)?)?;
+        vis = visibility(&o.signals, &noise, &clean, &free);
+        let (cause, hints) = match &effect {
+            Some(e) => {
+                let (comp, ename) = e.name.split_once('.').unwrap_or(("", &e.name));
+                let acts_on = md_of(comp)
+                    .and_then(|md| md.effects.iter().find(|d| d.name == ename))
+                    .map(|d| d.signals.clone())
+                    .unwrap_or_default();
+                let key = format!("{comp}.grade_table");
+                let table = o
+                    .sets
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| *k == key)
+                    .map(|(_, v)| v.clone())
+                    .or_else(|| {
+                        component_sets(&decl, comp, &[])
+                            .iter()
+                            .rev()
+                            .find(|(k, _)| k == "grade_table")
+                            .map(|(_, v)| v.clone())
+                    })
+                    .or_else(|| md_of(comp)?.var("grade_table")?.start.clone());
+                (
+                    format!("effect {}", e.name),
+                    effect_hints(&e.name, table.as_deref(), &acts_on, &o.signals),
+                )
+            }
+            None => ("parameter change".to_string(), vec![]),
+        };
+        warnings.extend(invisible_warning(&cause, &vis, &hints));
+    }
     let discrete: Vec<bool> = o
         .signals
         .iter()
@@ -902,7 +1144,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         replay: replay.as_ref().map(|(note, _)| note.clone()),
     };
     match replay {
-        None => finish(o, truth, time, vec![], measured, clean),
+        None => finish(o, truth, time, vec![], measured, clean, (vis, warnings)),
         Some((note, vrs)) => {
             // The component's own names: the record is for its FMU alone.
             let prefix = format!("{}.", note.component);
@@ -918,7 +1160,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                 signals: o.signals.iter().map(|n| bare(n)).collect(),
                 ..o.clone()
             };
-            finish(&o, truth, time, inputs, measured, clean)
+            finish(&o, truth, time, inputs, measured, clean, (vis, warnings))
         }
     }
 }
@@ -969,6 +1211,38 @@ fn write_csv(s: &Synthesised, path: &std::path::Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_invisible_cause_is_warned_with_its_hints() {
+        assert!(flat_table("0:0"));
+        assert!(flat_table("0:0, 500:0.0,"));
+        assert!(!flat_table("0:0,500:0.03"));
+        let vis = |max_change, sigma: Option<f64>| Visibility {
+            signal: "speed".into(),
+            max_change,
+            max_change_sigma: sigma,
+        };
+        let hints = effect_hints("road_grade", Some("0:0"), &[], &["speed".into()]);
+        assert_eq!(hints.len(), 1);
+        assert!(hints[0].contains("grade_table"), "{}", hints[0]);
+        assert!(effect_hints("road_grade", Some("0:0,9:0.1"), &[], &[]).is_empty());
+        let h = effect_hints("plant.road_grade", Some("0:0"), &[], &[]);
+        assert!(h[0].contains("--set plant.grade_table="), "{}", h[0]);
+        // A system's names: the measured plant.speed is one the effect acts on.
+        let acts = vec!["wheel_speed".to_string(), "speed".to_string()];
+        assert!(effect_hints("plant.tyre_slip", None, &acts, &["plant.speed".into()]).is_empty());
+        let h = effect_hints("tyre_slip", None, &acts, &["distance".into()]);
+        assert!(h.len() == 1 && h[0].contains("wheel_speed, speed"), "{h:?}");
+        let w = invisible_warning("effect x", &[vis(0.0, Some(0.0))], &hints).unwrap();
+        assert!(w.contains("at all") && w.contains("grade_table"), "{w}");
+        let w = invisible_warning("effect x", &[vis(1e-5, Some(0.005))], &[]).unwrap();
+        assert!(w.contains("0.0050 sigma"), "{w}");
+        assert!(invisible_warning("effect x", &[vis(1e-3, Some(0.05))], &[]).is_none());
+        // Without noise only an exact zero is out of reach.
+        assert!(invisible_warning("effect x", &[vis(1e-9, None)], &[]).is_none());
+        assert!(invisible_warning("effect x", &[vis(0.0, None)], &[]).is_some());
+        assert!(invisible_warning("effect x", &[], &[]).is_none());
+    }
 
     #[test]
     fn noise_and_effect_specs() {
