@@ -5,8 +5,11 @@
 //!   [`crate::runner::fmu::EffectDesc`]) whose flag is false as configured; fitted: its
 //!   `parameters`, starting at their start values, bounded by their `[min, max]`.
 //! * kind "parameter": every parameter of [`PARAMETER_TABLE`] (by name pattern) or of a unit in
-//!   [`PARAMETER_UNITS`], unless excluded by [`NOT_CANDIDATES`] or owned by an effect; fitted:
-//!   the parameter itself, bounded by its `[min, max]` and by `[nominal / 3, 3 nominal]`.
+//!   [`PARAMETER_UNITS`], unless excluded by [`NOT_CANDIDATES`] or owned by an effect that is
+//!   off as configured (its effect candidate fits it; while off it acts on nothing). The
+//!   parameters of an effect that is on are the model's like any other: a drag area with
+//!   aero_drag on can be mis-set. Fitted: the parameter itself, bounded by its `[min, max]`
+//!   and by `[nominal / 3, 3 nominal]`.
 //!
 //! # Fit
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
@@ -253,9 +256,11 @@ fn nominal_value(md: &ModelDescription, sets: &[(String, String)], name: &str) -
 
 /// The mis-set parameter candidates of a model as configured (`sets` override start values).
 pub fn parameter_candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<FitParam> {
+    // The parameters of the effects that are off: their effect candidates fit them.
     let owned: Vec<&str> = md
         .effects
         .iter()
+        .filter(|e| !is_on(md, sets, &e.flag))
         .flat_map(|e| e.parameters.iter().map(String::as_str))
         .collect();
     md.variables
@@ -3216,6 +3221,39 @@ mod tests {
         assert!(c
             .iter()
             .any(|c| c.name == "wheels_inertia" && c.kind == "parameter"));
+    }
+
+    /// The parameters of an effect that is on are mis-set candidates like any other; those of
+    /// an effect that is off belong to its effect candidate.
+    #[test]
+    fn an_effect_that_is_on_leaves_its_parameters_to_the_parameter_candidates() {
+        let md = crate::runner::fmu::parse_model_description(
+            include_str!("../../modelDescription/VehicleBody.xml"),
+            "VehicleBody.xml",
+        )
+        .unwrap();
+        let names = |sets: &[(String, String)]| -> Vec<(String, &'static str)> {
+            candidates(&md, sets)
+                .into_iter()
+                .map(|c| (c.name, c.kind))
+                .collect()
+        };
+        let paper = names(&[]);
+        for p in ["drag_area", "rolling_f1", "rotating_inertia"] {
+            assert!(paper.contains(&(p.into(), "parameter")), "{p}: {paper:?}");
+        }
+        assert!(!paper.iter().any(|(n, _)| n == "aero_drag"));
+        let off = [("effect_aero_drag".to_string(), "false".to_string())];
+        let c = names(&off);
+        assert!(c.contains(&("aero_drag".into(), "effect")), "{c:?}");
+        assert!(!c.iter().any(|(n, _)| n == "drag_area"), "{c:?}");
+        // An effect's parameter never appears twice.
+        for sets in [&[][..], &off[..]] {
+            let c = names(sets);
+            for (i, a) in c.iter().enumerate() {
+                assert!(!c[i + 1..].iter().any(|b| b.0 == a.0), "{a:?} twice");
+            }
+        }
     }
 
     #[test]
