@@ -440,7 +440,8 @@ fn a_record_that_mostly_stands_keeps_every_sample_unless_asked() {
 
 /// synth runs the record again without the hidden cause: a road_grade on the default flat
 /// grade table changes nothing and is warned about (naming the table), the hilly route's is
-/// not, and a mis-set mass shows in the speed.
+/// not, and a mis-set mass shows in the speed. An effect the model already has on is warned
+/// about too.
 #[test]
 fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
     let dir = tmp("visibility");
@@ -484,5 +485,19 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
     assert!(mass.visibility[0].max_change_sigma.unwrap() > 1.0);
     let clean = make(None, vec![], vec![]);
     assert!(clean.visibility.is_empty() && clean.warnings.is_empty());
+    // aero_drag is on in the preset: hiding it only changes its drag area.
+    let on = make(Some("aero_drag=drag_area:0.9"), vec![], vec![]);
+    assert_eq!(on.warnings.len(), 1, "{:?}", on.warnings);
+    assert!(
+        on.warnings[0].contains("already on") && on.warnings[0].contains("effect_aero_drag=false"),
+        "{}",
+        on.warnings[0]
+    );
+    let off = make(
+        Some("aero_drag=drag_area:0.9"),
+        vec![],
+        vec![("effect_aero_drag".into(), "false".into())],
+    );
+    assert!(off.warnings.is_empty(), "{:?}", off.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }

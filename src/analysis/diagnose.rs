@@ -292,7 +292,8 @@ pub fn parameter_candidates(md: &ModelDescription, sets: &[(String, String)]) ->
         .collect()
 }
 
-fn is_on(md: &ModelDescription, sets: &[(String, String)], flag: &str) -> bool {
+/// Whether the Boolean `flag` is true as configured (`sets` override its start value).
+pub fn is_on(md: &ModelDescription, sets: &[(String, String)], flag: &str) -> bool {
     let text = sets
         .iter()
         .rev()

@@ -298,6 +298,18 @@ fn effect_hints(
     hints
 }
 
+/// The warning for a hidden effect that the model already has on: only its parameters can
+/// differ, which is a mis-set parameter, not a missing effect.
+fn already_on_warning(effect: &str, flag: &str, params: &[String]) -> String {
+    format!(
+        "the effect {effect} is already on in the model as configured ({flag} is true): the \
+         truth differs from the model only in its parameters ({}), so a diagnosis finds a \
+         mis-set parameter, not a missing effect. To hide the effect, switch it off in both \
+         with --set {flag}=false (the truth turns it on again)",
+        params.join(", ")
+    )
+}
+
 /// Whether a `distance:grade,...` table has no grade but zero (or does not parse).
 fn flat_table(text: &str) -> bool {
     text.split(',').filter(|p| !p.trim().is_empty()).all(|p| {
@@ -496,6 +508,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     let mut truth_sets: Vec<(String, String)> = Vec::new();
     let mut effect = None;
     let mut exclude: Vec<String> = Vec::new();
+    let mut already_on = None;
     if let Some(spec) = &o.effect {
         let (name, ps) = parse_effect_spec(spec)?;
         let e = md.effects.iter().find(|e| e.name == name).ok_or_else(|| {
@@ -511,6 +524,8 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
                 }
             )
         })?;
+        already_on = super::diagnose::is_on(&md, &o.sets, &e.flag)
+            .then(|| already_on_warning(&e.name, &e.flag, &e.parameters));
         truth_sets.push((e.flag.clone(), "true".into()));
         let mut params = BTreeMap::new();
         for (k, v) in &ps {
@@ -651,7 +666,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     let _ = fmu.terminate();
     // The same inputs without the cause: what it changes in each measured signal.
     let mut vis = Vec::new();
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<String> = already_on.into_iter().collect();
     if effect.is_some() || !mis.is_empty() {
         let free_sets: Vec<(String, String)> = mismatches
             .iter()
@@ -941,6 +956,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     let mut truth_sets: Vec<(String, String)> = Vec::new();
     let mut effect = None;
     let mut exclude: Vec<String> = Vec::new();
+    let mut already_on = None;
     if let Some(spec) = &o.effect {
         let (name, ps) = parse_effect_spec(spec)?;
         let (comp, ename) = match name.split_once('.') {
@@ -968,7 +984,14 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
             .iter()
             .find(|e| e.name == ename)
             .ok_or_else(|| format!("--effect {name}: {comp} declares no effect {ename}"))?;
-        truth_sets.push((format!("{comp}.{}", e.flag), "true".into()));
+        let flag = format!("{comp}.{}", e.flag);
+        already_on = super::diagnose::is_on(md, &component_sets(&decl, &comp, &o.sets), &e.flag)
+            .then(|| {
+                let params: Vec<String> =
+                    e.parameters.iter().map(|p| format!("{comp}.{p}")).collect();
+                already_on_warning(&format!("{comp}.{ename}"), &flag, &params)
+            });
+        truth_sets.push((flag, "true".into()));
         let mut params = BTreeMap::new();
         for (k, v) in &ps {
             let k = k.strip_prefix(&format!("{comp}.")).unwrap_or(k);
@@ -1068,7 +1091,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     // The same loop without the cause (its controllers answer the difference, as in a
     // diagnosis of the record): what the cause changes in each measured signal.
     let mut vis = Vec::new();
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<String> = already_on.into_iter().collect();
     if effect.is_some() || !mis.is_empty() {
         let free_opts = Options {
             overrides: o
