@@ -9,7 +9,8 @@
 //!   off as configured (its effect candidate fits it; while off it acts on nothing). The
 //!   parameters of an effect that is on are the model's like any other: a drag area with
 //!   aero_drag on can be mis-set. Fitted: the parameter itself, bounded by its `[min, max]`
-//!   and by `[nominal / 3, 3 nominal]`.
+//!   and by `[nominal / 3, 3 nominal]` ([`PARAMETER_RANGE_FACTOR`]; a significant fit at
+//!   such an end is warned about, naming the `--set` that re-centres the range).
 //!
 //! # Fit
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
@@ -185,6 +186,10 @@ pub const NOT_CANDIDATES: &[&str] = &[
     "effect_*",
 ];
 
+/// A parameter candidate is fitted within its nominal value divided and multiplied by this
+/// (and its declared `[min, max]`): a value further off is a wrong model, not a mis-set value.
+pub const PARAMETER_RANGE_FACTOR: f64 = 3.0;
+
 /// Fraction of the held-out residual the top candidate must explain for a finding.
 pub const MIN_EXPLAINED: f64 = 0.5;
 /// Fraction of the whole record's held-out residual an effect judged where it acts must still
@@ -285,8 +290,14 @@ pub fn parameter_candidates(md: &ModelDescription, sets: &[(String, String)]) ->
                 name: v.name.clone(),
                 unit: v.unit.clone(),
                 nominal: x,
-                lo: v.min.unwrap_or(f64::NEG_INFINITY).max(x / 3.0),
-                hi: v.max.unwrap_or(f64::INFINITY).min(3.0 * x),
+                lo: v
+                    .min
+                    .unwrap_or(f64::NEG_INFINITY)
+                    .max(x / PARAMETER_RANGE_FACTOR),
+                hi: v
+                    .max
+                    .unwrap_or(f64::INFINITY)
+                    .min(PARAMETER_RANGE_FACTOR * x),
             })
         })
         .collect()
@@ -1066,6 +1077,30 @@ fn scan_valleys(grid: &[f64], mut f: impl FnMut(f64) -> f64) -> Vec<(f64, f64)> 
         pts.push((from(u, positive), fu));
     }
     pts
+}
+
+/// The warning for a parameter candidate fitted at an end of its range that
+/// [`PARAMETER_RANGE_FACTOR`] set (not at a declared physical limit).
+fn range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
+    let p = c.params.first().filter(|_| c.kind == "parameter")?;
+    let e = r.parameters.get(&p.name)?;
+    let at = |b: f64| (e.value - b).abs() <= 1e-6 * b.abs();
+    let (end, factor) = if at(p.hi) && p.hi == PARAMETER_RANGE_FACTOR * p.nominal {
+        (p.hi, format!("{PARAMETER_RANGE_FACTOR} times"))
+    } else if at(p.lo) && p.lo == p.nominal / PARAMETER_RANGE_FACTOR {
+        (p.lo, format!("1/{PARAMETER_RANGE_FACTOR} of"))
+    } else {
+        return None;
+    };
+    let unit = p.unit.as_deref().unwrap_or("");
+    Some(format!(
+        "{} was fitted at the end of its candidate range, {end:.6} {unit} ({factor} its value \
+         as configured, {:.6} {unit}): the data want a value beyond it, so its fit and \
+         ranking understate it. If the model's value can be that far off, diagnose again with \
+         --set {}={end:.6} (the range is centred on the value as configured); otherwise \
+         something else is missing",
+        p.name, p.nominal, p.name
+    ))
 }
 
 /// The smaller of two slopes when they agree in sign, else zero.
@@ -2779,6 +2814,13 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     {
         warnings.push(hint);
     }
+    // A significant parameter fitted at the end of its candidate range wants a value beyond.
+    for f in fits.iter().take(3).filter(|f| f.detail.significant) {
+        let spec = cands.iter().find(|c| c.name == f.ranked.candidate);
+        if let Some(w) = spec.and_then(|c| range_end_warning(c, &f.ranked)) {
+            warnings.push(w);
+        }
+    }
     // Every fit was judged on a real run; how far its linearised mismatches were off says
     // whether the search ended near the real optimum (`--apply` refines the mismatches then).
     if let Some(top) = fits.first() {
@@ -3255,6 +3297,45 @@ mod tests {
                 assert!(!c[i + 1..].iter().any(|b| b.0 == a.0), "{a:?} twice");
             }
         }
+    }
+
+    #[test]
+    fn a_parameter_fitted_at_the_end_of_its_range_is_warned_about() {
+        let spec = |lo: f64, hi: f64| CandidateSpec {
+            name: "plant.mass".into(),
+            kind: "parameter",
+            switch: vec![],
+            params: vec![FitParam {
+                name: "plant.mass".into(),
+                unit: Some("kg".into()),
+                nominal: 1000.0,
+                lo,
+                hi,
+            }],
+            same_physics_as: vec![],
+        };
+        let ranked = |value: f64| Ranked {
+            candidate: "plant.mass".into(),
+            kind: "parameter".into(),
+            explained_fraction: 0.9,
+            p_value: 0.0,
+            parameters: [("plant.mass".to_string(), mass_estimate(value))].into(),
+            windows: vec![],
+        };
+        let band = spec(1000.0 / 3.0, 3000.0);
+        let w = range_end_warning(&band, &ranked(3000.0)).unwrap();
+        assert!(
+            w.contains("--set plant.mass=3000") && w.contains("3 times"),
+            "{w}"
+        );
+        let w = range_end_warning(&band, &ranked(1000.0 / 3.0)).unwrap();
+        assert!(w.contains("1/3 of"), "{w}");
+        assert!(range_end_warning(&band, &ranked(2999.0)).is_none());
+        // A declared physical limit is no candidate range to widen.
+        assert!(range_end_warning(&spec(0.0, 1200.0), &ranked(1200.0)).is_none());
+        let mut effect = band.clone();
+        effect.kind = "effect";
+        assert!(range_end_warning(&effect, &ranked(3000.0)).is_none());
     }
 
     #[test]
