@@ -573,10 +573,9 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         truth_sets.push((k.clone(), v.clone()));
     }
     // Small mismatches of the other candidate parameters.
-    let mut rng = Rng::new(o.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5);
     let mut mismatches = BTreeMap::new();
     for c in super::diagnose::parameter_candidates(&md, &o.sets) {
-        let u = 2.0 * rng.uniform() - 1.0;
+        let u = mismatch_draw(o.seed, &c.name);
         if exclude.contains(&c.name) || o.mismatch <= 0.0 {
             continue;
         }
@@ -743,6 +742,17 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         ("brake_torque".to_string(), brake),
     ];
     finish(o, truth, time, inputs, measured, clean, (vis, warnings))
+}
+
+/// The relative mismatch of parameter `name` in the set of `seed`, uniform in [-1, 1): drawn
+/// from the seed and the name alone, so a parameter's mismatch does not change when the model
+/// gains or loses other candidates.
+fn mismatch_draw(seed: u64, name: &str) -> f64 {
+    // FNV-1a of the name.
+    let h = name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01B3)
+    });
+    2.0 * Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5 ^ h).uniform() - 1.0
 }
 
 /// Whether a variable is discrete (an Integer or Boolean, or a Real of discrete variability:
@@ -1041,13 +1051,12 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         exclude.push(k.clone());
         truth_sets.push((k.clone(), v.clone()));
     }
-    let mut rng = Rng::new(o.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5);
     let mut mismatches = BTreeMap::new();
     for (comp, md) in mds.iter().filter(|(_, md)| !md.effects.is_empty()) {
         let cs = component_sets(&decl, comp, &o.sets);
         for c in super::diagnose::parameter_candidates(md, &cs) {
-            let u = 2.0 * rng.uniform() - 1.0;
             let full = format!("{comp}.{}", c.name);
+            let u = mismatch_draw(o.seed, &full);
             if exclude.contains(&full) || o.mismatch <= 0.0 {
                 continue;
             }
@@ -1234,6 +1243,20 @@ fn write_csv(s: &Synthesised, path: &std::path::Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mismatch_draws_depend_on_the_seed_and_the_name_alone() {
+        let a = mismatch_draw(7, "plant.mass");
+        assert_eq!(a, mismatch_draw(7, "plant.mass"));
+        assert_ne!(a, mismatch_draw(8, "plant.mass"));
+        assert_ne!(a, mismatch_draw(7, "plant.drag_coefficient"));
+        // Spread over [-1, 1): the mean and the extremes of many draws.
+        let d: Vec<f64> = (0..2000).map(|s| mismatch_draw(s, "mass")).collect();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        assert!(mean.abs() < 0.05, "{mean}");
+        assert!(d.iter().all(|x| (-1.0..1.0).contains(x)));
+        assert!(d.iter().any(|&x| x < -0.95) && d.iter().any(|&x| x > 0.95));
+    }
 
     #[test]
     fn an_invisible_cause_is_warned_with_its_hints() {
