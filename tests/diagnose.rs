@@ -438,6 +438,14 @@ fn a_record_that_mostly_stands_keeps_every_sample_unless_asked() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Exactly one warning, containing every one of `needles`.
+fn assert_one_warning(warnings: &[String], needles: &[&str]) {
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    for n in needles {
+        assert!(warnings[0].contains(n), "{n}: {}", warnings[0]);
+    }
+}
+
 /// synth runs the record again without the hidden cause: a road_grade on the default flat
 /// grade table changes nothing and is warned about (naming the table), the hilly route's is
 /// not, and a mis-set mass shows in the speed. An effect the model already has on is warned
@@ -462,12 +470,7 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
     let flat = make(Some("road_grade=grade_scale:-1.5"), vec![], vec![]);
     assert_eq!(flat.visibility.len(), 3, "{:?}", flat.visibility);
     assert!(flat.visibility.iter().all(|v| v.max_change == 0.0));
-    assert_eq!(flat.warnings.len(), 1, "{:?}", flat.warnings);
-    assert!(
-        flat.warnings[0].contains("road_grade") && flat.warnings[0].contains("grade_table"),
-        "{}",
-        flat.warnings[0]
-    );
+    assert_one_warning(&flat.warnings, &["road_grade", "grade_table"]);
     let hilly = make(
         Some("road_grade=grade_scale:-1.5"),
         vec![],
@@ -487,12 +490,7 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
     assert!(clean.visibility.is_empty() && clean.warnings.is_empty());
     // aero_drag is on in the preset: hiding it only changes its drag area.
     let on = make(Some("aero_drag=drag_area:0.9"), vec![], vec![]);
-    assert_eq!(on.warnings.len(), 1, "{:?}", on.warnings);
-    assert!(
-        on.warnings[0].contains("already on") && on.warnings[0].contains("effect_aero_drag=false"),
-        "{}",
-        on.warnings[0]
-    );
+    assert_one_warning(&on.warnings, &["already on", "effect_aero_drag=false"]);
     let off = make(
         Some("aero_drag=drag_area:0.9"),
         vec![],

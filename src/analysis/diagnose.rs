@@ -305,14 +305,22 @@ pub fn parameter_candidates(md: &ModelDescription, sets: &[(String, String)]) ->
 
 /// Whether the Boolean `flag` is true as configured (`sets` override its start value).
 pub fn is_on(md: &ModelDescription, sets: &[(String, String)], flag: &str) -> bool {
-    let text = sets
-        .iter()
-        .rev()
-        .find(|(k, _)| k == flag)
-        .map(|(_, v)| v.clone())
-        .or_else(|| md.var(flag)?.start.clone())
-        .unwrap_or_default();
+    let text = configured_text(md, sets, flag).unwrap_or_default();
     matches!(text.trim(), "true" | "1")
+}
+
+/// The text of variable `name` as configured: the last of `sets` that names it, else its start
+/// value.
+pub fn configured_text(
+    md: &ModelDescription,
+    sets: &[(String, String)],
+    name: &str,
+) -> Option<String> {
+    sets.iter()
+        .rev()
+        .find(|(k, _)| k == name)
+        .map(|(_, v)| v.clone())
+        .or_else(|| md.var(name)?.start.clone())
 }
 
 /// All candidates: effects not yet on, then mis-set parameters.

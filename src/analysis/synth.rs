@@ -264,6 +264,31 @@ fn invisible_warning(cause: &str, vis: &[Visibility], hints: &[String]) -> Optio
     Some(w)
 }
 
+/// How the warnings name the hidden cause, and the hints for it when it is an effect. `md` is
+/// the model (a system: the effect's component `comp`) and `sets` its configuration under its
+/// own names.
+fn cause_and_hints(
+    effect: Option<&TruthEffect>,
+    comp: &str,
+    md: Option<&crate::runner::fmu::ModelDescription>,
+    sets: &[(String, String)],
+    measured: &[String],
+) -> (String, Vec<String>) {
+    let Some(e) = effect else {
+        return ("parameter change".to_string(), vec![]);
+    };
+    let bare = e.name.strip_prefix(&format!("{comp}.")).unwrap_or(&e.name);
+    let acts_on = md
+        .and_then(|md| md.effects.iter().find(|d| d.name == bare))
+        .map(|d| d.signals.clone())
+        .unwrap_or_default();
+    let table = md.and_then(|md| super::diagnose::configured_text(md, sets, "grade_table"));
+    (
+        format!("effect {}", e.name),
+        effect_hints(&e.name, table.as_deref(), &acts_on, measured),
+    )
+}
+
 /// Hints for an invisible effect: a flat grade table for road_grade, and the signals the
 /// catalogue says the effect acts on when none of them is measured.
 fn effect_hints(
@@ -696,28 +721,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         }
         let _ = fmu.terminate();
         vis = visibility(&o.signals, &noise, &clean, &free);
-        let (cause, hints) = match &effect {
-            Some(e) => {
-                let acts_on = md
-                    .effects
-                    .iter()
-                    .find(|d| d.name == e.name)
-                    .map(|d| d.signals.clone())
-                    .unwrap_or_default();
-                let table = o
-                    .sets
-                    .iter()
-                    .rev()
-                    .find(|(k, _)| k == "grade_table")
-                    .map(|(_, v)| v.clone())
-                    .or_else(|| md.var("grade_table").and_then(|v| v.start.clone()));
-                (
-                    format!("effect {}", e.name),
-                    effect_hints(&e.name, table.as_deref(), &acts_on, &o.signals),
-                )
-            }
-            None => ("parameter change".to_string(), vec![]),
-        };
+        let (cause, hints) = cause_and_hints(effect.as_ref(), "", Some(&md), &o.sets, &o.signals);
         warnings.extend(invisible_warning(&cause, &vis, &hints));
     }
     let measured = sensors(o, &noise, &clean, &discrete);
@@ -1118,35 +1122,17 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         let mut free_sys = System::load(path, &free_opts)?;
         let free = sampled(&run_system(&mut free_sys, &free_opts)?)?;
         vis = visibility(&o.signals, &noise, &clean, &free);
-        let (cause, hints) = match &effect {
-            Some(e) => {
-                let (comp, ename) = e.name.split_once('.').unwrap_or(("", &e.name));
-                let acts_on = md_of(comp)
-                    .and_then(|md| md.effects.iter().find(|d| d.name == ename))
-                    .map(|d| d.signals.clone())
-                    .unwrap_or_default();
-                let key = format!("{comp}.grade_table");
-                let table = o
-                    .sets
-                    .iter()
-                    .rev()
-                    .find(|(k, _)| *k == key)
-                    .map(|(_, v)| v.clone())
-                    .or_else(|| {
-                        component_sets(&decl, comp, &[])
-                            .iter()
-                            .rev()
-                            .find(|(k, _)| k == "grade_table")
-                            .map(|(_, v)| v.clone())
-                    })
-                    .or_else(|| md_of(comp)?.var("grade_table")?.start.clone());
-                (
-                    format!("effect {}", e.name),
-                    effect_hints(&e.name, table.as_deref(), &acts_on, &o.signals),
-                )
-            }
-            None => ("parameter change".to_string(), vec![]),
-        };
+        let comp = effect
+            .as_ref()
+            .and_then(|e| e.name.split_once('.'))
+            .map_or("", |(c, _)| c);
+        let (cause, hints) = cause_and_hints(
+            effect.as_ref(),
+            comp,
+            md_of(comp),
+            &component_sets(&decl, comp, &o.sets),
+            &o.signals,
+        );
         warnings.extend(invisible_warning(&cause, &vis, &hints));
     }
     let discrete: Vec<bool> = o
