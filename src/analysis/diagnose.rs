@@ -253,10 +253,7 @@ pub struct CandidateSpec {
 }
 
 fn nominal_value(md: &ModelDescription, sets: &[(String, String)], name: &str) -> Option<f64> {
-    if let Some((_, v)) = sets.iter().rev().find(|(k, _)| k == name) {
-        return v.trim().parse().ok();
-    }
-    md.var(name)?.start.as_ref()?.trim().parse().ok()
+    configured_text(md, sets, name)?.trim().parse().ok()
 }
 
 /// The mis-set parameter candidates of a model as configured (`sets` override start values).
