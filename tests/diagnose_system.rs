@@ -207,6 +207,9 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     let out = run(&lagged);
     assert_eq!(out.huber_threshold_sigma, Some(3.0));
     assert_eq!(out.diagnosis.verdict, "effect");
+    // The caveat on closed-loop values, naming the candidate and the way out.
+    let caveat = hevfmu::analysis::diagnose::closed_loop_interval_warning("plant.engine_lag");
+    assert!(out.warnings.contains(&caveat), "{:?}", out.warnings);
     assert_covers(
         &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
         truth_tau,
@@ -482,6 +485,14 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
     .unwrap();
     let d = &out.diagnosis;
     assert_eq!(d.verdict, "effect");
+    // The plant alone makes no decisions: no closed-loop caveat.
+    assert!(
+        !out.warnings
+            .iter()
+            .any(|w| w.contains("fitted in a closed loop")),
+        "{:?}",
+        out.warnings
+    );
     let top = &d.ranking[0];
     assert_eq!(top.candidate, "battery_resistance");
     for (name, value) in truth {

@@ -1084,6 +1084,18 @@ fn scan_valleys(grid: &[f64], mut f: impl FnMut(f64) -> f64) -> Vec<(f64, f64)> 
     pts
 }
 
+/// The caveat on a closed loop's fitted values (see the call).
+pub fn closed_loop_interval_warning(candidate: &str) -> String {
+    format!(
+        "{candidate} was fitted in a closed loop: the controllers' gear shifts and engine \
+         starts move with every parameter, so the loss is faceted and the search can stop \
+         short of its optimum by more than the intervals, which measure the noise, allow (in \
+         this project's sweeps a closed-loop engine lag's interval missed the truth by 1-3 % \
+         in 5 of 8 sets). The ranking and the verdict stand; where the values matter, log the \
+         plant's commands and diagnose the plant alone (--replay), whose loss is smooth"
+    )
+}
+
 /// The warning for a parameter candidate fitted at an end of its range that
 /// [`PARAMETER_RANGE_FACTOR`] set (not at a declared physical limit).
 fn range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
@@ -2845,6 +2857,15 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 d.real_run_ssr / promised.max(f64::MIN_POSITIVE)
             ));
         }
+    }
+    // A closed loop's fitted values carry an error the intervals do not: the controllers'
+    // shifts and engine starts move with every parameter, so the loss is faceted and the
+    // search can stop short of its optimum (README, "Closed-loop intervals fall short").
+    if let Some(top) = fits
+        .first()
+        .filter(|t| o.system.is_some() && verdict != "none" && !t.ranked.parameters.is_empty())
+    {
+        warnings.push(closed_loop_interval_warning(&top.ranked.candidate));
     }
     let mut runner = Runner::new(&model);
     let mut diagnosis = Diagnosis {
