@@ -10,7 +10,7 @@ use hevfmu::analysis::diagnose::{
 };
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
-use common::vehicle_body_fmu;
+use common::{system_ssd, vehicle_body_fmu};
 use std::path::{Path, PathBuf};
 
 fn tmp(tag: &str) -> PathBuf {
@@ -497,5 +497,32 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
         vec![("effect_aero_drag".into(), "false".into())],
     );
     assert!(off.warnings.is_empty(), "{:?}", off.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// synth's built-in driver needs a drive_torque input: a plant that controller FMUs drive is
+/// refused with the way to a record of it (its closed loop, and --replay for it alone).
+#[test]
+fn synth_refuses_a_controller_driven_plant_and_names_the_closed_loop() {
+    let dir = tmp("controller-driven");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let plant = ssd.parent().unwrap().join("resources/ParallelHev.fmu");
+    let Err(err) = synth(&SynthOptions {
+        fmu: plant,
+        effect: Some("engine_lag".into()),
+        out: dir.join("m.csv"),
+        ..Default::default()
+    }) else {
+        panic!("synth made a record of a plant without a drive_torque input");
+    };
+    for needle in [
+        "no input drive_torque",
+        "--system",
+        "--replay plant",
+        "ParallelHev alone",
+    ] {
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+    assert!(!dir.join("m.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

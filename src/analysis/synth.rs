@@ -477,9 +477,10 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
                 "the built-in driver of synth needs a plant with inputs drive_torque and \
                  brake_torque and an output speed; {} has no input {need}. A plant driven by \
                  controller FMUs is synthesised in its closed loop: synth --system \
-                 dist/systems/<name>.ssp --effect plant.<effect>[=param:value,...] (see \
-                 hevfmu synth --help)",
-                md.model_name
+                 dist/systems/<name>.ssp --effect plant.<effect>[=param:value,...], and \
+                 with --replay plant the record is for {} alone (the controllers' commands \
+                 logged as its input columns, for diagnose --fmu; see hevfmu synth --help)",
+                md.model_name, md.model_name
             ));
         }
     }
