@@ -315,7 +315,10 @@ fn synth(a: SynthArgs) -> Result<(), String> {
             .iter()
             .map(|v| match v.max_change_sigma {
                 Some(z) => format!("{} {z:.3} sigma", v.signal),
-                None => format!("{} {:.3e}", v.signal, v.max_change),
+                None => format!(
+                    "{} {:.3e} (its own unit: no noise sigma)",
+                    v.signal, v.max_change
+                ),
             })
             .collect();
         println!("largest change the hidden cause makes: {}", v.join(", "));

@@ -42,7 +42,8 @@ pub struct Sensor {
 /// Default sensors: speed 0.02 m/s (quantum 0.01 m/s), acceleration 0.03 m/s2 (0.005),
 /// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01), wheel speeds 0.05 rad/s (0.01 rad/s, a
 /// wheel-speed sensor's pulse counting), engine and motor speeds 1 rad/s (0.1), currents 0.5 A
-/// (0.1 A), voltages 0.1 V (0.01 V), fuel rate 5e-6 kg/s (1e-6 kg/s); other signals none.
+/// (0.1 A), voltages 0.1 V (0.01 V), fuel rate 5e-6 kg/s (1e-6 kg/s); other signals none
+/// (they are written exact, and [`exact_signals_warning`] says so).
 pub fn default_noise(signal: &str) -> Sensor {
     let (sigma, quantum) = match signal.rsplit('.').next().unwrap_or(signal) {
         "speed" | "vehicle_speed" => (0.02, 0.01),
@@ -50,7 +51,9 @@ pub fn default_noise(signal: &str) -> Sensor {
         "distance" => (0.05, 0.01),
         "jerk" => (0.3, 0.01),
         "wheel_speed" | "front_wheel_speed" | "rear_wheel_speed" => (0.05, 0.01),
-        "engine_speed" | "motor1_speed" | "motor2_speed" => (1.0, 0.1),
+        // The bus's machines and ring gear, like the engine and the ParallelHev motors.
+        "engine_speed" | "motor1_speed" | "motor2_speed" | "mg1_speed" | "mg2_speed"
+        | "ring_speed" => (1.0, 0.1),
         "battery_current" | "motor1_current" | "motor2_current" => (0.5, 0.1),
         "battery_voltage" | "motor1_voltage" | "motor2_voltage" => (0.1, 0.01),
         "fuel_rate" => (5e-6, 1e-6),
@@ -354,6 +357,35 @@ fn cycle(spec: &str) -> Result<DriveCycle, String> {
             DriveCycle::parse(&text, path)
         }
     }
+}
+
+/// The measured Real signals that the noise model leaves exact (no default sensor, or a
+/// factor on none), unless `--noise none` asked for exact data: a diagnosis then weighs them
+/// by their tiny residual scatter, and the record is cleaner than any sensor would give.
+/// `is_real` tells Real signals from discrete ones (a gear, a flag), which are read exactly.
+pub fn exact_signals_warning(
+    spec: &str,
+    noise: &BTreeMap<String, Sensor>,
+    is_real: impl Fn(&str) -> bool,
+) -> Option<String> {
+    if spec.trim() == "none" {
+        return None;
+    }
+    let exact: Vec<&str> = noise
+        .iter()
+        .filter(|(name, s)| s.sigma == 0.0 && s.quantum == 0.0 && is_real(name))
+        .map(|(name, _)| name.as_str())
+        .collect();
+    if exact.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "no sensor noise for {} (no default sensor for {}): written exact; give it one with \
+         --noise {}=SIGMA[:QUANTUM] (the other signals keep their defaults)",
+        exact.join(", "),
+        if exact.len() == 1 { "it" } else { "them" },
+        exact[0]
+    ))
 }
 
 /// Parse `--noise`.
@@ -692,6 +724,9 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     // The same inputs without the cause: what it changes in each measured signal.
     let mut vis = Vec::new();
     let mut warnings: Vec<String> = already_on.into_iter().collect();
+    warnings.extend(exact_signals_warning(&o.noise, &noise, |n| {
+        md.var(n).is_some_and(|v| v.ty == VarType::Real)
+    }));
     if effect.is_some() || !mis.is_empty() {
         let free_sets: Vec<(String, String)> = mismatches
             .iter()
@@ -1106,6 +1141,13 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     // diagnosis of the record): what the cause changes in each measured signal.
     let mut vis = Vec::new();
     let mut warnings: Vec<String> = already_on.into_iter().collect();
+    warnings.extend(exact_signals_warning(&o.noise, &noise, |full| {
+        full.split_once('.').is_some_and(|(c, v)| {
+            md_of(c)
+                .and_then(|md| md.var(v))
+                .is_some_and(|v| v.ty == VarType::Real)
+        })
+    }));
     if effect.is_some() || !mis.is_empty() {
         let free_opts = Options {
             overrides: o
@@ -1275,6 +1317,28 @@ mod tests {
         assert!(invisible_warning("effect x", &[vis(1e-9, None)], &[]).is_none());
         assert!(invisible_warning("effect x", &[vis(0.0, None)], &[]).is_some());
         assert!(invisible_warning("effect x", &[], &[]).is_none());
+    }
+
+    #[test]
+    fn every_measured_speed_has_a_sensor_and_an_exact_one_is_named() {
+        // The bus's machine and ring speeds have sensors like the engine's.
+        for s in ["mg1_speed", "plant.mg2_speed", "ring_speed", "motor1_speed"] {
+            assert_eq!(default_noise(s), default_noise("engine_speed"), "{s}");
+        }
+        let sig: Vec<String> = ["plant.vehicle_speed", "plant.mg1_torque", "plant.gear"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let real = |n: &str| n != "plant.gear";
+        for spec in ["default", "2"] {
+            let w = exact_signals_warning(spec, &parse_noise(spec, &sig).unwrap(), real).unwrap();
+            assert!(w.contains("plant.mg1_torque") && w.contains("--noise plant.mg1_torque="));
+            // Speeds have a sensor; a discrete signal is read exactly without a word.
+            assert!(!w.contains("vehicle_speed") && !w.contains("gear"), "{w}");
+        }
+        assert!(exact_signals_warning("none", &parse_noise("none", &sig).unwrap(), real).is_none());
+        let given = parse_noise("plant.mg1_torque=2", &sig).unwrap();
+        assert!(exact_signals_warning("plant.mg1_torque=2", &given, real).is_none());
     }
 
     #[test]
