@@ -293,11 +293,14 @@ fn synth(a: SynthArgs) -> Result<(), String> {
             .iter()
             .map(|(k, v)| format!("--set {k}={v}"))
             .collect();
+        let with = if sets.is_empty() {
+            " (no --set: the system sets none of its parameters)".to_string()
+        } else {
+            format!(" and {}", sets.join(" "))
+        };
         println!(
-            "the record is for {} alone: replay it with --fmu on its FMU ({} in the system) and {}",
-            n.component,
-            n.fmu,
-            sets.join(" ")
+            "the record is for {} alone: replay it with --fmu on its FMU ({} in the system){with}",
+            n.component, n.fmu,
         );
     }
     println!(
