@@ -446,7 +446,11 @@ pub fn describe(r: &SetResult) -> String {
         .iter()
         .map(|(p, t, v, lo, hi)| {
             format!(
-                "{p} truth {t} fit {v:.4} [{lo:.4}, {hi:.4}]{}",
+                "{p} truth {} fit {} [{}, {}]{}",
+                significant(*t),
+                significant(*v),
+                significant(*lo),
+                significant(*hi),
                 if lo <= t && t <= hi { "" } else { " MISS" }
             )
         })
@@ -472,6 +476,16 @@ pub fn describe(r: &SetResult) -> String {
         r.clean_verdict,
         r.clean_top
     )
+}
+
+/// Five significant digits (a cell resistance of 0.001135 ohm, not 0.0011), so that a line
+/// shows how the interval lies about the truth.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (4 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{x:.decimals$}")
 }
 
 /// The table as Markdown.
@@ -516,6 +530,14 @@ pub fn table(rows: &[EffectRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn estimates_print_five_significant_digits() {
+        assert_eq!(significant(0.0011350897887634705), "0.0011351");
+        assert_eq!(significant(26861.69753653342), "26862");
+        assert_eq!(significant(0.7567265258423136), "0.75673");
+        assert_eq!(significant(0.0), "0");
+    }
 
     #[test]
     fn a_row_without_visible_sets_shows_dashes_not_nan() {
