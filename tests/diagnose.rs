@@ -10,7 +10,7 @@ use hevfmu::analysis::diagnose::{
 };
 use hevfmu::analysis::synth::{synth, SynthOptions};
 mod common;
-use common::{system_ssd, vehicle_body_fmu};
+use common::{lone_fmu, vehicle_body_fmu};
 use std::path::{Path, PathBuf};
 
 fn tmp(tag: &str) -> PathBuf {
@@ -505,10 +505,8 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
 #[test]
 fn synth_refuses_a_controller_driven_plant_and_names_the_closed_loop() {
     let dir = tmp("controller-driven");
-    let ssd = system_ssd(&dir, "hev12_iw");
-    let plant = ssd.parent().unwrap().join("resources/ParallelHev.fmu");
     let Err(err) = synth(&SynthOptions {
-        fmu: plant,
+        fmu: lone_fmu(&dir, "ParallelHev"),
         effect: Some("engine_lag".into()),
         out: dir.join("m.csv"),
         ..Default::default()

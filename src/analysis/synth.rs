@@ -359,8 +359,8 @@ fn cycle(spec: &str) -> Result<DriveCycle, String> {
     }
 }
 
-/// The measured Real signals that the noise model leaves exact (no default sensor, or a
-/// factor on none), unless `--noise none` asked for exact data: a diagnosis then weighs them
+/// The measured Real signals left exact because they have no default sensor (a factor on
+/// none is none) and `--noise` neither names them nor is `none`: a diagnosis then weighs them
 /// by their tiny residual scatter, and the record is cleaner than any sensor would give.
 /// `is_real` tells Real signals from discrete ones (a gear, a flag), which are read exactly.
 pub fn exact_signals_warning(
@@ -371,9 +371,19 @@ pub fn exact_signals_warning(
     if spec.trim() == "none" {
         return None;
     }
+    let none = Sensor {
+        sigma: 0.0,
+        quantum: 0.0,
+    };
+    let named = |name: &str| {
+        spec.split(',')
+            .any(|item| item.split('=').next().is_some_and(|k| k.trim() == name))
+    };
     let exact: Vec<&str> = noise
         .iter()
-        .filter(|(name, s)| s.sigma == 0.0 && s.quantum == 0.0 && is_real(name))
+        .filter(|(name, s)| {
+            **s == none && default_noise(name) == none && !named(name) && is_real(name)
+        })
         .map(|(name, _)| name.as_str())
         .collect();
     if exact.is_empty() {
@@ -1339,6 +1349,15 @@ mod tests {
         assert!(exact_signals_warning("none", &parse_noise("none", &sig).unwrap(), real).is_none());
         let given = parse_noise("plant.mg1_torque=2", &sig).unwrap();
         assert!(exact_signals_warning("plant.mg1_torque=2", &given, real).is_none());
+        // Asked for exact by name, or a speed's sensor switched off: the user's choice.
+        let asked = parse_noise("plant.mg1_torque=0:0", &sig).unwrap();
+        assert!(exact_signals_warning("plant.mg1_torque=0:0", &asked, real).is_none());
+        let off = parse_noise("0", &sig).unwrap();
+        let w = exact_signals_warning("0", &off, real).unwrap();
+        assert!(
+            w.contains("plant.mg1_torque") && !w.contains("vehicle_speed"),
+            "{w}"
+        );
     }
 
     #[test]

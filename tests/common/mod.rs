@@ -150,10 +150,16 @@ pub fn c_str(p: *const std::ffi::c_char) -> String {
 /// matches the code under test and no 50 MB debug archive is zipped and unzipped; else
 /// dist/VehicleBody.fmu.
 pub fn vehicle_body_fmu(dir: &Path) -> PathBuf {
+    lone_fmu(dir, "VehicleBody")
+}
+
+/// The FMU of `model` (as [`vehicle_body_fmu`]): unpacked in `dir` around this build's cdylib,
+/// else `dist/<model>.fmu`.
+pub fn lone_fmu(dir: &Path, model: &str) -> PathBuf {
     let lib = this_build_cdylib();
     if lib.exists() {
-        let entry = hevfmu::models::find_by_name("VehicleBody").unwrap();
-        let root = dir.join("VehicleBody");
+        let entry = hevfmu::models::find_by_name(model).unwrap();
+        let root = dir.join(model);
         for (name, bytes) in hevfmu::packaging::fmu_files(entry, b"") {
             let p = root.join(&name);
             std::fs::create_dir_all(p.parent().unwrap()).unwrap();
@@ -165,7 +171,7 @@ pub fn vehicle_body_fmu(dir: &Path) -> PathBuf {
         }
         return root;
     }
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist/VehicleBody.fmu");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("dist/{model}.fmu"));
     assert!(
         p.exists(),
         "neither {} nor {} exists",
