@@ -5,6 +5,7 @@
 //! Callers that need a different edge behaviour must handle it before calling `eval`.
 
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 
 fn check_axis(name: &str, axis: &[f64]) -> Result<(), String> {
     if axis.len() < 2 {
@@ -29,6 +30,26 @@ fn check_axis(name: &str, axis: &[f64]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The segment of an ascending axis (at least two points) that a scan from its start picks for
+/// `x`: the first `i` with `x <= xs[i + 1]`, at most `n - 2`, and 0 below the start or for NaN.
+/// The walk starts from `hint`, the segment the last look-up on this axis found, and leaves
+/// the new one there: a plant's speeds and torques move little between look-ups, so most take
+/// two comparisons instead of a walk from 0. Any hint gives the scan's segment, so the
+/// interpolated values are the scan's to the bit.
+#[inline]
+pub fn scan_segment(xs: &[f64], x: f64, hint: &Cell<u32>) -> usize {
+    let n = xs.len();
+    let mut i = (hint.get() as usize).min(n - 2);
+    while i > 0 && (x <= xs[i] || x.is_nan()) {
+        i -= 1;
+    }
+    while i + 2 < n && x > xs[i + 1] {
+        i += 1;
+    }
+    hint.set(i as u32);
+    i
 }
 
 /// Index `i` of the segment [axis[i], axis[i+1]] holding `x`, and the fraction along it, clamped.
@@ -253,6 +274,43 @@ impl Grid2d {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scan_segment_is_the_scan_from_the_start_on_even_and_uneven_axes() {
+        let scan = |xs: &[f64], x: f64| {
+            let mut i = 0;
+            while i + 2 < xs.len() && x > xs[i + 1] {
+                i += 1;
+            }
+            i
+        };
+        let even: Vec<f64> = (0..=30).map(|v| v as f64).collect();
+        let uneven = [0.0, 0.1, 0.3, 2.0, 2.5, 9.0, 40.0];
+        let two = [0.0, 4.0];
+        for xs in [&even[..], &uneven[..], &two[..]] {
+            let mut xs_probe: Vec<f64> = (-40..=900).map(|k| k as f64 * 0.05).collect();
+            xs_probe.extend_from_slice(xs);
+            xs_probe.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0]);
+            // Whatever the last look-up left (in order, backwards, far beyond the axis).
+            for hint0 in [0, 3, 1000] {
+                let hint = Cell::new(hint0);
+                for &x in xs_probe.iter().chain(xs_probe.iter().rev()) {
+                    assert_eq!(
+                        scan_segment(xs, x, &hint),
+                        scan(xs, x),
+                        "axis {xs:?}, x = {x}"
+                    );
+                }
+            }
+        }
+        // By hand: on a breakpoint the lower segment, beyond the end the last one.
+        let h = Cell::new(0);
+        assert_eq!(scan_segment(&uneven, 2.0, &h), 2);
+        assert_eq!(scan_segment(&uneven, 2.0001, &h), 3);
+        assert_eq!(h.get(), 3);
+        assert_eq!(scan_segment(&uneven, 100.0, &h), 5);
+        assert_eq!(scan_segment(&uneven, f64::NAN, &h), 0);
+    }
 
     #[test]
     fn linear_interpolation_and_clamping() {

@@ -22,7 +22,9 @@
 //!   29.8 kN at the wheels (2.4 m/s2 on 12 t) and 170 kW holds 45 km/h on a 4 % grade; 700 rad/s
 //!   covers 85 km/h (`w_m = (1 + k2) i0 v / R_t`).
 
+use super::interp::scan_segment;
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 
 /// Parameters and tables of one machine.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -147,9 +149,20 @@ pub struct MgOutput {
 pub struct MgTable {
     /// Parameters (validated).
     pub params: MgTableParams,
+    #[serde(skip)]
+    segments: Segments,
 }
 
-fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+/// The segments the last look-ups on each axis found: hints for [`scan_segment`], not state
+/// (any value gives the same result).
+#[derive(Clone, Debug, Default)]
+struct Segments {
+    envelope: Cell<u32>,
+    speed: Cell<u32>,
+    torque: Cell<u32>,
+}
+
+fn interp(xs: &[f64], ys: &[f64], x: f64, hint: &Cell<u32>) -> f64 {
     let n = xs.len();
     if x <= xs[0] {
         return ys[0];
@@ -157,14 +170,11 @@ fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     if x >= xs[n - 1] {
         return ys[n - 1];
     }
-    let mut i = 0;
-    while x > xs[i + 1] {
-        i += 1;
-    }
+    let i = scan_segment(xs, x, hint);
     ys[i] + (x - xs[i]) / (xs[i + 1] - xs[i]) * (ys[i + 1] - ys[i])
 }
 
-fn locate(xs: &[f64], x: f64) -> (usize, f64) {
+fn locate(xs: &[f64], x: f64, hint: &Cell<u32>) -> (usize, f64) {
     let n = xs.len();
     if x <= xs[0] {
         return (0, 0.0);
@@ -172,10 +182,7 @@ fn locate(xs: &[f64], x: f64) -> (usize, f64) {
     if x >= xs[n - 1] {
         return (n - 2, 1.0);
     }
-    let mut i = 0;
-    while x > xs[i + 1] {
-        i += 1;
-    }
+    let i = scan_segment(xs, x, hint);
     (i, (x - xs[i]) / (xs[i + 1] - xs[i]))
 }
 
@@ -269,7 +276,10 @@ impl MgTable {
                 ));
             }
         }
-        Ok(Self { params })
+        Ok(Self {
+            params,
+            segments: Segments::default(),
+        })
     }
 
     /// MG1 of the bus (see module docs).
@@ -282,6 +292,7 @@ impl MgTable {
         };
         Self {
             params: envelope_params("MG1", 400.0, 100e3, 800.0, losses),
+            segments: Segments::default(),
         }
     }
 
@@ -295,6 +306,7 @@ impl MgTable {
         };
         Self {
             params: envelope_params("MG2", 1000.0, 170e3, 700.0, losses),
+            segments: Segments::default(),
         }
     }
 
@@ -305,7 +317,13 @@ impl MgTable {
         if w > p.max_speed_rad_s {
             return 0.0;
         }
-        interp(&p.envelope_speed_rad_s, &p.max_torque_n_m, w).min(p.max_power_w / w.max(1e-9))
+        interp(
+            &p.envelope_speed_rad_s,
+            &p.max_torque_n_m,
+            w,
+            &self.segments.envelope,
+        )
+        .min(p.max_power_w / w.max(1e-9))
     }
 
     /// Generating torque limit (<= 0) at a speed.
@@ -315,7 +333,13 @@ impl MgTable {
         if w > p.max_speed_rad_s {
             return 0.0;
         }
-        interp(&p.envelope_speed_rad_s, &p.min_torque_n_m, w).max(-p.max_power_w / w.max(1e-9))
+        interp(
+            &p.envelope_speed_rad_s,
+            &p.min_torque_n_m,
+            w,
+            &self.segments.envelope,
+        )
+        .max(-p.max_power_w / w.max(1e-9))
     }
 
     /// Torque for a load signal (clamped to [-1, 1]; NaN counts as 0).
@@ -335,8 +359,16 @@ impl MgTable {
     /// Efficiency at a speed and torque (magnitudes), bilinear, floored at `min_efficiency`.
     pub fn efficiency(&self, speed_rad_s: f64, torque_n_m: f64) -> f64 {
         let p = &self.params;
-        let (i, fi) = locate(&p.efficiency_speed_rad_s, speed_rad_s.abs());
-        let (j, fj) = locate(&p.efficiency_torque_n_m, torque_n_m.abs());
+        let (i, fi) = locate(
+            &p.efficiency_speed_rad_s,
+            speed_rad_s.abs(),
+            &self.segments.speed,
+        );
+        let (j, fj) = locate(
+            &p.efficiency_torque_n_m,
+            torque_n_m.abs(),
+            &self.segments.torque,
+        );
         let e = &p.efficiency;
         let v = (1.0 - fi) * ((1.0 - fj) * e[i][j] + fj * e[i][j + 1])
             + fi * ((1.0 - fj) * e[i + 1][j] + fj * e[i + 1][j + 1]);
@@ -375,6 +407,7 @@ mod tests {
     #[test]
     fn locate_finds_the_segment_and_its_fraction() {
         let xs = [0.0, 10.0, 30.0, 60.0, 100.0];
+        let h = Cell::new(0);
         // On a breakpoint the lower segment, at its end (fraction 1).
         for (x, i, f) in [
             (-5.0, 0, 0.0),
@@ -388,11 +421,20 @@ mod tests {
             (100.0, 3, 1.0),
             (250.0, 3, 1.0),
         ] {
-            assert_eq!(locate(&xs, x), (i, f), "x = {x}");
+            assert_eq!(locate(&xs, x, &h), (i, f), "x = {x}");
         }
-        assert_eq!(locate(&[0.0, 4.0], 1.0), (0, 0.25));
-        let (i, f) = locate(&xs, f64::NAN);
+        assert_eq!(locate(&[0.0, 4.0], 1.0, &h), (0, 0.25));
+        let (i, f) = locate(&xs, f64::NAN, &h);
         assert!(i == 0 && f.is_nan());
+        // The segment is where a scan from the start stops, breakpoints included.
+        for k in 1..1000 {
+            let x = k as f64 * 0.1;
+            let mut i = 0;
+            while x > xs[i + 1] {
+                i += 1;
+            }
+            assert_eq!(scan_segment(&xs, x, &h), i, "x = {x}");
+        }
     }
 
     #[test]

@@ -52,8 +52,10 @@
 //! of chattering. The brake torque `T_fb` is the mechanical (friction) brake only; regenerative
 //! braking is a negative `T_m`.
 
+use super::interp::scan_segment;
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 
 /// Bus parameters. Defaults: the paper's Table 1 where given, otherwise as documented per field.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -289,6 +291,12 @@ pub struct PowerSplit {
     /// Its reciprocal, set with it: the mass matrix, speeds and jerks of every RK4 stage
     /// multiply by it (exactly 1 without slip) instead of dividing.
     rolling_ratio: f64,
+    /// The segments the last road-load look-ups found (hints for [`scan_segment`], not state:
+    /// any value gives the same result).
+    #[serde(skip)]
+    rolling_segment: Cell<u32>,
+    #[serde(skip)]
+    aero_segment: Cell<u32>,
 }
 
 const V_REG_M_S: f64 = 0.05;
@@ -337,12 +345,10 @@ fn check_table(name_x: &str, xs: &[f64], name_y: &str, ys: &[f64]) -> Result<(),
 
 /// Interpolates an ascending table starting at 0; extrapolates the last segment beyond the end.
 /// Returns (value, slope).
-fn table(xs: &[f64], ys: &[f64], x: f64) -> (f64, f64) {
-    let n = xs.len();
-    let mut i = 0;
-    while i + 2 < n && x > xs[i + 1] {
-        i += 1;
-    }
+fn table(xs: &[f64], ys: &[f64], x: f64, hint: &Cell<u32>) -> (f64, f64) {
+    // Looked up about fourteen times per internal step: a walk from 0 was a sixth of the bus
+    // plant's work.
+    let i = scan_segment(xs, x, hint);
     let slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]);
     (ys[i] + slope * (x - xs[i]), slope)
 }
@@ -398,6 +404,8 @@ impl PowerSplit {
             params,
             wheel_speed_factor: 1.0,
             rolling_ratio: 1.0,
+            rolling_segment: Cell::new(0),
+            aero_segment: Cell::new(0),
         })
     }
 
@@ -407,6 +415,8 @@ impl PowerSplit {
             params: PowerSplitParams::default(),
             wheel_speed_factor: 1.0,
             rolling_ratio: 1.0,
+            rolling_segment: Cell::new(0),
+            aero_segment: Cell::new(0),
         }
     }
 
@@ -549,8 +559,18 @@ impl PowerSplit {
         let dv_dwr = p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let v = ring_speed_rad_s * dv_dwr;
         let a = v.abs();
-        let (fr, dfr) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
-        let (fw, dfw) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
+        let (fr, dfr) = table(
+            &p.rolling_table_speed_m_s,
+            &p.rolling_table_coefficient,
+            a,
+            &self.rolling_segment,
+        );
+        let (fw, dfw) = table(
+            &p.aero_table_speed_m_s,
+            &p.aero_table_force_n,
+            a,
+            &self.aero_segment,
+        );
         let sgn = (v / V_REG_M_S).tanh();
         ResistanceAt {
             sgn,
@@ -568,8 +588,18 @@ impl PowerSplit {
         let p = &self.params;
         let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let a = v.abs();
-        let (fr, _) = table(&p.rolling_table_speed_m_s, &p.rolling_table_coefficient, a);
-        let (fw, _) = table(&p.aero_table_speed_m_s, &p.aero_table_force_n, a);
+        let (fr, _) = table(
+            &p.rolling_table_speed_m_s,
+            &p.rolling_table_coefficient,
+            a,
+            &self.rolling_segment,
+        );
+        let (fw, _) = table(
+            &p.aero_table_speed_m_s,
+            &p.aero_table_force_n,
+            a,
+            &self.aero_segment,
+        );
         let sgn = (v / V_REG_M_S).tanh();
         RoadLoad {
             rolling_n: sgn * p.mass_kg * p.gravity_m_s2 * fr,
@@ -740,8 +770,22 @@ impl PowerSplit {
         u: &PowerSplitInputs,
         dt_s: f64,
     ) -> PowerSplitAccel {
+        self.step_from(s, u, dt_s, None)
+    }
+
+    /// [`PowerSplit::step`] with the accelerations at the start already known (`first`, as
+    /// [`PowerSplit::accelerations`] gave them at this very state and these inputs): the plant
+    /// evaluates them for its outputs at the end of every step, and the next step's first RK4
+    /// stage is the same call.
+    pub fn step_from(
+        &self,
+        s: &mut PowerSplitState,
+        u: &PowerSplitInputs,
+        dt_s: f64,
+        first: Option<PowerSplitAccel>,
+    ) -> PowerSplitAccel {
         if self.params.shaft_compliance.is_some() {
-            return self.step_compliant(s, u, dt_s);
+            return self.step_compliant(s, u, dt_s, first);
         }
         let f = |x: &PowerSplitState| {
             let a = self.accelerations(x, u);
@@ -752,7 +796,7 @@ impl PowerSplit {
             ring_speed_rad_s: x.ring_speed_rad_s + h * k.1,
             ..*x
         };
-        let a0 = self.accelerations(s, u);
+        let a0 = first.unwrap_or_else(|| self.accelerations(s, u));
         let k1 = (a0.engine_rad_s2, a0.ring_rad_s2);
         let k2 = f(&add(s, k1, 0.5 * dt_s));
         let k3 = f(&add(s, k2, 0.5 * dt_s));
@@ -795,6 +839,7 @@ impl PowerSplit {
         s: &mut PowerSplitState,
         u: &PowerSplitInputs,
         dt_s: f64,
+        first: Option<PowerSplitAccel>,
     ) -> PowerSplitAccel {
         let i0 = self.params.final_drive_ratio;
         let rates = |x: &PowerSplitState, held: bool| {
@@ -812,7 +857,7 @@ impl PowerSplit {
             wheel_speed_rad_s: x.wheel_speed_rad_s + h * k[2],
             twist_rad: x.twist_rad + h * k[3],
         };
-        let a0 = self.accelerations(s, u);
+        let a0 = first.unwrap_or_else(|| self.accelerations(s, u));
         let held = a0.carrier_held;
         let k1 = [
             a0.engine_rad_s2,
@@ -891,10 +936,20 @@ impl PowerSplit {
         u: &PowerSplitInputs,
         r: &TorqueRates,
     ) -> f64 {
+        self.ring_jerk_eq16_at_rad_s3(s, u, r, &self.accelerations(s, u))
+    }
+
+    /// [`PowerSplit::ring_jerk_eq16_rad_s3`] with the accelerations `a` at `s` and `u` known.
+    pub fn ring_jerk_eq16_at_rad_s3(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+        a: &PowerSplitAccel,
+    ) -> f64 {
         let (k1, i0) = (self.params.k1, self.params.final_drive_ratio);
         let (ie, ig) = (self.engine_side_inertia(), self.mg1_side_inertia());
         let uu = self.relative_torque_rates(r);
-        let a = self.accelerations(s, u);
         let dtf = self.resistance_rate(s, u, r, a.ring_rad_s2);
         let u4 = -((1.0 + 1.0 / k1).powi(2) / (i0 * ie) + 1.0 / (k1 * k1 * i0 * ig)) * dtf;
         (uu.u1 + uu.u2 + uu.u3 + u4) / self.jerk_lhs_coefficient()
@@ -919,8 +974,18 @@ impl PowerSplit {
         u: &PowerSplitInputs,
         r: &TorqueRates,
     ) -> f64 {
+        self.ring_jerk_at_rad_s3(s, u, r, &self.accelerations(s, u))
+    }
+
+    /// [`PowerSplit::ring_jerk_rad_s3`] with the accelerations `a` at `s` and `u` known.
+    pub fn ring_jerk_at_rad_s3(
+        &self,
+        s: &PowerSplitState,
+        u: &PowerSplitInputs,
+        r: &TorqueRates,
+        a: &PowerSplitAccel,
+    ) -> f64 {
         let p = &self.params;
-        let a = self.accelerations(s, u);
         let dtf = self.resistance_rate(s, u, r, a.ring_rad_s2);
         let dq = Vector2::new(
             r.engine_n_m_s + (1.0 + p.k1) * r.mg1_n_m_s,
@@ -949,6 +1014,7 @@ mod tests {
     fn the_table_interpolates_inside_and_extends_its_end_segments() {
         let xs = [0.0, 1.0, 3.0, 6.0];
         let ys = [2.0, 4.0, 0.0, 3.0];
+        let h = Cell::new(0);
         // Hand values: on a breakpoint the lower segment is used (its slope is reported).
         for (x, y, slope) in [
             (0.5, 3.0, 2.0),
@@ -959,11 +1025,34 @@ mod tests {
             (8.0, 5.0, 1.0),
             (-1.0, 0.0, 2.0),
         ] {
-            assert_eq!(table(&xs, &ys, x), (y, slope), "x = {x}");
+            assert_eq!(table(&xs, &ys, x, &h), (y, slope), "x = {x}");
         }
-        assert_eq!(table(&[0.0, 2.0], &[1.0, 5.0], 7.0), (15.0, 2.0));
-        assert!(table(&xs, &ys, f64::NAN).0.is_nan());
-        assert_eq!(table(&xs, &ys, f64::NAN).1, 2.0);
+        assert_eq!(table(&[0.0, 2.0], &[1.0, 5.0], 7.0, &h), (15.0, 2.0));
+        assert!(table(&xs, &ys, f64::NAN, &h).0.is_nan());
+        assert_eq!(table(&xs, &ys, f64::NAN, &h).1, 2.0);
+    }
+
+    #[test]
+    fn table_picks_the_segment_a_scan_from_the_start_picks() {
+        let xs: Vec<f64> = (0..=30).map(|v| v as f64 * 0.7).collect();
+        let ys: Vec<f64> = xs.iter().map(|v| v * v - 3.0 * v).collect();
+        let scan = |x: f64| {
+            let mut i = 0;
+            while i + 2 < xs.len() && x > xs[i + 1] {
+                i += 1;
+            }
+            let slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]);
+            (ys[i] + slope * (x - xs[i]), slope)
+        };
+        let h = Cell::new(0);
+        // Up the axis and down again: each look-up starts from the segment the last one found.
+        for k in (-20..=520).chain((-20..=520).rev()) {
+            let x = k as f64 * 0.05;
+            assert_eq!(table(&xs, &ys, x, &h), scan(x), "x = {x}");
+        }
+        for &x in &xs {
+            assert_eq!(table(&xs, &ys, x, &h), scan(x), "breakpoint {x}");
+        }
     }
 
     fn lossless() -> PowerSplit {

@@ -88,8 +88,8 @@ use crate::components::battery::{Battery, BatteryOutput, BatteryParams, BatteryS
 use crate::components::engine_ann::EngineAnn;
 use crate::components::mg_table::{MgOutput, MgTable, MgTableParams};
 use crate::components::planetary::{
-    PowerSplit, PowerSplitInputs, PowerSplitParams, PowerSplitState, RelativeTorqueRates,
-    TorqueRates,
+    PowerSplit, PowerSplitAccel, PowerSplitInputs, PowerSplitParams, PowerSplitState,
+    RelativeTorqueRates, TorqueRates,
 };
 use crate::components::slip_curve::{slip_factor, SlipCurve};
 use crate::components::traction::TractionParams;
@@ -389,6 +389,30 @@ pub struct PowerSplitBusPlant {
     /// The last network evaluation, by its clamped inputs' bits: a stopped or unfuelled engine
     /// below the data's speed range asks the same question every step.
     ann_memo: std::cell::Cell<Option<([u64; 2], f64)>>,
+    /// The accelerations of the last evaluation and what they were computed from: the next
+    /// step's first RK4 stage asks for them again at the same state and inputs (a sixth of the
+    /// step's dynamics). Bit-compared like the sources.
+    accel_memo: Option<(AccelKey, PowerSplitAccel)>,
+}
+
+/// Everything [`PowerSplit::accelerations`] reads that changes during a run, as bit patterns:
+/// the state, the torques and the tyre slip's wheel-speed factor.
+type AccelKey = [u64; 10];
+
+fn accel_key(split: &PowerSplit, s: &PowerSplitState, u: &PowerSplitInputs) -> AccelKey {
+    [
+        s.engine_speed_rad_s,
+        s.ring_speed_rad_s,
+        s.wheel_speed_rad_s,
+        s.twist_rad,
+        u.engine_torque_n_m,
+        u.mg1_torque_n_m,
+        u.mg2_torque_n_m,
+        u.brake_torque_n_m,
+        u.wheel_load_torque_n_m,
+        split.wheel_speed_factor(),
+    ]
+    .map(f64::to_bits)
 }
 
 /// Everything `sources` reads that changes during a run, as bit patterns.
@@ -495,6 +519,7 @@ impl PowerSplitBusPlant {
             ann,
             state,
             sources_memo: None,
+            accel_memo: None,
             ann_memo: std::cell::Cell::new(None),
         };
         plant.state.battery_out.voltage_v = plant.battery.ocv_pack_v(plant.state.battery.soc);
@@ -686,8 +711,9 @@ impl PowerSplitBusPlant {
         }
         let src = self.sources_memoised(&s, u);
         let pin = Self::split_inputs(&src);
+        let acc = self.split.accelerations(&s, &pin);
+        self.accel_memo = Some((accel_key(&self.split, &s, &pin), acc));
         let ps = &self.split;
-        let acc = ps.accelerations(&s, &pin);
         let sp = &self.params.split;
         // (With tyre slip the car moves at the wheels' speed over k.)
         let rho = ps.rolling_ratio();
@@ -731,9 +757,11 @@ impl PowerSplitBusPlant {
             let jerk = match compliant {
                 Some(j) => j,
                 None if acc.carrier_held => {
-                    ps.vehicle_jerk_m_s3(ps.ring_jerk_rad_s3(&s, &pin, &effective))
+                    ps.vehicle_jerk_m_s3(ps.ring_jerk_at_rad_s3(&s, &pin, &effective, &acc))
                 }
-                None => ps.vehicle_jerk_m_s3(ps.ring_jerk_eq16_rad_s3(&s, &pin, &effective)),
+                None => {
+                    ps.vehicle_jerk_m_s3(ps.ring_jerk_eq16_at_rad_s3(&s, &pin, &effective, &acc))
+                }
             };
             (jerk, (a_v - prev.acceleration_m_s2) / dt_s)
         } else {
@@ -909,7 +937,11 @@ impl PowerSplitBusPlant {
         let sp = &self.params.split;
         // Electrical side: mean DC power of the step (torques held, speeds trapezoidal).
         let mut s1 = s0;
-        let stop_loss_j = ps.step(&mut s1, &pin, dt_s).engine_stop_loss_j;
+        let first = match &self.accel_memo {
+            Some((k, a)) if *k == accel_key(ps, &s0, &pin) => Some(*a),
+            _ => None,
+        };
+        let stop_loss_j = ps.step_from(&mut s1, &pin, dt_s, first).engine_stop_loss_j;
         if !(s1.engine_speed_rad_s.is_finite() && s1.ring_speed_rad_s.is_finite()) {
             return Err("non-finite speed".into());
         }
@@ -1098,6 +1130,7 @@ mod tests {
             }
             fresh.sources_memo = None;
             fresh.ann_memo.set(None);
+            fresh.accel_memo = None;
             memo.step(&u, 1e-3).unwrap();
             fresh.step(&u, 1e-3).unwrap();
             assert_eq!(memo.state(), fresh.state(), "step {k}");
