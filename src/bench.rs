@@ -12,6 +12,10 @@ pub struct BenchReport {
     pub realtime_factor: f64,
     pub ns_per_internal_step: f64,
     pub runner_share: f64,
+    /// The runner's own code alone, outside every FMU call (get and set as well as
+    /// fmi2DoStep), from a second run that times each call; `runner_share` minus this is the
+    /// time inside the FMUs' get and set functions.
+    pub runner_own_share: f64,
     pub fmpy_wall_s: Option<f64>,
     pub speedup_vs_fmpy: Option<f64>,
     pub communication_steps: u64,
@@ -49,6 +53,16 @@ pub fn run(
     let t0 = Instant::now();
     let stats = sys.run(&opts, &mut sink).map_err(|e| e.to_string())?;
     let wall = t0.elapsed().as_secs_f64();
+    // The split of the exchange, in a run of its own: timing each of the ~9 get and set calls
+    // of a communication step would slow the timed run above.
+    let split_opts = Options {
+        profile_calls: true,
+        ..opts.clone()
+    };
+    let own = System::load(system, &split_opts)?
+        .run(&split_opts, &mut sink)
+        .map_err(|e| e.to_string())?
+        .runner_own_share();
     let simulated = stats.stop_time - sys.decl.start_time.unwrap_or(0.0);
     let internal = (simulated / plant_internal_step_s).round() as u64;
     let fmpy_wall = match python {
@@ -83,6 +97,7 @@ pub fn run(
         realtime_factor: simulated / wall,
         ns_per_internal_step: wall * 1e9 / internal.max(1) as f64,
         runner_share: stats.runner_share(),
+        runner_own_share: own,
         fmpy_wall_s: fmpy_wall,
         speedup_vs_fmpy: fmpy_wall.map(|f| f / wall),
         communication_steps: stats.steps,

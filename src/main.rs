@@ -671,8 +671,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 record: output,
                 progress: !quiet,
                 logging_on: verbose,
-                profile: false,
                 format_results: true,
+                ..hevfmu::runner::master::Options::default()
             };
             simulate(system, out, opts)
         }
@@ -718,11 +718,12 @@ fn run(cli: Cli) -> Result<(), String> {
                 );
             } else {
                 println!(
-                    "wall {:.3} s, real-time factor {:.0}, {:.0} ns per internal plant step, runner share {:.1} %",
+                    "wall {:.3} s, real-time factor {:.0}, {:.0} ns per internal plant step, runner share {:.1} % outside fmi2DoStep ({:.1} % in the runner's own code, outside every FMU call)",
                     r.wall_s,
                     r.realtime_factor,
                     r.ns_per_internal_step,
-                    100.0 * r.runner_share
+                    100.0 * r.runner_share,
+                    100.0 * r.runner_own_share
                 );
                 if let (Some(f), Some(x)) = (r.fmpy_wall_s, r.speedup_vs_fmpy) {
                     println!("fmpy master {f:.2} s: {x:.1}x slower");

@@ -203,6 +203,27 @@ fn sweep_parallel_hev_tyre_slip_with_wheel_speeds_3_seeds() {
     );
 }
 
+/// The replayed plant's tyre slip with both axles' wheel speeds measured: without them the
+/// slip of a per cent or two stays below the other signals' noise in the replay too.
+#[test]
+#[ignore]
+fn sweep_parallel_hev_replayed_plant_tyre_slip_with_wheel_speeds_3_seeds() {
+    let signals = [
+        &PHEV_SIGNALS[..],
+        &["plant.front_wheel_speed", "plant.rear_wheel_speed"],
+    ]
+    .concat();
+    let mut o = closed_loop_options(
+        "phev-replay-slip",
+        2000..2003,
+        "hev12_iw",
+        &signals,
+        Some(&["tyre_slip"]),
+    );
+    o.replay = Some("plant".into());
+    sweep_and_check(&o);
+}
+
 /// What the PowerSplitBus closed-loop sets measure.
 const BUS_SIGNALS: [&str; 6] = [
     "plant.vehicle_speed",

@@ -264,6 +264,9 @@ pub struct Fmu {
     _lib: libloading::Library,
     initialized: bool,
     terminated: bool,
+    /// Time every get and set call (see [`Fmu::time_calls`]); their ticks add up here.
+    time_calls: bool,
+    call_ticks: std::cell::Cell<u64>,
 }
 
 pub fn status_name(s: fmi2Status) -> &'static str {
@@ -373,6 +376,8 @@ impl Fmu {
             _lib: lib,
             initialized: false,
             terminated: false,
+            time_calls: false,
+            call_ticks: std::cell::Cell::new(0),
         })
     }
 
@@ -400,57 +405,57 @@ impl Fmu {
     #[inline]
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         debug_assert_eq!(vrs.len(), out.len());
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2GetReal",
                 (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
             )
-        }
+        })
     }
     #[inline]
     pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2GetInteger",
                 (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
             )
-        }
+        })
     }
     #[inline]
     pub fn get_boolean(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2GetBoolean",
                 (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
             )
-        }
+        })
     }
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], v: &[f64]) -> Result<(), CallError> {
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2SetReal",
                 (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()),
             )
-        }
+        })
     }
     #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], v: &[i32]) -> Result<(), CallError> {
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2SetInteger",
                 (self.api.set_integer)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()),
             )
-        }
+        })
     }
     #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], v: &[i32]) -> Result<(), CallError> {
-        unsafe {
+        self.timed(|| unsafe {
             check(
                 "fmi2SetBoolean",
                 (self.api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()),
             )
-        }
+        })
     }
     pub fn set_string(&mut self, vr: u32, v: &str) -> Result<(), CallError> {
         let s = CString::new(v).map_err(|_| CallError {
@@ -460,6 +465,31 @@ impl Fmu {
         let p = s.as_ptr();
         unsafe { check("fmi2SetString", (self.api.set_string)(self.c, &vr, 1, &p)) }
     }
+    /// Count the time-stamp-counter ticks spent inside every get and set call from now on
+    /// (`hevfmu bench`'s split of the exchange: the FMUs' interface against the runner's own
+    /// code). fmi2DoStep is timed by the master, not here.
+    pub fn time_calls(&mut self, on: bool) {
+        self.time_calls = on;
+        self.call_ticks.set(0);
+    }
+
+    /// Ticks inside the get and set calls since [`Fmu::time_calls`] switched timing on.
+    pub fn call_ticks(&self) -> u64 {
+        self.call_ticks.get()
+    }
+
+    #[inline(always)]
+    fn timed<R>(&self, call: impl FnOnce() -> R) -> R {
+        if !self.time_calls {
+            return call();
+        }
+        let t0 = ticks();
+        let r = call();
+        self.call_ticks
+            .set(self.call_ticks.get() + ticks().wrapping_sub(t0));
+        r
+    }
+
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
         unsafe { check("fmi2DoStep", (self.api.do_step)(self.c, t, h, 1)) }
@@ -624,5 +654,29 @@ mod tests {
             .unwrap()
             .effects
             .is_empty());
+    }
+}
+
+/// A cheap monotonic counter for the profiles. Reading the clock (`Instant::now`, a vDSO
+/// clock_gettime) around each of the three fmi2DoStep calls of a communication step cost
+/// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
+/// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
+#[inline(always)]
+pub fn ticks() -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: RDTSC has no preconditions; it only reads the counter.
+        #[allow(unused_unsafe)]
+        unsafe {
+            core::arch::x86_64::_rdtsc()
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+        START
+            .get_or_init(std::time::Instant::now)
+            .elapsed()
+            .as_nanos() as u64
     }
 }

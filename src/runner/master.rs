@@ -3,7 +3,7 @@
 
 use super::archive::{extract, Limits, TempDir};
 use super::exchange::{Exchange, LinkSpec};
-use super::fmu::{status_name, CallError, Fmu, VarType};
+use super::fmu::{status_name, ticks, CallError, Fmu, VarType};
 use super::ssd::{parse_ssd, reader_for_dir, SystemDecl, Value};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -27,6 +27,9 @@ pub struct Options {
     pub progress: bool,
     /// Measure the time spent inside the FMUs' fmi2DoStep (for `hevfmu bench`).
     pub profile: bool,
+    /// Also measure the time inside every get and set call (with `profile`): the exchange split
+    /// into the FMUs' interface and the runner's own code. Costs two counter reads per call.
+    pub profile_calls: bool,
     /// Format the results as CSV rows. Off, the values are still recorded every step but no
     /// text is made (`hevfmu bench` measures the simulation, not float formatting).
     pub format_results: bool,
@@ -44,6 +47,7 @@ impl Default for Options {
             record: Vec::new(),
             progress: true,
             profile: false,
+            profile_calls: false,
             format_results: true,
             logging_on: false,
         }
@@ -418,6 +422,10 @@ impl System {
         let mut x = Exchange::new(self.fmus.len(), &specs, &cols);
         let mut row = String::with_capacity(24 * (self.columns.len() + 1));
         let mut stats = RunStats::default();
+        let time_calls = opts.profile && opts.profile_calls;
+        for f in self.fmus.iter_mut() {
+            f.time_calls(time_calls);
+        }
         let run_start = ticks();
         let exchange_err =
             |fmus: &[Fmu], i: usize, t: f64, err: CallError| call_err(&fmus[i], t, err);
@@ -500,11 +508,13 @@ impl System {
         }
         out.flush()
             .map_err(|x| e(format!("cannot write results: {x}")))?;
+        stats.run_ticks = ticks().wrapping_sub(run_start);
+        stats.fmu_call_ticks = self.fmus.iter().map(Fmu::call_ticks).sum();
         for f in self.fmus.iter_mut() {
+            f.time_calls(false);
             let _ = f.terminate();
         }
         stats.stop_time = last_written;
-        stats.run_ticks = ticks().wrapping_sub(run_start);
         Ok(stats)
     }
 }
@@ -550,6 +560,9 @@ pub struct RunStats {
     pub steps: u64,
     /// Ticks of `ticks()` inside fmi2DoStep over the run (only with `Options::profile`).
     pub fmu_step_ticks: u64,
+    /// Ticks of `ticks()` inside the FMUs' get and set calls (only with
+    /// `Options::profile_calls`).
+    pub fmu_call_ticks: u64,
     /// Ticks of `ticks()` over the whole of `System::run`.
     pub run_ticks: u64,
     pub stop_time: f64,
@@ -564,13 +577,18 @@ impl RunStats {
         }
         (1.0 - self.fmu_step_ticks as f64 / self.run_ticks as f64).clamp(0.0, 1.0)
     }
+
+    /// Share of the run spent in the runner's own code, outside every FMU call (fmi2DoStep,
+    /// get and set alike; needs `Options::profile_calls`).
+    pub fn runner_own_share(&self) -> f64 {
+        if self.run_ticks == 0 {
+            return 0.0;
+        }
+        let inside = (self.fmu_step_ticks + self.fmu_call_ticks) as f64;
+        (1.0 - inside / self.run_ticks as f64).clamp(0.0, 1.0)
+    }
 }
 
-/// A cheap monotonic counter for the profile. Reading the clock (`Instant::now`, a vDSO
-/// clock_gettime) around each of the three fmi2DoStep calls of a communication step cost
-/// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
-/// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
-#[inline(always)]
 /// One fmi2DoStep, its time-stamp-counter ticks added to `stats` when profiling.
 fn timed_step(
     fmu: &mut Fmu,
@@ -586,23 +604,4 @@ fn timed_step(
     let r = fmu.do_step(t, h);
     stats.fmu_step_ticks += ticks().wrapping_sub(t0);
     r
-}
-
-fn ticks() -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: RDTSC has no preconditions; it only reads the counter.
-        #[allow(unused_unsafe)]
-        unsafe {
-            core::arch::x86_64::_rdtsc()
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
-        START
-            .get_or_init(std::time::Instant::now)
-            .elapsed()
-            .as_nanos() as u64
-    }
 }
