@@ -155,6 +155,11 @@ pub struct Truth {
     pub mismatches: BTreeMap<String, Mismatch>,
     pub noise: BTreeMap<String, Sensor>,
     pub sensor_lag_s: f64,
+    /// The logger filters each sample with `y += dt / (tau + dt) (x - y)`, a lag of
+    /// `sensor_lag_s` discretised at `sample_s`. The same recursion is the exact first-order
+    /// lag of this time constant, `dt / ln((tau + dt) / tau)` (91 ms for 50 ms at 0.1 s): what
+    /// `diagnose`'s fitted sensor lags estimate.
+    pub sensor_lag_equivalent_s: f64,
     pub sample_s: f64,
     pub sets: Vec<(String, String)>,
     /// With `replay`: the component, its FMU inside the system, and the configuration the
@@ -783,6 +788,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         mismatches,
         noise,
         sensor_lag_s: SENSOR_LAG_S,
+        sensor_lag_equivalent_s: equivalent_lag_s(SENSOR_LAG_S, h),
         sample_s: h,
         sets: o.sets.clone(),
         replay: None,
@@ -809,6 +815,12 @@ fn mismatch_draw(seed: u64, name: &str) -> f64 {
 /// a gear, an engine-on flag, a held command).
 fn is_discrete(v: &crate::runner::fmu::VarDesc) -> bool {
     v.ty != VarType::Real || v.variability == "discrete"
+}
+
+/// The exact first-order lag that the logger's recursion `y += dt / (tau + dt) (x - y)`
+/// equals at the sample interval `dt`: its gain `1 - exp(-dt / tau_eq)` is `dt / (tau + dt)`.
+pub fn equivalent_lag_s(tau: f64, dt: f64) -> f64 {
+    dt / ((tau + dt) / tau).ln()
 }
 
 /// The sensors on the clean outputs: first-order lag, seeded noise, quantisation. A discrete
@@ -1210,6 +1222,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         mismatches,
         noise,
         sensor_lag_s: SENSOR_LAG_S,
+        sensor_lag_equivalent_s: equivalent_lag_s(SENSOR_LAG_S, h),
         sample_s: h,
         sets: o.sets.clone(),
         replay: replay.as_ref().map(|(note, _)| note.clone()),
@@ -1385,6 +1398,36 @@ mod tests {
             [("drag_area".into(), "0.7".into()), ("x".into(), "2".into())]
         );
         assert!(parse_effect_spec("a=b").is_err());
+    }
+
+    #[test]
+    fn the_truths_equivalent_lag_is_the_lag_that_diagnose_fits() {
+        // By hand: 50 ms at 0.1 s gives a gain of 2/3, the exact lag of 0.1 / ln 3.
+        let eq = equivalent_lag_s(0.05, 0.1);
+        assert!((eq - 0.1 / 3f64.ln()).abs() < 1e-15, "{eq}");
+        // The logger's recursion on a ramp-and-step signal and diagnose's exact lag of the
+        // equivalent time constant give the same samples.
+        let t: Vec<f64> = (0..200).map(|k| k as f64 * 0.1).collect();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&t| if t < 5.0 { 2.0 * t } else { 3.0 - t.sin() })
+            .collect();
+        let a = 0.1 / (0.05 + 0.1);
+        let mut y = x[0];
+        let logged: Vec<f64> = x
+            .iter()
+            .map(|&v| {
+                y += a * (v - y);
+                y
+            })
+            .collect();
+        let fitted = crate::analysis::diagnose::sensor_lag(&t, &x, eq);
+        for (k, (l, f)) in logged.iter().zip(&fitted).enumerate() {
+            assert!((l - f).abs() < 1e-12, "sample {k}: {l} vs {f}");
+        }
+        // ... and the nominal 50 ms would not.
+        let naive = crate::analysis::diagnose::sensor_lag(&t, &x, 0.05);
+        assert!(logged.iter().zip(&naive).any(|(l, n)| (l - n).abs() > 0.1));
     }
 
     #[test]
