@@ -10,7 +10,8 @@ cargo build --lib
 # The measurement-workflow tests run hundreds of simulations each: in a debug build they take
 # a quarter of an hour, in release about three minutes. They run in release after packaging
 # (which builds the release library); every other target, and any new test file, in debug.
-heavy="diagnose diagnose_sweep diagnose_system"
+# runner_profile runs whole systems three times (in debug 100 s, mostly zipping debug FMUs).
+heavy="diagnose diagnose_sweep diagnose_system runner_profile"
 light=()
 for f in tests/*.rs; do
   n=$(basename "$f" .rs)
