@@ -617,6 +617,30 @@ impl log::Log for StderrLogger {
     fn flush(&self) {}
 }
 
+/// A cheap monotonic counter for the profiles. Reading the clock (`Instant::now`, a vDSO
+/// clock_gettime) around each of the three fmi2DoStep calls of a communication step cost
+/// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
+/// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
+#[inline(always)]
+pub fn ticks() -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: RDTSC has no preconditions; it only reads the counter.
+        #[allow(unused_unsafe)]
+        unsafe {
+            core::arch::x86_64::_rdtsc()
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+        START
+            .get_or_init(std::time::Instant::now)
+            .elapsed()
+            .as_nanos() as u64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -654,29 +678,5 @@ mod tests {
             .unwrap()
             .effects
             .is_empty());
-    }
-}
-
-/// A cheap monotonic counter for the profiles. Reading the clock (`Instant::now`, a vDSO
-/// clock_gettime) around each of the three fmi2DoStep calls of a communication step cost
-/// about as much as the exchange it was measuring; the x86-64 time-stamp counter (constant
-/// rate on every CPU this runs on) reads in a few nanoseconds. Only ratios of ticks are used.
-#[inline(always)]
-pub fn ticks() -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: RDTSC has no preconditions; it only reads the counter.
-        #[allow(unused_unsafe)]
-        unsafe {
-            core::arch::x86_64::_rdtsc()
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
-        START
-            .get_or_init(std::time::Instant::now)
-            .elapsed()
-            .as_nanos() as u64
     }
 }
