@@ -205,8 +205,16 @@ pub fn value_f64(v: &Value) -> Option<f64> {
 /// gravity, air_density, drag_area or drag_coefficient x frontal_area).
 fn road_load_from(p: &dyn Fn(&str) -> Option<f64>) -> Option<RoadLoad> {
     let mass = p("mass")?;
-    let f0 = p("rolling_f0")?;
-    let f1 = p("rolling_f1").unwrap_or(0.0);
+    // The cars' f0 (1 + f1 v), or the bus's C_h (0.0041 + c v) = 0.0041 C_h (1 + c / 0.0041 v).
+    let (f0, f1) = match p("rolling_f0") {
+        Some(f0) => (f0, p("rolling_f1").unwrap_or(0.0)),
+        None => {
+            let base = crate::models::power_split_bus::ROLLING_BASE_COEFFICIENT;
+            let c_h = p("rolling_coefficient_scale")?;
+            let c = p("rolling_speed_coefficient").unwrap_or(0.0);
+            (base * c_h, c / base)
+        }
+    };
     let g = p("gravity").unwrap_or(9.80665);
     let rho = p("air_density").unwrap_or(1.2);
     let cda = p("drag_area").or_else(|| Some(p("drag_coefficient")? * p("frontal_area")?))?;
@@ -761,8 +769,9 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 Some(rl) => j2951(&t, &c.values, &s, rl),
                 None => {
                     warnings.push(format!(
-                        "{}: no road-load coefficients (the model has no mass/rolling_f0/drag \
-                         parameters); J2951 figures skipped",
+                        "{}: no road-load coefficients (the model has no mass, rolling \
+                         (rolling_f0 or rolling_coefficient_scale) and drag parameters); J2951 \
+                         figures skipped",
                         c.name
                     ));
                     None
@@ -928,5 +937,19 @@ mod tests {
         assert!((a.f2_n_s2_m2 - b.f2_n_s2_m2).abs() < 1e-12);
         assert!((a.f2_n_s2_m2 - 0.36).abs() < 1e-12);
         assert!(road_load_from(&|_| None).is_none());
+        // The bus: f_r = C_h (0.0041 + c v), by hand at C_h = 1.2, c = 9.17e-5 s/m.
+        let bus = road_load_from(&|n| match n {
+            "mass" => Some(12000.0),
+            "rolling_coefficient_scale" => Some(1.2),
+            "rolling_speed_coefficient" => Some(9.17e-5),
+            "drag_coefficient" => Some(0.4),
+            "frontal_area" => Some(9.0),
+            _ => None,
+        })
+        .unwrap();
+        let mg = 12000.0 * 9.80665;
+        assert!((bus.f0_n - mg * 1.2 * 0.0041).abs() < 1e-9);
+        assert!((bus.f1_n_s_m - mg * 1.2 * 9.17e-5).abs() < 1e-9);
+        assert!((bus.f2_n_s2_m2 - 0.5 * 1.2 * 3.6).abs() < 1e-12);
     }
 }

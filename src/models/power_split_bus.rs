@@ -10,6 +10,10 @@ use crate::model::{clamp_input, Log, Model, Resources, StepError};
 use crate::plants::power_split_bus::{Inputs, Params, PowerSplitBusPlant, State};
 use serde::{Deserialize, Serialize};
 
+/// The speed-independent part of the rolling-resistance coefficient before the scale `C_h`:
+/// `f_r = C_h (0.0041 + c v)` (Gillespie, truck radials).
+pub const ROLLING_BASE_COEFFICIENT: f64 = 0.0041;
+
 /// Name of the shipped network in `resources/`.
 pub const ENGINE_ANN_RESOURCE: &str = "engine_ann.json";
 
@@ -107,7 +111,7 @@ fn params(s: &Store) -> Result<Params, String> {
     sp.rolling_table_coefficient = sp
         .rolling_table_speed_m_s
         .iter()
-        .map(|v| ch * (0.0041 + speed_term_s_m * v))
+        .map(|v| ch * (ROLLING_BASE_COEFFICIENT + speed_term_s_m * v))
         .collect();
     p.mg1.inertia_kg_m2 = sp.mg1_inertia_kg_m2;
     p.mg2.inertia_kg_m2 = sp.mg2_inertia_kg_m2;
