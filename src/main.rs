@@ -427,8 +427,14 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             println!("  {}", hevfmu::analysis::diagnose::describe_refinement(m));
         }
         for s in &ap.signals {
+            let through_lag = match (s.sensor_lag_s, s.rmse_after_through_lag) {
+                (Some(l), Some(r)) if l > 0.0 => {
+                    format!("; {r:.5} through the fitted {l:.3} s sensor lag")
+                }
+                _ => String::new(),
+            };
             println!(
-                "  {:<24} RMSE {:.5} -> {:.5} ({:+.1} %)",
+                "  {:<24} RMSE {:.5} -> {:.5} ({:+.1} %{through_lag})",
                 s.signal, s.rmse_before, s.rmse_after, -s.reduction_percent
             );
         }

@@ -457,6 +457,13 @@ pub struct SignalChange {
     /// 100 (1 - rmse_after / rmse_before).
     pub reduction_percent: f64,
     pub noise_sigma: f64,
+    /// The top candidate's fitted first-order sensor lag of this signal [s] (None: not a
+    /// fitted signal).
+    pub sensor_lag_s: Option<f64>,
+    /// RMSE after, with the model's trace seen through that lag: `rmse_after` (like
+    /// `compare`) takes the model's output as it is, so a fast signal keeps the error of the
+    /// sensor's own dynamics, which no model parameter can remove.
+    pub rmse_after_through_lag: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -2894,7 +2901,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     sets: sets.clone(),
                     ..copts.clone()
                 })?;
-                let mut ap = applied(&baseline, &a, &top.ranked.candidate, top_sets, o);
+                let mut ap = applied(
+                    &baseline,
+                    &a,
+                    &top.ranked.candidate,
+                    top_sets,
+                    &top.detail.sensor_lags_s,
+                    o,
+                );
                 ap.mismatches_refined = refined.map(|r| r.report);
                 diagnosis.apply = Some(ap);
                 after = Some(a);
@@ -3035,11 +3049,25 @@ fn rms(v: &[f64]) -> f64 {
     (x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64).sqrt()
 }
 
+/// RMSE of `sim` seen through a first-order sensor lag of `lag_s` against `meas`, over the
+/// samples where both are finite.
+fn rmse_through_lag(t: &[f64], meas: &[f64], sim: &[f64], lag_s: f64) -> Option<f64> {
+    let seen = sensor_lag(t, sim, lag_s);
+    let r: Vec<f64> = seen
+        .iter()
+        .zip(meas)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| a - b)
+        .collect();
+    (!r.is_empty()).then(|| rms(&r))
+}
+
 fn applied(
     before: &Outcome,
     after: &Outcome,
     candidate: &str,
     sets: &[(String, String)],
+    lags: &BTreeMap<String, f64>,
     o: &DiagnoseOptions,
 ) -> Applied {
     let mut signals = Vec::new();
@@ -3049,7 +3077,8 @@ fn applied(
             continue;
         };
         let sa = &after.report.signals[ia];
-        let sima = &after.signals[ia].2;
+        let (measa, sima) = (&after.signals[ia].1, &after.signals[ia].2);
+        let lag = lags.get(name).copied();
         signals.push(SignalChange {
             signal: name.clone(),
             unit: sb.unit.clone().unwrap_or_default(),
@@ -3063,6 +3092,8 @@ fn applied(
                 0.0
             },
             noise_sigma: sb.noise_sigma,
+            sensor_lag_s: lag,
+            rmse_after_through_lag: lag.and_then(|l| rmse_through_lag(&after.time, measa, sima, l)),
         });
         for w in &sb.windows {
             let idx: Vec<usize> = (0..before.time.len())
@@ -3137,6 +3168,30 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_error_through_the_fitted_lag_is_what_the_sensor_leaves() {
+        // A measured step seen through a 0.2 s sensor: the model's true step misses it by the
+        // lag's transient, and seen through the same lag not at all.
+        let t: Vec<f64> = (0..60).map(|k| k as f64 * 0.1).collect();
+        let sim: Vec<f64> = t.iter().map(|&x| if x < 1.0 { 0.0 } else { 5.0 }).collect();
+        let meas = sensor_lag(&t, &sim, 0.2);
+        let plain = rms(&sim
+            .iter()
+            .zip(&meas)
+            .map(|(a, b)| a - b)
+            .collect::<Vec<_>>());
+        // By hand: errors 5 e^{-k/2} for k = 1, 2, ... after the step, over 60 samples.
+        let q = (-1.0f64).exp();
+        let by_hand = (25.0 * q / (1.0 - q) / 60.0).sqrt();
+        assert!((plain - by_hand).abs() < 1e-9, "{plain} vs {by_hand}");
+        assert!(rmse_through_lag(&t, &meas, &sim, 0.2).unwrap() < 1e-12);
+        // A gap in the record is left out, not spread.
+        let mut gappy = meas.clone();
+        gappy[20] = f64::NAN;
+        assert!(rmse_through_lag(&t, &gappy, &sim, 0.2).unwrap() < 1e-12);
+        assert!(rmse_through_lag(&t, &[f64::NAN; 60], &sim, 0.2).is_none());
+    }
 
     #[test]
     fn stop_exclusion_parses_and_defaults_per_kind_of_target() {

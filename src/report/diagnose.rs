@@ -271,7 +271,9 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             h,
             "<h2>After applying {}</h2><p>Rerun with {}; by hand: <code>{}</code></p>\
              <table><tr><th class=\"l\">signal</th><th>RMSE before</th><th>RMSE after</th>\
-             <th>NRMSE before</th><th>NRMSE after</th><th>reduction</th><th>noise &sigma;</th></tr>",
+             <th>NRMSE before</th><th>NRMSE after</th><th>reduction</th><th>noise &sigma;</th>\
+             <th title=\"the model's trace seen through the fitted first-order sensor lag: what \
+             the sensor's own dynamics leave\">RMSE after, through the fitted sensor lag</th></tr>",
             escape(&a.candidate),
             escape(
                 &a.sets
@@ -293,14 +295,18 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             let _ = write!(
                 h,
                 "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-                 <td>{:.1} %</td><td>{}</td></tr>",
+                 <td>{:.1} %</td><td>{}</td><td>{}</td></tr>",
                 escape(&s.signal),
                 num(s.rmse_before),
                 num(s.rmse_after),
                 pct(s.nrmse_before),
                 pct(s.nrmse_after),
                 s.reduction_percent,
-                num(s.noise_sigma)
+                num(s.noise_sigma),
+                match (s.sensor_lag_s, s.rmse_after_through_lag) {
+                    (Some(l), Some(x)) => format!("{} ({:.3} s)", num(x), l),
+                    _ => "&ndash;".to_string(),
+                }
             );
         }
         h.push_str("</table>");
