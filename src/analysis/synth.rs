@@ -39,6 +39,14 @@ pub struct Sensor {
     pub quantum: f64,
 }
 
+impl Sensor {
+    /// No noise and no quantisation: the value written as computed.
+    pub const EXACT: Sensor = Sensor {
+        sigma: 0.0,
+        quantum: 0.0,
+    };
+}
+
 /// Default sensors: speed 0.02 m/s (quantum 0.01 m/s), acceleration 0.03 m/s2 (0.005),
 /// distance 0.05 m (0.01 m), jerk 0.3 m/s3 (0.01), wheel speeds 0.05 rad/s (0.01 rad/s, a
 /// wheel-speed sensor's pulse counting), engine and motor speeds 1 rad/s (0.1), currents 0.5 A
@@ -376,10 +384,6 @@ pub fn exact_signals_warning(
     if spec.trim() == "none" {
         return None;
     }
-    let none = Sensor {
-        sigma: 0.0,
-        quantum: 0.0,
-    };
     let named = |name: &str| {
         spec.split(',')
             .any(|item| item.split('=').next().is_some_and(|k| k.trim() == name))
@@ -387,7 +391,10 @@ pub fn exact_signals_warning(
     let exact: Vec<&str> = noise
         .iter()
         .filter(|(name, s)| {
-            **s == none && default_noise(name) == none && !named(name) && is_real(name)
+            **s == Sensor::EXACT
+                && default_noise(name) == Sensor::EXACT
+                && !named(name)
+                && is_real(name)
         })
         .map(|(name, _)| name.as_str())
         .collect();
@@ -415,10 +422,7 @@ pub fn parse_noise(spec: &str, signals: &[String]) -> Result<BTreeMap<String, Se
     }
     if spec == "none" {
         for s in out.values_mut() {
-            *s = Sensor {
-                sigma: 0.0,
-                quantum: 0.0,
-            };
+            *s = Sensor::EXACT;
         }
         return Ok(out);
     }

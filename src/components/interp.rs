@@ -52,6 +52,17 @@ pub fn scan_segment(xs: &[f64], x: f64, hint: &Cell<u32>) -> usize {
     i
 }
 
+/// What [`scan_segment`] must agree with: the walk from the start of the axis (the tests'
+/// reference).
+#[cfg(test)]
+pub fn scan_from_start(xs: &[f64], x: f64) -> usize {
+    let mut i = 0;
+    while i + 2 < xs.len() && x > xs[i + 1] {
+        i += 1;
+    }
+    i
+}
+
 /// Index `i` of the segment [axis[i], axis[i+1]] holding `x`, and the fraction along it, clamped.
 /// `index` (built from this axis, or empty) turns the search into a direct look-up.
 #[inline]
@@ -277,13 +288,6 @@ mod tests {
 
     #[test]
     fn scan_segment_is_the_scan_from_the_start_on_even_and_uneven_axes() {
-        let scan = |xs: &[f64], x: f64| {
-            let mut i = 0;
-            while i + 2 < xs.len() && x > xs[i + 1] {
-                i += 1;
-            }
-            i
-        };
         let even: Vec<f64> = (0..=30).map(|v| v as f64).collect();
         let uneven = [0.0, 0.1, 0.3, 2.0, 2.5, 9.0, 40.0];
         let two = [0.0, 4.0];
@@ -297,7 +301,7 @@ mod tests {
                 for &x in xs_probe.iter().chain(xs_probe.iter().rev()) {
                     assert_eq!(
                         scan_segment(xs, x, &hint),
-                        scan(xs, x),
+                        scan_from_start(xs, x),
                         "axis {xs:?}, x = {x}"
                     );
                 }

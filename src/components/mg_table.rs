@@ -429,10 +429,7 @@ mod tests {
         // The segment is where a scan from the start stops, breakpoints included.
         for k in 1..1000 {
             let x = k as f64 * 0.1;
-            let mut i = 0;
-            while x > xs[i + 1] {
-                i += 1;
-            }
+            let i = crate::components::interp::scan_from_start(&xs, x);
             assert_eq!(scan_segment(&xs, x, &h), i, "x = {x}");
         }
     }

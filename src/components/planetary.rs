@@ -552,6 +552,26 @@ impl PowerSplit {
             .torque_n_m(brake_torque_n_m)
     }
 
+    /// The rolling-resistance coefficient and the aerodynamic force at the speed magnitude
+    /// `a` [m/s], each with its slope: the two road-load look-ups.
+    fn road_load_tables(&self, a: f64) -> ((f64, f64), (f64, f64)) {
+        let p = &self.params;
+        (
+            table(
+                &p.rolling_table_speed_m_s,
+                &p.rolling_table_coefficient,
+                a,
+                &self.rolling_segment,
+            ),
+            table(
+                &p.aero_table_speed_m_s,
+                &p.aero_table_force_n,
+                a,
+                &self.aero_segment,
+            ),
+        )
+    }
+
     /// The road-load part of `T_f` at one ring speed, for several brake torques: the look-ups
     /// and the sign regularisation once.
     pub fn resistance_at(&self, ring_speed_rad_s: f64) -> ResistanceAt {
@@ -559,18 +579,7 @@ impl PowerSplit {
         let dv_dwr = p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let v = ring_speed_rad_s * dv_dwr;
         let a = v.abs();
-        let (fr, dfr) = table(
-            &p.rolling_table_speed_m_s,
-            &p.rolling_table_coefficient,
-            a,
-            &self.rolling_segment,
-        );
-        let (fw, dfw) = table(
-            &p.aero_table_speed_m_s,
-            &p.aero_table_force_n,
-            a,
-            &self.aero_segment,
-        );
+        let ((fr, dfr), (fw, dfw)) = self.road_load_tables(a);
         let sgn = (v / V_REG_M_S).tanh();
         ResistanceAt {
             sgn,
@@ -588,18 +597,7 @@ impl PowerSplit {
         let p = &self.params;
         let v = ring_speed_rad_s * p.wheel_radius_m / p.final_drive_ratio * self.rolling_ratio;
         let a = v.abs();
-        let (fr, _) = table(
-            &p.rolling_table_speed_m_s,
-            &p.rolling_table_coefficient,
-            a,
-            &self.rolling_segment,
-        );
-        let (fw, _) = table(
-            &p.aero_table_speed_m_s,
-            &p.aero_table_force_n,
-            a,
-            &self.aero_segment,
-        );
+        let ((fr, _), (fw, _)) = self.road_load_tables(a);
         let sgn = (v / V_REG_M_S).tanh();
         RoadLoad {
             rolling_n: sgn * p.mass_kg * p.gravity_m_s2 * fr,
@@ -1037,10 +1035,7 @@ mod tests {
         let xs: Vec<f64> = (0..=30).map(|v| v as f64 * 0.7).collect();
         let ys: Vec<f64> = xs.iter().map(|v| v * v - 3.0 * v).collect();
         let scan = |x: f64| {
-            let mut i = 0;
-            while i + 2 < xs.len() && x > xs[i + 1] {
-                i += 1;
-            }
+            let i = crate::components::interp::scan_from_start(&xs, x);
             let slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]);
             (ys[i] + slope * (x - xs[i]), slope)
         };

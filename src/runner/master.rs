@@ -572,20 +572,21 @@ impl RunStats {
     /// Share of the run spent outside the FMUs' fmi2DoStep: exchange, recording, the loop
     /// (needs `Options::profile`).
     pub fn runner_share(&self) -> f64 {
-        if self.run_ticks == 0 {
-            return 0.0;
-        }
-        (1.0 - self.fmu_step_ticks as f64 / self.run_ticks as f64).clamp(0.0, 1.0)
+        self.share_outside(self.fmu_step_ticks)
     }
 
     /// Share of the run spent in the runner's own code, outside every FMU call (fmi2DoStep,
     /// get and set alike; needs `Options::profile_calls`).
     pub fn runner_own_share(&self) -> f64 {
+        self.share_outside(self.fmu_step_ticks + self.fmu_call_ticks)
+    }
+
+    /// Share of the run outside `inside` ticks of it.
+    fn share_outside(&self, inside: u64) -> f64 {
         if self.run_ticks == 0 {
             return 0.0;
         }
-        let inside = (self.fmu_step_ticks + self.fmu_call_ticks) as f64;
-        (1.0 - inside / self.run_ticks as f64).clamp(0.0, 1.0)
+        (1.0 - inside as f64 / self.run_ticks as f64).clamp(0.0, 1.0)
     }
 }
 
