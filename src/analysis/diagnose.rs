@@ -1964,6 +1964,58 @@ fn fit_candidate(
         })
     };
     let cov_stat = jtj_inv.map(|inv| inv * s2);
+    // A point with the companions of parameter `i` (the candidate's other parameters)
+    // refitted: Gauss-Newton on them, at most two steps, each kept only when it lowers the
+    // profiled SSR, and none once the SSR is below `enough`. The point and its SSR.
+    let refit_companions = |t: Vec<f64>,
+                            i: usize,
+                            enough: f64,
+                            runner: &mut Runner,
+                            eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
+     -> Option<(Vec<f64>, f64)> {
+        let (mut t, mut rv, _, _) = profiled(t, runner, &mut *eval)?;
+        let mut s = rv.norm_squared();
+        let comp: Vec<usize> = (0..np).filter(|&j| j != i).collect();
+        for _ in 0..2 {
+            if s < enough {
+                break;
+            }
+            let mut jm = DMatrix::zeros(rv.len(), comp.len());
+            for (col, &j) in comp.iter().enumerate() {
+                let h = if t[j] + fd <= hi[j] { fd } else { -fd };
+                let mut t2 = t.clone();
+                t2[j] += h;
+                let Some((r2, _, _)) = eval(&t2, runner) else {
+                    return Some((t, s));
+                };
+                if r2.len() != rv.len() {
+                    return Some((t, s));
+                }
+                jm.set_column(col, &((r2 - &rv) / h));
+            }
+            let mut a = jm.transpose() * &jm;
+            for k in 0..comp.len() {
+                a[(k, k)] = a[(k, k)] * (1.0 + INITIAL_DAMPING) + f64::MIN_POSITIVE;
+            }
+            let g = -(jm.transpose() * &rv);
+            let Some(d) = a.cholesky().map(|ch| ch.solve(&g)) else {
+                break;
+            };
+            let mut t2 = t.clone();
+            for (col, &j) in comp.iter().enumerate() {
+                t2[j] = (t[j] + d[col]).clamp(lo[j], hi[j]);
+            }
+            let Some((t3, r3, _, _)) = profiled(t2, runner, &mut *eval) else {
+                break;
+            };
+            let s3 = r3.norm_squared();
+            if !(s3 < s) {
+                break;
+            }
+            (t, rv, s) = (t3, r3, s3);
+        }
+        Some((t, s))
+    };
     // The likelihood-ratio threshold of the 95 % interval on the training SSR.
     let threshold = tq * tq * s2;
     let mut parameters = BTreeMap::new();
@@ -1996,6 +2048,54 @@ fn fit_candidate(
                 if sg - ssr < threshold {
                     lo_x = lo_x.min(xg);
                     hi_x = hi_x.max(xg);
+                }
+            }
+            // The linearised path and the slices both hold the companions on a straight line
+            // or at the optimum; where the parameters trade along a bent ridge (a slip curve's
+            // stiffness against its shape) both climb out of it and end short. The profile
+            // itself, with the companions refitted at each point, walks on from each end.
+            if c.kind == "effect" && np >= 2 {
+                let grid = scan_grid(p.lo, p.hi, SCAN_POINTS);
+                for sign in [-1.0, 1.0] {
+                    let edge = if sign < 0.0 { lo_x } else { hi_x };
+                    let mut beyond: Vec<f64> = grid
+                        .iter()
+                        .copied()
+                        .filter(|&xg| sign * (xg - edge) > 0.0)
+                        .collect();
+                    if sign < 0.0 {
+                        beyond.reverse();
+                    }
+                    let mut ridge: Vec<Vec<f64>> = vec![th.clone()];
+                    let reach = profile_walk(edge, &beyond, threshold, |xg| {
+                        let mut t = slice_point(ridge.last().unwrap(), i, xg);
+                        // The companions' start: along the ridge walked so far, or along the
+                        // linearised path from the optimum.
+                        let (a, b) = match ridge.len() {
+                            1 => (&th, None),
+                            n => (&ridge[n - 1], Some(&ridge[n - 2])),
+                        };
+                        for j in (0..np).filter(|&j| j != i) {
+                            let slope = match b {
+                                Some(b) if a[i] != b[i] => (a[j] - b[j]) / (a[i] - b[i]),
+                                Some(_) => 0.0,
+                                None => dir[j],
+                            };
+                            t[j] = (a[j] + (t[i] - a[i]) * slope).clamp(lo[j], hi[j]);
+                        }
+                        refit_companions(t, i, ssr + threshold, runner, &mut eval).map_or(
+                            f64::INFINITY,
+                            |(t, s)| {
+                                ridge.push(t);
+                                s - ssr
+                            },
+                        )
+                    });
+                    if sign < 0.0 {
+                        lo_x = lo_x.min(reach);
+                    } else {
+                        hi_x = hi_x.max(reach);
+                    }
                 }
             }
         }
@@ -2151,6 +2251,38 @@ fn fit_candidate(
         heldout: pb.heldout_values(&rfull, mask),
         residual: null_residual.is_none().then_some(rfull),
     })
+}
+
+/// How far beyond `edge` the profile stays within `threshold`: `rise(x)` at the grid points
+/// `beyond` (in walking order, away from the edge) until one rises to it; then two bisections
+/// between the last point inside and the first outside. The edge itself when the first point is
+/// already outside: the interval found before stands.
+fn profile_walk(
+    edge: f64,
+    beyond: &[f64],
+    threshold: f64,
+    mut rise: impl FnMut(f64) -> f64,
+) -> f64 {
+    let mut inside = edge;
+    for &x in beyond {
+        if rise(x) < threshold {
+            inside = x;
+            continue;
+        }
+        if inside != edge {
+            let mut out = x;
+            for _ in 0..2 {
+                let mid = 0.5 * (inside + out);
+                if rise(mid) < threshold {
+                    inside = mid;
+                } else {
+                    out = mid;
+                }
+            }
+        }
+        break;
+    }
+    inside
 }
 
 /// How far along a profile path the training SSR rises by less than `threshold`: `rise(a)`
@@ -3672,6 +3804,29 @@ mod tests {
         let e = scan_grid(0.0, 0.3, 4);
         assert!((e[1] - 0.1).abs() < 1e-12 && (e[3] - 0.3).abs() < 1e-12);
         assert!(scan_grid(0.0, f64::INFINITY, 12).is_empty());
+    }
+
+    #[test]
+    fn profile_walk_follows_the_profile_past_the_edge_and_stops_where_it_rises() {
+        let rise = |x: f64| x * x;
+        // The first point beyond already rises past the threshold: the edge stands, and
+        // no bisection is spent on it.
+        let mut calls = 0;
+        let w = profile_walk(1.0, &[2.5, 3.0], 4.0, |x| {
+            calls += 1;
+            rise(x)
+        });
+        assert_eq!((w, calls), (1.0, 1));
+        // Inside at 1.5, out at 2.5: bisected to 1.75 (2.0 rises by exactly 4: outside).
+        assert_eq!(profile_walk(1.0, &[1.5, 2.5, 3.5], 4.0, rise), 1.75);
+        // Walking down, the same.
+        assert_eq!(profile_walk(-1.0, &[-1.5, -2.5], 4.0, rise), -1.75);
+        // Inside all the way: the last point (the range's end).
+        assert_eq!(profile_walk(0.0, &[0.5, 1.0, 1.5], 4.0, rise), 1.5);
+        // A failed point (NaN) counts as outside: 1.0 stops the walk, 0.75 fails, 0.625 holds.
+        let failing = |x: f64| if x > 0.7 { f64::NAN } else { 0.0 };
+        assert_eq!(profile_walk(0.0, &[0.5, 1.0], 4.0, failing), 0.625);
+        assert_eq!(profile_walk(0.0, &[], 4.0, rise), 0.0);
     }
 
     #[test]
