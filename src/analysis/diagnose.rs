@@ -1346,6 +1346,7 @@ type Point = Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
 type FitSlot = Option<Result<(FitOut, usize), String>>;
 
 /// Where a local search stands: the point, its evaluation and the damping.
+#[derive(Clone)]
 struct Search {
     th: Vec<f64>,
     rv: DVector<f64>,
@@ -1874,6 +1875,9 @@ fn fit_candidate(
     // The slices of the last valley check (one per parameter, from the final optimum): the
     // intervals below reuse them.
     let mut slices: Vec<Vec<(f64, f64)>> = Vec::new();
+    // The optimum a valley hop left, to return to if the hop's search ends higher.
+    type Left = (Search, Vec<f64>, Vec<Vec<Vec<f64>>>, Vec<Vec<(f64, f64)>>);
+    let mut left: Option<Left> = None;
     for hop in 0..=MAX_VALLEY_HOPS {
         if let Some(mut other) = plain_start.take() {
             // Both starts from the same nominal mismatches and their sensitivities.
@@ -1888,6 +1892,19 @@ fn fit_candidate(
             }
         } else {
             local_search(&mut cur, &mut iterations, runner, &mut eval);
+        }
+        // A hop's search can end above the optimum it left (its re-centred mismatches, run for
+        // real, can undo what the linearised ones promised at the slice's point): back to
+        // that optimum, with its mismatch base, sensitivities and slices.
+        if let Some((k, kb, ks, ksl)) = left.take() {
+            if !(cur.ssr < k.ssr) {
+                cur = k;
+                *base.borrow_mut() = kb;
+                *sens.borrow_mut() = ks;
+                slices = ksl;
+                hops -= 1;
+                break;
+            }
         }
         // Several valleys (an RC branch whose resistance went to zero leaves its capacitance
         // without a gradient; an aliased half-shaft mode): a slice across each parameter's whole
@@ -1915,6 +1932,12 @@ fn fit_candidate(
         if hop == MAX_VALLEY_HOPS {
             break;
         }
+        left = Some((
+            cur.clone(),
+            base.borrow().clone(),
+            sens.borrow().clone(),
+            slices.clone(),
+        ));
         match profiled(slice_point(&cur.th, i, xg), runner, &mut eval) {
             Some((t, r2, rf2, s2)) => {
                 cur.ssr = r2.norm_squared();

@@ -8,12 +8,12 @@ use serde::{Deserialize, Serialize};
 /// the traction model's, so the curve peaks at the friction limit) with the slip
 /// `s = (w r - v) / max(|v|, |w r|)`.
 ///
-/// Quasi-static: a rolling axle turns at the slip that transmits its tyre force of the previous
-/// internal step, `w r = v / (1 - s)` under drive and `v (1 + s)` under braking, with the slip
-/// held over the step (the inertia of the slip's own change is neglected; the kinetic energy
-/// it moves when the slip changes is booked with the slip loss, so the ledger still closes). A
-/// wheel-speed degree of freedom like the lone body's would need an implicit integrator: the
-/// slip settles in about `J v / (r^2 mu W B C)`, well under a millisecond for the rear wheels.
+/// A rolling axle turns at `w r = v / (1 - s)` under drive and `v (1 + s)` under braking, with
+/// the slip held over an internal step; after each step the slip relaxes toward the steady slip
+/// of the step's tyre force with the axle's own time constant `J v / (g r^2 k)`
+/// ([`SlipCurve::relaxed_slip`]: some milliseconds at speed, against the 1 ms step). The
+/// inertia of the slip's own change is left out of the step's dynamics; the kinetic energy it
+/// moves is booked with the slip loss, so the ledger still closes.
 /// At standstill the quasi-static slip speed goes to zero with the speed (the curve's floor of
 /// 1 m/s below which a real tyre creeps is not modelled). Beyond the peak the ParallelHev's axle
 /// slides at the friction limit, as without the effect; the bus's driven axle, rigidly geared
@@ -66,6 +66,53 @@ impl SlipCurve {
             return peak.copysign(force_n);
         }
         ((ratio.asin() / self.shape_c).tan() / self.stiffness_b).clamp(-peak, peak)
+    }
+
+    /// The force the curve transmits at slip `s` on normal load `normal_n`, friction `mu`.
+    pub fn force_n(&self, s: f64, normal_n: f64, mu: f64) -> f64 {
+        mu * normal_n * (self.shape_c * (self.stiffness_b * s).atan()).sin()
+    }
+
+    /// The slip after `h` seconds, from `s_old` toward the steady slip `s_steady` of the axle's
+    /// force. An axle of inertia `inertia_kg_m2` (wheel-referred: everything that turns with
+    /// the wheels) reaches a new slip by changing its speed against the tyre force: with the
+    /// curve's slope `k` (the secant between the two slips) and `ds/dt = g r w' / v`
+    /// (`g = (1 - |s|)^2` when the axle drives, 1 when it brakes), `J w' = -r k ds` relaxes the
+    /// slip with the time constant `tau = J |v| / (g r^2 k)`. The exponential over the step is
+    /// exact for that linear relaxation and stable for any step: taking the steady slip of the
+    /// previous step's force at once, as the quasi-static slip did, is a fixed-point iteration
+    /// that oscillates from step to step when tau exceeds about half a step (a clutch
+    /// slipping at near zero speed flipped the front tyre force, and the slip with it, every
+    /// millisecond). A flat secant (slips beyond the peak region) keeps the slip; an unloaded
+    /// or stationary axle, whose tau is zero, takes the steady slip.
+    #[allow(clippy::too_many_arguments)]
+    pub fn relaxed_slip(
+        &self,
+        s_old: f64,
+        s_steady: f64,
+        normal_n: f64,
+        mu: f64,
+        inertia_kg_m2: f64,
+        radius_m: f64,
+        speed_m_s: f64,
+        h: f64,
+    ) -> f64 {
+        let ds = s_steady - s_old;
+        if ds == 0.0 || !(mu * normal_n > 0.0) {
+            return s_steady;
+        }
+        let k =
+            ((self.force_n(s_steady, normal_n, mu) - self.force_n(s_old, normal_n, mu)) / ds).abs();
+        let g = if s_steady * speed_m_s > 0.0 {
+            (1.0 - s_steady.abs()).powi(2)
+        } else {
+            1.0
+        };
+        let tau = inertia_kg_m2 * speed_m_s.abs() / (g * radius_m * radius_m * k);
+        if tau.is_nan() || tau <= 0.0 {
+            return s_steady;
+        }
+        s_steady - ds * (-h / tau).exp()
     }
 }
 

@@ -696,6 +696,46 @@ impl ParallelHevPlant {
         )
     }
 
+    /// Effect tyre_slip: the rolling axles' slips after a sub-step of `h`, each relaxed toward
+    /// the steady slip of its tyre force in `sol` with the inertia that turns with its wheels
+    /// (the front: the driveline, and the engine when the clutch is locked; with compliance
+    /// the wheels alone, the shafts carry the rest).
+    fn relaxed_slips(&self, sol: &TractionSolution, h: f64) -> (f64, f64) {
+        let Some(c) = &self.params.effects.tyre_slip else {
+            return (0.0, 0.0);
+        };
+        let (sf, sr) = self.steady_slips(sol);
+        let mu = self.params.traction.friction_coefficient;
+        let (r, v) = (self.r(), self.state.vehicle_speed_m_s);
+        let gear = self.gear();
+        let jf = if self.params.effects.compliance.is_some() {
+            self.front_wheel_side_inertia()
+        } else {
+            self.front_inertia(gear, self.state.clutch_locked && gear != 0)
+        };
+        let fx = &self.state.fx;
+        let front = if self.state.front_sliding {
+            sf
+        } else {
+            c.relaxed_slip(fx.front_tyre_slip, sf, sol.front_normal_n, mu, jf, r, v, h)
+        };
+        let rear = if self.state.rear_sliding {
+            sr
+        } else {
+            c.relaxed_slip(
+                fx.rear_tyre_slip,
+                sr,
+                sol.rear_normal_n,
+                mu,
+                self.rear_inertia(),
+                r,
+                v,
+                h,
+            )
+        };
+        (front, rear)
+    }
+
     /// Effect tyre_slip: set the rolling axles' slips. The wheels (and an engine locked to
     /// rigid half-shafts) change speed with them; the kinetic energy that moves is booked with
     /// the slip loss (the quasi-static slip neglects the torque that would change it).
@@ -1457,6 +1497,14 @@ impl ParallelHevPlant {
             self.relock_axle(false);
             self.state.energy.tyre_slip_loss_j += before - self.kinetic_energy_j();
         }
+        // The tyre slips move the front driveline's speed (and a locked engine's) with them:
+        // set before the clutch's lock-up test, so that a slip speed the new tyre slip carries
+        // across zero is caught there (set after it, a clutch slipping near zero speed saw the
+        // sign flip only between steps, never locked, and its torque reversed every step).
+        if slip_on {
+            let (sf, sr) = self.relaxed_slips(&sol, h);
+            self.set_tyre_slips(sf, sr);
+        }
         if gear != 0 && !locked && cap > 0.0 {
             let wd_now = self.driveline_speed(compliant);
             let slip0 = we0 - n_fd * wd0;
@@ -1480,11 +1528,6 @@ impl ParallelHevPlant {
                 self.lock_clutch(gear);
                 self.state.energy.clutch_loss_j += before - self.kinetic_energy_j();
             }
-        }
-
-        if slip_on {
-            let (sf, sr) = self.steady_slips(&sol);
-            self.set_tyre_slips(sf, sr);
         }
 
         // Signals: the acceleration for the next sub-step's weight transfer, the rest only

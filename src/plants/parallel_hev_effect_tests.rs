@@ -672,3 +672,85 @@ fn tyre_slip_raises_the_engine_speed_by_the_front_slip_in_gear() {
     assert!((o.engine_speed_rad_s / expect - 1.0).abs() < 1e-12);
     assert!((o.front_wheel_speed_rad_s * r / v - 1.0 / (1.0 - o.front_tyre_slip)).abs() < 1e-12);
 }
+
+/// Internal steps where the front slip moved back and forth by more than `threshold` in the
+/// two steps before (a period-2 oscillation), over the 260 s test profile of the hybrid stepped
+/// at 1 ms, so that every internal step is seen; steps next to a clutch lock-up (which takes
+/// the slips out by design) are not counted. The count and the largest swing counted.
+fn front_slip_flips(curve: SlipCurve, threshold: f64) -> (usize, f64) {
+    let params = with_effects(
+        hybrid_params(),
+        PlantEffects {
+            tyre_slip: Some(curve),
+            ..Default::default()
+        },
+    );
+    let mut plant = ParallelHevPlant::new(params).unwrap();
+    let mut d = Driver {
+        integral: 0.0,
+        gear: 0,
+    };
+    let dt = 1e-3;
+    let (mut s1, mut s2) = (0.0, 0.0);
+    let (mut l1, mut l2) = (false, false);
+    let (mut flips, mut largest) = (0, 0.0f64);
+    for k in 0..260_000 {
+        let inp = d.inputs(&plant, k as f64 * dt, dt);
+        plant.step(&inp, dt).unwrap();
+        let o = plant.outputs();
+        let (s, l) = (o.front_tyre_slip, o.clutch_locked);
+        let (d1, d0) = (s - s1, s1 - s2);
+        let swing = d1.abs().min(d0.abs());
+        if d1 * d0 < 0.0 && swing > threshold && l == l1 && l1 == l2 {
+            flips += 1;
+            largest = largest.max(swing);
+        }
+        (s2, s1, l2, l1) = (s1, s, l1, l);
+    }
+    (flips, largest)
+}
+
+#[test]
+fn tyre_slip_relaxes_without_chattering_through_clutch_engagements_on_a_soft_curve() {
+    // A soft, flat curve (B 4.5, C 1.3) on the hybrid's test profile. Taking the steady slip
+    // of the previous step's force at once, and setting it after the clutch's lock-up test,
+    // made the front slip swing back and forth every millisecond while a clutch slipped near
+    // zero speed (the clutch torque's sign followed the wheel speed the slip set, the tyre
+    // force followed the clutch torque): 4313 such steps here, swings up to 0.84. Relaxed with
+    // the axle's time constant, and set before the lock-up test, 111 steps are left, all
+    // below 0.01 (a clutch opening at a shift with the engine's torque near its capacity).
+    let (flips, largest) = front_slip_flips(slip_curve(4.5, 1.3), 0.02);
+    assert_eq!(flips, 0, "largest back-and-forth {largest}");
+    let (small, largest) = front_slip_flips(slip_curve(4.5, 1.3), 2e-3);
+    assert!(
+        small < 400 && largest < 0.02,
+        "{small} swings, up to {largest}"
+    );
+}
+
+#[test]
+fn relaxed_slip_follows_the_axle_time_constant() {
+    let c = slip_curve(10.0, 1.65);
+    let (w, mu, j, r, v, h) = (4000.0, 0.9, 2.0, 0.3, 10.0, 1e-3);
+    let (s0, s1) = (0.01, 0.02);
+    // By hand: the secant slope of F = mu W sin(C atan(B s)) between the two slips, the
+    // drive factor (1 - s)^2, tau = J v / (g r^2 k).
+    let f = |s: f64| mu * w * (1.65 * (10.0 * s).atan()).sin();
+    let k = (f(s1) - f(s0)) / (s1 - s0);
+    let tau = j * v / ((1.0 - s1) * (1.0 - s1) * r * r * k);
+    let expect = s1 - (s1 - s0) * (-h / tau).exp();
+    let got = c.relaxed_slip(s0, s1, w, mu, j, r, v, h);
+    assert!((got - expect).abs() < 1e-15, "{got} vs {expect}");
+    assert!(got > s0 && got < s1);
+    // Braking (slip against the speed): no drive factor.
+    let tau_b = j * v / (r * r * k);
+    let expect_b = -s1 + (s1 - s0) * (-h / tau_b).exp();
+    assert!((c.relaxed_slip(-s0, -s1, w, mu, j, r, v, h) - expect_b).abs() < 1e-15);
+    // A stationary or unloaded axle takes the steady slip; so does an unchanged one.
+    assert_eq!(c.relaxed_slip(s0, s1, w, mu, j, r, 0.0, h), s1);
+    assert_eq!(c.relaxed_slip(s0, s1, 0.0, mu, j, r, v, h), s1);
+    assert_eq!(c.relaxed_slip(s1, s1, w, mu, j, r, v, h), s1);
+    // A long step settles; a heavy axle barely moves.
+    assert!((c.relaxed_slip(s0, s1, w, mu, j, r, v, 10.0) - s1).abs() < 1e-12);
+    assert!((c.relaxed_slip(s0, s1, w, mu, 1e6, r, v, h) - s0).abs() < 1e-6);
+}
