@@ -1897,7 +1897,7 @@ fn fit_candidate(
         // real, can undo what the linearised ones promised at the slice's point): back to
         // that optimum, with its mismatch base, sensitivities and slices.
         if let Some((k, kb, ks, ksl)) = left.take() {
-            if !(cur.ssr < k.ssr) {
+            if cur.ssr.partial_cmp(&k.ssr) != Some(std::cmp::Ordering::Less) {
                 cur = k;
                 *base.borrow_mut() = kb;
                 *sens.borrow_mut() = ks;
@@ -2032,7 +2032,7 @@ fn fit_candidate(
                 break;
             };
             let s3 = r3.norm_squared();
-            if !(s3 < s) {
+            if s3.partial_cmp(&s) != Some(std::cmp::Ordering::Less) {
                 break;
             }
             (t, rv, s) = (t3, r3, s3);

@@ -98,7 +98,8 @@ impl SlipCurve {
         h: f64,
     ) -> f64 {
         let ds = s_steady - s_old;
-        if ds == 0.0 || !(mu * normal_n > 0.0) {
+        let limit = mu * normal_n;
+        if ds == 0.0 || limit.is_nan() || limit <= 0.0 {
             return s_steady;
         }
         let k =
