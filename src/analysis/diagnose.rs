@@ -73,8 +73,8 @@
 //! slices are greedy, one parameter after the other, and can lead away from a valley where the
 //! parameters must move together); the lower optimum goes on. After it, every effect is
 //! sliced again through the optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`]
-//! restarts the local search there (at most [`MAX_VALLEY_HOPS`] times); the last slices widen
-//! the intervals. Every point
+//! restarts the local search there (at most [`MAX_VALLEY_HOPS`] times; a hop whose search ends
+//! above the optimum it left goes back to it); the last slices widen the intervals. Every point
 //! of a slice (and the start itself) is judged with its own best lags and mismatches (line
 //! searches and a linear least-squares solve, no extra simulation): judged with the start's,
 //! a polarisation voltage that the null had mimicked by a 0.6 s lag on the voltage sensor
@@ -106,7 +106,10 @@
 //! training SSR rises by the likelihood-ratio threshold t^2 s^2 (see [`profile_reach`]). A
 //! purely quadratic SSR gives back the linearised interval; a valley bent by an unidentifiable
 //! companion parameter (shaft damping next to a stiffness the data barely see) gives the
-//! wider interval it deserves.
+//! wider interval it deserves. For an effect with several parameters, each end then walks on
+//! over the slice grid beyond it with the other parameters refitted at each point (the
+//! profile itself, continued along the ridge walked so far; see [`profile_walk`]): the
+//! linearised path and the fixed-companion slices both climb out of a bent ridge.
 //!
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
