@@ -1021,6 +1021,10 @@ pub const MAX_MISMATCH_PASSES: usize = 5;
 /// one differ by at most this (noise variances: half a white-noise sample).
 pub const RECENTRE_TOLERANCE: f64 = 0.5;
 
+/// The first step of the line searches that refit an effect's other parameters along a
+/// profile (in the fit's coordinates: a fraction of each parameter's nominal value).
+pub const COMPANION_STEP: f64 = 0.05;
+
 /// Points of the slice scan over an effect parameter's range (see the intervals in
 /// `fit_candidate`).
 pub const SCAN_POINTS: usize = 32;
@@ -1991,54 +1995,68 @@ fn fit_candidate(
     };
     let cov_stat = jtj_inv.map(|inv| inv * s2);
     // A point with the companions of parameter `i` (the candidate's other parameters)
-    // refitted: Gauss-Newton on them, at most two steps, each kept only when it lowers the
-    // profiled SSR, and none once the SSR is below `enough`. The point and its SSR.
+    // refitted, one after the other, each by parabolic line searches on the profiled SSR:
+    // three points [`COMPANION_STEP`] apart, then the parabola's vertex, the step quartered
+    // when the best point is inside and doubled when it is an end; three rounds, none once the
+    // SSR is below `enough`. (Gauss-Newton steps from millisecond secants under-stepped across
+    // a slip curve's steep ridge, whose residual is rough at that scale: from 20 % off the
+    // ridge, two steps left the SSR 645 above its floor; the ridge itself was within 28.)
+    // The point and its SSR.
     let refit_companions = |t: Vec<f64>,
                             i: usize,
                             enough: f64,
                             runner: &mut Runner,
                             eval: &mut dyn FnMut(&[f64], &mut Runner) -> Eval|
      -> Option<(Vec<f64>, f64)> {
-        let (mut t, mut rv, _, _) = profiled(t, runner, &mut *eval)?;
+        let (mut t, rv, _, _) = profiled(t, runner, &mut *eval)?;
         let mut s = rv.norm_squared();
-        let comp: Vec<usize> = (0..np).filter(|&j| j != i).collect();
-        for _ in 0..2 {
-            if s < enough {
-                break;
-            }
-            let mut jm = DMatrix::zeros(rv.len(), comp.len());
-            for (col, &j) in comp.iter().enumerate() {
-                let h = if t[j] + fd <= hi[j] { fd } else { -fd };
-                let mut t2 = t.clone();
-                t2[j] += h;
-                let Some((r2, _, _)) = eval(&t2, runner) else {
-                    return Some((t, s));
-                };
-                if r2.len() != rv.len() {
+        for j in (0..np).filter(|&j| j != i) {
+            let mut step = COMPANION_STEP;
+            for _ in 0..3 {
+                if s < enough {
                     return Some((t, s));
                 }
-                jm.set_column(col, &((r2 - &rv) / h));
+                let x0 = t[j];
+                let mut tried: Vec<(f64, Vec<f64>, f64)> = vec![(x0, t.clone(), s)];
+                for x in [(x0 - step).max(lo[j]), (x0 + step).min(hi[j])] {
+                    if x != x0 {
+                        let mut u = t.clone();
+                        u[j] = x;
+                        if let Some((u, r, _, _)) = profiled(u, runner, &mut *eval) {
+                            tried.push((x, u, r.norm_squared()));
+                        }
+                    }
+                }
+                if tried.len() == 3 {
+                    let ((xm, _, fm), (xp, _, fp)) = ((&tried[1]), (&tried[2]));
+                    let (dm, dp) = (x0 - xm, x0 - xp);
+                    let den = dm * (s - fp) - dp * (s - fm);
+                    let num = dm * dm * (s - fp) - dp * dp * (s - fm);
+                    // A minimum only where the three points curve upward.
+                    if den.abs() > 0.0 && (fm - s) * dp - (fp - s) * dm < 0.0 {
+                        let x = (x0 - 0.5 * num / den)
+                            .clamp(xm - 2.0 * step, xp + 2.0 * step)
+                            .clamp(lo[j], hi[j]);
+                        if x != x0 && x != *xm && x != *xp {
+                            let mut u = t.clone();
+                            u[j] = x;
+                            if let Some((u, r, _, _)) = profiled(u, runner, &mut *eval) {
+                                tried.push((x, u, r.norm_squared()));
+                            }
+                        }
+                    }
+                }
+                let best = tried
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| a.1 .2.total_cmp(&b.1 .2))
+                    .map(|(k, _)| k)
+                    .unwrap_or(0);
+                let at_end = best == 1 || best == 2;
+                let (_, u, su) = tried.swap_remove(best);
+                (t, s) = (u, su);
+                step = if at_end { 2.0 * step } else { 0.25 * step };
             }
-            let mut a = jm.transpose() * &jm;
-            for k in 0..comp.len() {
-                a[(k, k)] = a[(k, k)] * (1.0 + INITIAL_DAMPING) + f64::MIN_POSITIVE;
-            }
-            let g = -(jm.transpose() * &rv);
-            let Some(d) = a.cholesky().map(|ch| ch.solve(&g)) else {
-                break;
-            };
-            let mut t2 = t.clone();
-            for (col, &j) in comp.iter().enumerate() {
-                t2[j] = (t[j] + d[col]).clamp(lo[j], hi[j]);
-            }
-            let Some((t3, r3, _, _)) = profiled(t2, runner, &mut *eval) else {
-                break;
-            };
-            let s3 = r3.norm_squared();
-            if s3.partial_cmp(&s) != Some(std::cmp::Ordering::Less) {
-                break;
-            }
-            (t, rv, s) = (t3, r3, s3);
         }
         Some((t, s))
     };
