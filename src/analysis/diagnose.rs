@@ -2028,7 +2028,7 @@ fn fit_candidate(
                     }
                 }
                 if tried.len() == 3 {
-                    let ((xm, _, fm), (xp, _, fp)) = ((&tried[1]), (&tried[2]));
+                    let ((xm, _, fm), (xp, _, fp)) = (&tried[1], &tried[2]);
                     let (dm, dp) = (x0 - xm, x0 - xp);
                     let den = dm * (s - fp) - dp * (s - fm);
                     let num = dm * dm * (s - fp) - dp * dp * (s - fm);

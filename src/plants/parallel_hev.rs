@@ -673,38 +673,14 @@ impl ParallelHevPlant {
         }
     }
 
-    /// Effect tyre_slip: the slips the rolling axles turn at for the tyre forces of `sol`.
-    fn steady_slips(&self, sol: &TractionSolution) -> (f64, f64) {
-        let Some(c) = &self.params.effects.tyre_slip else {
-            return (0.0, 0.0);
-        };
-        let mu = self.params.traction.friction_coefficient;
-        let one = |sliding: bool, f: f64, w: f64| {
-            if sliding {
-                0.0
-            } else {
-                c.steady_slip(f, w, mu)
-            }
-        };
-        (
-            one(
-                self.state.front_sliding,
-                sol.front_force_n,
-                sol.front_normal_n,
-            ),
-            one(self.state.rear_sliding, sol.rear_force_n, sol.rear_normal_n),
-        )
-    }
-
     /// Effect tyre_slip: the rolling axles' slips after a sub-step of `h`, each relaxed toward
     /// the steady slip of its tyre force in `sol` with the inertia that turns with its wheels
     /// (the front: the driveline, and the engine when the clutch is locked; with compliance
-    /// the wheels alone, the shafts carry the rest).
+    /// the wheels alone, the shafts carry the rest). A sliding axle has none.
     fn relaxed_slips(&self, sol: &TractionSolution, h: f64) -> (f64, f64) {
         let Some(c) = &self.params.effects.tyre_slip else {
             return (0.0, 0.0);
         };
-        let (sf, sr) = self.steady_slips(sol);
         let mu = self.params.traction.friction_coefficient;
         let (r, v) = (self.r(), self.state.vehicle_speed_m_s);
         let gear = self.gear();
@@ -713,32 +689,36 @@ impl ParallelHevPlant {
         } else {
             self.front_inertia(gear, self.state.clutch_locked && gear != 0)
         };
+        let one = |sliding: bool, s_old: f64, force_n: f64, normal_n: f64, j: f64| {
+            if sliding {
+                0.0
+            } else {
+                let steady = c.steady_slip(force_n, normal_n, mu);
+                c.relaxed_slip(s_old, steady, normal_n, mu, j, r, v, h)
+            }
+        };
         let fx = &self.state.fx;
-        let front = if self.state.front_sliding {
-            sf
-        } else {
-            c.relaxed_slip(fx.front_tyre_slip, sf, sol.front_normal_n, mu, jf, r, v, h)
-        };
-        let rear = if self.state.rear_sliding {
-            sr
-        } else {
-            c.relaxed_slip(
+        (
+            one(
+                self.state.front_sliding,
+                fx.front_tyre_slip,
+                sol.front_force_n,
+                sol.front_normal_n,
+                jf,
+            ),
+            one(
+                self.state.rear_sliding,
                 fx.rear_tyre_slip,
-                sr,
+                sol.rear_force_n,
                 sol.rear_normal_n,
-                mu,
                 self.rear_inertia(),
-                r,
-                v,
-                h,
-            )
-        };
-        (front, rear)
+            ),
+        )
     }
 
     /// Effect tyre_slip: set the rolling axles' slips. The wheels (and an engine locked to
     /// rigid half-shafts) change speed with them; the kinetic energy that moves is booked with
-    /// the slip loss (the quasi-static slip neglects the torque that would change it).
+    /// the slip loss (the relaxation leaves the torque that would change it out of the step).
     fn set_tyre_slips(&mut self, front: f64, rear: f64) {
         let fx = &self.state.fx;
         if fx.front_tyre_slip == front && fx.rear_tyre_slip == rear {
