@@ -7,7 +7,7 @@
 //! The full sweep is `#[ignore]`d (release, minutes):
 //! `cargo test --release --test diagnose_sweep -- --ignored --nocapture`.
 
-use hevfmu::analysis::sweep::{sweep, table, EffectRow, SweepOptions};
+use hevfmu::analysis::sweep::{sweep, table, EffectRow, Hide, SweepOptions};
 mod common;
 use common::{system_ssd, vehicle_body_fmu, GRADE_TABLE, PHEV_SIGNALS};
 use std::path::PathBuf;
@@ -41,6 +41,7 @@ fn options(tag: &str, seeds: std::ops::Range<u64>, section: (f64, f64)) -> Sweep
         verbose: true,
         exclude_stops: Default::default(),
         replay: None,
+        hide: Hide::Effects,
     }
 }
 
@@ -124,6 +125,35 @@ fn one_seed_driveline_losses_meets_every_criterion() {
 #[ignore]
 fn sweep_vehicle_body_every_effect_10_seeds() {
     sweep_and_check(&sized(options("vb", 1000..1010, (0.0, 200.0))));
+}
+
+/// Mis-set parameters instead of missing effects: each parameter candidate of the
+/// VehicleBody's diagnosis (mass, rolling coefficients, drag area, inertias) 8-30 % off in the
+/// truth; expected are that parameter on top, the verdict "parameter" and every other
+/// criterion of the effect sweeps (`HEVFMU_SWEEP_EFFECTS` picks parameters by name).
+#[test]
+#[ignore]
+fn sweep_vehicle_body_every_parameter_5_seeds() {
+    let mut o = options("vb-param", 1100..1105, (0.0, 200.0));
+    o.hide = Hide::Parameters;
+    sweep_and_check(&sized(o));
+}
+
+/// The replayed ParallelHev plant with a mis-set parameter (see
+/// [`sweep_vehicle_body_every_parameter_5_seeds`]).
+#[test]
+#[ignore]
+fn sweep_parallel_hev_replayed_plant_every_parameter_3_seeds() {
+    let mut o = closed_loop_options(
+        "phev-replay-param",
+        2100..2103,
+        "hev12_iw",
+        &PHEV_SIGNALS,
+        None,
+    );
+    o.replay = Some("plant".into());
+    o.hide = Hide::Parameters;
+    sweep_and_check(&o);
 }
 
 /// The options of a closed-loop sweep of `system` on the hilly route, measuring `signals` of

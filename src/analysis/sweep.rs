@@ -13,9 +13,15 @@
 //! * an effect-free set with the same nominal configuration and seed (only sensors and the small
 //!   parameter mismatches of [`super::synth`]) measures the false-finding rate.
 //!
+//! With [`Hide::Parameters`] the sets hide a mis-set parameter instead: for each parameter
+//! candidate of the diagnosis (optionally filtered) the truth has that parameter at its nominal
+//! value times `exp(+-U(ln 1.08, ln 1.3))` ([`draw_mis_set`]: well beyond the +-2 % that every
+//! fit lets the other parameters move, within the candidate's fitted range), the model its
+//! nominal value; expected are that parameter on top and the verdict "parameter".
+//!
 //! # Criteria
-//! * ranked first: the top candidate of the ranking is the hidden effect; found: additionally
-//!   the verdict is "effect"; first or tied: ranked first, or among the candidates the held-out
+//! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
+//!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or among the candidates the held-out
 //!   data cannot tell from the top (`indistinguishable_from_top`, Vuong's test): a miss of
 //!   "ranked first" that is tied is one the data could not have decided, not a wrong call
 //!   (shown beside the criterion, never counted for it);
@@ -77,12 +83,27 @@ pub struct SweepOptions {
     /// component's FMU alone (`synth --replay`), and the diagnosis is of that FMU with the
     /// logged commands replayed; the effects are then named without the component.
     pub replay: Option<String>,
+    /// What the sets hide: an effect of the catalogue, or a mis-set parameter.
+    pub hide: Hide,
+}
+
+/// What a sweep's sets hide from the model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Hide {
+    /// A catalogue effect, switched off in the model (`effects` filters them).
+    #[default]
+    Effects,
+    /// A parameter candidate off its nominal value (`effects` filters them by name).
+    Parameters,
 }
 
 /// One measurement set with a hidden effect, and its clean twin.
 #[derive(Clone, Debug, Serialize)]
 pub struct SetResult {
+    /// The hidden effect or parameter, named as the ranking names it.
     pub effect: String,
+    /// "effect" or "parameter": the verdict a finding must give.
+    pub kind: String,
     pub seed: u64,
     pub truth: Vec<(String, f64)>,
     pub verdict: String,
@@ -142,6 +163,27 @@ fn effect_info(md: &ModelDescription, name: &str) -> Option<(String, Vec<String>
     Some((e.flag.clone(), ps))
 }
 
+/// A mis-set parameter's truth: `nominal` times or divided by `exp(U(ln 1.08, ln 1.3))`,
+/// clipped to `[lo, hi]` (when clipping lands within 5 % of the nominal, the other direction).
+pub fn draw_mis_set(rng: &mut Rng, nominal: f64, lo: f64, hi: f64) -> f64 {
+    let f = (1.08f64.ln() + rng.uniform() * (1.3f64.ln() - 1.08f64.ln())).exp();
+    let up = rng.uniform() < 0.5;
+    let pick = |up: bool| (if up { nominal * f } else { nominal / f }).clamp(lo, hi);
+    let x = pick(up);
+    if (x - nominal).abs() < 0.05 * nominal.abs() {
+        pick(!up)
+    } else {
+        x
+    }
+}
+
+/// The configuration `sets` of a system's component `prefix` (`plant.`), under its own names.
+fn component_sets(sets: &[(String, String)], prefix: &str) -> Vec<(String, String)> {
+    sets.iter()
+        .filter_map(|(k, v)| Some((k.strip_prefix(prefix)?.to_string(), v.clone())))
+        .collect()
+}
+
 /// A truth value away from the start value (see the module documentation).
 pub fn draw_away(rng: &mut Rng, start: f64, lo: f64, hi: f64) -> f64 {
     let f = (1.3f64.ln() + rng.uniform() * (2.0f64.ln() - 1.3f64.ln())).exp();
@@ -177,30 +219,46 @@ pub fn run_set(
         _ => (String::new(), effect),
     };
     let q = |n: &str| format!("{prefix}{n}");
-    let (flag, params) =
-        effect_info(md, bare).ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
-    // The model lacks the effect, whatever its default and the shared configuration say.
-    let mut sets = o.shared.clone();
-    sets.push((q(&flag), "false".into()));
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
-    let truth: Vec<(String, f64)> = params
-        .iter()
-        .filter_map(|p| {
-            let v = md.var(p)?;
-            let start: f64 = v.start.as_ref()?.trim().parse().ok()?;
-            let lo = v.min.unwrap_or(f64::NEG_INFINITY);
-            let hi = v.max.unwrap_or(f64::INFINITY);
-            Some((q(p), draw_away(&mut rng, start, lo, hi)))
-        })
-        .collect();
-    let spec = format!(
-        "{effect}={}",
-        truth
-            .iter()
-            .map(|(k, v)| format!("{}:{v}", &k[prefix.len()..]))
-            .collect::<Vec<_>>()
-            .join(",")
-    );
+    let mut sets = o.shared.clone();
+    let (kind, truth, effect_spec, params) = match o.hide {
+        Hide::Effects => {
+            let (flag, params) = effect_info(md, bare)
+                .ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
+            // The model lacks the effect, whatever its default and the shared configuration
+            // say.
+            sets.push((q(&flag), "false".into()));
+            let truth: Vec<(String, f64)> = params
+                .iter()
+                .filter_map(|p| {
+                    let v = md.var(p)?;
+                    let start: f64 = v.start.as_ref()?.trim().parse().ok()?;
+                    let lo = v.min.unwrap_or(f64::NEG_INFINITY);
+                    let hi = v.max.unwrap_or(f64::INFINITY);
+                    Some((q(p), draw_away(&mut rng, start, lo, hi)))
+                })
+                .collect();
+            let spec = format!(
+                "{effect}={}",
+                truth
+                    .iter()
+                    .map(|(k, v)| format!("{}:{v}", &k[prefix.len()..]))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            );
+            ("effect", truth, Some(spec), vec![])
+        }
+        Hide::Parameters => {
+            let c = super::diagnose::parameter_candidates(md, &component_sets(&sets, &prefix))
+                .into_iter()
+                .find(|c| c.name == bare)
+                .ok_or_else(|| format!("{effect} is not a parameter candidate"))?;
+            let x = draw_mis_set(&mut rng, c.nominal, c.lo, c.hi);
+            let truth = vec![(q(bare), x)];
+            let params = vec![(q(bare), format!("{x}"))];
+            ("parameter", truth, None, params)
+        }
+    };
     let tag = format!("{effect}-{seed}");
     let base = SynthOptions {
         fmu: o.fmu.clone(),
@@ -216,7 +274,8 @@ pub fn run_set(
     };
     let csv = o.dir.join(format!("{tag}.csv"));
     let s = synth(&SynthOptions {
-        effect: Some(spec),
+        effect: effect_spec,
+        params,
         out: csv.clone(),
         ..base.clone()
     })?;
@@ -347,6 +406,7 @@ pub fn run_set(
     let _ = std::fs::remove_file(&clean_csv);
     Ok(SetResult {
         effect: effect.to_string(),
+        kind: kind.to_string(),
         seed,
         truth,
         verdict: d.verdict.clone(),
@@ -372,18 +432,32 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
         .map_err(|e| format!("cannot create {}: {e}", o.dir.display()))?;
     // (effect as named in the diagnosis, the model description that declares it)
     let mut names: Vec<(String, ModelDescription)> = Vec::new();
+    // What a component hides: its catalogue's effects, or its parameter candidates as the
+    // shared configuration leaves them (components without a catalogue have none).
+    let hidden = |md: &ModelDescription, prefix: &str| -> Vec<String> {
+        match o.hide {
+            Hide::Effects => md.effects.iter().map(|e| e.name.clone()).collect(),
+            Hide::Parameters if md.effects.is_empty() => vec![],
+            Hide::Parameters => {
+                super::diagnose::parameter_candidates(md, &component_sets(&o.shared, prefix))
+                    .into_iter()
+                    .map(|c| c.name)
+                    .collect()
+            }
+        }
+    };
     match &o.system {
         None => {
             let md = super::compare::load_fmu(&o.fmu)?.fmu.md.clone();
-            for e in &md.effects {
-                names.push((e.name.clone(), md.clone()));
+            for n in hidden(&md, "") {
+                names.push((n, md.clone()));
             }
         }
         Some(p) => {
             let (_, mds) = super::compare::system_descriptions(p)?;
             for (c, md) in &mds {
-                for e in &md.effects {
-                    names.push((format!("{c}.{}", e.name), md.clone()));
+                for n in hidden(md, &format!("{c}.")) {
+                    names.push((format!("{c}.{n}"), md.clone()));
                 }
             }
         }
@@ -410,7 +484,7 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
             row.sets += 1;
             row.ranked_first += r.ranked_first as usize;
             row.tied_first += r.tied_first as usize;
-            row.found += (r.ranked_first && r.verdict == "effect") as usize;
+            row.found += (r.ranked_first && r.verdict == r.kind) as usize;
             row.clean_none += (r.clean_verdict == "none") as usize;
             row.invisible += r.affected.is_empty() as usize;
             row.apply_reduction_ok += r.apply_reduction_ok as usize;
@@ -575,6 +649,39 @@ mod tests {
             "{t}"
         );
         assert!(t.contains("| 83 % |"), "{t}");
+    }
+
+    #[test]
+    fn mis_set_parameters_are_off_by_8_to_30_percent_within_the_range() {
+        let mut rng = Rng::new(11);
+        let (mut up, mut down) = (0, 0);
+        for _ in 0..400 {
+            let x = draw_mis_set(&mut rng, 1000.0, 0.0, f64::INFINITY);
+            let f = if x > 1000.0 { x / 1000.0 } else { 1000.0 / x };
+            assert!((1.08 - 1e-9..=1.3 + 1e-9).contains(&f), "{x}");
+            if x > 1000.0 {
+                up += 1
+            } else {
+                down += 1
+            }
+            // A range that ends 2 % above the nominal: only downwards.
+            let y = draw_mis_set(&mut rng, 1000.0, 0.0, 1020.0);
+            assert!(y <= 1000.0 / 1.08 + 1e-9, "{y}");
+        }
+        assert!(up > 150 && down > 150, "{up} up, {down} down");
+    }
+
+    #[test]
+    fn component_sets_keep_the_components_own_names() {
+        let sets = vec![
+            ("plant.mass".to_string(), "1200".to_string()),
+            ("driver.cycle".to_string(), "udds".to_string()),
+        ];
+        assert_eq!(
+            component_sets(&sets, "plant."),
+            vec![("mass".to_string(), "1200".to_string())]
+        );
+        assert_eq!(component_sets(&sets, ""), sets);
     }
 
     #[test]
