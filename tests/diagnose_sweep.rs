@@ -121,6 +121,28 @@ fn one_seed_driveline_losses_meets_every_criterion() {
     check(&rows);
 }
 
+/// The same for a mis-set parameter: the mass, one seed, a 60 s section.
+#[test]
+fn one_seed_mis_set_mass_is_found_as_a_parameter() {
+    let mut o = options("vb-one-mass", 7..8, (0.0, 60.0));
+    o.hide = Hide::Parameters;
+    o.effects = Some(vec!["mass".into()]);
+    let (rows, sets) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    assert_eq!(sets.len(), 1);
+    let s = &sets[0];
+    assert_eq!((s.kind.as_str(), s.top.as_str()), ("parameter", "mass"));
+    assert_eq!(s.verdict, "parameter");
+    let truth = s.truth[0].1;
+    assert!(
+        (truth / 1130.0 - 1.0).abs() >= 0.07,
+        "the truth is mis-set by at least 8 %: {truth}"
+    );
+    assert_eq!(rows[0].found, 1);
+    check(&rows);
+}
+
 #[test]
 #[ignore]
 fn sweep_vehicle_body_every_effect_10_seeds() {
