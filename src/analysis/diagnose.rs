@@ -71,8 +71,8 @@
 //! start ([`SCAN_POINTS`] points, the lowest valleys refined, [`scan_valleys`]), and the local
 //! search starts from the best point and, when the slices moved it, from the start as well (the
 //! slices are greedy, one parameter after the other, and can lead away from a valley where the
-//! parameters must move together); the lower optimum goes on. After it, every effect is
-//! sliced again through the optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`]
+//! parameters must move together); the lower optimum goes on. After it, every candidate
+//! (effect or parameter) is sliced again through the optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`]
 //! restarts the local search there (at most [`MAX_VALLEY_HOPS`] times; a hop whose search ends
 //! above the optimum it left goes back to it); the last slices widen the intervals. Every point
 //! of a slice (and the start itself) is judged with its own best lags and mismatches (line
@@ -392,7 +392,7 @@ pub struct FitDetail {
     pub candidate: String,
     pub nominal: BTreeMap<String, f64>,
     pub iterations: usize,
-    /// Restarts of the local search from a lower valley found by the slices (effects only).
+    /// Restarts of the local search from a lower valley found by the slices.
     pub valley_hops: usize,
     pub simulations: usize,
     pub train_ssr_nominal: f64,
@@ -1028,7 +1028,7 @@ pub const COMPANION_STEP: f64 = 0.05;
 /// Points of the slice scan over an effect parameter's range (see the intervals in
 /// `fit_candidate`).
 pub const SCAN_POINTS: usize = 32;
-/// Restarts of an effect's local search from a lower valley of the slices through its optimum.
+/// Restarts of a candidate's local search from a lower valley of the slices through its optimum.
 pub const MAX_VALLEY_HOPS: usize = 2;
 /// The least SSR drop (in noise-variance units: one white-noise sample's worth) that makes a
 /// valley of the slices worth a restart; smaller differences are the local search's tolerance.
@@ -1916,10 +1916,10 @@ fn fit_candidate(
         // Several valleys (an RC branch whose resistance went to zero leaves its capacitance
         // without a gradient; an aliased half-shaft mode): a slice across each parameter's whole
         // range from the optimum. A point lower by more than one noise sample's worth restarts the
-        // local search there; otherwise the slices serve the intervals.
-        if c.kind != "effect" {
-            break;
-        }
+        // local search there; otherwise the slices serve the intervals. A parameter too: its
+        // local search can stall where the other parameters' mismatches, at their tolerance,
+        // stand in for it (a replayed drag coefficient 9 % high stopped at +1.2 % with the
+        // frontal area's mismatch at +2 %, three times the truth's SSR).
         slices = (0..np)
             .map(|i| {
                 let p = &c.params[i];
