@@ -136,8 +136,8 @@ fn one_seed_mis_set_mass_is_found_as_a_parameter() {
     assert_eq!(s.verdict, "parameter");
     let truth = s.truth[0].1;
     assert!(
-        (truth / 1130.0 - 1.0).abs() >= 0.07,
-        "the truth is mis-set by at least 8 %: {truth}"
+        (truth / 1130.0).max(1130.0 / truth) >= 1.08 - 1e-9,
+        "the truth is mis-set by a factor of at least 1.08: {truth}"
     );
     assert_eq!(rows[0].found, 1);
     check(&rows);

@@ -72,8 +72,8 @@
 //! search starts from the best point and, when the slices moved it, from the start as well (the
 //! slices are greedy, one parameter after the other, and can lead away from a valley where the
 //! parameters must move together); the lower optimum goes on. After it, every candidate
-//! (effect or parameter) is sliced again through the optimum, and a point lower by more than [`VALLEY_HOP_MIN_DROP`]
-//! restarts the local search there (at most [`MAX_VALLEY_HOPS`] times; a hop whose search ends
+//! (effect or parameter) is sliced again through the optimum, and a point lower by more than
+//! [`VALLEY_HOP_MIN_DROP`] restarts the local search there (at most [`MAX_VALLEY_HOPS`] times; a hop whose search ends
 //! above the optimum it left goes back to it); the last slices widen the intervals. Every point
 //! of a slice (and the start itself) is judged with its own best lags and mismatches (line
 //! searches and a linear least-squares solve, no extra simulation): judged with the start's,
@@ -1025,7 +1025,7 @@ pub const RECENTRE_TOLERANCE: f64 = 0.5;
 /// profile (in the fit's coordinates: a fraction of each parameter's nominal value).
 pub const COMPANION_STEP: f64 = 0.05;
 
-/// Points of the slice scan over an effect parameter's range (see the intervals in
+/// Points of the slice scan over a candidate parameter's range (see the intervals in
 /// `fit_candidate`).
 pub const SCAN_POINTS: usize = 32;
 /// Restarts of a candidate's local search from a lower valley of the slices through its optimum.

@@ -21,8 +21,8 @@
 //!
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
-//!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or among the candidates the held-out
-//!   data cannot tell from the top (`indistinguishable_from_top`, Vuong's test): a miss of
+//!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or
+//!   among the candidates the held-out data cannot tell from the top (`indistinguishable_from_top`, Vuong's test): a miss of
 //!   "ranked first" that is tied is one the data could not have decided, not a wrong call
 //!   (shown beside the criterion, never counted for it);
 //! * none on clean sets: the verdict on the effect-free set is "none";
@@ -166,14 +166,29 @@ fn effect_info(md: &ModelDescription, name: &str) -> Option<(String, Vec<String>
 /// A mis-set parameter's truth: `nominal` times or divided by `exp(U(ln 1.08, ln 1.3))`,
 /// clipped to `[lo, hi]` (when clipping lands within 5 % of the nominal, the other direction).
 pub fn draw_mis_set(rng: &mut Rng, nominal: f64, lo: f64, hi: f64) -> f64 {
-    let f = (1.08f64.ln() + rng.uniform() * (1.3f64.ln() - 1.08f64.ln())).exp();
+    draw_factor_off(rng, nominal, lo, hi, (1.08, 1.3), 0.05)
+}
+
+/// `x` times or divided by a factor drawn log-uniformly in `factors`, up or down at random,
+/// clipped to `[lo, hi]`; when clipping lands within `min_off` (relative) of `x`, the other
+/// direction.
+fn draw_factor_off(
+    rng: &mut Rng,
+    x: f64,
+    lo: f64,
+    hi: f64,
+    factors: (f64, f64),
+    min_off: f64,
+) -> f64 {
+    let (a, b) = (factors.0.ln(), factors.1.ln());
+    let f = (a + rng.uniform() * (b - a)).exp();
     let up = rng.uniform() < 0.5;
-    let pick = |up: bool| (if up { nominal * f } else { nominal / f }).clamp(lo, hi);
-    let x = pick(up);
-    if (x - nominal).abs() < 0.05 * nominal.abs() {
+    let pick = |up: bool| (if up { x * f } else { x / f }).clamp(lo, hi);
+    let y = pick(up);
+    if (y - x).abs() < min_off * x.abs() {
         pick(!up)
     } else {
-        x
+        y
     }
 }
 
@@ -186,19 +201,14 @@ fn component_sets(sets: &[(String, String)], prefix: &str) -> Vec<(String, Strin
 
 /// A truth value away from the start value (see the module documentation).
 pub fn draw_away(rng: &mut Rng, start: f64, lo: f64, hi: f64) -> f64 {
-    let f = (1.3f64.ln() + rng.uniform() * (2.0f64.ln() - 1.3f64.ln())).exp();
-    let up = rng.uniform() < 0.5;
     if start == 0.0 {
+        // The factor and direction are drawn all the same, so the draws that follow do not
+        // depend on which branch was taken.
+        let _ = (rng.uniform(), rng.uniform());
         let (a, b) = (lo.max(0.0), if hi.is_finite() { hi } else { 1.0 });
         return a + (0.1 + 0.3 * rng.uniform()) * (b - a);
     }
-    let pick = |up: bool| (if up { start * f } else { start / f }).clamp(lo, hi);
-    let x = pick(up);
-    if (x - start).abs() < 0.1 * start.abs() {
-        pick(!up)
-    } else {
-        x
-    }
+    draw_factor_off(rng, start, lo, hi, (1.3, 2.0), 0.1)
 }
 
 fn is_acc(name: &str) -> bool {
