@@ -421,6 +421,14 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             d.indistinguishable_from_top.join(", ")
         );
     }
+    if !d.aliases_of_top.is_empty() {
+        println!(
+            "{} acts only in combination with {} (the same response on every sample): their \
+             order is arbitrary",
+            d.aliases_of_top.join(", "),
+            d.ranking[0].candidate
+        );
+    }
     if let Some(ap) = &d.apply {
         println!("applied {}:", ap.candidate);
         if let Some(m) = &ap.mismatches_refined {

@@ -574,6 +574,10 @@ pub struct Diagnosis {
     /// parameter). Empty on a "none" verdict.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub indistinguishable_from_top: Vec<String>,
+    /// Parameters that move every compared sample exactly as the top parameter does (see
+    /// [`ALIAS_TOLERANCE`]): only their combination is identifiable. Listed whatever the verdict.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub aliases_of_top: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub apply: Option<Applied>,
 }
@@ -1151,6 +1155,50 @@ fn finite_or_zero(x: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Largest relative difference of two parameters' mismatch sensitivities for them to count as
+/// aliases: a drag coefficient and a frontal area enter only as their product, and their secants
+/// agree to rounding (about 1e-12); two parameters that merely look alike on one record differ
+/// in the third digit.
+pub const ALIAS_TOLERANCE: f64 = 1e-6;
+
+/// Pairs of parameters whose small mismatches move every compared sample alike (`sens`: per
+/// parameter, per signal, per sample). The record constrains only a combination of such a
+/// pair, so no data of this kind can rank one above the other. A parameter that moves nothing
+/// is nobody's alias.
+fn aliased_pairs(params: &[FitParam], sens: &[Vec<Vec<f64>>]) -> Vec<(String, String)> {
+    let flat = |s: &Vec<Vec<f64>>| s.iter().flatten().copied().collect::<Vec<f64>>();
+    let flats: Vec<Vec<f64>> = sens.iter().map(flat).collect();
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut out = Vec::new();
+    for i in 0..flats.len().min(params.len()) {
+        for j in i + 1..flats.len().min(params.len()) {
+            let (a, b) = (&flats[i], &flats[j]);
+            let scale = norm(a).max(norm(b));
+            if a.len() != b.len() || scale <= 0.0 || norm(a) == 0.0 || norm(b) == 0.0 {
+                continue;
+            }
+            let diff = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+            if diff.sqrt() <= ALIAS_TOLERANCE * scale {
+                out.push((params[i].name.clone(), params[j].name.clone()));
+            }
+        }
+    }
+    out
+}
+
+/// The parameters aliased with `name` (see [`aliased_pairs`]).
+fn aliases_of<'a>(pairs: &'a [(String, String)], name: &'a str) -> impl Iterator<Item = &'a str> {
+    pairs.iter().filter_map(move |(a, b)| {
+        if a == name {
+            Some(b.as_str())
+        } else if b == name {
+            Some(a.as_str())
+        } else {
+            None
+        }
+    })
 }
 
 fn shift_by_mismatches(r: &mut [Vec<f64>], sens: &[Vec<Vec<f64>>], eta: &[f64]) {
@@ -2835,6 +2883,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         params: nuisance_params,
         sens,
     };
+    let aliases = aliased_pairs(&nuisance.params, &nuisance.sens);
     // The null: the nominal model with its small mismatches and sensor lags fitted.
     let null_spec = CandidateSpec {
         name: "nominal model within the parameter tolerance".into(),
@@ -3008,6 +3057,27 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             }
         }
     }
+    // Parameters that act only in combination with the top one: the order between them is
+    // arbitrary, so the diagnosis names them with it, whatever the verdict.
+    let aliases_of_top: Vec<String> = fits
+        .first()
+        .filter(|t| t.ranked.kind == "parameter")
+        .map(|t| {
+            aliases_of(&aliases, &t.ranked.candidate)
+                .map(str::to_string)
+                .collect()
+        })
+        .unwrap_or_default();
+    if let Some(top) = fits.first().filter(|_| !aliases_of_top.is_empty()) {
+        warnings.push(format!(
+            "{} moves every compared sample exactly as {} does (their sensitivities agree to \
+             {ALIAS_TOLERANCE:e} relative): the record constrains only their combination (a \
+             product such as drag coefficient x frontal area), so which of them is ranked \
+             first is arbitrary, and a fitted change of one is the same change of the other",
+            aliases_of_top.join(", "),
+            top.ranked.candidate
+        ));
+    }
     if let Some(hint) = fits
         .first()
         .and_then(|top| local_effect_hint(&verdict, top))
@@ -3055,6 +3125,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
         indistinguishable_from_top: indistinguishable,
+        aliases_of_top,
         apply: None,
     };
     let mut after = None;
@@ -3505,6 +3576,47 @@ mod tests {
         ];
         assert_eq!(same_physics_first(&other_top, same, |_| true), None);
         assert_eq!(same_physics_first(&[], same, |_| true), None);
+    }
+
+    #[test]
+    fn parameters_that_act_only_as_a_product_are_aliases_and_look_alikes_are_not() {
+        // Drag force 0.5 rho Cd A v^2 on a speed ramp: a relative change of Cd or of A moves
+        // it by the same amount, to rounding; the mass moves an acceleration, a third one
+        // nothing, a fourth is Cd's shape 0.1 % off.
+        let v: Vec<f64> = (0..200).map(|k| 0.1 * k as f64).collect();
+        let drag =
+            |cd: f64, a: f64| -> Vec<f64> { v.iter().map(|x| 0.6 * cd * a * x * x).collect() };
+        let secant = |f: &dyn Fn(f64) -> Vec<f64>| -> Vec<Vec<f64>> {
+            let (u, d) = (f(1.0 + MISMATCH_SECANT), f(1.0 - MISMATCH_SECANT));
+            vec![u
+                .iter()
+                .zip(&d)
+                .map(|(a, b)| (a - b) / (2.0 * MISMATCH_SECANT))
+                .collect()]
+        };
+        let s_cd = secant(&|k| drag(0.33 * k, 2.1));
+        let s_a = secant(&|k| drag(0.33, 2.1 * k));
+        let s_m = vec![v.iter().map(|x| 1.0 / (1.0 + x)).collect::<Vec<f64>>()];
+        let s_zero = vec![vec![0.0; v.len()]];
+        let s_near = vec![s_cd[0]
+            .iter()
+            .enumerate()
+            .map(|(k, x)| x * (1.0 + 1e-3 * (k % 2) as f64))
+            .collect()];
+        let p = |n: &str| FitParam {
+            name: n.into(),
+            unit: None,
+            nominal: 1.0,
+            lo: 0.5,
+            hi: 2.0,
+        };
+        let params = ["cd", "mass", "area", "dead", "dead2", "near"].map(p);
+        let sens = vec![s_cd, s_m, s_a, s_zero.clone(), s_zero, s_near];
+        let pairs = aliased_pairs(&params, &sens);
+        assert_eq!(pairs, [("cd".to_string(), "area".to_string())]);
+        assert_eq!(aliases_of(&pairs, "area").collect::<Vec<_>>(), ["cd"]);
+        assert_eq!(aliases_of(&pairs, "cd").collect::<Vec<_>>(), ["area"]);
+        assert_eq!(aliases_of(&pairs, "mass").count(), 0);
     }
 
     #[test]

@@ -22,9 +22,11 @@
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
 //!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or
-//!   among the candidates the held-out data cannot tell from the top (`indistinguishable_from_top`, Vuong's test): a miss of
-//!   "ranked first" that is tied is one the data could not have decided, not a wrong call
-//!   (shown beside the criterion, never counted for it);
+//!   among the candidates the held-out data cannot tell from the top (`indistinguishable_from_top`,
+//!   Vuong's test), or a parameter that acts only in combination with the top one
+//!   (`aliases_of_top`: a frontal area beside a drag coefficient): a miss of "ranked first" that
+//!   is tied is one the data could not have decided, not a wrong call (shown beside the
+//!   criterion, never counted for it);
 //! * none on clean sets: the verdict on the effect-free set is "none";
 //! * noise floor of a signal: the NRMSE of the measured signal against the truth run's own
 //!   noise-free output (sensor lag, noise and quantisation are all a perfect model cannot
@@ -109,7 +111,7 @@ pub struct SetResult {
     pub verdict: String,
     pub top: String,
     pub ranked_first: bool,
-    /// Ranked first, or indistinguishable from the top on the held-out data.
+    /// Ranked first, indistinguishable from the top on the held-out data, or its alias.
     pub tied_first: bool,
     /// (parameter, truth, fitted, ci_low, ci_high).
     pub estimates: Vec<(String, f64, f64, f64, f64)>,
@@ -342,7 +344,9 @@ pub fn run_set(
         .first()
         .map(|r| r.candidate.clone())
         .unwrap_or_default();
-    let tied_first = top == effect || d.indistinguishable_from_top.iter().any(|c| c == effect);
+    let tied_first = top == effect
+        || d.indistinguishable_from_top.iter().any(|c| c == effect)
+        || d.aliases_of_top.iter().any(|c| c == effect);
     let mut estimates = Vec::new();
     if let Some(r) = d.ranking.iter().find(|r| r.candidate == effect) {
         for (p, t) in &truth {

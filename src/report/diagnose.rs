@@ -237,11 +237,16 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
          least one noise &sigma;.</p>",
     );
     if let Some(top) = r.ranking.first() {
-        if !r.indistinguishable_from_top.is_empty() {
-            let others: Vec<String> = r
-                .indistinguishable_from_top
+        // Aliases have their own warning above: no record of these signals separates them.
+        let tied: Vec<&String> = r
+            .indistinguishable_from_top
+            .iter()
+            .filter(|n| !r.aliases_of_top.contains(n))
+            .collect();
+        if !tied.is_empty() {
+            let others: Vec<String> = tied
                 .iter()
-                .map(|n| {
+                .map(|&n| {
                     let z = d
                         .details
                         .iter()
