@@ -169,6 +169,10 @@ pub const PARAMETER_TABLE: &[(&str, &str)] = &[
     ("drag_coefficient", "aerodynamic drag coefficient"),
     ("frontal_area", "frontal area"),
     ("rolling_f*", "rolling-resistance coefficients"),
+    // The rolling radius moves with tyre wear, pressure and size: a few per cent is common,
+    // and it scales every wheel force and every speed a wheel or motor sensor reports.
+    ("wheel_radius", "rolling radius of the wheels"),
+    ("tyre_radius", "rolling radius of the tyres"),
     ("*inertia", "rotating inertia"),
     ("*efficiency*", "efficiencies"),
     ("*capacity*", "battery capacity"),
@@ -3651,7 +3655,12 @@ mod tests {
                 .collect()
         };
         let paper = names(&[]);
-        for p in ["drag_area", "rolling_f1", "rotating_inertia"] {
+        for p in [
+            "drag_area",
+            "rolling_f1",
+            "rotating_inertia",
+            "wheel_radius",
+        ] {
             assert!(paper.contains(&(p.into(), "parameter")), "{p}: {paper:?}");
         }
         assert!(!paper.iter().any(|(n, _)| n == "aero_drag"));
@@ -3665,6 +3674,32 @@ mod tests {
             for (i, a) in c.iter().enumerate() {
                 assert!(!c[i + 1..].iter().any(|b| b.0 == a.0), "{a:?} twice");
             }
+        }
+    }
+
+    #[test]
+    fn the_rolling_radius_is_a_candidate_of_every_plant_and_the_clutch_geometry_is_not() {
+        for (xml, radius) in [
+            (
+                include_str!("../../modelDescription/VehicleBody.xml"),
+                "wheel_radius",
+            ),
+            (
+                include_str!("../../modelDescription/ParallelHev.xml"),
+                "tyre_radius",
+            ),
+            (
+                include_str!("../../modelDescription/PowerSplitBus.xml"),
+                "wheel_radius",
+            ),
+        ] {
+            let md = crate::runner::fmu::parse_model_description(xml, "x.xml").unwrap();
+            let c = parameter_candidates(&md, &[]);
+            let r = c.iter().find(|p| p.name == radius).expect(radius);
+            assert!(r.lo < r.nominal && r.nominal < r.hi, "{r:?}");
+            assert!(!c
+                .iter()
+                .any(|p| p.name.starts_with("clutch_") && p.name.ends_with("_radius")));
         }
     }
 
