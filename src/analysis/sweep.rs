@@ -16,8 +16,11 @@
 //! With [`Hide::Parameters`] the sets hide a mis-set parameter instead: for each parameter
 //! candidate of the diagnosis (optionally filtered) the truth has that parameter at its nominal
 //! value times `exp(+-U(ln 1.08, ln 1.3))` ([`draw_mis_set`]: well beyond the +-2 % that every
-//! fit lets the other parameters move, within the candidate's fitted range), the model its
-//! nominal value; expected are that parameter on top and the verdict "parameter".
+//! fit lets the other parameters move, within the candidate's fitted range; drawn per seed and
+//! name, [`mis_set_truth`]), the model its nominal value; expected are that parameter on top
+//! and the verdict "parameter". (An effect's parameters are drawn from the seed's generator in
+//! catalogue order, so on one seed the first parameter of every effect is off by the same
+//! factor; over the seeds each effect's draws are independent.)
 //!
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
@@ -171,6 +174,16 @@ pub fn draw_mis_set(rng: &mut Rng, nominal: f64, lo: f64, hi: f64) -> f64 {
     draw_factor_off(rng, nominal, lo, hi, (1.08, 1.3), 0.05)
 }
 
+/// The truth of a mis-set parameter `name` on `seed` ([`draw_mis_set`]), from a generator of
+/// its own: every parameter of a seed gets its own factor and direction. (Until `draw_mis_set`
+/// drew from the seed's generator alone, so every parameter of a seed was off by the same
+/// factor: seed 1100 by 1/1.132, 1101 by 1.098, 2100 by 1.091.)
+pub fn mis_set_truth(seed: u64, name: &str, nominal: f64, lo: f64, hi: f64) -> f64 {
+    let mut rng =
+        Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED ^ super::synth::fnv1a(name));
+    draw_mis_set(&mut rng, nominal, lo, hi)
+}
+
 /// `x` times or divided by a factor drawn log-uniformly in `factors`, up or down at random,
 /// clipped to `[lo, hi]`; when clipping lands within `min_off` (relative) of `x`, the other
 /// direction.
@@ -265,7 +278,7 @@ pub fn run_set(
                 .into_iter()
                 .find(|c| c.name == bare)
                 .ok_or_else(|| format!("{effect} is not a parameter candidate"))?;
-            let x = draw_mis_set(&mut rng, c.nominal, c.lo, c.hi);
+            let x = mis_set_truth(seed, bare, c.nominal, c.lo, c.hi);
             let truth = vec![(q(bare), x)];
             let params = vec![(q(bare), format!("{x}"))];
             ("parameter", truth, None, params)
@@ -683,6 +696,33 @@ mod tests {
             assert!(y <= 1000.0 / 1.08 + 1e-9, "{y}");
         }
         assert!(up > 150 && down > 150, "{up} up, {down} down");
+    }
+
+    #[test]
+    fn each_parameter_of_a_seed_is_mis_set_by_a_factor_of_its_own() {
+        // Same nominal and range, one seed: the factors differ by parameter, repeat by name.
+        let names = [
+            "mass",
+            "drag_area",
+            "rolling_f0",
+            "rolling_f1",
+            "wheel_radius",
+            "rotating_inertia",
+        ];
+        let x: Vec<f64> = names
+            .iter()
+            .map(|n| mis_set_truth(1100, n, 1.0, 0.0, 10.0))
+            .collect();
+        for (i, a) in x.iter().enumerate() {
+            assert!(x[i + 1..].iter().all(|b| b != a), "{x:?}");
+            assert_eq!(*a, mis_set_truth(1100, names[i], 1.0, 0.0, 10.0));
+            assert_ne!(*a, mis_set_truth(1101, names[i], 1.0, 0.0, 10.0));
+        }
+        // Both directions over the seeds for one name.
+        let ups = (0..200)
+            .filter(|&s| mis_set_truth(s, "mass", 1.0, 0.0, 10.0) > 1.0)
+            .count();
+        assert!((60..140).contains(&ups), "{ups} of 200 up");
     }
 
     #[test]

@@ -808,11 +808,14 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
 /// from the seed and the name alone, so a parameter's mismatch does not change when the model
 /// gains or loses other candidates.
 fn mismatch_draw(seed: u64, name: &str) -> f64 {
-    // FNV-1a of the name.
-    let h = name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+    2.0 * Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5 ^ fnv1a(name)).uniform() - 1.0
+}
+
+/// FNV-1a hash of a name: seeds a draw of its own per variable.
+pub(crate) fn fnv1a(name: &str) -> u64 {
+    name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
         (h ^ b as u64).wrapping_mul(0x0100_0000_01B3)
-    });
-    2.0 * Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0xA5A5 ^ h).uniform() - 1.0
+    })
 }
 
 /// Whether a variable is discrete (an Integer or Boolean, or a Real of discrete variability:
