@@ -1172,19 +1172,30 @@ pub const ALIAS_TOLERANCE: f64 = 1e-6;
 /// pair, so no data of this kind can rank one above the other. A parameter that moves nothing
 /// is nobody's alias.
 fn aliased_pairs(params: &[FitParam], sens: &[Vec<Vec<f64>>]) -> Vec<(String, String)> {
-    let flat = |s: &Vec<Vec<f64>>| s.iter().flatten().copied().collect::<Vec<f64>>();
-    let flats: Vec<Vec<f64>> = sens.iter().map(flat).collect();
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    fn samples(s: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
+        s.iter().flatten().copied()
+    }
+    let norms: Vec<f64> = sens
+        .iter()
+        .map(|s| samples(s).map(|x| x * x).sum::<f64>().sqrt())
+        .collect();
+    let n = sens.len().min(params.len());
     let mut out = Vec::new();
-    for i in 0..flats.len().min(params.len()) {
-        for j in i + 1..flats.len().min(params.len()) {
-            let (a, b) = (&flats[i], &flats[j]);
-            let scale = norm(a).max(norm(b));
-            if a.len() != b.len() || scale <= 0.0 || norm(a) == 0.0 || norm(b) == 0.0 {
+    for i in 0..n {
+        for j in i + 1..n {
+            let same_shape = sens[i].len() == sens[j].len()
+                && sens[i]
+                    .iter()
+                    .zip(&sens[j])
+                    .all(|(a, b)| a.len() == b.len());
+            if !same_shape || norms[i] == 0.0 || norms[j] == 0.0 {
                 continue;
             }
-            let diff = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
-            if diff.sqrt() <= ALIAS_TOLERANCE * scale {
+            let diff: f64 = samples(&sens[i])
+                .zip(samples(&sens[j]))
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum();
+            if diff.sqrt() <= ALIAS_TOLERANCE * norms[i].max(norms[j]) {
                 out.push((params[i].name.clone(), params[j].name.clone()));
             }
         }
