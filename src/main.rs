@@ -386,7 +386,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     }
     let d = &out.diagnosis;
     println!("verdict: {}", d.verdict);
-    if let Some(basis) = hevfmu::analysis::diagnose::judged_where_acting(&out) {
+    if let Some(basis) = hevfmu::analysis::diagnose::verdict_basis(&out) {
         println!("  {basis}");
     }
     println!(

@@ -5,7 +5,7 @@
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
 use hevfmu::analysis::diagnose::{
-    diagnose, judged_where_acting, write_outputs, DiagnoseOptions, DiagnoseOutcome, Estimate,
+    diagnose, verdict_basis, write_outputs, DiagnoseOptions, DiagnoseOutcome, Estimate,
 };
 use hevfmu::analysis::lone::prepare;
 use hevfmu::analysis::metrics::signal_metrics;
@@ -328,10 +328,13 @@ fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_foun
     );
     assert!(d.material_where_acting, "{d:?}");
     assert_eq!(out.diagnosis.verdict, "effect");
-    let basis = judged_where_acting(&out).expect("the verdict says the window rule made it");
+    let basis = verdict_basis(&out).expect("the verdict says the window rule made it");
     // The window of the first seconds, where the engine runs (it ends at 14.3-14.4 s with the
     // set's small mismatches).
-    assert!(basis.contains("2.8-14."), "{basis}");
+    assert!(
+        basis.starts_with("judged where it acts") && basis.contains("2.8-14."),
+        "{basis}"
+    );
     assert_covers(
         &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
         truth_tau,
@@ -693,5 +696,74 @@ fn a_jittered_time_base_is_named_and_the_step_can_be_given() {
     .err()
     .unwrap();
     assert!(e.contains("--step -0.1"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A rolling radius 3.9 % long, in the replayed plant of the closed loop: it shows in the
+/// engine speed (the wheels turn slower for the same road speed) and little elsewhere, so over
+/// all six signals pooled it removes less than a noise sigma beyond the nominal model, and the
+/// pooled rule called it "none". Judged on the signal where it shows most it is a finding; its
+/// radius-free twin stays "none".
+#[test]
+fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
+    let dir = fresh_dir("radius");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let truth = 0.2987;
+    let record = |csv: &Path, params: Vec<(String, String)>| {
+        synth(&SynthOptions {
+            system: Some(ssd.clone()),
+            replay: Some("plant".into()),
+            params,
+            section: Some((0.0, 200.0)),
+            seed: 2106,
+            out: csv.to_path_buf(),
+            sets: vec![
+                ("plant.grade_table".into(), GRADE_TABLE.into()),
+                ("plant.effect_road_grade".into(), "true".into()),
+            ],
+            signals: PHEV_SIGNALS.map(String::from).to_vec(),
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let (long, clean) = (dir.join("long.csv"), dir.join("clean.csv"));
+    let s = record(
+        &long,
+        vec![("plant.tyre_radius".into(), format!("{truth}"))],
+    );
+    record(&clean, vec![]);
+    let note = s.truth.replay.as_ref().expect("the truth names the replay");
+    let fmu = ssd.parent().unwrap().join(&note.fmu);
+    let run = |csv: &Path| {
+        diagnose(&DiagnoseOptions {
+            fmu: fmu.clone(),
+            measurements: csv.to_path_buf(),
+            sets: note.sets.clone(),
+            candidates: vec!["tyre_radius".into()],
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let out = run(&long);
+    let d = &out.details[0];
+    assert_eq!(out.diagnosis.verdict, "parameter", "{d:?}");
+    assert!(d.significant, "{d:?}");
+    // What makes this the one-signal rule's case: pooled it is too small.
+    assert!(d.removed_beyond_tolerance_sigma < 1.0, "{d:?}");
+    let (signal, removed) = d
+        .removed_beyond_tolerance_sigma_by_signal
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap();
+    assert_eq!(signal, "engine_speed", "{d:?}");
+    assert!(*removed >= 1.0, "{d:?}");
+    let basis = verdict_basis(&out).expect("the verdict says the one-signal rule made it");
+    assert!(
+        basis.starts_with("judged on the signal where it shows most (engine_speed)"),
+        "{basis}"
+    );
+    assert_covers(&out.diagnosis.ranking[0].parameters["tyre_radius"], truth);
+    let twin = run(&clean);
+    assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -122,7 +122,10 @@
 //! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
 //! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
 //! [`MIN_REMOVED_SIGMA`] noise standard deviations RMS (below that the model already agrees
-//! within the noise), or, for an effect, a stricter version of the two on every sample inside its
+//! within the noise) on the signal where it removes most (each signal over its own held-out
+//! samples, in its own noise sigma: a rolling radius shows in the engine speed, and pooled over
+//! six signals its 1.36 sigmas there were 0.76), or, for an effect, a stricter version of the
+//! two on every sample inside its
 //! own acting windows (training and held out: how big a change is there is a question of size;
 //! the held-out test has already ruled out a fit to noise; see [`materiality`]); otherwise
 //! "none". The window rule is for effects that act in a small part of a long record: an engine
@@ -443,6 +446,9 @@ pub struct FitDetail {
     pub heldout_ssr_null: f64,
     /// RMS removed beyond the null, in noise sigmas.
     pub removed_beyond_tolerance_sigma: f64,
+    /// The same signal by signal, each over its own held-out samples and in its own noise
+    /// sigmas (the null of each signal: the null's run, or the nominal where that is better).
+    pub removed_beyond_tolerance_sigma_by_signal: BTreeMap<String, f64>,
     pub significant: bool,
     pub material: bool,
     /// The loss over every sample (no prior rows) of the judged real run.
@@ -1360,22 +1366,31 @@ impl Problem<'_> {
         v
     }
     fn ssr(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> (f64, usize) {
-        let mut s = 0.0;
-        let mut n = 0;
-        for (rs, ms) in r.iter().zip(mask) {
-            for (i, x) in rs.iter().enumerate() {
-                if ms[i] && self.train[i] == train {
-                    s += if x.is_finite() {
-                        let y = self.robust(*x);
-                        y * y
-                    } else {
-                        1e6
-                    };
-                    n += 1;
+        self.ssr_by_signal(r, mask, train)
+            .into_iter()
+            .fold((0.0, 0), |(s, n), (a, m)| (s + a, n + m))
+    }
+    /// [`Problem::ssr`] of each signal apart, in the signals' order.
+    fn ssr_by_signal(&self, r: &[Vec<f64>], mask: &[Vec<bool>], train: bool) -> Vec<(f64, usize)> {
+        r.iter()
+            .zip(mask)
+            .map(|(rs, ms)| {
+                let mut s = 0.0;
+                let mut n = 0;
+                for (i, x) in rs.iter().enumerate() {
+                    if ms[i] && self.train[i] == train {
+                        s += if x.is_finite() {
+                            let y = self.robust(*x);
+                            y * y
+                        } else {
+                            1e6
+                        };
+                        n += 1;
+                    }
                 }
-            }
-        }
-        (s, n)
+                (s, n)
+            })
+            .collect()
     }
     /// [`Problem::ssr`] over the training and the held-out samples together.
     fn ssr_every(&self, r: &[Vec<f64>], mask: &[Vec<bool>]) -> (f64, usize) {
@@ -2292,6 +2307,24 @@ fn fit_candidate(
         f64::NAN
     };
     let removed_where_acting_sigma = ((an_w - a1_w).max(0.0) / na_w.max(1) as f64).sqrt();
+    // What it removes beyond the null from each signal's held-out samples: a parameter that
+    // shows in one signal (a rolling radius in the engine speed) is diluted in the pooled
+    // figure by the signals it leaves alone.
+    let removed_by_signal = {
+        let nominal = pb.ssr_by_signal(r0, mask, false);
+        let null = null_residual.map(|rn| pb.ssr_by_signal(rn, mask, false));
+        let judged = pb.ssr_by_signal(&rfull, mask, false);
+        pb.signals
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let (a0, n) = nominal[k];
+                let an = null.as_ref().map_or(a0, |nl| nl[k].0.min(a0));
+                let removed = ((an - judged[k].0).max(0.0) / n.max(1) as f64).sqrt();
+                (s.0.clone(), removed)
+            })
+            .collect()
+    };
     Ok(FitOut {
         ranked: Ranked {
             candidate: c.name.clone(),
@@ -2337,6 +2370,7 @@ fn fit_candidate(
             p_value_nominal: p_value,
             heldout_ssr_null: h0,
             removed_beyond_tolerance_sigma: 0.0,
+            removed_beyond_tolerance_sigma_by_signal: removed_by_signal,
             significant: false,
             vuong_z_vs_top: None,
             real_run_ssr: real_run,
@@ -2433,7 +2467,7 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
 
 /// Whether a candidate is big enough to be a finding, and whether the window rule made it so:
 /// it explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA`] beyond the
-/// null over the held-out samples of the whole record; or it is an effect that, over every
+/// null over the held-out samples of the whole record, on the signal where it removes most; or it is an effect that, over every
 /// sample inside its own acting windows (at least [`MIN_ACTING_S`] of them), explains at least
 /// [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA_LOCAL`] beyond the null, while it
 /// explains at least [`MIN_EXPLAINED_LOCAL`] of the whole record. (An effect that acts in one
@@ -2488,19 +2522,46 @@ fn beyond_tolerance(r: &Ranked, d: &FitDetail) -> bool {
     })
 }
 
-/// The record-wide half of [`materiality`].
+/// The record-wide half of [`materiality`]: what the candidate removes beyond the null is
+/// judged on the signal where it removes most (and on all of them pooled, which can only be
+/// less), because a parameter that moves one signal of six (a rolling radius, seen in the
+/// engine speed) would otherwise be diluted by the five it leaves alone.
 fn material_over_the_record(r: &Ranked, d: &FitDetail) -> bool {
-    r.explained_fraction >= MIN_EXPLAINED && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA
+    r.explained_fraction >= MIN_EXPLAINED && removed_where_most(d) >= MIN_REMOVED_SIGMA
 }
 
-/// When the window rule made the verdict (the record-wide rule alone would have said "none"):
-/// one sentence saying so, for the console and the report.
-pub fn judged_where_acting(out: &DiagnoseOutcome) -> Option<String> {
+/// The RMS removed beyond the null on the signal where the candidate removes most, in that
+/// signal's noise sigmas (the pooled figure when it is more; NaN when the pooled one is).
+fn removed_where_most(d: &FitDetail) -> f64 {
+    if !d.removed_beyond_tolerance_sigma.is_finite() {
+        return f64::NAN;
+    }
+    strongest_signal(d).map_or(d.removed_beyond_tolerance_sigma, |(_, x)| {
+        x.max(d.removed_beyond_tolerance_sigma)
+    })
+}
+
+/// When a rule other than the pooled record-wide one made the verdict (that rule alone would
+/// have said "none"): one sentence saying which, for the console and the report. Either the
+/// window rule, or the record-wide rule on the one signal where the candidate removes most.
+pub fn verdict_basis(out: &DiagnoseOutcome) -> Option<String> {
     let (top, d) = (out.diagnosis.ranking.first()?, out.details.first()?);
-    if out.diagnosis.verdict == "none"
-        || material_over_the_record(top, d)
-        || !d.material_where_acting
-    {
+    let pooled = top.explained_fraction >= MIN_EXPLAINED
+        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
+    if out.diagnosis.verdict == "none" || pooled {
+        return None;
+    }
+    if material_over_the_record(top, d) {
+        let (signal, removed) = strongest_signal(d)?;
+        return Some(format!(
+            "judged on the signal where it shows most ({signal}): there it removes {removed:.2} \
+             noise sigmas RMS beyond the nominal model (within the parameter tolerance) from \
+             the held-out samples; pooled over all {} signals {:.2}, too little alone",
+            d.removed_beyond_tolerance_sigma_by_signal.len(),
+            d.removed_beyond_tolerance_sigma,
+        ));
+    }
+    if !d.material_where_acting {
         return None;
     }
     let spans: Vec<String> = top
@@ -2511,13 +2572,22 @@ pub fn judged_where_acting(out: &DiagnoseOutcome) -> Option<String> {
     Some(format!(
         "judged where it acts ({}): there it explains {:.1} % of the residual and removes {:.1} \
          noise sigmas RMS beyond the nominal model; over the whole record's held-out samples \
-         {:.1} % and {:.2} sigmas, too little for the record-wide rule",
+         {:.1} % and {:.2} sigmas (on its strongest signal), too little for the record-wide rule",
         spans.join(", "),
         100.0 * d.explained_where_acting,
         d.removed_where_acting_sigma,
         100.0 * top.explained_fraction,
-        d.removed_beyond_tolerance_sigma,
+        removed_where_most(d),
     ))
+}
+
+/// The signal where a candidate removes most beyond the null, and how much (noise sigmas RMS).
+fn strongest_signal(d: &FitDetail) -> Option<(&str, f64)> {
+    d.removed_beyond_tolerance_sigma_by_signal
+        .iter()
+        .filter(|(_, x)| x.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(s, &x)| (s.as_str(), x))
 }
 
 /// `mask` restricted to the samples whose time lies in one of `windows` ([t0, t1], inclusive).
@@ -3906,6 +3976,28 @@ mod tests {
         assert!(!inside(1130.0 * 0.985));
         assert!(inside(1130.0 * 1.025));
         assert!(inside(1130.0 * 0.97));
+        // The record-wide rule judges the signal where the candidate removes most: the
+        // ParallelHev's tyre radius +3.9 % removed 0.76 sigmas pooled over six signals, nearly
+        // all of it from the engine speed.
+        let by_signal = |removed: f64, signals: &[(&str, f64)]| {
+            let (r, mut d) = fitted("parameter", 0.99, &[], 1243.0);
+            d.removed_beyond_tolerance_sigma = removed;
+            d.removed_beyond_tolerance_sigma_by_signal =
+                signals.iter().map(|&(s, x)| (s.to_string(), x)).collect();
+            materiality(&r, &d).0
+        };
+        let quiet = [("vehicle_speed", 0.3), ("battery_current", 0.1)];
+        assert!(!by_signal(0.76, &quiet));
+        assert!(by_signal(
+            0.76,
+            &[quiet[0], quiet[1], ("engine_speed", 1.36)]
+        ));
+        assert!(!by_signal(0.76, &[quiet[0], ("engine_speed", 0.95)]));
+        // A signal's figure never makes a broken pooled one pass, nor a NaN signal pass.
+        assert!(!by_signal(f64::NAN, &[("engine_speed", 1.36)]));
+        assert!(!by_signal(0.76, &[("engine_speed", f64::NAN)]));
+        // Nor does it lower the pooled figure.
+        assert!(by_signal(1.2, &[("engine_speed", 0.4)]));
     }
 
     #[test]

@@ -121,7 +121,7 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
         ),
     };
     h.push_str(&verdict);
-    if let Some(basis) = crate::analysis::diagnose::judged_where_acting(d) {
+    if let Some(basis) = crate::analysis::diagnose::verdict_basis(d) {
         let _ = write!(
             h,
             "<p class=\"note\">The verdict was {}.</p>",
