@@ -113,24 +113,23 @@
 //!
 //! # Explained fraction, significance, verdict
 //! On held-out samples: explained_fraction = 1 - SSR_candidate / SSR_nominal. Test: the extra sum
-//! of squares F = ((SSR_null - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with
-//! (p, N_eff) degrees of freedom, where the null is the nominal model with every parameter
-//! candidate's mismatch fitted within +-[`PARAMETER_TOLERANCE`] (the small mismatches every
-//! real vehicle has are not findings; a parameter candidate is fitted free, so it beats the null
-//! only when it is off by more than the tolerance); a fit that only chases noise does worse
-//! on held-out data, so F <= 0 and p = 1. The verdict is the top candidate's kind when its p-value is below
-//! alpha / (number of candidates) (Bonferroni, alpha = 0.01), it explains at least
-//! [`MIN_EXPLAINED`] of the held-out residual and what it removes beyond the null is at least
-//! [`MIN_REMOVED_SIGMA`] noise standard deviations RMS (below that the model already agrees
-//! within the noise) on the signal where it removes most (each signal over its own held-out
-//! samples, in its own noise sigma: a rolling radius shows in the engine speed, and pooled over
-//! six signals its 1.36 sigmas there were 0.76), or, for an effect, a stricter version of the
-//! two on every sample inside its
-//! own acting windows (training and held out: how big a change is there is a question of size;
-//! the held-out test has already ruled out a fit to noise; see [`materiality`]); otherwise
-//! "none". The window rule is for effects that act in a small part of a long record: an engine
-//! that runs only in the first seconds of a highway cycle is all of the error there and a
-//! quarter of the record's, and its seconds can lie in a training block.
+//! of squares F = ((SSR_null - SSR_candidate) / p) / (SSR_candidate / N) x N_eff / N with (p,
+//! N_eff) degrees of freedom, where the null is the nominal model with every parameter candidate's
+//! mismatch fitted within +-[`PARAMETER_TOLERANCE`] (the small mismatches every real vehicle has
+//! are not findings; a parameter candidate is fitted free, so it beats the null only when it is off
+//! by more than the tolerance); a fit that only chases noise does worse on held-out data, so F <= 0
+//! and p = 1. The verdict is the top candidate's kind when its p-value is below alpha / (number of
+//! candidates) (Bonferroni, alpha = 0.01), it explains at least [`MIN_EXPLAINED`] of the held-out
+//! residual and what it removes beyond the null is at least [`MIN_REMOVED_SIGMA`] noise standard
+//! deviations RMS (below that the model already agrees within the noise) on the signal where it
+//! removes most (each signal over its own held-out samples, in its own noise sigma: a rolling
+//! radius shows in the engine speed, and pooled over six signals its 1.36 sigmas there were 0.76),
+//! or, for an effect, a stricter version of the two on every sample inside its own acting windows
+//! (training and held out: how big a change is there is a question of size; the held-out test has
+//! already ruled out a fit to noise; see [`materiality`]); otherwise "none". The window rule is for
+//! effects that act in a small part of a long record: an engine that runs only in the first seconds
+//! of a highway cycle is all of the error there and a quarter of the record's, and its seconds can
+//! lie in a training block.
 //!
 //! # Where it acts
 //! Windows where the fitted candidate moves the simulated signals by more than 3 noise standard
@@ -2465,20 +2464,20 @@ fn profile_reach(a0: f64, threshold: f64, mut rise: impl FnMut(f64) -> (f64, boo
     out
 }
 
-/// Whether a candidate is big enough to be a finding, and whether the window rule made it so:
-/// it explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA`] beyond the
-/// null over the held-out samples of the whole record, on the signal where it removes most; or it is an effect that, over every
-/// sample inside its own acting windows (at least [`MIN_ACTING_S`] of them), explains at least
-/// [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA_LOCAL`] beyond the null, while it
-/// explains at least [`MIN_EXPLAINED_LOCAL`] of the whole record. (An effect that acts in one
-/// window of a long record, an engine that runs only in the first seconds of a highway cycle,
-/// is all of the error there and little of the record's; and its window may lie in a training
-/// block.) The window rule is strict because a closed loop's own small mismatches move its
-/// events: on effect-free closed-loop sets a candidate that put one gear shift or engine start
-/// back in place explained 90-94 % of a 3 s window, removed 1.9-2.5 noise sigmas there and
-/// up to 38 % of the record (a parameter, and an engine start-stop effect just behind it); the
-/// highway engine lag explained 97 % of 12.7 s and removed 5.2 sigmas. Parameters act wherever
-/// the vehicle moves, so the window rule is not for them. NaN never passes.
+/// Whether a candidate is big enough to be a finding, and whether the window rule made it so: it
+/// explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA`] beyond the null
+/// over the held-out samples of the whole record, on the signal where it removes most; or it is an
+/// effect that, over every sample inside its own acting windows (at least [`MIN_ACTING_S`] of
+/// them), explains at least [`MIN_EXPLAINED`] and removes at least [`MIN_REMOVED_SIGMA_LOCAL`]
+/// beyond the null, while it explains at least [`MIN_EXPLAINED_LOCAL`] of the whole record. (An
+/// effect that acts in one window of a long record, an engine that runs only in the first seconds
+/// of a highway cycle, is all of the error there and little of the record's; and its window may lie
+/// in a training block.) The window rule is strict because a closed loop's own small mismatches
+/// move its events: on effect-free closed-loop sets a candidate that put one gear shift or engine
+/// start back in place explained 90-94 % of a 3 s window, removed 1.9-2.5 noise sigmas there and up
+/// to 38 % of the record (a parameter, and an engine start-stop effect just behind it); the highway
+/// engine lag explained 97 % of 12.7 s and removed 5.2 sigmas. Parameters act wherever the vehicle
+/// moves, so the window rule is not for them. NaN never passes.
 fn materiality(r: &Ranked, d: &FitDetail) -> (bool, bool) {
     // A parameter fitted inside the tolerance every fit allows is a mismatch, not a mis-set
     // parameter: the null covers it, except that the null moves its mismatches linearly and a
