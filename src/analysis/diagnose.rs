@@ -2526,7 +2526,12 @@ fn beyond_tolerance(r: &Ranked, d: &FitDetail) -> bool {
 /// less), because a parameter that moves one signal of six (a rolling radius, seen in the
 /// engine speed) would otherwise be diluted by the five it leaves alone.
 fn material_over_the_record(r: &Ranked, d: &FitDetail) -> bool {
-    r.explained_fraction >= MIN_EXPLAINED && removed_where_most(d) >= MIN_REMOVED_SIGMA
+    material_removing(r, removed_where_most(d))
+}
+
+/// The record-wide thresholds, on a figure of what the candidate removes beyond the null.
+fn material_removing(r: &Ranked, removed_sigma: f64) -> bool {
+    r.explained_fraction >= MIN_EXPLAINED && removed_sigma >= MIN_REMOVED_SIGMA
 }
 
 /// The RMS removed beyond the null on the signal where the candidate removes most, in that
@@ -2545,9 +2550,7 @@ fn removed_where_most(d: &FitDetail) -> f64 {
 /// window rule, or the record-wide rule on the one signal where the candidate removes most.
 pub fn verdict_basis(out: &DiagnoseOutcome) -> Option<String> {
     let (top, d) = (out.diagnosis.ranking.first()?, out.details.first()?);
-    let pooled = top.explained_fraction >= MIN_EXPLAINED
-        && d.removed_beyond_tolerance_sigma >= MIN_REMOVED_SIGMA;
-    if out.diagnosis.verdict == "none" || pooled {
+    if out.diagnosis.verdict == "none" || material_removing(top, d.removed_beyond_tolerance_sigma) {
         return None;
     }
     if material_over_the_record(top, d) {
