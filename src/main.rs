@@ -429,6 +429,9 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             d.ranking[0].candidate
         );
     }
+    if let Some(sc) = &d.second_cause {
+        println!("{}", hevfmu::analysis::diagnose::describe_second_cause(sc));
+    }
     if let Some(ap) = &d.apply {
         println!("applied {}:", ap.candidate);
         if let Some(m) = &ap.mismatches_refined {

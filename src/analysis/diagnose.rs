@@ -587,8 +587,192 @@ pub struct Diagnosis {
     /// [`ALIAS_TOLERANCE`]): only their combination is identifiable. Listed whatever the verdict.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub aliases_of_top: Vec<String>,
+    /// A second cause fitted together with the top finding (see [`second_cause`]); `--apply`
+    /// then applies both.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_cause: Option<SecondCause>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub apply: Option<Applied>,
+}
+
+/// A top finding that leaves at least this many noise variances per held-out sample on some
+/// signal (RMS 1.4 sigma: a single right cause leaves about one) is fitted again with each of
+/// the next candidates beside it.
+pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
+/// How many of the next-ranked significant candidates are tried beside the top one.
+pub const SECOND_CAUSE_PAIRS: usize = 3;
+
+/// A second candidate that, fitted together with the top finding, explains what the top
+/// leaves: a real vehicle can have a missing effect and a mis-set parameter at once, and the
+/// top alone then absorbs part of the other (a driveline loss fraction fitted at 0.099 for 0.04
+/// beside a mass 9 % high).
+#[derive(Clone, Debug, Serialize)]
+pub struct SecondCause {
+    pub candidate: String,
+    pub kind: String,
+    /// The top candidate it was fitted with.
+    pub with: String,
+    /// F-test of the pair against the top alone on the held-out samples (significant below
+    /// alpha / the number of pairs tried).
+    pub p_value: f64,
+    /// The share of the top's held-out residual that the pair removes.
+    pub explained_fraction_of_left: f64,
+    /// RMS removed beyond the top alone on the signal where the pair removes most, in that
+    /// signal's noise sigmas.
+    pub removed_sigma: f64,
+    pub signal: String,
+    /// The pair's fitted parameters: the top's refitted beside the second's.
+    pub parameters: BTreeMap<String, Estimate>,
+    /// The candidates tried beside the top, in order.
+    pub tried: Vec<String>,
+}
+
+/// How a pair compares with the top alone on the held-out samples, from their weighed,
+/// normalised held-out residuals (concatenated signal after signal, `counts` samples each):
+/// the F-test's p-value for `extra` more parameters with `n_eff` effective samples, the share
+/// of the top's held-out SSR the pair removes, and the largest per-signal RMS removed (in
+/// noise sigmas) with that signal's index.
+fn judge_pair(
+    top: &[f64],
+    pair: &[f64],
+    counts: &[usize],
+    extra: usize,
+    n_eff: f64,
+) -> (f64, f64, f64, usize) {
+    let sq = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+    let (h1, h2) = (sq(top), sq(pair));
+    let nh = top.len().max(1) as f64;
+    let fstat = if h2 > 0.0 && top.len() == pair.len() {
+        (h1 - h2) / extra.max(1) as f64 / (h2 / nh) * (n_eff / nh)
+    } else {
+        0.0
+    };
+    let p = f_sf(fstat, extra.max(1) as f64, n_eff.max(1.0));
+    let explained = if h1 > 0.0 { 1.0 - h2 / h1 } else { 0.0 };
+    let (mut best, mut at, mut i0) = (f64::NAN, 0, 0);
+    for (k, &n) in counts.iter().enumerate() {
+        let (a, b) = (
+            &top[i0.min(top.len())..(i0 + n).min(top.len())],
+            &pair[i0.min(pair.len())..(i0 + n).min(pair.len())],
+        );
+        let removed = ((sq(a) - sq(b)).max(0.0) / n.max(1) as f64).sqrt();
+        if !(removed <= best) {
+            (best, at) = (removed, k);
+        }
+        i0 += n;
+    }
+    (p, explained, best, at)
+}
+
+/// One sentence on a second cause, with the pair's fitted parameters (console and report).
+pub fn describe_second_cause(sc: &SecondCause) -> String {
+    let ps: Vec<String> = sc
+        .parameters
+        .iter()
+        .map(|(k, e)| {
+            format!(
+                "{k}={:.6} [{:.6}, {:.6}] {}",
+                e.value, e.ci_low, e.ci_high, e.unit
+            )
+        })
+        .collect();
+    format!(
+        "second cause: {} ({}) beside {}: fitted together they remove {:.2} noise sigmas RMS \
+         more on {} than {} alone and {:.1} % of what it leaves on the held-out data (p = \
+         {:.2e}; tried {}); together: {}",
+        sc.candidate,
+        sc.kind,
+        sc.with,
+        sc.removed_sigma,
+        sc.signal,
+        sc.with,
+        100.0 * sc.explained_fraction_of_left,
+        sc.p_value,
+        sc.tried.join(", "),
+        ps.join("; ")
+    )
+}
+
+/// Each signal's held-out SSR per sample, from the concatenated held-out residuals.
+fn left_by_signal(heldout: &[f64], counts: &[usize]) -> Vec<f64> {
+    let mut i0 = 0;
+    counts
+        .iter()
+        .map(|&n| {
+            let seg = &heldout[i0.min(heldout.len())..(i0 + n).min(heldout.len())];
+            i0 += n;
+            seg.iter().map(|x| x * x).sum::<f64>() / n.max(1) as f64
+        })
+        .collect()
+}
+
+/// The top candidate and `x` as one candidate: the top's parameters start where its own fit
+/// ended, `x`'s at their nominal values.
+fn pair_spec(top: &CandidateSpec, fitted: &Ranked, x: &CandidateSpec) -> CandidateSpec {
+    let mut params = top.params.clone();
+    for p in &mut params {
+        if let Some(e) = fitted.parameters.get(&p.name) {
+            p.nominal = e.value.clamp(p.lo, p.hi);
+        }
+    }
+    params.extend(x.params.iter().cloned());
+    CandidateSpec {
+        name: format!("{} + {}", top.name, x.name),
+        kind: "pair",
+        switch: [top.switch.clone(), x.switch.clone()].concat(),
+        params,
+        same_physics_as: vec![],
+    }
+}
+
+/// Fits every spec on `threads` workers (0: one per core), each with its own instances; the
+/// results in the specs' order, each with the simulations it ran.
+fn fit_all(
+    pb: &Problem,
+    model: &Model,
+    specs: &[CandidateSpec],
+    ctx: &FitContext,
+    threads: usize,
+) -> Vec<Result<FitOut, String>> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+    .min(specs.len())
+    .max(1);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<FitSlot>> = Mutex::new((0..specs.len()).map(|_| None).collect());
+    std::thread::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|| {
+                let mut runner = Runner::new(model);
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= specs.len() {
+                        break;
+                    }
+                    let before = runner.runs;
+                    let r = fit_candidate(pb, &mut runner, &specs[i], ctx)
+                        .map(|f| (f, runner.runs - before));
+                    results.lock().unwrap()[i] = Some(r);
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap()
+        .into_iter()
+        .map(|r| match r {
+            Some(Ok((mut f, runs))) => {
+                f.detail.simulations = runs;
+                Ok(f)
+            }
+            Some(Err(e)) => Err(e),
+            None => Err("not fitted".into()),
+        })
+        .collect()
 }
 
 /// Everything diagnose computed.
@@ -3018,45 +3202,16 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         null_residual: Some(null_residual.as_deref().unwrap_or(&r0)),
         ..ctx0
     };
-    let threads = if o.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        o.threads
-    }
-    .min(cands.len())
-    .max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<FitSlot>> = Mutex::new((0..cands.len()).map(|_| None).collect());
     drop(first);
-    std::thread::scope(|sc| {
-        for _ in 0..threads {
-            sc.spawn(|| {
-                let mut runner = Runner::new(&model);
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if i >= cands.len() {
-                        break;
-                    }
-                    let before = runner.runs;
-                    let r = fit_candidate(&pb, &mut runner, &cands[i], &ctx)
-                        .map(|f| (f, runner.runs - before));
-                    results.lock().unwrap()[i] = Some(r);
-                }
-            });
-        }
-    });
     let k = cands.len().max(1) as f64;
     let mut fits: Vec<FitOut> = Vec::new();
-    for (c, r) in cands.iter().zip(results.into_inner().unwrap()) {
+    for (c, r) in cands
+        .iter()
+        .zip(fit_all(&pb, &model, &cands, &ctx, o.threads))
+    {
         match r {
-            Some(Ok((mut f, runs))) => {
-                f.detail.simulations = runs;
-                fits.push(f);
-            }
-            Some(Err(e)) => {
-                warnings.push(format!("candidate {}: {e}", c.name));
-            }
-            None => warnings.push(format!("candidate {}: not fitted", c.name)),
+            Ok(f) => fits.push(f),
+            Err(e) => warnings.push(format!("candidate {}: {e}", c.name)),
         }
     }
     for f in fits.iter_mut() {
@@ -3207,12 +3362,115 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     {
         warnings.push(closed_loop_interval_warning(&top.ranked.candidate));
     }
+    // A finding that leaves more than the noise: is a second cause beside it?
+    let counts: Vec<usize> = pb
+        .ssr_by_signal(&r0, &mask, false)
+        .iter()
+        .map(|x| x.1)
+        .collect();
+    let mut second: Option<(SecondCause, FitOut)> = None;
+    if let Some(top) = fits.first().filter(|_| verdict != "none") {
+        let left = left_by_signal(&top.heldout, &counts);
+        let (worst, at) =
+            left.iter().enumerate().fold(
+                (f64::NAN, 0),
+                |(w, a), (k, &x)| if !(x <= w) { (x, k) } else { (w, a) },
+            );
+        let top_spec = cands.iter().find(|c| c.name == top.ranked.candidate);
+        if let (Some(top_spec), true) = (top_spec, worst >= SECOND_CAUSE_MIN_LEFT) {
+            let partners: Vec<&CandidateSpec> = fits[1..]
+                .iter()
+                .filter(|f| f.detail.significant)
+                .filter(|f| {
+                    let n = &f.ranked.candidate;
+                    !aliases_of_top.contains(n) && !indistinguishable.contains(n)
+                })
+                .filter_map(|f| cands.iter().find(|c| c.name == f.ranked.candidate))
+                .filter(|c| {
+                    !c.params
+                        .iter()
+                        .any(|p| top_spec.params.iter().any(|q| q.name == p.name))
+                        && !c.same_physics_as.contains(&top_spec.name)
+                        && !top_spec.same_physics_as.contains(&c.name)
+                })
+                .take(SECOND_CAUSE_PAIRS)
+                .collect();
+            let pairs: Vec<CandidateSpec> = partners
+                .iter()
+                .map(|x| pair_spec(top_spec, &top.ranked, x))
+                .collect();
+            let pair_fits = fit_all(&pb, &model, &pairs, &ctx, o.threads);
+            let tried: Vec<String> = partners.iter().map(|c| c.name.clone()).collect();
+            let k = tried.len().max(1) as f64;
+            for ((x, r), name) in partners.iter().zip(pair_fits).zip(&tried) {
+                let f = match r {
+                    Ok(f) => f,
+                    Err(e) => {
+                        warnings.push(format!("{} beside {}: {e}", name, top.ranked.candidate));
+                        continue;
+                    }
+                };
+                let (p, explained, removed, sig) = judge_pair(
+                    &top.heldout,
+                    &f.heldout,
+                    &counts,
+                    x.params.len(),
+                    f.detail.heldout_effective_samples,
+                );
+                // A parameter refitted within the tolerance is a mismatch, not a cause.
+                let beyond = x.kind != "parameter"
+                    || x.params.iter().any(|q| {
+                        f.ranked.parameters.get(&q.name).is_some_and(|e| {
+                            q.nominal == 0.0
+                                || (e.value / q.nominal - 1.0).abs() > PARAMETER_TOLERANCE
+                        })
+                    });
+                let finding = p < o.alpha / k
+                    && explained >= MIN_EXPLAINED
+                    && removed >= MIN_REMOVED_SIGMA
+                    && beyond;
+                let better = second
+                    .as_ref()
+                    .is_none_or(|(_, g)| f.detail.heldout_ssr < g.detail.heldout_ssr);
+                if finding && better {
+                    let cause = SecondCause {
+                        candidate: x.name.clone(),
+                        kind: x.kind.to_string(),
+                        with: top.ranked.candidate.clone(),
+                        p_value: p,
+                        explained_fraction_of_left: explained,
+                        removed_sigma: removed,
+                        signal: pb.signals[sig].0.clone(),
+                        parameters: f.ranked.parameters.clone(),
+                        tried: tried.clone(),
+                    };
+                    second = Some((cause, f));
+                }
+            }
+            if second.is_none() {
+                warnings.push(format!(
+                    "{} leaves {:.1} noise variances per held-out sample on {} (a right cause \
+                     leaves about one); no candidate fitted beside it explains that ({}): the \
+                     missing physics may be outside the catalogue",
+                    top.ranked.candidate,
+                    worst,
+                    pb.signals[at].0,
+                    if tried.is_empty() {
+                        "no significant candidate to try".to_string()
+                    } else {
+                        format!("tried {}", tried.join(", "))
+                    }
+                ));
+            }
+        }
+    }
     let mut runner = Runner::new(&model);
     let mut diagnosis = Diagnosis {
         verdict: verdict.clone(),
         ranking: fits.iter().map(|f| f.ranked.clone()).collect(),
         indistinguishable_from_top: indistinguishable,
         aliases_of_top,
+        second_cause: second.as_ref().map(|s| s.0.clone()),
         apply: None,
     };
     let mut after = None;
@@ -3220,6 +3478,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         match fits.first() {
             None => warnings.push("--apply: no candidate was fitted; nothing to apply".into()),
             Some(top) => {
+                let top = second.as_ref().map_or(top, |s| &s.1);
                 if verdict == "none" {
                     warnings.push(format!(
                         "--apply: the verdict is none; applied the top-ranked candidate {} all \
@@ -3911,6 +4170,85 @@ mod tests {
         );
         assert!(!hint.contains("may act only there"), "{hint}");
         assert!(local_effect_hint("none", &parameter(1243.0)).is_none());
+    }
+
+    #[test]
+    fn a_pair_is_judged_against_the_top_alone_signal_by_signal() {
+        // Two signals of 400 held-out samples: the top leaves 3 sigma RMS on the first and the
+        // noise on the second; the pair leaves the noise on both.
+        let n = 400;
+        let top: Vec<f64> = (0..2 * n)
+            .map(|i| if i < n { 3.0 } else { 1.0 } * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let pair: Vec<f64> = (0..2 * n)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let counts = [n, n];
+        assert_eq!(left_by_signal(&top, &counts), vec![9.0, 1.0]);
+        let (p, explained, removed, at) = judge_pair(&top, &pair, &counts, 1, 2.0 * n as f64);
+        // SSR 4000 -> 800: 80 % of what the top leaves; sqrt(8) sigmas on the first signal.
+        assert!((explained - 0.8).abs() < 1e-12, "{explained}");
+        assert!((removed - 8f64.sqrt()).abs() < 1e-12, "{removed}");
+        assert_eq!(at, 0);
+        assert!(p < 1e-100, "{p}");
+        // A pair no better than the top: nothing explained, p = 1, nothing removed.
+        let (p, explained, removed, _) = judge_pair(&top, &top, &counts, 2, 2.0 * n as f64);
+        assert_eq!((explained, removed), (0.0, 0.0));
+        assert!(p > 0.99, "{p}");
+        // A pair worse than the top removes nothing on either signal.
+        let (_, explained, removed, _) = judge_pair(&pair, &top, &counts, 1, 2.0 * n as f64);
+        assert!(explained < 0.0);
+        assert_eq!(removed, 0.0);
+        // Fewer effective samples weaken the test of the same reduction.
+        let (p_few, ..) = judge_pair(&top, &pair, &counts, 1, 8.0);
+        assert!(p_few > 1e-6, "{p_few}");
+    }
+
+    #[test]
+    fn a_pair_starts_the_top_where_its_fit_ended_and_switches_both_on() {
+        let fp = |name: &str, nominal: f64| FitParam {
+            name: name.into(),
+            unit: None,
+            nominal,
+            lo: 0.0,
+            hi: 10.0 * nominal,
+        };
+        let top = CandidateSpec {
+            name: "driveline_losses".into(),
+            kind: "effect",
+            switch: vec![("effect_driveline_losses".into(), "true".into())],
+            params: vec![fp("c0", 10.0), fp("c1", 0.03)],
+            same_physics_as: vec![],
+        };
+        let mass = CandidateSpec {
+            name: "mass".into(),
+            kind: "parameter",
+            switch: vec![],
+            params: vec![fp("mass", 1130.0)],
+            same_physics_as: vec![],
+        };
+        let est = |v: f64| Estimate {
+            value: v,
+            ci_low: v,
+            ci_high: v,
+            unit: String::new(),
+        };
+        let fitted = Ranked {
+            parameters: [("c0".to_string(), est(9.8)), ("c1".to_string(), est(5.0))]
+                .into_iter()
+                .collect(),
+            ..Default::default()
+        };
+        let pair = pair_spec(&top, &fitted, &mass);
+        assert_eq!(pair.name, "driveline_losses + mass");
+        assert_eq!(pair.switch, top.switch);
+        let starts: Vec<(&str, f64)> = pair
+            .params
+            .iter()
+            .map(|p| (p.name.as_str(), p.nominal))
+            .collect();
+        // c1's fit beyond its range is clamped to it; the mass starts at its nominal value.
+        assert_eq!(starts, vec![("c0", 9.8), ("c1", 0.3), ("mass", 1130.0)]);
     }
 
     #[test]

@@ -121,6 +121,13 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
         ),
     };
     h.push_str(&verdict);
+    if let Some(sc) = &d.diagnosis.second_cause {
+        let _ = write!(
+            h,
+            "<p class=\"bad\">{}</p>",
+            escape(&crate::analysis::diagnose::describe_second_cause(sc))
+        );
+    }
     if let Some(basis) = crate::analysis::diagnose::verdict_basis(d) {
         let _ = write!(
             h,
