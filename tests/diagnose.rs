@@ -524,3 +524,107 @@ fn synth_refuses_a_controller_driven_plant_and_names_the_closed_loop() {
     assert!(!dir.join("m.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two causes at once, as a real vehicle can have them: a driveline loss the model lacks and
+/// the mass 9 % high. Fitted alone, the loss absorbs part of the mass (its fraction's interval
+/// misses the truth) and leaves several noise sigmas; fitted beside it, the mass is the second
+/// cause, the pair's intervals cover all three values and `--apply` applies both, taking the
+/// speed to its noise. The loss alone on the same seed leaves nothing for a second cause.
+#[test]
+fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
+    let dir = tmp("two-causes");
+    let fmu = vehicle_body_fmu(&dir);
+    let (c0, c1, mass) = (15.0, 0.04, 1230.0);
+    let effect =
+        format!("driveline_losses=driveline_loss_constant:{c0},driveline_loss_fraction:{c1}");
+    let record = |name: &str, params: Vec<(String, String)>| {
+        let csv = dir.join(name);
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some(SECTION),
+            seed: 4000,
+            effect: Some(effect.clone()),
+            params,
+            sets: hilly_sets("driveline_losses"),
+            signals: SWEEP_SIGNALS.iter().map(|s| s.to_string()).collect(),
+            out: csv.clone(),
+            ..Default::default()
+        })
+        .unwrap();
+        csv
+    };
+    let options = |measurements: PathBuf| DiagnoseOptions {
+        fmu: fmu.clone(),
+        measurements,
+        sets: hilly_sets("driveline_losses"),
+        candidates: vec![
+            "driveline_losses".into(),
+            "mass".into(),
+            "rolling_f0".into(),
+        ],
+        apply: true,
+        ..Default::default()
+    };
+    let out = diagnose(&options(record(
+        "both.csv",
+        vec![("mass".into(), format!("{mass}"))],
+    )))
+    .unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.verdict, "effect");
+    assert_eq!(d.ranking[0].candidate, "driveline_losses");
+    let alone = &d.ranking[0].parameters["driveline_loss_fraction"];
+    assert!(
+        !(alone.ci_low <= c1 && c1 <= alone.ci_high),
+        "alone the fraction was expected to absorb the mass: {} [{}, {}]",
+        alone.value,
+        alone.ci_low,
+        alone.ci_high
+    );
+    let sc = d.second_cause.as_ref().expect("a second cause");
+    assert_eq!(
+        (sc.candidate.as_str(), sc.with.as_str()),
+        ("mass", "driveline_losses")
+    );
+    assert!(
+        sc.explained_fraction_of_left >= 0.5 && sc.removed_sigma >= 1.0,
+        "{sc:?}"
+    );
+    for (name, truth) in [
+        ("driveline_loss_constant", c0),
+        ("driveline_loss_fraction", c1),
+        ("mass", mass),
+    ] {
+        let e = &sc.parameters[name];
+        assert!(
+            e.ci_low <= truth && truth <= e.ci_high,
+            "{name}: {truth} not in [{}, {}] (fit {})",
+            e.ci_low,
+            e.ci_high,
+            e.value
+        );
+    }
+    let ap = d.apply.as_ref().expect("applied");
+    assert_eq!(ap.candidate, "driveline_losses + mass");
+    assert!(ap.sets.iter().any(|(k, _)| k == "mass"));
+    let speed = ap.signals.iter().find(|s| s.signal == "speed").unwrap();
+    let after = speed.rmse_after_through_lag.unwrap();
+    assert!(
+        after < 1.5 * speed.noise_sigma,
+        "speed after {after} for a noise of {}",
+        speed.noise_sigma
+    );
+    write_outputs(&out, &dir.join("d")).unwrap();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("d/diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["second_cause"]["candidate"], "mass");
+    assert!(j["second_cause"]["parameters"]["mass"]["ci_high"].is_number());
+    let html = std::fs::read_to_string(dir.join("d/report.html")).unwrap();
+    assert!(html.contains("second cause: mass"));
+    let one = diagnose(&options(record("loss.csv", vec![]))).unwrap();
+    assert_eq!(one.diagnosis.verdict, "effect");
+    assert_eq!(one.diagnosis.ranking[0].candidate, "driveline_losses");
+    assert!(one.diagnosis.second_cause.is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}
