@@ -649,14 +649,14 @@ fn judge_pair(
     };
     let p = f_sf(fstat, extra.max(1) as f64, n_eff.max(1.0));
     let explained = if h1 > 0.0 { 1.0 - h2 / h1 } else { 0.0 };
-    let (mut best, mut at, mut i0) = (f64::NAN, 0, 0);
+    let (mut best, mut at, mut i0) = (0.0, 0, 0);
     for (k, &n) in counts.iter().enumerate() {
         let (a, b) = (
             &top[i0.min(top.len())..(i0 + n).min(top.len())],
             &pair[i0.min(pair.len())..(i0 + n).min(pair.len())],
         );
         let removed = ((sq(a) - sq(b)).max(0.0) / n.max(1) as f64).sqrt();
-        if !(removed <= best) {
+        if removed > best {
             (best, at) = (removed, k);
         }
         i0 += n;
@@ -3372,10 +3372,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     if let Some(top) = fits.first().filter(|_| verdict != "none") {
         let left = left_by_signal(&top.heldout, &counts);
         let (worst, at) =
-            left.iter().enumerate().fold(
-                (f64::NAN, 0),
-                |(w, a), (k, &x)| if !(x <= w) { (x, k) } else { (w, a) },
-            );
+            left.iter()
+                .enumerate()
+                .fold(
+                    (f64::NEG_INFINITY, 0),
+                    |(w, a), (k, &x)| if x > w { (x, k) } else { (w, a) },
+                );
         let top_spec = cands.iter().find(|c| c.name == top.ranked.candidate);
         if let (Some(top_spec), true) = (top_spec, worst >= SECOND_CAUSE_MIN_LEFT) {
             let partners: Vec<&CandidateSpec> = fits[1..]
