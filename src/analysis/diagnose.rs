@@ -678,8 +678,8 @@ pub fn describe_second_cause(sc: &SecondCause) -> String {
         .collect();
     format!(
         "second cause: {} ({}) beside {}: fitted together they remove {:.2} noise sigmas RMS \
-         more on {} than {} alone and {:.1} % of what it leaves on the held-out data (p = \
-         {:.2e}; tried {}); together: {}",
+         more on {} than {} alone and {:.1} % of what it leaves on the held-out data (p {}; \
+         tried {}); together: {}",
         sc.candidate,
         sc.kind,
         sc.with,
@@ -687,7 +687,11 @@ pub fn describe_second_cause(sc: &SecondCause) -> String {
         sc.signal,
         sc.with,
         100.0 * sc.explained_fraction_of_left,
-        sc.p_value,
+        if sc.p_value > 0.0 {
+            format!("= {:.2e}", sc.p_value)
+        } else {
+            "< 1e-300".to_string()
+        },
         sc.tried.join(", "),
         ps.join("; ")
     )
