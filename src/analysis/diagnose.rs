@@ -600,7 +600,7 @@ pub struct Diagnosis {
 /// the next candidates beside it.
 pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
 /// How many of the next-ranked significant candidates are tried beside the top one.
-pub const SECOND_CAUSE_PAIRS: usize = 3;
+pub const SECOND_CAUSE_PAIRS: usize = 4;
 
 /// A second candidate that, fitted together with the top finding, explains what the top
 /// leaves: a real vehicle can have a missing effect and a mis-set parameter at once, and the
