@@ -599,7 +599,7 @@ pub struct Diagnosis {
 /// signal (RMS 1.4 sigma: a single right cause leaves about one) is fitted again with each of
 /// the next candidates beside it.
 pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
-/// How many of the next-ranked significant candidates are tried beside the top one.
+/// How many of the next-ranked candidates are tried beside the top one.
 pub const SECOND_CAUSE_PAIRS: usize = 4;
 
 /// A second candidate that, fitted together with the top finding, explains what the top
@@ -3384,9 +3384,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 );
         let top_spec = cands.iter().find(|c| c.name == top.ranked.candidate);
         if let (Some(top_spec), true) = (top_spec, worst >= SECOND_CAUSE_MIN_LEFT) {
+            // Not only those significant alone: in a replayed ParallelHev record that lacked
+            // its battery resistance, the mass 8 % high was not significant alone (p = 0.06).
             let partners: Vec<&CandidateSpec> = fits[1..]
                 .iter()
-                .filter(|f| f.detail.significant)
+                .filter(|f| f.ranked.explained_fraction.is_finite())
                 .filter(|f| {
                     let n = &f.ranked.candidate;
                     !aliases_of_top.contains(n) && !indistinguishable.contains(n)
