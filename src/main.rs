@@ -119,7 +119,9 @@ enum Command {
     Synth(SynthArgs),
     /// Rank the candidate explanations of the model's error (missing effects, mis-set
     /// parameters) with fitted values, intervals and a held-out significance test
-    /// (DIR/diagnosis.json, DIR/report.html); --apply reruns with the top candidate.
+    /// (DIR/diagnosis.json, DIR/report.html); a top finding that leaves more than the noise
+    /// is fitted again beside the next candidates (a second cause); --apply reruns with the
+    /// top candidate, or with the pair.
     Diagnose(DiagnoseArgs),
 }
 
