@@ -597,10 +597,8 @@ pub struct Diagnosis {
 
 /// A top finding that leaves at least this many noise variances per held-out sample on some
 /// signal (RMS 1.4 sigma: a single right cause leaves about one) is fitted again with each of
-/// the next candidates beside it.
+/// the other candidates beside it.
 pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
-/// How many of the next-ranked candidates are tried beside the top one.
-pub const SECOND_CAUSE_PAIRS: usize = 4;
 
 /// A second candidate that, fitted together with the top finding, explains what the top
 /// leaves: a real vehicle can have a missing effect and a mis-set parameter at once, and the
@@ -711,7 +709,9 @@ fn left_by_signal(heldout: &[f64], counts: &[usize]) -> Vec<f64> {
 }
 
 /// The top candidate and `x` as one candidate: the top's parameters start where its own fit
-/// ended, `x`'s at their nominal values.
+/// ended, `x`'s at their nominal values. A pair with an effect is searched as an effect (its
+/// slices across each parameter's range before the local search, and the profile walks), so
+/// the partner's valleys are found as they are for the effect alone.
 fn pair_spec(top: &CandidateSpec, fitted: &Ranked, x: &CandidateSpec) -> CandidateSpec {
     let mut params = top.params.clone();
     for p in &mut params {
@@ -722,7 +722,11 @@ fn pair_spec(top: &CandidateSpec, fitted: &Ranked, x: &CandidateSpec) -> Candida
     params.extend(x.params.iter().cloned());
     CandidateSpec {
         name: format!("{} + {}", top.name, x.name),
-        kind: "pair",
+        kind: if top.kind == "effect" || x.kind == "effect" {
+            "effect"
+        } else {
+            "parameter"
+        },
         switch: [top.switch.clone(), x.switch.clone()].concat(),
         params,
         same_physics_as: vec![],
@@ -3384,8 +3388,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 );
         let top_spec = cands.iter().find(|c| c.name == top.ranked.candidate);
         if let (Some(top_spec), true) = (top_spec, worst >= SECOND_CAUSE_MIN_LEFT) {
-            // Not only those significant alone: in a replayed ParallelHev record that lacked
-            // its battery resistance, the mass 8 % high was not significant alone (p = 0.06).
+            // Every other candidate, significant alone or not, whatever its rank: in a
+            // replayed ParallelHev record that lacked its battery resistance the mass 8 % high
+            // was 5th and not significant alone (p = 0.06), and beside a mass 15 % high a
+            // half-shaft compliance was 7th.
             let partners: Vec<&CandidateSpec> = fits[1..]
                 .iter()
                 .filter(|f| f.ranked.explained_fraction.is_finite())
@@ -3401,7 +3407,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         && !c.same_physics_as.contains(&top_spec.name)
                         && !top_spec.same_physics_as.contains(&c.name)
                 })
-                .take(SECOND_CAUSE_PAIRS)
                 .collect();
             let pairs: Vec<CandidateSpec> = partners
                 .iter()
@@ -4250,6 +4255,9 @@ mod tests {
         let pair = pair_spec(&top, &fitted, &mass);
         assert_eq!(pair.name, "driveline_losses + mass");
         assert_eq!(pair.switch, top.switch);
+        // Searched as an effect (slices and profile walks); two parameters as a parameter.
+        assert_eq!(pair.kind, "effect");
+        assert_eq!(pair_spec(&mass, &fitted, &mass).kind, "parameter");
         let starts: Vec<(&str, f64)> = pair
             .params
             .iter()
