@@ -396,16 +396,6 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         "#", "candidate", "kind", "explained", "p-value"
     );
     for (i, c) in d.ranking.iter().enumerate() {
-        let ps: Vec<String> = c
-            .parameters
-            .iter()
-            .map(|(k, e)| {
-                format!(
-                    "{k}={:.6} [{:.6}, {:.6}] {}",
-                    e.value, e.ci_low, e.ci_high, e.unit
-                )
-            })
-            .collect();
         println!(
             "{:<4} {:<28} {:<10} {:>9.1}% {:>10.2e}  {}",
             i + 1,
@@ -413,7 +403,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             c.kind,
             100.0 * c.explained_fraction,
             c.p_value,
-            ps.join("; ")
+            hevfmu::analysis::diagnose::format_estimates(&c.parameters)
         );
     }
     if !d.indistinguishable_from_top.is_empty() {

@@ -304,13 +304,7 @@ fn aero_drag_intervals_cover_the_truth_past_stops_and_curved_mismatches() {
         })
         .unwrap();
         let e = &out.diagnosis.ranking[0].parameters["drag_area"];
-        assert!(
-            e.ci_low <= truth && truth <= e.ci_high,
-            "seed {seed}: {truth} not in [{}, {}] (fit {})",
-            e.ci_low,
-            e.ci_high,
-            e.value
-        );
+        common::assert_covers(&format!("seed {seed}"), e, truth);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -595,14 +589,7 @@ fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
         ("driveline_loss_fraction", c1),
         ("mass", mass),
     ] {
-        let e = &sc.parameters[name];
-        assert!(
-            e.ci_low <= truth && truth <= e.ci_high,
-            "{name}: {truth} not in [{}, {}] (fit {})",
-            e.ci_low,
-            e.ci_high,
-            e.value
-        );
+        common::assert_covers(name, &sc.parameters[name], truth);
     }
     let ap = d.apply.as_ref().expect("applied");
     assert_eq!(ap.candidate, "driveline_losses + mass");

@@ -499,14 +499,7 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
     let top = &d.ranking[0];
     assert_eq!(top.candidate, "battery_resistance");
     for (name, value) in truth {
-        let p = &top.parameters[name];
-        assert!(
-            p.ci_low <= value && value <= p.ci_high,
-            "{name}: {value} not in [{}, {}] (fit {})",
-            p.ci_low,
-            p.ci_high,
-            p.value
-        );
+        common::assert_covers(name, &top.parameters[name], value);
     }
     let a = d.apply.as_ref().unwrap();
     let v = a

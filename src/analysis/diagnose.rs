@@ -647,33 +647,23 @@ fn judge_pair(
     };
     let p = f_sf(fstat, extra.max(1) as f64, n_eff.max(1.0));
     let explained = if h1 > 0.0 { 1.0 - h2 / h1 } else { 0.0 };
-    let (mut best, mut at, mut i0) = (0.0, 0, 0);
-    for (k, &n) in counts.iter().enumerate() {
-        let (a, b) = (
-            &top[i0.min(top.len())..(i0 + n).min(top.len())],
-            &pair[i0.min(pair.len())..(i0 + n).min(pair.len())],
-        );
-        let removed = ((sq(a) - sq(b)).max(0.0) / n.max(1) as f64).sqrt();
+    let (mut best, mut at) = (0.0, 0);
+    let left_by_pair = left_by_signal(pair, counts);
+    for (k, (t, q)) in left_by_signal(top, counts)
+        .iter()
+        .zip(left_by_pair)
+        .enumerate()
+    {
+        let removed = (t - q).max(0.0).sqrt();
         if removed > best {
             (best, at) = (removed, k);
         }
-        i0 += n;
     }
     (p, explained, best, at)
 }
 
 /// One sentence on a second cause, with the pair's fitted parameters (console and report).
 pub fn describe_second_cause(sc: &SecondCause) -> String {
-    let ps: Vec<String> = sc
-        .parameters
-        .iter()
-        .map(|(k, e)| {
-            format!(
-                "{k}={:.6} [{:.6}, {:.6}] {}",
-                e.value, e.ci_low, e.ci_high, e.unit
-            )
-        })
-        .collect();
     format!(
         "second cause: {} ({}) beside {}: fitted together they remove {:.2} noise sigmas RMS \
          more on {} than {} alone and {:.1} % of what it leaves on the held-out data (p {}; \
@@ -691,8 +681,22 @@ pub fn describe_second_cause(sc: &SecondCause) -> String {
             "< 1e-300".to_string()
         },
         sc.tried.join(", "),
-        ps.join("; ")
+        format_estimates(&sc.parameters)
     )
+}
+
+/// Fitted parameters as `name=value [low, high] unit`, joined by "; " (the console's form).
+pub fn format_estimates(parameters: &BTreeMap<String, Estimate>) -> String {
+    let ps: Vec<String> = parameters
+        .iter()
+        .map(|(k, e)| {
+            format!(
+                "{k}={:.6} [{:.6}, {:.6}] {}",
+                e.value, e.ci_low, e.ci_high, e.unit
+            )
+        })
+        .collect();
+    ps.join("; ")
 }
 
 /// Each signal's held-out SSR per sample, from the concatenated held-out residuals.
@@ -3371,13 +3375,13 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         warnings.push(closed_loop_interval_warning(&top.ranked.candidate));
     }
     // A finding that leaves more than the noise: is a second cause beside it?
-    let counts: Vec<usize> = pb
-        .ssr_by_signal(&r0, &mask, false)
-        .iter()
-        .map(|x| x.1)
-        .collect();
     let mut second: Option<(SecondCause, FitOut)> = None;
     if let Some(top) = fits.first().filter(|_| verdict != "none") {
+        let counts: Vec<usize> = pb
+            .ssr_by_signal(&r0, &mask, false)
+            .iter()
+            .map(|x| x.1)
+            .collect();
         let left = left_by_signal(&top.heldout, &counts);
         let (worst, at) =
             left.iter()

@@ -252,3 +252,14 @@ pub const PHEV_SIGNALS: [&str; 6] = [
     "plant.battery_voltage",
     "plant.motor1_current",
 ];
+
+/// Asserts that the fitted estimate's interval holds `truth`, naming `what` and the fit.
+pub fn assert_covers(what: &str, e: &hevfmu::analysis::diagnose::Estimate, truth: f64) {
+    assert!(
+        e.ci_low <= truth && truth <= e.ci_high,
+        "{what}: {truth} not in [{}, {}] (fit {})",
+        e.ci_low,
+        e.ci_high,
+        e.value
+    );
+}
