@@ -135,9 +135,10 @@ struct SynthArgs {
     /// (effects, --param, --set, --signals) are component.variable.
     #[arg(long)]
     system: Option<PathBuf>,
-    /// Hidden effect: NAME or NAME=param:value,param:value (from the FMU's catalogue).
+    /// Hidden effect: NAME or NAME=param:value,param:value (from the FMU's catalogue);
+    /// repeat it to hide several effects at once.
     #[arg(long)]
-    effect: Option<String>,
+    effect: Vec<String>,
     /// Drive cycle: udds, hwfet or a CSV file (time_s,speed_mps).
     #[arg(long, default_value = "udds")]
     cycle: String,
@@ -274,7 +275,7 @@ fn synth(a: SynthArgs) -> Result<(), String> {
     let o = SynthOptions {
         fmu: a.fmu.unwrap_or_default(),
         system: a.system,
-        effect: a.effect,
+        effects: a.effect,
         cycle: a.cycle,
         section,
         noise: a.noise,

@@ -43,7 +43,7 @@ fn hilly_set(fmu: &Path, out: &Path, seed: u64, effect: &str, signals: &[&str]) 
         fmu: fmu.to_path_buf(),
         section: Some(SECTION),
         seed,
-        effect: Some(effect.to_string()),
+        effects: vec![effect.to_string()],
         sets: hilly_sets(name),
         signals: signals.iter().map(|s| s.to_string()).collect(),
         out: out.to_path_buf(),
@@ -238,7 +238,7 @@ fn mismatches_of_other_parameters_are_fitted_not_credited_to_the_effect() {
             fmu: fmu.clone(),
             section: Some(SECTION),
             seed,
-            effect: Some(format!("aero_drag=drag_area:{truth}")),
+            effects: vec![format!("aero_drag=drag_area:{truth}")],
             mismatch: 0.015,
             sets: off.clone(),
             signals: ["speed", "acceleration", "distance", "wheel_speed"]
@@ -453,7 +453,7 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
             fmu: fmu.clone(),
             section: Some((0.0, 120.0)),
             seed: 4,
-            effect: effect.map(String::from),
+            effects: effect.into_iter().map(String::from).collect(),
             params,
             sets,
             out: dir.join("m.csv"),
@@ -494,6 +494,62 @@ fn synth_warns_of_a_hidden_cause_that_no_signal_shows() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Several hidden effects at once: the truth run has each of them on with its parameters, the
+/// truth file lists them all, and one named twice is refused.
+#[test]
+fn synth_hides_several_effects_at_once() {
+    let dir = tmp("two-effects");
+    let fmu = vehicle_body_fmu(&dir);
+    let make = |effects: &[&str]| {
+        synth(&SynthOptions {
+            fmu: fmu.clone(),
+            section: Some((0.0, 120.0)),
+            seed: 4,
+            effects: effects.iter().map(|e| e.to_string()).collect(),
+            noise: "none".into(),
+            out: dir.join("m.csv"),
+            ..Default::default()
+        })
+    };
+    let loss = "driveline_losses=driveline_loss_constant:12";
+    let compliance = "driveline_compliance=driveline_stiffness:2500";
+    let both = make(&[loss, compliance]).unwrap();
+    assert_eq!(both.truth.kind, "effect");
+    let names: Vec<&str> = both.truth.effects.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["driveline_losses", "driveline_compliance"]);
+    assert_eq!(
+        both.truth.effects[0].parameters["driveline_loss_constant"],
+        12.0
+    );
+    assert_eq!(
+        both.truth.effects[1].parameters["driveline_stiffness"],
+        2500.0
+    );
+    // The truth run has both: it differs from each effect alone.
+    let speed = |s: &hevfmu::analysis::synth::Synthesised| {
+        s.clean
+            .iter()
+            .find(|(n, _)| n == "speed")
+            .unwrap()
+            .1
+            .clone()
+    };
+    let apart = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    for one in [loss, compliance] {
+        let alone = make(&[one]).unwrap();
+        assert_eq!(alone.truth.effects.len(), 1);
+        assert!(apart(&speed(&both), &speed(&alone)) > 1e-3, "{one}");
+    }
+    let err = make(&[loss, "driveline_losses"]).err().unwrap();
+    assert!(err.contains("given twice"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// synth's built-in driver needs a drive_torque input: a plant that controller FMUs drive is
 /// refused with the way to a record of it (its closed loop, and --replay for it alone).
 #[test]
@@ -501,7 +557,7 @@ fn synth_refuses_a_controller_driven_plant_and_names_the_closed_loop() {
     let dir = tmp("controller-driven");
     let Err(err) = synth(&SynthOptions {
         fmu: lone_fmu(&dir, "ParallelHev"),
-        effect: Some("engine_lag".into()),
+        effects: vec!["engine_lag".into()],
         out: dir.join("m.csv"),
         ..Default::default()
     }) else {
@@ -537,7 +593,7 @@ fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
             fmu: fmu.clone(),
             section: Some(SECTION),
             seed: 4000,
-            effect: Some(effect.clone()),
+            effects: vec![effect.clone()],
             params,
             sets: hilly_sets("driveline_losses"),
             signals: SWEEP_SIGNALS.iter().map(|s| s.to_string()).collect(),

@@ -115,9 +115,9 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     let truth_r0 = 0.0032;
     let s = synth(&SynthOptions {
         system: Some(ssd.clone()),
-        effect: Some(format!(
+        effects: vec![format!(
             "plant.battery_resistance=battery_r0_cell:{truth_r0}"
-        )),
+        )],
         section: Some((0.0, 80.0)),
         seed: 5,
         out: csv.clone(),
@@ -442,7 +442,7 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
     let s = synth(&SynthOptions {
         system: Some(ssd.clone()),
         replay: Some("plant".into()),
-        effect: Some(format!("plant.battery_resistance={effect}")),
+        effects: vec![format!("plant.battery_resistance={effect}")],
         section: Some((0.0, 200.0)),
         sample_s: 0.1,
         seed: 2002,

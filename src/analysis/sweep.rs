@@ -299,7 +299,7 @@ pub fn run_set(
     };
     let csv = o.dir.join(format!("{tag}.csv"));
     let s = synth(&SynthOptions {
-        effect: effect_spec,
+        effects: effect_spec.into_iter().collect(),
         params,
         out: csv.clone(),
         ..base.clone()

@@ -7,7 +7,8 @@
 //!    follows the cycle. The torques are held over each interval and recorded as the input
 //!    columns, so replaying them reproduces the truth run's inputs exactly.
 //! 2. The truth model has the hidden cause: the effect switched on (`--effect NAME[=p:v,...]`,
-//!    its other parameters at their start values) or mis-set parameters (`--param name=value`),
+//!    its other parameters at their start values; repeated, several effects at once) or
+//!    mis-set parameters (`--param name=value`), or both,
 //!    and every other candidate parameter (see [`super::diagnose::parameter_candidates`]) off
 //!    its nominal value by a uniform relative mismatch of up to [`DEFAULT_MISMATCH`] (+-0.5 %).
 //! 3. The sensors: a first-order lag ([`SENSOR_LAG_S`], 50 ms) on each measured output, then
@@ -75,8 +76,8 @@ pub struct SynthOptions {
     pub fmu: PathBuf,
     /// A closed-loop system instead of the lone plant (see [`synth_system`]).
     pub system: Option<PathBuf>,
-    /// `NAME` or `NAME=p1:v1,p2:v2` (an effect of the FMU's catalogue).
-    pub effect: Option<String>,
+    /// Hidden effects, each `NAME` or `NAME=p1:v1,p2:v2` (of the FMU's catalogue).
+    pub effects: Vec<String>,
     /// `udds`, `hwfet` or a cycle CSV (`time_s,speed_mps`).
     pub cycle: String,
     /// Only this section of the cycle [s] (default: all of it).
@@ -105,7 +106,7 @@ impl Default for SynthOptions {
         SynthOptions {
             fmu: PathBuf::from("dist/VehicleBody.fmu"),
             system: None,
-            effect: None,
+            effects: vec![],
             cycle: "udds".into(),
             section: None,
             noise: "default".into(),
@@ -154,9 +155,11 @@ pub struct Truth {
     pub cycle: String,
     pub section_s: Option<(f64, f64)>,
     pub seed: u64,
-    /// "effect", "parameter" or "none".
+    /// "effect" (one or more hidden effects, mis-set parameters or not), "parameter" or
+    /// "none".
     pub kind: String,
-    pub effect: Option<TruthEffect>,
+    /// The hidden effects, in the order given.
+    pub effects: Vec<TruthEffect>,
     /// Mis-set parameters: name -> truth value (the nominal model has the start value).
     pub parameters: BTreeMap<String, f64>,
     pub nominal: BTreeMap<String, f64>,
@@ -268,9 +271,14 @@ fn invisible_warning(cause: &str, vis: &[Visibility], hints: &[String]) -> Optio
             largest.join(", ")
         )
     };
+    let (verb, it) = if cause.starts_with("effects ") {
+        ("change", "them")
+    } else {
+        ("changes", "it")
+    };
     let mut w = format!(
-        "the hidden {cause} changes none of the measured signals ({}) {how}: no diagnosis can \
-         find it in this record",
+        "the hidden {cause} {verb} none of the measured signals ({}) {how}: no diagnosis can \
+         find {it} in this record",
         names.join(", ")
     );
     for h in hints {
@@ -284,15 +292,12 @@ fn invisible_warning(cause: &str, vis: &[Visibility], hints: &[String]) -> Optio
 /// the model (a system: the effect's component `comp`) and `sets` its configuration under its
 /// own names.
 fn cause_and_hints(
-    effect: Option<&TruthEffect>,
+    e: &TruthEffect,
     comp: &str,
     md: Option<&crate::runner::fmu::ModelDescription>,
     sets: &[(String, String)],
     measured: &[String],
 ) -> (String, Vec<String>) {
-    let Some(e) = effect else {
-        return ("parameter change".to_string(), vec![]);
-    };
     let bare = e.name.strip_prefix(&format!("{comp}.")).unwrap_or(&e.name);
     let acts_on = md
         .and_then(|md| md.effects.iter().find(|d| d.name == bare))
@@ -303,6 +308,23 @@ fn cause_and_hints(
         format!("effect {}", e.name),
         effect_hints(&e.name, table.as_deref(), &acts_on, measured),
     )
+}
+
+/// One name and the hints of every hidden effect (see [`cause_and_hints`]); none: a parameter
+/// change.
+fn combined_cause(parts: Vec<(String, Vec<String>)>) -> (String, Vec<String>) {
+    if parts.len() < 2 {
+        return parts
+            .into_iter()
+            .next()
+            .unwrap_or_else(|| ("parameter change".to_string(), vec![]));
+    }
+    let names: Vec<&str> = parts
+        .iter()
+        .map(|(c, _)| c.strip_prefix("effect ").unwrap_or(c))
+        .collect();
+    let cause = format!("effects {} together", names.join(" and "));
+    (cause, parts.into_iter().flat_map(|(_, h)| h).collect())
 }
 
 /// Hints for an invisible effect: a flat grade table for road_grade, and the signals the
@@ -583,10 +605,10 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     };
     // The hidden cause.
     let mut truth_sets: Vec<(String, String)> = Vec::new();
-    let mut effect = None;
+    let mut effects: Vec<TruthEffect> = Vec::new();
     let mut exclude: Vec<String> = Vec::new();
-    let mut already_on = None;
-    if let Some(spec) = &o.effect {
+    let mut already_on = Vec::new();
+    for spec in &o.effects {
         let (name, ps) = parse_effect_spec(spec)?;
         let e = md.effects.iter().find(|e| e.name == name).ok_or_else(|| {
             let known: Vec<&str> = md.effects.iter().map(|e| e.name.as_str()).collect();
@@ -601,8 +623,13 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
                 }
             )
         })?;
-        already_on = super::diagnose::is_on(&md, &o.sets, &e.flag)
-            .then(|| already_on_warning(&e.name, &e.flag, &e.parameters));
+        if effects.iter().any(|x| x.name == e.name) {
+            return Err(format!("--effect {name}: given twice"));
+        }
+        already_on.extend(
+            super::diagnose::is_on(&md, &o.sets, &e.flag)
+                .then(|| already_on_warning(&e.name, &e.flag, &e.parameters)),
+        );
         truth_sets.push((e.flag.clone(), "true".into()));
         let mut params = BTreeMap::new();
         for (k, v) in &ps {
@@ -624,7 +651,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
             params.insert(p.clone(), v);
             exclude.push(p.clone());
         }
-        effect = Some(TruthEffect {
+        effects.push(TruthEffect {
             name: e.name.clone(),
             flag: e.flag.clone(),
             parameters: params,
@@ -746,7 +773,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
     warnings.extend(exact_signals_warning(&o.noise, &noise, |n| {
         md.var(n).is_some_and(|v| v.ty == VarType::Real)
     }));
-    if effect.is_some() || !mis.is_empty() {
+    if !effects.is_empty() || !mis.is_empty() {
         let free_sets: Vec<(String, String)> = mismatches
             .iter()
             .map(|(k, m)| (k.clone(), format!("{}", m.truth)))
@@ -776,7 +803,12 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         }
         let _ = fmu.terminate();
         vis = visibility(&o.signals, &noise, &clean, &free);
-        let (cause, hints) = cause_and_hints(effect.as_ref(), "", Some(&md), &o.sets, &o.signals);
+        let (cause, hints) = combined_cause(
+            effects
+                .iter()
+                .map(|e| cause_and_hints(e, "", Some(&md), &o.sets, &o.signals))
+                .collect(),
+        );
         warnings.extend(invisible_warning(&cause, &vis, &hints));
     }
     let measured = sensors(o, &noise, &clean, &discrete);
@@ -785,8 +817,8 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         cycle: o.cycle.clone(),
         section_s: o.section,
         seed: o.seed,
-        kind: truth_kind(effect.is_some(), &mis),
-        effect,
+        kind: truth_kind(!effects.is_empty(), &mis),
+        effects,
         parameters: mis,
         nominal,
         mismatches,
@@ -1033,10 +1065,10 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         md_of(c)?.var(v)?.start.as_ref()?.parse().ok()
     };
     let mut truth_sets: Vec<(String, String)> = Vec::new();
-    let mut effect = None;
+    let mut effects: Vec<TruthEffect> = Vec::new();
     let mut exclude: Vec<String> = Vec::new();
-    let mut already_on = None;
-    if let Some(spec) = &o.effect {
+    let mut already_on = Vec::new();
+    for spec in &o.effects {
         let (name, ps) = parse_effect_spec(spec)?;
         let (comp, ename) = match name.split_once('.') {
             Some((c, e)) => (c.to_string(), e.to_string()),
@@ -1064,12 +1096,18 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
             .find(|e| e.name == ename)
             .ok_or_else(|| format!("--effect {name}: {comp} declares no effect {ename}"))?;
         let flag = format!("{comp}.{}", e.flag);
-        already_on = super::diagnose::is_on(md, &component_sets(&decl, &comp, &o.sets), &e.flag)
-            .then(|| {
-                let params: Vec<String> =
-                    e.parameters.iter().map(|p| format!("{comp}.{p}")).collect();
-                already_on_warning(&format!("{comp}.{ename}"), &flag, &params)
-            });
+        if effects.iter().any(|x| x.flag == flag) {
+            return Err(format!("--effect {name}: given twice"));
+        }
+        already_on.extend(
+            super::diagnose::is_on(md, &component_sets(&decl, &comp, &o.sets), &e.flag).then(
+                || {
+                    let params: Vec<String> =
+                        e.parameters.iter().map(|p| format!("{comp}.{p}")).collect();
+                    already_on_warning(&format!("{comp}.{ename}"), &flag, &params)
+                },
+            ),
+        );
         truth_sets.push((flag, "true".into()));
         let mut params = BTreeMap::new();
         for (k, v) in &ps {
@@ -1093,7 +1131,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
             params.insert(full.clone(), v);
             exclude.push(full);
         }
-        effect = Some(TruthEffect {
+        effects.push(TruthEffect {
             name: format!("{comp}.{ename}"),
             flag: format!("{comp}.{}", e.flag),
             parameters: params,
@@ -1177,7 +1215,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                 .is_some_and(|v| v.ty == VarType::Real)
         })
     }));
-    if effect.is_some() || !mis.is_empty() {
+    if !effects.is_empty() || !mis.is_empty() {
         let free_opts = Options {
             overrides: o
                 .sets
@@ -1194,16 +1232,20 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         let mut free_sys = System::load(path, &free_opts)?;
         let free = sampled(&run_system(&mut free_sys, &free_opts)?)?;
         vis = visibility(&o.signals, &noise, &clean, &free);
-        let comp = effect
-            .as_ref()
-            .and_then(|e| e.name.split_once('.'))
-            .map_or("", |(c, _)| c);
-        let (cause, hints) = cause_and_hints(
-            effect.as_ref(),
-            comp,
-            md_of(comp),
-            &component_sets(&decl, comp, &o.sets),
-            &o.signals,
+        let (cause, hints) = combined_cause(
+            effects
+                .iter()
+                .map(|e| {
+                    let comp = e.name.split_once('.').map_or("", |(c, _)| c);
+                    cause_and_hints(
+                        e,
+                        comp,
+                        md_of(comp),
+                        &component_sets(&decl, comp, &o.sets),
+                        &o.signals,
+                    )
+                })
+                .collect(),
         );
         warnings.extend(invisible_warning(&cause, &vis, &hints));
     }
@@ -1222,8 +1264,8 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         cycle: "the system's own".into(),
         section_s: o.section,
         seed: o.seed,
-        kind: truth_kind(effect.is_some(), &mis),
-        effect,
+        kind: truth_kind(!effects.is_empty(), &mis),
+        effects,
         parameters: mis,
         nominal,
         mismatches,
@@ -1347,6 +1389,26 @@ mod tests {
         assert!(invisible_warning("effect x", &[vis(1e-9, None)], &[]).is_none());
         assert!(invisible_warning("effect x", &[vis(0.0, None)], &[]).is_some());
         assert!(invisible_warning("effect x", &[], &[]).is_none());
+        // Several hidden effects are named together, with every effect's hints.
+        let (cause, h) = combined_cause(vec![
+            ("effect road_grade".into(), hints.clone()),
+            (
+                "effect tyre_slip".into(),
+                vec!["measure wheel_speed".into()],
+            ),
+        ]);
+        assert_eq!(cause, "effects road_grade and tyre_slip together");
+        assert_eq!(h.len(), 2);
+        let w = invisible_warning(&cause, &[vis(0.0, Some(0.0))], &h).unwrap();
+        assert!(
+            w.contains("together change none") && w.contains("find them"),
+            "{w}"
+        );
+        assert_eq!(combined_cause(vec![]).0, "parameter change");
+        assert_eq!(
+            combined_cause(vec![("effect x".into(), vec![])]).0,
+            "effect x"
+        );
     }
 
     #[test]
