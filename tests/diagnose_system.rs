@@ -34,7 +34,7 @@ fn closed_loop_set(
 ) -> Synthesised {
     synth(&SynthOptions {
         system: Some(ssd.to_path_buf()),
-        effect: effect.map(String::from),
+        effects: effect.into_iter().map(String::from).collect(),
         section: Some(section),
         seed,
         out: csv.to_path_buf(),
