@@ -161,6 +161,40 @@ fn sweep_vehicle_body_every_parameter_5_seeds() {
     sweep_and_check(&sized(o));
 }
 
+/// Two causes in each set (`Hide::Pairs`): a missing effect beside a mis-set parameter or a
+/// second missing effect, on the hilly route. Expected on top of every criterion of the
+/// single-cause sweeps: the other cause named as the second cause beside the top, and the
+/// joint fit's intervals covering both truths. `HEVFMU_SWEEP_EFFECTS=a+b,c+d` picks the pairs
+/// (each an effect or a parameter candidate); by default the four below.
+#[test]
+#[ignore]
+fn sweep_vehicle_body_two_causes_3_seeds() {
+    let mut o = options("vb-pairs", 1200..1203, (0.0, 200.0));
+    o.hide = Hide::Pairs;
+    o.effects = Some(
+        [
+            "driveline_losses+mass",
+            "driveline_losses+driveline_compliance",
+            "driveline_losses+tyre_slip",
+            "driveline_compliance+drag_area",
+        ]
+        .map(String::from)
+        .to_vec(),
+    );
+    let o = sized(o);
+    let (rows, sets) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    let second = sets.iter().filter(|s| s.second_found == Some(true)).count();
+    println!("second cause found in {second} of {} sets", sets.len());
+    check(&rows);
+    assert!(
+        second as f64 >= 0.9 * sets.len() as f64,
+        "second cause found in {second} of {} sets",
+        sets.len()
+    );
+}
+
 /// The replayed ParallelHev plant with a mis-set parameter (see
 /// [`sweep_vehicle_body_every_parameter_5_seeds`]).
 #[test]

@@ -22,6 +22,12 @@
 //! catalogue order, so on one seed the first parameter of every effect is off by the same
 //! factor; over the seeds each effect's draws are independent.)
 //!
+//! With [`Hide::Pairs`] each set hides two causes at once, named `a+b` (each an effect of the
+//! catalogue or a parameter candidate, drawn as above, the effects switched off in the model;
+//! `effects` lists the pairs, by default every pair of catalogue effects). Expected: one of
+//! them on top, and the other as the diagnosis's `second_cause` beside it; the intervals
+//! checked are the joint fit's.
+//!
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
 //!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or
@@ -100,6 +106,9 @@ pub enum Hide {
     Effects,
     /// A parameter candidate off its nominal value (`effects` filters them by name).
     Parameters,
+    /// Two causes at once, `a+b`: effects or parameter candidates (`effects` lists the pairs;
+    /// by default every pair of catalogue effects).
+    Pairs,
 }
 
 /// One measurement set with a hidden effect, and its clean twin.
@@ -107,7 +116,8 @@ pub enum Hide {
 pub struct SetResult {
     /// The hidden effect or parameter, named as the ranking names it.
     pub effect: String,
-    /// "effect" or "parameter": the verdict a finding must give.
+    /// "effect" or "parameter": the verdict a finding must give (with two causes: that of
+    /// the one on top, or of the first when neither is).
     pub kind: String,
     pub seed: u64,
     pub truth: Vec<(String, f64)>,
@@ -124,6 +134,12 @@ pub struct SetResult {
     pub within_floor_ok: bool,
     pub clean_verdict: String,
     pub clean_top: String,
+    /// With two hidden causes: the other one is the diagnosis's second cause beside the top.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_found: Option<bool>,
+    /// With two hidden causes: the second cause the diagnosis named, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second: Option<String>,
 }
 
 /// Rates of one effect over the seeds.
@@ -246,14 +262,33 @@ pub fn run_set(
     let q = |n: &str| format!("{prefix}{n}");
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let mut sets = o.shared.clone();
-    let (kind, truth, effect_spec, params) = match o.hide {
-        Hide::Effects => {
-            let (flag, params) = effect_info(md, bare)
-                .ok_or_else(|| format!("no effect {effect} in the catalogue"))?;
+    // The causes hidden: one, or two named `a+b`, each an effect of the catalogue or (with
+    // `Hide::Parameters`, or in a pair when the catalogue has no such effect) a parameter
+    // candidate.
+    let parts: Vec<&str> = match o.hide {
+        Hide::Pairs => bare.split('+').collect(),
+        _ => vec![bare],
+    };
+    if o.hide == Hide::Pairs && parts.len() != 2 {
+        return Err(format!("{effect}: a pair is named a+b"));
+    }
+    let mut kinds = Vec::new();
+    let mut truth: Vec<(String, f64)> = Vec::new();
+    let mut specs = Vec::new();
+    let mut params = Vec::new();
+    for part in &parts {
+        let as_effect = match o.hide {
+            Hide::Effects => true,
+            Hide::Parameters => false,
+            Hide::Pairs => md.effects.iter().any(|e| e.name == *part),
+        };
+        if as_effect {
+            let (flag, ps) = effect_info(md, part)
+                .ok_or_else(|| format!("no effect {part} in the catalogue"))?;
             // The model lacks the effect, whatever its default and the shared configuration
             // say.
             sets.push((q(&flag), "false".into()));
-            let truth: Vec<(String, f64)> = params
+            let drawn: Vec<(String, f64)> = ps
                 .iter()
                 .filter_map(|p| {
                     let v = md.var(p)?;
@@ -263,28 +298,28 @@ pub fn run_set(
                     Some((q(p), draw_away(&mut rng, start, lo, hi)))
                 })
                 .collect();
-            let spec = format!(
-                "{effect}={}",
-                truth
+            specs.push(format!(
+                "{prefix}{part}={}",
+                drawn
                     .iter()
                     .map(|(k, v)| format!("{}:{v}", &k[prefix.len()..]))
                     .collect::<Vec<_>>()
                     .join(",")
-            );
-            ("effect", truth, Some(spec), vec![])
-        }
-        Hide::Parameters => {
+            ));
+            truth.extend(drawn);
+            kinds.push("effect");
+        } else {
             let c = super::diagnose::parameter_candidates(md, &component_sets(&sets, &prefix))
                 .into_iter()
-                .find(|c| c.name == bare)
-                .ok_or_else(|| format!("{effect} is not a parameter candidate"))?;
-            let x = mis_set_truth(seed, bare, c.nominal, c.lo, c.hi);
-            let truth = vec![(q(bare), x)];
-            let params = vec![(q(bare), format!("{x}"))];
-            ("parameter", truth, None, params)
+                .find(|c| c.name == *part)
+                .ok_or_else(|| format!("{prefix}{part} is not a parameter candidate"))?;
+            let x = mis_set_truth(seed, part, c.nominal, c.lo, c.hi);
+            truth.push((q(part), x));
+            params.push((q(part), format!("{x}")));
+            kinds.push("parameter");
         }
-    };
-    let tag = format!("{effect}-{seed}");
+    }
+    let tag = format!("{}-{seed}", effect.replace('+', "-and-"));
     let base = SynthOptions {
         fmu: o.fmu.clone(),
         system: o.system.clone(),
@@ -299,7 +334,7 @@ pub fn run_set(
     };
     let csv = o.dir.join(format!("{tag}.csv"));
     let s = synth(&SynthOptions {
-        effects: effect_spec.into_iter().collect(),
+        effects: specs,
         params,
         out: csv.clone(),
         ..base.clone()
@@ -333,6 +368,15 @@ pub fn run_set(
         }
     };
     let effect = effect.as_str();
+    // The causes as the ranking names them.
+    let causes: Vec<String> = match o.hide {
+        Hide::Pairs => {
+            let own = effect.strip_prefix(&prefix).unwrap_or(effect);
+            let pre = &effect[..effect.len() - own.len()];
+            own.split('+').map(|c| format!("{pre}{c}")).collect()
+        }
+        _ => vec![effect.to_string()],
+    };
     let floor: Vec<(String, f64)> = s
         .measured
         .iter()
@@ -357,14 +401,34 @@ pub fn run_set(
         .first()
         .map(|r| r.candidate.clone())
         .unwrap_or_default();
-    let tied_first = top == effect
-        || d.indistinguishable_from_top.iter().any(|c| c == effect)
-        || d.aliases_of_top.iter().any(|c| c == effect);
+    let on_top = causes.iter().position(|c| *c == top);
+    let kind = kinds[on_top.unwrap_or(0)];
+    let tied_first = causes.iter().any(|c| {
+        *c == top
+            || d.indistinguishable_from_top.iter().any(|x| x == c)
+            || d.aliases_of_top.iter().any(|x| x == c)
+    });
+    let second = d.second_cause.as_ref().map(|sc| sc.candidate.clone());
+    // With two causes: the other one beside the top.
+    let second_found = (causes.len() == 2)
+        .then(|| on_top.is_some_and(|i| second.as_deref() == Some(causes[1 - i].as_str())));
     let mut estimates = Vec::new();
-    if let Some(r) = d.ranking.iter().find(|r| r.candidate == effect) {
+    let mut estimate = |ps: &std::collections::BTreeMap<String, super::diagnose::Estimate>| {
         for (p, t) in &truth {
-            if let Some(e) = r.parameters.get(p) {
+            if let Some(e) = ps.get(p) {
                 estimates.push((p.clone(), *t, e.value, e.ci_low, e.ci_high));
+            }
+        }
+    };
+    match (&d.second_cause, second_found) {
+        // The joint fit's intervals, when it is the pair hidden.
+        (Some(sc), Some(true)) => estimate(&sc.parameters),
+        // Otherwise each cause's own entry in the ranking (wherever it is ranked).
+        _ => {
+            for c in &causes {
+                if let Some(r) = d.ranking.iter().find(|r| r.candidate == *c) {
+                    estimate(&r.parameters);
+                }
             }
         }
     }
@@ -437,7 +501,7 @@ pub fn run_set(
         seed,
         truth,
         verdict: d.verdict.clone(),
-        ranked_first: top == effect,
+        ranked_first: on_top.is_some(),
         tied_first,
         top,
         estimates,
@@ -450,6 +514,8 @@ pub fn run_set(
             .first()
             .map(|r| r.candidate.clone())
             .unwrap_or_default(),
+        second_found,
+        second,
     })
 }
 
@@ -471,6 +537,26 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
                     .map(|c| c.name)
                     .collect()
             }
+            Hide::Pairs if md.effects.is_empty() => vec![],
+            // The pairs asked for (each cause an effect or a parameter candidate), or every
+            // pair of the catalogue's effects.
+            Hide::Pairs => match &o.effects {
+                Some(f) => f
+                    .iter()
+                    .filter(|x| x.contains('+'))
+                    .map(|x| x.strip_prefix(prefix).unwrap_or(x).to_string())
+                    .collect(),
+                None => {
+                    let e: Vec<&str> = md.effects.iter().map(|e| e.name.as_str()).collect();
+                    let mut pairs = Vec::new();
+                    for (i, a) in e.iter().enumerate() {
+                        for b in &e[i + 1..] {
+                            pairs.push(format!("{a}+{b}"));
+                        }
+                    }
+                    pairs
+                }
+            },
         }
     };
     match &o.system {
@@ -511,7 +597,9 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
             row.sets += 1;
             row.ranked_first += r.ranked_first as usize;
             row.tied_first += r.tied_first as usize;
-            row.found += (r.ranked_first && r.verdict == r.kind) as usize;
+            // With two causes, found also needs the other as the second cause.
+            row.found +=
+                (r.ranked_first && r.verdict == r.kind && r.second_found != Some(false)) as usize;
             row.clean_none += (r.clean_verdict == "none") as usize;
             row.invisible += r.affected.is_empty() as usize;
             row.apply_reduction_ok += r.apply_reduction_ok as usize;
@@ -576,7 +664,14 @@ pub fn describe(r: &SetResult) -> String {
         aff.join("; "),
         r.clean_verdict,
         r.clean_top
-    )
+    ) + &match r.second_found {
+        None => String::new(),
+        Some(ok) => format!(
+            " | second cause: {}{}",
+            r.second.as_deref().unwrap_or("none"),
+            if ok { "" } else { " MISS" }
+        ),
+    }
 }
 
 /// Five significant digits (a cell resistance of 0.001135 ohm, not 0.0011), so that a line
