@@ -647,6 +647,8 @@ fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
     ] {
         common::assert_covers(name, &sc.parameters[name], truth);
     }
+    // The pair leaves the noise: no third cause is suspected.
+    assert!(!warned(&out, "third cause"), "{:?}", out.warnings);
     let ap = d.apply.as_ref().expect("applied");
     assert_eq!(ap.candidate, "driveline_losses + mass");
     assert!(ap.sets.iter().any(|(k, _)| k == "mass"));

@@ -712,6 +712,27 @@ fn left_by_signal(heldout: &[f64], counts: &[usize]) -> Vec<f64> {
         .collect()
 }
 
+/// A warning when the second cause and the top together still leave at least
+/// [`SECOND_CAUSE_MIN_LEFT`] noise variances per held-out sample on some signal (`left`, in
+/// `signals`' order): a third cause may be missing. The stage stops at two; applying the pair
+/// and diagnosing again looks for the next.
+fn third_cause_warning(pair: &str, left: &[f64], signals: &[&str]) -> Option<String> {
+    let (k, worst) = left
+        .iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (worst >= SECOND_CAUSE_MIN_LEFT).then(|| {
+        format!(
+            "{pair} together still leave {worst:.1} noise variances per held-out sample on {} \
+             (a right cause leaves about one): a third cause may be missing, or physics \
+             outside the catalogue; apply the pair (--apply, or its parameters with --set) and \
+             diagnose again",
+            signals.get(k).copied().unwrap_or("?")
+        )
+    })
+}
+
 /// The top candidate and `x` as one candidate: the top's parameters start where its own fit
 /// ended, `x`'s at their nominal values. A pair with an effect is searched as an effect (its
 /// slices across each parameter's range before the local search, and the profile walks), so
@@ -3464,7 +3485,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     second = Some((cause, f));
                 }
             }
-            if second.is_none() {
+            if let Some((sc, f)) = &second {
+                let names: Vec<&str> = pb.signals.iter().map(|s| s.0.as_str()).collect();
+                warnings.extend(third_cause_warning(
+                    &format!("{} and {}", sc.with, sc.candidate),
+                    &left_by_signal(&f.heldout, &counts),
+                    &names,
+                ));
+            } else {
                 warnings.push(format!(
                     "{} leaves {:.1} noise variances per held-out sample on {} (a right cause \
                      leaves about one); no candidate fitted beside it explains that ({}): the \
@@ -4187,6 +4215,18 @@ mod tests {
         );
         assert!(!hint.contains("may act only there"), "{hint}");
         assert!(local_effect_hint("none", &parameter(1243.0)).is_none());
+    }
+
+    #[test]
+    fn a_pair_that_still_leaves_more_than_the_noise_is_warned_of() {
+        let signals = ["speed", "wheel_speed"];
+        assert!(third_cause_warning("a and b", &[1.1, 1.9], &signals).is_none());
+        let w = third_cause_warning("a and b", &[1.1, 3.25], &signals).unwrap();
+        assert!(
+            w.contains("a and b together still leave 3.2") && w.contains("on wheel_speed"),
+            "{w}"
+        );
+        assert!(third_cause_warning("a and b", &[], &signals).is_none());
     }
 
     #[test]
