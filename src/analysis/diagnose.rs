@@ -608,7 +608,8 @@ pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
 pub struct SecondCause {
     pub candidate: String,
     pub kind: String,
-    /// The top candidate it was fitted with.
+    /// The candidate it was fitted with: the top, or one the held-out data cannot tell from
+    /// the top (`indistinguishable_from_top`) when that pair fits better.
     pub with: String,
     /// F-test of the pair against the top alone on the held-out samples (significant below
     /// alpha / the number of pairs tried).
@@ -623,6 +624,9 @@ pub struct SecondCause {
     pub parameters: BTreeMap<String, Estimate>,
     /// The candidates tried beside the top, in order.
     pub tried: Vec<String>,
+    /// The candidates tied with the top that this cause was also fitted beside.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub also_beside: Vec<String>,
 }
 
 /// How a pair compares with the top alone on the held-out samples, from their weighed,
@@ -682,7 +686,15 @@ pub fn describe_second_cause(sc: &SecondCause) -> String {
         },
         sc.tried.join(", "),
         format_estimates(&sc.parameters)
-    )
+    ) + &if sc.also_beside.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (also fitted beside {}, which the held-out data cannot tell from the top; the \
+             best pair is kept)",
+            sc.also_beside.join(", ")
+        )
+    }
 }
 
 /// Fitted parameters as `name=value [low, high] unit`, joined by "; " (the console's form).
@@ -3440,16 +3452,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             let pair_fits = fit_all(&pb, &model, &pairs, &ctx, o.threads);
             let tried: Vec<String> = partners.iter().map(|c| c.name.clone()).collect();
             let k = tried.len().max(1) as f64;
-            for ((x, r), name) in partners.iter().zip(pair_fits).zip(&tried) {
-                let f = match r {
-                    Ok(f) => f,
-                    Err(e) => {
-                        warnings.push(format!("{} beside {}: {e}", name, top.ranked.candidate));
-                        continue;
-                    }
-                };
+            // A pair against its first member alone: a second cause when it passes the
+            // tests of a finding at alpha / (pairs tried).
+            let judge = |x: &CandidateSpec, first: &FitOut, f: &FitOut, k: f64| {
                 let (p, explained, removed, sig) = judge_pair(
-                    &top.heldout,
+                    &first.heldout,
                     &f.heldout,
                     &counts,
                     x.params.len(),
@@ -3467,22 +3474,87 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     && explained >= MIN_EXPLAINED
                     && removed >= MIN_REMOVED_SIGMA
                     && beyond;
+                finding.then(|| SecondCause {
+                    candidate: x.name.clone(),
+                    kind: x.kind.to_string(),
+                    with: first.ranked.candidate.clone(),
+                    p_value: p,
+                    explained_fraction_of_left: explained,
+                    removed_sigma: removed,
+                    signal: pb.signals[sig].0.clone(),
+                    parameters: f.ranked.parameters.clone(),
+                    tried: tried.clone(),
+                    also_beside: vec![],
+                })
+            };
+            let keep = |second: &mut Option<(SecondCause, FitOut)>,
+                        cause: Option<SecondCause>,
+                        f: FitOut| {
                 let better = second
                     .as_ref()
                     .is_none_or(|(_, g)| f.detail.heldout_ssr < g.detail.heldout_ssr);
-                if finding && better {
-                    let cause = SecondCause {
-                        candidate: x.name.clone(),
-                        kind: x.kind.to_string(),
-                        with: top.ranked.candidate.clone(),
-                        p_value: p,
-                        explained_fraction_of_left: explained,
-                        removed_sigma: removed,
-                        signal: pb.signals[sig].0.clone(),
-                        parameters: f.ranked.parameters.clone(),
-                        tried: tried.clone(),
-                    };
-                    second = Some((cause, f));
+                if let (Some(cause), true) = (cause, better) {
+                    *second = Some((cause, f));
+                }
+            };
+            for ((x, r), name) in partners.iter().zip(pair_fits).zip(&tried) {
+                match r {
+                    Ok(f) => keep(&mut second, judge(x, top, &f, k), f),
+                    Err(e) => {
+                        warnings.push(format!("{} beside {}: {e}", name, top.ranked.candidate))
+                    }
+                }
+            }
+            // The top may be one of several candidates the held-out data cannot tell apart
+            // (a constant loss and a rolling force): the second cause is then also fitted
+            // beside each of the others, and the best pair goes on. In a replayed ParallelHev
+            // record lacking a driveline loss and the battery resistance, rolling_f0 was on
+            // top, tied with the loss; beside it the resistance was the second cause, but the
+            // pair left the vehicle speed at four noise sigmas.
+            if let Some(x) = second
+                .as_ref()
+                .and_then(|(sc, _)| cands.iter().find(|c| c.name == sc.candidate))
+            {
+                let firsts: Vec<(&FitOut, &CandidateSpec)> = indistinguishable
+                    .iter()
+                    .filter_map(|n| {
+                        let f = fits.iter().find(|f| f.ranked.candidate == *n)?;
+                        let c = cands.iter().find(|c| c.name == *n)?;
+                        let apart = !c
+                            .params
+                            .iter()
+                            .any(|p| x.params.iter().any(|q| q.name == p.name))
+                            && !c.same_physics_as.contains(&x.name)
+                            && !x.same_physics_as.contains(&c.name);
+                        apart.then_some((f, c))
+                    })
+                    .collect();
+                let specs: Vec<CandidateSpec> = firsts
+                    .iter()
+                    .map(|(f, c)| pair_spec(c, &f.ranked, x))
+                    .collect();
+                let tie_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
+                let k = k + specs.len() as f64;
+                let ties: Vec<String> = firsts
+                    .iter()
+                    .map(|(f, _)| f.ranked.candidate.clone())
+                    .collect();
+                if let Some((sc, _)) = second.as_mut() {
+                    sc.also_beside = ties.clone();
+                }
+                for ((first, _), r) in firsts.iter().zip(tie_fits) {
+                    match r {
+                        Ok(f) => keep(
+                            &mut second,
+                            judge(x, first, &f, k).map(|c| SecondCause {
+                                also_beside: ties.clone(),
+                                ..c
+                            }),
+                            f,
+                        ),
+                        Err(e) => warnings
+                            .push(format!("{} beside {}: {e}", x.name, first.ranked.candidate)),
+                    }
                 }
             }
             if let Some((sc, f)) = &second {
