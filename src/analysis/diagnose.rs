@@ -690,8 +690,8 @@ pub fn describe_second_cause(sc: &SecondCause) -> String {
         String::new()
     } else {
         format!(
-            " (also fitted beside {}, which the held-out data cannot tell from the top; the \
-             best pair is kept)",
+            " (fitted beside the top and beside {}, which the held-out data cannot tell from \
+             it; the best pair is kept)",
             sc.also_beside.join(", ")
         )
     }
