@@ -760,3 +760,98 @@ fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
     assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two missing effects in a replayed ParallelHev record (seed 4300): a driveline loss of 12 N m
+/// plus 4 % and the battery resistance (r0 2.5, r1 1.5 mohm, c1 15000 F). A constant loss and a
+/// rolling force look alike, so rolling_f0 tops the ranking, tied with the loss; the
+/// resistance is the second cause, and fitted beside the loss (the tied candidate) the pair
+/// fits better than beside rolling_f0: every interval covers the truth and the vehicle speed
+/// ends at its noise. Beside rolling_f0 it ended at four noise sigmas. By hand (about 10
+/// minutes in release): `cargo test --release --test diagnose_system -- --ignored`.
+#[test]
+#[ignore]
+fn a_second_cause_is_fitted_beside_the_candidate_tied_with_the_top() {
+    let dir = fresh_dir("two-effects-tied");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("m.csv");
+    let (c0, c1) = (12.0, 0.04);
+    let battery = [
+        ("battery_r0_cell", 0.0025),
+        ("battery_r1_cell", 0.0015),
+        ("battery_c1_cell", 15000.0),
+    ];
+    let spec = |name: &str, ps: &[(&str, f64)]| {
+        let ps: Vec<String> = ps.iter().map(|(n, v)| format!("{n}:{v}")).collect();
+        format!("plant.{name}={}", ps.join(","))
+    };
+    let s = synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        replay: Some("plant".into()),
+        effects: vec![
+            spec("battery_resistance", &battery),
+            spec(
+                "driveline_losses",
+                &[
+                    ("driveline_loss_constant", c0),
+                    ("driveline_loss_fraction", c1),
+                ],
+            ),
+        ],
+        section: Some((0.0, 200.0)),
+        seed: 4300,
+        out: csv.clone(),
+        sets: vec![
+            ("plant.grade_table".into(), GRADE_TABLE.into()),
+            ("plant.effect_road_grade".into(), "true".into()),
+            ("plant.effect_battery_resistance".into(), "false".into()),
+        ],
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let note = s.truth.replay.as_ref().expect("the truth names the replay");
+    let out = diagnose(&DiagnoseOptions {
+        fmu: ssd.parent().unwrap().join(&note.fmu),
+        measurements: csv,
+        sets: note.sets.clone(),
+        apply: true,
+        candidates: [
+            "rolling_f0",
+            "driveline_losses",
+            "battery_resistance",
+            "mass",
+        ]
+        .map(String::from)
+        .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.ranking[0].candidate, "rolling_f0", "{:?}", d.ranking);
+    assert!(d
+        .indistinguishable_from_top
+        .iter()
+        .any(|c| c == "driveline_losses"));
+    let sc = d.second_cause.as_ref().expect("a second cause");
+    assert_eq!(
+        (sc.candidate.as_str(), sc.with.as_str()),
+        ("battery_resistance", "driveline_losses")
+    );
+    assert_eq!(sc.also_beside, ["driveline_losses"]);
+    for (name, truth) in battery.into_iter().chain([
+        ("driveline_loss_constant", c0),
+        ("driveline_loss_fraction", c1),
+    ]) {
+        common::assert_covers(name, &sc.parameters[name], truth);
+    }
+    let a = d.apply.as_ref().expect("applied");
+    assert_eq!(a.candidate, "driveline_losses + battery_resistance");
+    let v = a
+        .signals
+        .iter()
+        .find(|s| s.signal == "vehicle_speed")
+        .unwrap();
+    let after = v.rmse_after_through_lag.unwrap();
+    assert!(after < 1.5 * v.noise_sigma, "{after} for {}", v.noise_sigma);
+    let _ = std::fs::remove_dir_all(&dir);
+}
