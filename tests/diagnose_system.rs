@@ -766,7 +766,7 @@ fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
 /// rolling force look alike, so rolling_f0 tops the ranking, tied with the loss; the
 /// resistance is the second cause, and fitted beside the loss (the tied candidate) the pair
 /// fits better than beside rolling_f0: every interval covers the truth and the vehicle speed
-/// ends at its noise. Beside rolling_f0 it ended at four noise sigmas. By hand (about 10
+/// ends at its noise. Beside rolling_f0 it ended at four noise sigmas. By hand (about 6
 /// minutes in release): `cargo test --release --test diagnose_system -- --ignored`.
 #[test]
 #[ignore]
