@@ -5,7 +5,7 @@
 //! fast; the sweep over every plant effect is in tests/diagnose_sweep.rs.
 
 use hevfmu::analysis::diagnose::{
-    diagnose, verdict_basis, write_outputs, DiagnoseOptions, DiagnoseOutcome, Estimate,
+    diagnose, verdict_basis, write_outputs, DiagnoseOptions, DiagnoseOutcome,
 };
 use hevfmu::analysis::lone::prepare;
 use hevfmu::analysis::metrics::signal_metrics;
@@ -64,15 +64,27 @@ fn diagnose_alone(
     .unwrap()
 }
 
-/// The interval of `e` covers `truth`.
-fn assert_covers(e: &Estimate, truth: f64) {
-    assert!(
-        e.ci_low <= truth && truth <= e.ci_high,
-        "{truth} not in [{}, {}] (fit {})",
-        e.ci_low,
-        e.ci_high,
-        e.value
-    );
+/// A replayed ParallelHev record (`synth --system --replay plant`) of 200 s on the hilly
+/// route, the battery resistance off in the model, `effects` hidden in the truth, the usual
+/// six signals measured.
+fn replayed_hilly_record(ssd: &Path, csv: &Path, seed: u64, effects: Vec<String>) -> Synthesised {
+    synth(&SynthOptions {
+        system: Some(ssd.to_path_buf()),
+        replay: Some("plant".into()),
+        effects,
+        section: Some((0.0, 200.0)),
+        sample_s: 0.1,
+        seed,
+        out: csv.to_path_buf(),
+        sets: vec![
+            ("plant.grade_table".into(), GRADE_TABLE.into()),
+            ("plant.effect_road_grade".into(), "true".into()),
+            ("plant.effect_battery_resistance".into(), "false".into()),
+        ],
+        signals: PHEV_SIGNALS.map(String::from).to_vec(),
+        ..Default::default()
+    })
+    .unwrap()
 }
 
 /// The noise floor of the record's engine speed: the NRMSE of the measured signal against the
@@ -163,7 +175,11 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     assert_eq!(d.verdict, "effect");
     let top = &d.ranking[0];
     assert_eq!(top.candidate, "plant.battery_resistance");
-    assert_covers(&top.parameters["plant.battery_r0_cell"], truth_r0);
+    common::assert_covers(
+        "plant.battery_r0_cell",
+        &top.parameters["plant.battery_r0_cell"],
+        truth_r0,
+    );
     let a = d.apply.as_ref().unwrap();
     assert!(a.compare_command.contains("--system"));
     let v = a
@@ -210,7 +226,8 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     // The caveat on closed-loop values, naming the candidate and the way out.
     let caveat = hevfmu::analysis::diagnose::closed_loop_interval_warning("plant.engine_lag");
     assert!(out.warnings.contains(&caveat), "{:?}", out.warnings);
-    assert_covers(
+    common::assert_covers(
+        "plant.engine_lag_time_constant",
         &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
         truth_tau,
     );
@@ -288,7 +305,8 @@ fn a_closed_loop_record_runs_at_the_step_it_was_written_with() {
     let floor = engine_speed_floor(&s);
     let out = diagnose_alone(&ssd, &csv, &nominal, "plant.rolling_speed_dependence", true);
     assert_eq!(out.diagnosis.verdict, "effect");
-    assert_covers(
+    common::assert_covers(
+        "plant.rolling_f1",
         &out.diagnosis.ranking[0].parameters["plant.rolling_f1"],
         truth_f1,
     );
@@ -335,7 +353,8 @@ fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_foun
         basis.starts_with("judged where it acts") && basis.contains("2.8-14."),
         "{basis}"
     );
-    assert_covers(
+    common::assert_covers(
+        "plant.engine_lag_time_constant",
         &out.diagnosis.ranking[0].parameters["plant.engine_lag_time_constant"],
         truth_tau,
     );
@@ -439,23 +458,12 @@ fn a_slow_polarisation_is_not_traded_for_a_fast_branch_by_the_scans() {
         .map(|(n, v)| format!("{n}:{v}"))
         .collect::<Vec<_>>()
         .join(",");
-    let s = synth(&SynthOptions {
-        system: Some(ssd.clone()),
-        replay: Some("plant".into()),
-        effects: vec![format!("plant.battery_resistance={effect}")],
-        section: Some((0.0, 200.0)),
-        sample_s: 0.1,
-        seed: 2002,
-        out: csv.clone(),
-        sets: vec![
-            ("plant.grade_table".into(), GRADE_TABLE.into()),
-            ("plant.effect_road_grade".into(), "true".into()),
-            ("plant.effect_battery_resistance".into(), "false".into()),
-        ],
-        signals: PHEV_SIGNALS.map(String::from).to_vec(),
-        ..Default::default()
-    })
-    .unwrap();
+    let s = replayed_hilly_record(
+        &ssd,
+        &csv,
+        2002,
+        vec![format!("plant.battery_resistance={effect}")],
+    );
     let note = s.truth.replay.as_ref().expect("the truth names the replay");
     // As a log of the closed loop would name its columns: `plant.` first, and a controller's
     // signal beside them (`diagnose --system --replay plant` takes it from there).
@@ -755,7 +763,11 @@ fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
         basis.starts_with("judged on the signal where it shows most (engine_speed)"),
         "{basis}"
     );
-    assert_covers(&out.diagnosis.ranking[0].parameters["tyre_radius"], truth);
+    common::assert_covers(
+        "tyre_radius",
+        &out.diagnosis.ranking[0].parameters["tyre_radius"],
+        truth,
+    );
     let twin = run(&clean);
     assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     let _ = std::fs::remove_dir_all(&dir);
@@ -784,10 +796,11 @@ fn a_second_cause_is_fitted_beside_the_candidate_tied_with_the_top() {
         let ps: Vec<String> = ps.iter().map(|(n, v)| format!("{n}:{v}")).collect();
         format!("plant.{name}={}", ps.join(","))
     };
-    let s = synth(&SynthOptions {
-        system: Some(ssd.clone()),
-        replay: Some("plant".into()),
-        effects: vec![
+    let s = replayed_hilly_record(
+        &ssd,
+        &csv,
+        4300,
+        vec![
             spec("battery_resistance", &battery),
             spec(
                 "driveline_losses",
@@ -797,18 +810,7 @@ fn a_second_cause_is_fitted_beside_the_candidate_tied_with_the_top() {
                 ],
             ),
         ],
-        section: Some((0.0, 200.0)),
-        seed: 4300,
-        out: csv.clone(),
-        sets: vec![
-            ("plant.grade_table".into(), GRADE_TABLE.into()),
-            ("plant.effect_road_grade".into(), "true".into()),
-            ("plant.effect_battery_resistance".into(), "false".into()),
-        ],
-        signals: PHEV_SIGNALS.map(String::from).to_vec(),
-        ..Default::default()
-    })
-    .unwrap();
+    );
     let note = s.truth.replay.as_ref().expect("the truth names the replay");
     let out = diagnose(&DiagnoseOptions {
         fmu: ssd.parent().unwrap().join(&note.fmu),

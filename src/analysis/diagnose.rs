@@ -724,16 +724,30 @@ fn left_by_signal(heldout: &[f64], counts: &[usize]) -> Vec<f64> {
         .collect()
 }
 
+/// The signal with the most left per held-out sample (`left_by_signal`): index and value.
+fn worst_signal(left: &[f64]) -> Option<(usize, f64)> {
+    left.iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Two candidates that a pair can join: no shared parameter, and neither declared the same
+/// physics as the other.
+fn apart(a: &CandidateSpec, b: &CandidateSpec) -> bool {
+    !a.params
+        .iter()
+        .any(|p| b.params.iter().any(|q| q.name == p.name))
+        && !a.same_physics_as.contains(&b.name)
+        && !b.same_physics_as.contains(&a.name)
+}
+
 /// A warning when the second cause and the top together still leave at least
 /// [`SECOND_CAUSE_MIN_LEFT`] noise variances per held-out sample on some signal (`left`, in
 /// `signals`' order): a third cause may be missing. The stage stops at two; applying the pair
 /// and diagnosing again looks for the next.
 fn third_cause_warning(pair: &str, left: &[f64], signals: &[&str]) -> Option<String> {
-    let (k, worst) = left
-        .iter()
-        .copied()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let (k, worst) = worst_signal(left)?;
     (worst >= SECOND_CAUSE_MIN_LEFT).then(|| {
         format!(
             "{pair} together still leave {worst:.1} noise variances per held-out sample on {} \
@@ -3415,14 +3429,8 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             .iter()
             .map(|x| x.1)
             .collect();
-        let left = left_by_signal(&top.heldout, &counts);
-        let (worst, at) =
-            left.iter()
-                .enumerate()
-                .fold(
-                    (f64::NEG_INFINITY, 0),
-                    |(w, a), (k, &x)| if x > w { (x, k) } else { (w, a) },
-                );
+        let (at, worst) =
+            worst_signal(&left_by_signal(&top.heldout, &counts)).unwrap_or((0, f64::NEG_INFINITY));
         let top_spec = cands.iter().find(|c| c.name == top.ranked.candidate);
         if let (Some(top_spec), true) = (top_spec, worst >= SECOND_CAUSE_MIN_LEFT) {
             // Every other candidate, significant alone or not, whatever its rank: in a
@@ -3437,13 +3445,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     !aliases_of_top.contains(n) && !indistinguishable.contains(n)
                 })
                 .filter_map(|f| cands.iter().find(|c| c.name == f.ranked.candidate))
-                .filter(|c| {
-                    !c.params
-                        .iter()
-                        .any(|p| top_spec.params.iter().any(|q| q.name == p.name))
-                        && !c.same_physics_as.contains(&top_spec.name)
-                        && !top_spec.same_physics_as.contains(&c.name)
-                })
+                .filter(|c| apart(c, top_spec))
                 .collect();
             let pairs: Vec<CandidateSpec> = partners
                 .iter()
@@ -3520,13 +3522,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     .filter_map(|n| {
                         let f = fits.iter().find(|f| f.ranked.candidate == *n)?;
                         let c = cands.iter().find(|c| c.name == *n)?;
-                        let apart = !c
-                            .params
-                            .iter()
-                            .any(|p| x.params.iter().any(|q| q.name == p.name))
-                            && !c.same_physics_as.contains(&x.name)
-                            && !x.same_physics_as.contains(&c.name);
-                        apart.then_some((f, c))
+                        apart(c, x).then_some((f, c))
                     })
                     .collect();
                 let specs: Vec<CandidateSpec> = firsts
@@ -3535,26 +3531,18 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     .collect();
                 let tie_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
                 let k = k + specs.len() as f64;
-                let ties: Vec<String> = firsts
-                    .iter()
-                    .map(|(f, _)| f.ranked.candidate.clone())
-                    .collect();
-                if let Some((sc, _)) = second.as_mut() {
-                    sc.also_beside = ties.clone();
-                }
                 for ((first, _), r) in firsts.iter().zip(tie_fits) {
                     match r {
-                        Ok(f) => keep(
-                            &mut second,
-                            judge(x, first, &f, k).map(|c| SecondCause {
-                                also_beside: ties.clone(),
-                                ..c
-                            }),
-                            f,
-                        ),
+                        Ok(f) => keep(&mut second, judge(x, first, &f, k), f),
                         Err(e) => warnings
                             .push(format!("{} beside {}: {e}", x.name, first.ranked.candidate)),
                     }
+                }
+                if let Some((sc, _)) = second.as_mut() {
+                    sc.also_beside = firsts
+                        .iter()
+                        .map(|(f, _)| f.ranked.candidate.clone())
+                        .collect();
                 }
             }
             if let Some((sc, f)) = &second {
