@@ -113,19 +113,30 @@ pub struct Forces {
     pub loss_n: f64,
 }
 
-/// sin and cos of a road grade. A level road, the common case, calls no libm: every RK4 stage
-/// asks for both, and sin(+-0) = +-0, cos(0) = 1 exactly, so the values are the same.
-fn slope(grade_rad: f64) -> (f64, f64) {
-    if grade_rad == 0.0 {
-        (grade_rad, 1.0)
-    } else {
-        grade_rad.sin_cos()
+/// sin and cos of the road grade of a step's held inputs, worked out once per step: every RK4
+/// stage needs both, and on a hilly route libm's `sincos` at each of them was a third of a
+/// diagnosis's time. A level road calls no libm (sin(+-0) = +-0, cos(0) = 1 exactly).
+#[derive(Clone, Copy, Debug)]
+struct Slope {
+    sin: f64,
+    cos: f64,
+}
+
+impl Slope {
+    fn of(u: &BodyInputs) -> Slope {
+        let g = u.road_grade_rad;
+        let (sin, cos) = if g == 0.0 { (g, 1.0) } else { g.sin_cos() };
+        Slope { sin, cos }
     }
 }
 
 impl BodyParams {
     pub fn forces(&self, speed_m_s: f64, u: &BodyInputs) -> Forces {
-        let (sin, cos) = slope(u.road_grade_rad);
+        self.forces_on(speed_m_s, u, Slope::of(u))
+    }
+
+    fn forces_on(&self, speed_m_s: f64, u: &BodyInputs, g: Slope) -> Forces {
+        let (sin, cos) = (g.sin, g.cos);
         let normal = self.mass_kg * self.gravity_m_s2 * cos;
         Forces {
             tractive_n: u.drive_torque_n_m / self.wheel_radius_m,
@@ -138,53 +149,52 @@ impl BodyParams {
     }
 
     /// Acceleration while moving in direction `dir` (+1/-1); friction-like forces oppose `dir`.
-    fn acceleration_moving(&self, v: f64, dir: f64, u: &BodyInputs) -> f64 {
-        let f = self.forces(v, u);
+    fn acceleration_moving(&self, v: f64, dir: f64, u: &BodyInputs, g: Slope) -> f64 {
+        let f = self.forces_on(v, u, g);
         (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n + f.loss_n) - f.aero_n)
             / self.equivalent_mass_kg()
     }
 
     /// Net force at rest without friction-like forces, and whether they can hold it.
-    fn at_rest(&self, u: &BodyInputs) -> (f64, bool) {
-        let f = self.forces(0.0, u);
+    fn at_rest(&self, u: &BodyInputs, g: Slope) -> (f64, bool) {
+        let f = self.forces_on(0.0, u, g);
         let net = f.tractive_n - f.grade_n;
         (net, net.abs() <= f.rolling_n + f.brake_n + f.loss_n)
     }
 
     /// Acceleration in the present state (0 while held).
     pub fn acceleration(&self, st: &BodyState, u: &BodyInputs) -> f64 {
+        self.acceleration_on(st, u, Slope::of(u))
+    }
+
+    fn acceleration_on(&self, st: &BodyState, u: &BodyInputs, g: Slope) -> f64 {
         if st.speed_m_s != 0.0 {
-            return self.acceleration_moving(st.speed_m_s, st.speed_m_s.signum(), u);
+            return self.acceleration_moving(st.speed_m_s, st.speed_m_s.signum(), u, g);
         }
-        let (net, holds) = self.at_rest(u);
+        let (net, holds) = self.at_rest(u, g);
         if holds {
             0.0
         } else {
-            self.acceleration_moving(0.0, net.signum(), u)
+            self.acceleration_moving(0.0, net.signum(), u, g)
         }
     }
 
     /// Rates of [v, x, h, dissipated, drive work] while moving in `dir`.
-    fn rates(&self, v: f64, dir: f64, u: &BodyInputs) -> [f64; 5] {
-        let f = self.forces(v, u);
+    fn rates(&self, v: f64, dir: f64, u: &BodyInputs, g: Slope) -> [f64; 5] {
+        let f = self.forces_on(v, u, g);
         let a = (f.tractive_n - f.grade_n - dir * (f.rolling_n + f.brake_n + f.loss_n) - f.aero_n)
             / self.equivalent_mass_kg();
         let dissipation = (f.rolling_n + f.brake_n + f.loss_n) * v.abs() + f.aero_n * v;
-        [
-            a,
-            v,
-            v * slope(u.road_grade_rad).0,
-            dissipation,
-            f.tractive_n * v,
-        ]
+        [a, v, v * g.sin, dissipation, f.tractive_n * v]
     }
 
     /// One RK4 step of `dt_s` with inputs held. Returns the acceleration at the end.
     pub fn step(&self, st: &mut BodyState, u: &BodyInputs, dt_s: f64) -> f64 {
+        let g = Slope::of(u);
         let dir = if st.speed_m_s != 0.0 {
             st.speed_m_s.signum()
         } else {
-            let (net, holds) = self.at_rest(u);
+            let (net, holds) = self.at_rest(u, g);
             if holds {
                 st.held = true;
                 return 0.0;
@@ -195,10 +205,10 @@ impl BodyParams {
         let v0 = st.speed_m_s;
         let add = |y: [f64; 5], k: [f64; 5], s: f64| -> f64 { y[0] + s * k[0] };
         let y0 = [v0, 0.0, 0.0, 0.0, 0.0];
-        let k1 = self.rates(v0, dir, u);
-        let k2 = self.rates(add(y0, k1, dt_s / 2.0), dir, u);
-        let k3 = self.rates(add(y0, k2, dt_s / 2.0), dir, u);
-        let k4 = self.rates(add(y0, k3, dt_s), dir, u);
+        let k1 = self.rates(v0, dir, u, g);
+        let k2 = self.rates(add(y0, k1, dt_s / 2.0), dir, u, g);
+        let k3 = self.rates(add(y0, k2, dt_s / 2.0), dir, u, g);
+        let k4 = self.rates(add(y0, k3, dt_s), dir, u, g);
         let mut inc = [0.0; 5];
         for i in 0..5 {
             inc[i] = dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -219,16 +229,16 @@ impl BodyParams {
             let e_before = 0.5 * m_eq * v0 * v0;
             let accounted = frac * (inc[4] - inc[3] - self.mass_kg * self.gravity_m_s2 * inc[2]);
             st.dissipated_j += e_before + accounted;
-            let (_, holds) = self.at_rest(u);
+            let (_, holds) = self.at_rest(u, g);
             st.held = holds;
-            return self.acceleration(st, u);
+            return self.acceleration_on(st, u, g);
         }
         st.speed_m_s = v1;
         st.distance_m += inc[1];
         st.height_m += inc[2];
         st.dissipated_j += inc[3];
         st.drive_work_j += inc[4];
-        self.acceleration(st, u)
+        self.acceleration_on(st, u, g)
     }
 
     pub fn kinetic_energy_j(&self, st: &BodyState) -> f64 {
@@ -245,6 +255,21 @@ impl BodyParams {
 pub struct GradeProfile {
     pub distance_m: Vec<f64>,
     pub grade_rad: Vec<f64>,
+    /// The segment found last: the distance moves little between look-ups (every plant
+    /// sub-step makes one), so the next mostly lands in the same segment.
+    #[serde(skip)]
+    last: SegmentHint,
+}
+
+/// A look-up hint, not state: any value finds the same segment, just slower, so profiles are
+/// equal when their points are.
+#[derive(Clone, Debug, Default)]
+struct SegmentHint(std::cell::Cell<usize>);
+
+impl PartialEq for SegmentHint {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl GradeProfile {
@@ -302,7 +327,15 @@ impl GradeProfile {
                 if distance_m >= x[n - 1] {
                     return y[n - 1];
                 }
-                let i = x.partition_point(|&xi| xi <= distance_m).clamp(1, n - 1);
+                // Inside the ends: segment i holds x[i - 1] <= d < x[i], 1 <= i <= n - 1.
+                let h = self.last.0.get();
+                let i = if h >= 1 && h < n && x[h - 1] <= distance_m && distance_m < x[h] {
+                    h
+                } else {
+                    let i = x.partition_point(|&xi| xi <= distance_m).clamp(1, n - 1);
+                    self.last.0.set(i);
+                    i
+                };
                 let f = (distance_m - x[i - 1]) / (x[i] - x[i - 1]);
                 y[i - 1] + f * (y[i] - y[i - 1])
             }
@@ -493,6 +526,16 @@ impl BodyParams {
 
     /// Instantaneous forces of the extended model at state `y`.
     pub fn extended_forces(&self, fx: &BodyEffects, y: &[f64], u: &BodyInputs) -> ExtendedForces {
+        self.extended_forces_on(fx, y, u, Slope::of(u))
+    }
+
+    fn extended_forces_on(
+        &self,
+        fx: &BodyEffects,
+        y: &[f64],
+        u: &BodyInputs,
+        g: Slope,
+    ) -> ExtendedForces {
         let r = self.wheel_radius_m;
         let w_wheel = self.wheel_speed(fx, y[0], y[1]);
         let shaft = match fx.compliance {
@@ -502,7 +545,7 @@ impl BodyParams {
         match fx.tyre {
             Some(t) => {
                 let slip = TyreSlip::slip(y[0], y[1], r);
-                let normal = self.mass_kg * self.gravity_m_s2 * slope(u.road_grade_rad).1;
+                let normal = self.mass_kg * self.gravity_m_s2 * g.cos;
                 ExtendedForces {
                     shaft_torque_n_m: shaft,
                     tractive_n: t.force_n(slip, normal),
@@ -519,20 +562,20 @@ impl BodyParams {
         }
     }
 
-    /// Rates of the extended state with the friction decisions held; `held` freezes the wheel
-    /// and the vehicle (the driveline inertia still moves).
+    /// Rates of the extended state with the friction decisions (vehicle, wheel) held; `held`
+    /// freezes the wheel and the vehicle (the driveline inertia still moves).
     fn extended_rates(
         &self,
         fx: &BodyEffects,
         y: &Y,
         u: &BodyInputs,
-        veh: Fric,
-        wheel: Fric,
+        (veh, wheel): (Fric, Fric),
         held: bool,
+        g: Slope,
     ) -> Y {
         let r = self.wheel_radius_m;
-        let f = self.forces(y[0], u);
-        let e = self.extended_forces(fx, y, u);
+        let f = self.forces_on(y[0], u, g);
+        let e = self.extended_forces_on(fx, y, u, g);
         let wheel_cap = u.brake_torque_n_m.max(0.0) + u.loss_torque_n_m.max(0.0);
         let mut d = [0.0; 8];
         let w_wheel = e.wheel_speed_rad_s;
@@ -564,7 +607,7 @@ impl BodyParams {
             }
         }
         d[4] = y[0];
-        d[5] = y[0] * slope(u.road_grade_rad).0;
+        d[5] = y[0] * g.sin;
         d[6] += f.aero_n * y[0];
         d
     }
@@ -584,26 +627,33 @@ impl BodyParams {
 
     /// Whether the wheel and the vehicle are (nearly) at rest and held by the friction
     /// elements against the shaft torque and the grade.
-    fn extended_holds(&self, fx: &BodyEffects, y: &Y, u: &BodyInputs) -> bool {
+    fn extended_holds(&self, fx: &BodyEffects, y: &Y, u: &BodyInputs, g: Slope) -> bool {
         let r = self.wheel_radius_m;
         let ww = self.wheel_speed(fx, y[0], y[1]);
         if y[0].abs() >= HOLD_SPEED_M_S || (ww * r).abs() >= HOLD_SPEED_M_S {
             return false;
         }
-        let f = self.forces(0.0, u);
+        let f = self.forces_on(0.0, u, g);
         let mut at_rest = *y;
         at_rest[0] = 0.0;
         at_rest[1] = 0.0;
-        let shaft = self.extended_forces(fx, &at_rest, u).shaft_torque_n_m;
+        let shaft = self.extended_forces_on(fx, &at_rest, u, g).shaft_torque_n_m;
         let net = shaft / r - f.grade_n;
         net.abs() <= f.rolling_n + f.brake_n + f.loss_n
     }
 
     /// Friction decisions for a sub-step of `h` from state `y`.
-    fn extended_decide(&self, fx: &BodyEffects, y: &Y, u: &BodyInputs, h: f64) -> (Fric, Fric) {
+    fn extended_decide(
+        &self,
+        fx: &BodyEffects,
+        y: &Y,
+        u: &BodyInputs,
+        h: f64,
+        g: Slope,
+    ) -> (Fric, Fric) {
         let r = self.wheel_radius_m;
-        let f = self.forces(y[0], u);
-        let e = self.extended_forces(fx, y, u);
+        let f = self.forces_on(y[0], u, g);
+        let e = self.extended_forces_on(fx, y, u, g);
         let wheel_cap = u.brake_torque_n_m.max(0.0) + u.loss_torque_n_m.max(0.0);
         match fx.tyre {
             Some(_) => {
@@ -682,12 +732,22 @@ impl BodyParams {
 
     /// Acceleration of the vehicle in the extended model at the present state.
     pub fn extended_acceleration(&self, fx: &BodyEffects, st: &BodyState, u: &BodyInputs) -> f64 {
+        self.extended_acceleration_on(fx, st, u, Slope::of(u))
+    }
+
+    fn extended_acceleration_on(
+        &self,
+        fx: &BodyEffects,
+        st: &BodyState,
+        u: &BodyInputs,
+        g: Slope,
+    ) -> f64 {
         let y = Self::pack(st);
-        if st.held || self.extended_holds(fx, &y, u) && y[0] == 0.0 {
+        if st.held || self.extended_holds(fx, &y, u, g) && y[0] == 0.0 {
             return 0.0;
         }
-        let (veh, wheel) = self.extended_decide(fx, &y, u, 1e-6);
-        self.extended_rates(fx, &y, u, veh, wheel, false)[0]
+        let (veh, wheel) = self.extended_decide(fx, &y, u, 1e-6, g);
+        self.extended_rates(fx, &y, u, (veh, wheel), false, g)[0]
     }
 
     /// One internal step of the extended model (compliance and/or tyre slip), inputs held.
@@ -707,6 +767,7 @@ impl BodyParams {
         dt_s: f64,
     ) -> f64 {
         let r = self.wheel_radius_m;
+        let g = Slope::of(u);
         let lam = self.extended_stiffness(fx, u, st.speed_m_s, st.wheel_speed_rad_s);
         let n = ((lam * dt_s / 1.5).ceil()).clamp(1.0, 10_000.0) as usize;
         let h = dt_s / n as f64;
@@ -714,7 +775,7 @@ impl BodyParams {
         let mut y = Self::pack(st);
         let mut held = false;
         for _ in 0..n {
-            held = self.extended_holds(fx, &y, u);
+            held = self.extended_holds(fx, &y, u, g);
             if held && (y[0] != 0.0 || (fx.tyre.is_some() && y[1] != 0.0)) {
                 // Book the little kinetic energy left as friction work.
                 let jw = if fx.tyre.is_some() {
@@ -734,9 +795,9 @@ impl BodyParams {
             let (veh, wheel) = if held {
                 (Fric::Fixed(0.0), Fric::Fixed(0.0))
             } else {
-                self.extended_decide(fx, &y, u, h)
+                self.extended_decide(fx, &y, u, h, g)
             };
-            let k1 = self.extended_rates(fx, &y, u, veh, wheel, held);
+            let k1 = self.extended_rates(fx, &y, u, (veh, wheel), held, g);
             let mid = |k: &Y, s: f64| -> Y {
                 let mut z = y;
                 for i in 0..8 {
@@ -744,15 +805,15 @@ impl BodyParams {
                 }
                 z
             };
-            let k2 = self.extended_rates(fx, &mid(&k1, h / 2.0), u, veh, wheel, held);
-            let k3 = self.extended_rates(fx, &mid(&k2, h / 2.0), u, veh, wheel, held);
-            let k4 = self.extended_rates(fx, &mid(&k3, h), u, veh, wheel, held);
+            let k2 = self.extended_rates(fx, &mid(&k1, h / 2.0), u, (veh, wheel), held, g);
+            let k3 = self.extended_rates(fx, &mid(&k2, h / 2.0), u, (veh, wheel), held, g);
+            let k4 = self.extended_rates(fx, &mid(&k3, h), u, (veh, wheel), held, g);
             let y0 = y;
             for i in 0..8 {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
             if !held {
-                let f = self.forces(y0[0], u);
+                let f = self.forces_on(y0[0], u, g);
                 match fx.tyre {
                     Some(_) => {
                         veh.settle(f.rolling_n, y0[0], &mut y[0]);
@@ -774,7 +835,7 @@ impl BodyParams {
         st.dissipated_j = y[6];
         st.drive_work_j = y[7];
         st.held = held && y[0] == 0.0;
-        self.extended_acceleration(fx, st, u)
+        self.extended_acceleration_on(fx, st, u, g)
     }
 
     /// Kinetic energy of the extended model: vehicle, wheel and driveline inertia.
