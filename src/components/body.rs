@@ -86,11 +86,17 @@ impl BodyParams {
     /// Magnitude of the rolling resistance at speed `v` (it acts against the motion, and at rest
     /// as static resistance up to this value).
     pub fn rolling_resistance_n(&self, speed_m_s: f64, grade_rad: f64) -> f64 {
+        self.rolling_resistance_at_cos_n(speed_m_s, grade_sin_cos(grade_rad).1)
+    }
+
+    /// [`Self::rolling_resistance_n`] from the grade's cosine (a caller that has it already).
+    #[inline]
+    pub fn rolling_resistance_at_cos_n(&self, speed_m_s: f64, grade_cos: f64) -> f64 {
         self.rolling_f0
             * (1.0 + self.rolling_f1_s_per_m * speed_m_s.abs())
             * self.mass_kg
             * self.gravity_m_per_s2
-            * grade_sin_cos(grade_rad).1.max(0.0)
+            * grade_cos.max(0.0)
     }
 
     /// Signed drag, positive when resisting forward motion.
@@ -104,7 +110,13 @@ impl BodyParams {
 
     /// Downhill-pulling weight component, positive on an uphill grade.
     pub fn grade_force_n(&self, grade_rad: f64) -> f64 {
-        self.mass_kg * self.gravity_m_per_s2 * grade_sin_cos(grade_rad).0
+        self.grade_force_at_sin_n(grade_sin_cos(grade_rad).0)
+    }
+
+    /// [`Self::grade_force_n`] from the grade's sine.
+    #[inline]
+    pub fn grade_force_at_sin_n(&self, grade_sin: f64) -> f64 {
+        self.mass_kg * self.gravity_m_per_s2 * grade_sin
     }
 }
 

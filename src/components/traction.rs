@@ -107,8 +107,18 @@ impl TractionParams {
     /// [`Self::solve_with_loads`] and [`Self::axle_loads_with`] (a caller asking both for one
     /// body state computes them once).
     pub fn load_coefficients(&self, mass_kg: f64, g: f64, grade_rad: f64) -> (f64, f64, f64) {
+        self.load_coefficients_at(mass_kg, g, super::body::grade_sin_cos(grade_rad))
+    }
+
+    /// [`Self::load_coefficients`] from the grade's `(sin, cos)`.
+    #[inline]
+    pub fn load_coefficients_at(
+        &self,
+        mass_kg: f64,
+        g: f64,
+        (s, c): (f64, f64),
+    ) -> (f64, f64, f64) {
         let l = self.wheelbase_m;
-        let (s, c) = super::body::grade_sin_cos(grade_rad);
         let wf0 = mass_kg * g * (self.cg_to_rear_axle_m * c - self.cg_height_m * s) / l;
         let wr0 = mass_kg * g * (self.cg_to_front_axle_m * c + self.cg_height_m * s) / l;
         (wf0, wr0, mass_kg * self.cg_height_m / l)

@@ -443,7 +443,9 @@ pub struct Outputs {
 /// The held inputs of a step as the sub-steps use them (see `ParallelHevPlant::held`).
 #[derive(Clone, Copy, Debug)]
 struct Held {
-    grade_rad: f64,
+    /// The grade's cosine (its sine is in the force and the loads): one libm call per
+    /// look-up of a grade profile, not three.
+    grade_cos: f64,
     grade_force_n: f64,
     /// `TractionParams::load_coefficients` at the grade.
     loads: (f64, f64, f64),
@@ -917,11 +919,12 @@ impl ParallelHevPlant {
         }
         let body = &self.params.body;
         let (mass, g) = (body.mass_kg, body.gravity_m_per_s2);
+        let sin_cos = crate::components::body::grade_sin_cos(grade);
         Held {
-            grade_rad: grade,
-            grade_force_n: body.grade_force_n(grade),
+            grade_cos: sin_cos.1,
+            grade_force_n: body.grade_force_at_sin_n(sin_cos.0),
             // The axle loads depend on mass, gravity and grade only.
-            loads: self.params.traction.load_coefficients(mass, g, grade),
+            loads: self.params.traction.load_coefficients_at(mass, g, sin_cos),
             brakes_n_m: self.params.brake.split(inp.brake_torque_request_n_m),
             gear_request: inp.gear_request.clamp(0, 5) as usize,
             throttle: if inp.throttle.is_nan() {
@@ -986,7 +989,6 @@ impl ParallelHevPlant {
     fn substep<const EFFECTS: bool>(&mut self, held: &Held, h: f64, store_signals: bool) {
         let r = self.r();
         let compliant = EFFECTS && self.params.effects.compliance.is_some();
-        let grade = held.grade_rad;
         let gear_req = held.gear_request;
         let idle = self.params.engine.idle_speed_rad_s;
 
@@ -1130,7 +1132,7 @@ impl ParallelHevPlant {
         let v0 = self.state.vehicle_speed_m_s;
         let drag = body.aero_drag_n(v0);
         let grade_f = held.grade_force_n;
-        let roll_cap = body.rolling_resistance_n(v0, grade);
+        let roll_cap = body.rolling_resistance_at_cos_n(v0, held.grade_cos);
         let (bf_brake, br_brake) = held.brakes_n_m;
         let (mut bf_cap, mut br_cap) = (bf_brake, br_brake);
         let mut loss_f = 0.0;
