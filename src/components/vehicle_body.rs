@@ -1030,6 +1030,23 @@ mod tests {
     }
 
     #[test]
+    fn the_grade_tables_segment_hint_finds_the_segment_a_search_finds() {
+        let text = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
+        let hinted = GradeProfile::parse(text).unwrap();
+        // Forward, backward, jumps across segments, the knots themselves and the ends: each
+        // value from the hinted table equals a fresh table's (no hint yet: a binary search).
+        let mut d: Vec<f64> = (0..600).map(|k| k as f64 * 7.3 - 50.0).collect();
+        d.extend((0..300).rev().map(|k| k as f64 * 13.1));
+        d.extend([
+            150.0, 149.999, 400.0, 3999.0, 4000.0, 5000.0, 0.0, 1400.0, 1000.0,
+        ]);
+        for &x in &d {
+            let fresh = GradeProfile::parse(text).unwrap().eval(x);
+            assert_eq!(hinted.eval(x).to_bits(), fresh.to_bits(), "at {x} m");
+        }
+    }
+
+    #[test]
     fn grade_table_interpolates_in_distance() {
         let g = GradeProfile::parse("0:0, 100:0.05,200:-0.02").unwrap();
         assert_eq!(g.eval(-5.0), 0.0);
