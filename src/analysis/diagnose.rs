@@ -1390,6 +1390,24 @@ fn range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
     ))
 }
 
+/// A sensor lag of the top fit at its bound: no logger's filter is that slow, so the lag is
+/// absorbing an error of the model (a wrong candidate's lone fit shifts the traces in time
+/// to follow a missing force), and the fit and its verdict rest on that.
+fn lag_bound_warning(candidate: &str, lags: &BTreeMap<String, f64>) -> Option<String> {
+    let at_bound: Vec<&str> = lags
+        .iter()
+        .filter(|(_, &tau)| tau >= 0.99 * MAX_SENSOR_LAG_S)
+        .map(|(s, _)| s.as_str())
+        .collect();
+    if at_bound.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "the fit of {candidate} puts the sensor lag of {} at its bound of {MAX_SENSOR_LAG_S} s:          a lag that long is more likely the model's error, shifted in time to follow the          record, than a sensor's, so the fit rests on it; check the logger's filtering, or          look for a cause that the ranking's top leaves out (the second cause, the runners-up)",
+        at_bound.join(", ")
+    ))
+}
+
 /// The smaller of two slopes when they agree in sign, else zero.
 fn minmod(a: f64, b: f64) -> f64 {
     if a * b <= 0.0 {
@@ -3392,6 +3410,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             warnings.push(w);
         }
     }
+    if let Some(w) = fits
+        .first()
+        .and_then(|top| lag_bound_warning(&top.ranked.candidate, &top.detail.sensor_lags_s))
+    {
+        warnings.push(w);
+    }
     // Every fit was judged on a real run; how far its linearised mismatches were off says
     // whether the search ended near the real optimum (`--apply` refines the mismatches then).
     if let Some(top) = fits.first() {
@@ -4458,6 +4482,27 @@ mod tests {
         assert!(!by_signal(0.76, &[("engine_speed", f64::NAN)]));
         // Nor does it lower the pooled figure.
         assert!(by_signal(1.2, &[("engine_speed", 0.4)]));
+    }
+
+    #[test]
+    fn a_sensor_lag_at_its_bound_in_the_top_fit_is_warned_about() {
+        let lags = |v: f64| -> BTreeMap<String, f64> {
+            [
+                ("speed".to_string(), 0.09),
+                ("battery_voltage".to_string(), v),
+            ]
+            .into_iter()
+            .collect()
+        };
+        assert!(lag_bound_warning("driveline_losses", &lags(0.12)).is_none());
+        assert!(lag_bound_warning("driveline_losses", &lags(0.98)).is_none());
+        let w = lag_bound_warning("battery_resistance", &lags(0.99999973)).unwrap();
+        assert!(
+            w.contains("battery_resistance")
+                && w.contains("battery_voltage")
+                && !w.contains("speed,"),
+            "{w}"
+        );
     }
 
     #[test]
