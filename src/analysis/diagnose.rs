@@ -1403,7 +1403,10 @@ fn lag_bound_warning(candidate: &str, lags: &BTreeMap<String, f64>) -> Option<St
         return None;
     }
     Some(format!(
-        "the fit of {candidate} puts the sensor lag of {} at its bound of {MAX_SENSOR_LAG_S} s:          a lag that long is more likely the model's error, shifted in time to follow the          record, than a sensor's, so the fit rests on it; check the logger's filtering, or          look for a cause that the ranking's top leaves out (the second cause, the runners-up)",
+        "the fit of {candidate} puts the sensor lag of {} at its bound of {MAX_SENSOR_LAG_S} s: \
+         a lag that long is more likely the model's error, shifted in time to follow the \
+         record, than a sensor's, so the fit rests on it; check the logger's filtering, or \
+         look for a cause that the ranking's top leaves out (the second cause, the runners-up)",
         at_bound.join(", ")
     ))
 }
@@ -4500,7 +4503,8 @@ mod tests {
         assert!(
             w.contains("battery_resistance")
                 && w.contains("battery_voltage")
-                && !w.contains("speed,"),
+                && !w.contains("speed,")
+                && !w.contains("  "),
             "{w}"
         );
     }

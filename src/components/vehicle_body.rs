@@ -12,6 +12,8 @@
 //! freedom. With none of the compliance/slip effects the rigid RK4 above is used unchanged; with
 //! either of them [`BodyParams::step_extended`] integrates the extra states (see its docs).
 
+use super::body::grade_sin_cos;
+use super::interp::scan_segment;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -115,7 +117,7 @@ pub struct Forces {
 
 /// sin and cos of the road grade of a step's held inputs, worked out once per step: every RK4
 /// stage needs both, and on a hilly route libm's `sincos` at each of them was a third of a
-/// diagnosis's time. A level road calls no libm (sin(+-0) = +-0, cos(0) = 1 exactly).
+/// diagnosis's time. A level road calls no libm (see [`grade_sin_cos`]).
 #[derive(Clone, Copy, Debug)]
 struct Slope {
     sin: f64,
@@ -124,8 +126,7 @@ struct Slope {
 
 impl Slope {
     fn of(u: &BodyInputs) -> Slope {
-        let g = u.road_grade_rad;
-        let (sin, cos) = if g == 0.0 { (g, 1.0) } else { g.sin_cos() };
+        let (sin, cos) = grade_sin_cos(u.road_grade_rad);
         Slope { sin, cos }
     }
 }
@@ -255,8 +256,8 @@ impl BodyParams {
 pub struct GradeProfile {
     pub distance_m: Vec<f64>,
     pub grade_rad: Vec<f64>,
-    /// The segment found last: the distance moves little between look-ups (every plant
-    /// sub-step makes one), so the next mostly lands in the same segment.
+    /// The segment found last (for [`scan_segment`]): the distance moves little between
+    /// look-ups (every plant sub-step makes one), so the next mostly lands in the same segment.
     #[serde(skip)]
     last: SegmentHint,
 }
@@ -264,7 +265,7 @@ pub struct GradeProfile {
 /// A look-up hint, not state: any value finds the same segment, just slower, so profiles are
 /// equal when their points are.
 #[derive(Clone, Debug, Default)]
-struct SegmentHint(std::cell::Cell<usize>);
+struct SegmentHint(std::cell::Cell<u32>);
 
 impl PartialEq for SegmentHint {
     fn eq(&self, _: &Self) -> bool {
@@ -327,17 +328,9 @@ impl GradeProfile {
                 if distance_m >= x[n - 1] {
                     return y[n - 1];
                 }
-                // Inside the ends: segment i holds x[i - 1] <= d < x[i], 1 <= i <= n - 1.
-                let h = self.last.0.get();
-                let i = if h >= 1 && h < n && x[h - 1] <= distance_m && distance_m < x[h] {
-                    h
-                } else {
-                    let i = x.partition_point(|&xi| xi <= distance_m).clamp(1, n - 1);
-                    self.last.0.set(i);
-                    i
-                };
-                let f = (distance_m - x[i - 1]) / (x[i] - x[i - 1]);
-                y[i - 1] + f * (y[i] - y[i - 1])
+                let i = scan_segment(x, distance_m, &self.last.0);
+                let f = (distance_m - x[i]) / (x[i + 1] - x[i]);
+                y[i] + f * (y[i + 1] - y[i])
             }
         }
     }
@@ -1034,7 +1027,7 @@ mod tests {
         let text = "0:0,150:0.03,400:-0.02,700:0.04,1000:0,1400:-0.03,2000:0.02,4000:0";
         let hinted = GradeProfile::parse(text).unwrap();
         // Forward, backward, jumps across segments, the knots themselves and the ends: each
-        // value from the hinted table equals a fresh table's (no hint yet: a binary search).
+        // value from the hinted table equals a fresh table's (no hint yet: a scan from the start).
         let mut d: Vec<f64> = (0..600).map(|k| k as f64 * 7.3 - 50.0).collect();
         d.extend((0..300).rev().map(|k| k as f64 * 13.1));
         d.extend([
