@@ -584,6 +584,14 @@ fn effect_catalogue(root: roxmltree::Node, vars: &[Var]) -> Result<(Vec<Effect>,
                 .attribute("description")
                 .ok_or(format!("effect {name}: description missing"))?
                 .to_string();
+            // What outside the catalogue leaves the same trace: diagnose names it beside a
+            // finding, since a fit can only say that the data look like the effect.
+            if e.attribute("resembles").is_none_or(|r| r.trim().is_empty()) {
+                return Err(format!(
+                    "effect {name}: resembles missing (the causes outside the catalogue \
+                     that look like it)"
+                ));
+            }
             if effects.iter().any(|x: &Effect| x.name == name) {
                 return Err(format!("effect {name} declared twice"));
             }

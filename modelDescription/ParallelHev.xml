@@ -48,54 +48,67 @@
         <Effect name="aero_drag" flag="effect_aero_drag"
                 parameters="drag_coefficient"
                 signals="vehicle_speed acceleration fuel_rate"
+                resembles="any resistance that grows with the square of the speed (a roof load, open windows); a steady headwind w gives 0.5 rho CdA (v + w)^2, the same plus parts linear in speed and constant, which the rolling coefficients take up"
                 description="Aerodynamic drag 0.5 rho Cd A v|v| (paper eq. 2): grows with the square of the speed"/>
         <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
                 parameters="rolling_f1"
                 signals="vehicle_speed acceleration fuel_rate"
+                resembles="any resistance linear in speed: a brake pad or bearing seal that drags harder the faster it turns, the cross term 2 w v of a steady headwind on top of the drag"
                 description="Speed dependence of the rolling resistance f0 (1 + f1 |v|) (paper eq. 1)"/>
         <Effect name="road_grade" flag="effect_road_grade"
                 parameters="grade_scale"
                 signals="acceleration vehicle_speed potential_energy fuel_rate"
+                resembles="forces tied to position rather than time: a grade table shifted in distance or from another route, a wind that changes along the route; a distance sensor that reads long or short moves every slope force along the route"
                 description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input"/>
         <Effect name="regen_limit" flag="effect_regen_limit"
                 parameters="regen_fraction"
                 signals="motor1_torque motor1_current battery_current battery_soc"
+                resembles="anything that cuts recuperation at the same moments: a battery charge-current or voltage limit, a cold or full pack, brake blending that favours the friction brakes"
                 description="Regenerative torque limited to regen_fraction of the motoring envelope (paper: 20 %); off, the motors regenerate up to their full envelope"/>
         <Effect name="battery_resistance" flag="effect_battery_resistance"
                 parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
                 signals="battery_voltage battery_current battery_soc"
+                resembles="a terminal voltage that drops with current for another reason: cable and contactor resistance, a cold pack, a weak cell; a lagging voltage sensor or its filter relaxes like the R1-C1 pair, and an offset on the current sensor moves the voltage with a current that did not flow"
                 description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
         <Effect name="motor_current_dynamics" flag="effect_motor_current_dynamics"
                 parameters="motor_current_bandwidth"
                 signals="motor1_current motor1_torque jerk"
+                resembles="any first-order lag between the torque request and the motor current: a current sensor's filter, a delayed torque command on the bus, an inverter's rate limit"
                 description="Armature current follows its reference through the PI current loop (first order, motor_current_bandwidth); off, the current and torque follow the request instantly"/>
         <Effect name="engine_lag" flag="effect_engine_lag"
                 parameters="engine_lag_time_constant"
                 signals="engine_torque engine_speed fuel_rate acceleration jerk"
+                resembles="any delay between the throttle command and the engine torque: a throttle actuator's rate limit, a transport delay of the command, the filter of the engine-speed or fuel-rate sensor"
                 description="Intake manifold filling: the engine's combustion torque follows the map through a first-order lag (0.1-0.3 s), so tip-ins and tip-outs build up over the time constant; off, the map torque acts at once"/>
         <Effect name="driveline_losses" flag="effect_driveline_losses"
                 parameters="driveline_loss_constant driveline_loss_fraction"
                 signals="acceleration vehicle_speed fuel_rate battery_current driveline_loss_torque"
+                resembles="a drive that delivers less than the model at the same command: an engine map or a motor torque constant that overstates the torque, a lower gear efficiency (a fraction without a constant; coasting, where a loss adds drag, tells the constant apart); a dragging brake gives the constant alone"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting, on top of the driveline efficiency"/>
         <Effect name="rotating_inertia" flag="effect_rotating_inertia"
                 parameters="extra_rotating_inertia" same_physics_as="wheels_inertia"
                 signals="acceleration vehicle_speed engine_speed fuel_rate battery_current"
+                resembles="on a level road, a heavier vehicle with a smaller rolling coefficient; larger engine or motor inertias, which also show in the engine speed at shifts"
                 description="Rotating inertia at the wheels beyond the paper's Table 1 (brake discs, hubs, half-shafts): adds J/r^2 to the mass in every acceleration and deceleration and slows the clutch's lock-up after a shift. The plant uses only wheels_inertia + extra_rotating_inertia, so it is the same physics as a larger wheels_inertia"/>
         <Effect name="clutch_slip" flag="effect_clutch_slip"
                 parameters="shift_disengage_time shift_synchronise_time shift_engage_time"
                 signals="clutch_slip_speed clutch_phase clutch_torque engine_speed acceleration jerk vehicle_speed"
+                resembles="anything that interrupts traction at shifts: a slower shift actuator, a controller that ramps the torque down and up around each shift, a shift schedule other than the model's"
                 description="Shift dynamics of the dry clutch: capacity ramps down, the gearbox synchronises with the clutch open, the clutch slips while it re-engages: the traction interruption and the engine-speed flare of every shift; off, shifts are instantaneous and the clutch re-locks at once"/>
         <Effect name="engine_start_stop" flag="effect_engine_start_stop"
                 parameters="starter_torque firing_speed start_fuel"
                 signals="engine_speed fuel_rate fuel_used starter_shaft_torque clutch_phase acceleration"
+                resembles="transients at engine starts and stops from elsewhere: the motors filling in torque during the start, a belt starter-generator instead of a pinion starter, warm-up enrichment"
                 description="Engine start and stop transients: cranking by the starter up to the firing speed with the clutch open, start enrichment fuel after firing, stall below half the firing speed; the run-down after switch-off is friction-driven as in the nominal model"/>
         <Effect name="driveline_compliance" flag="effect_driveline_compliance"
                 parameters="driveline_stiffness driveline_damping"
                 signals="acceleration jerk engine_speed front_wheel_speed front_shaft_torque front_shaft_twist"
+                resembles="any oscillation near the same frequency from elsewhere: engine-mount rock, clutch judder, the tyres' longitudinal compliance, a suspension fore-aft mode; gear backlash adds a dead band that a linear shaft lacks"
                 description="Half-shaft torsional stiffness and damping between the front driveline and the front wheels: the shuffle oscillation after tip-ins, shifts and clutch lock-ups, behind the jerk"/>
         <Effect name="tyre_slip" flag="effect_tyre_slip"
                 parameters="tyre_slip_stiffness tyre_slip_shape"
                 signals="front_wheel_speed rear_wheel_speed engine_speed motor1_speed front_tyre_slip rear_tyre_slip battery_current fuel_rate"
+                resembles="a wheel or machine speed that disagrees with the vehicle speed for another reason: a wheel-speed sensor's scale, a rolling radius set wrong or changing with wear, pressure or temperature (a ratio constant in speed, where slip grows with the force)"
                 description="Longitudinal tyre slip on the rising branch of the curve F = road_friction W sin(C atan(B s)), quasi-static per rolling axle: the wheels, and the engine and motors geared to them, turn faster than the vehicle under drive and slower under braking, and the slip power F (w r - v) is lost; beyond the peak the axle slides at the friction limit as without the effect"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence regen_limit battery_resistance motor_current_dynamics clutch_slip"/>

@@ -49,46 +49,57 @@
         <Effect name="aero_drag" flag="effect_aero_drag"
                 parameters="drag_coefficient"
                 signals="vehicle_speed acceleration aero_drag_force mg2_torque"
+                resembles="any resistance that grows with the square of the speed (a roof load, open windows); a steady headwind w gives 0.5 rho CdA (v + w)^2, the same plus parts linear in speed and constant, which the rolling coefficients take up"
                 description="Aerodynamic drag 0.5 rho C_D A v^2 (paper eq. 12, tabulated): grows with the square of the speed"/>
         <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
                 parameters="rolling_speed_coefficient"
                 signals="vehicle_speed acceleration rolling_resistance_force"
+                resembles="any resistance linear in speed: a brake pad or bearing seal that drags harder the faster it turns, the cross term 2 w v of a steady headwind on top of the drag"
                 description="Speed dependence of the rolling-resistance coefficient f_r = C_h (0.0041 + c v) (paper eq. 11, Gillespie's truck-radial correlation): a resistance linear in speed on top of the constant part"/>
         <Effect name="rotating_inertia" flag="effect_rotating_inertia"
                 parameters="tyre_inertia"
                 signals="acceleration vehicle_speed jerk kinetic_energy"
+                resembles="on a level road, a heavier bus (passengers) with a smaller rolling coefficient; larger machine or engine inertias, which also show in the MG1 and engine speeds"
                 description="Rotating inertia of the four wheels with tyres (I_t in I'_o, eq. 16): adds 4 I_t / R_t^2 to the translating mass in every acceleration and deceleration"/>
         <Effect name="battery_resistance" flag="effect_battery_resistance"
                 parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
                 signals="battery_voltage battery_current battery_soc battery_polarisation_voltage"
+                resembles="a terminal voltage that drops with current for another reason: cable and contactor resistance, a cold pack, a weak cell; a lagging voltage sensor or its filter relaxes like the R1-C1 pair, and an offset on the current sensor moves the voltage with a current that did not flow"
                 description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
         <Effect name="road_grade" flag="effect_road_grade"
                 parameters="grade_scale"
                 signals="acceleration vehicle_speed grade_force potential_energy mg2_torque"
+                resembles="forces tied to position rather than time: a grade table shifted in distance or from another route, a wind that changes along the route; a distance sensor that reads long or short moves every slope force along the route"
                 description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
         <Effect name="regen_limit" flag="effect_regen_limit"
                 parameters="regen_fraction"
                 signals="mg2_torque battery_current battery_soc acceleration vehicle_speed"
+                resembles="anything that cuts recuperation at the same moments: a battery charge-current or voltage limit, a cold or full pack, brake blending that favours the friction brakes"
                 description="MG2's regenerative torque limited to regen_fraction of its generating envelope: less recuperation, the same brake pressure decelerates less"/>
         <Effect name="engine_lag" flag="effect_engine_lag"
                 parameters="engine_torque_time_constant"
                 signals="engine_torque engine_speed mg1_speed acceleration jerk u3"
+                resembles="any delay between the fuel command and the engine torque: a fuel actuator's rate limit, a transport delay of the command, the filter of the engine-speed sensor"
                 description="First-order lag of the engine torque behind the static ANN torque (combustion and turbocharger lag): torque builds up and decays with a time constant after every fuel change"/>
         <Effect name="driveline_losses" flag="effect_driveline_losses"
                 parameters="driveline_loss_constant driveline_loss_fraction"
                 signals="acceleration vehicle_speed driveline_loss_torque energy_residual"
+                resembles="a drive that delivers less than the model at the same command: a machine torque constant or an engine model that overstates the torque, a lower gear efficiency (a fraction without a constant; coasting, where a loss adds drag, tells the constant apart); a dragging brake gives the constant alone"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting or regenerating"/>
         <Effect name="engine_start_stop" flag="effect_engine_start_stop"
                 parameters="engine_compression_torque"
                 signals="engine_torque engine_speed mg1_speed acceleration jerk"
+                resembles="a ripple at engine starts and stops from elsewhere: MG1's torque ripple or cogging, an oscillating torque fill by the controller, engine-mount shake"
                 description="Cranking and shut-down transients: the unfired engine's compression pulsation (two per revolution) on top of the mean ANN torque, felt through PG1 as a torque ripple on the ring while MG1 cranks the engine or it runs down"/>
         <Effect name="driveline_compliance" flag="effect_driveline_compliance"
                 parameters="driveline_stiffness driveline_damping"
                 signals="acceleration jerk jerk_numeric vehicle_speed wheel_speed driveline_twist driveline_shaft_torque"
+                resembles="any oscillation near the same frequency from elsewhere: engine-mount rock, clutch judder, the tyres' longitudinal compliance, a suspension fore-aft mode; gear backlash adds a dead band that a linear shaft lacks"
                 description="Half-shaft torsional stiffness and damping between the final drive and the wheels: every torque step excites the driveline's shuffle mode, the oscillation behind jerk"/>
         <Effect name="tyre_slip" flag="effect_tyre_slip"
                 parameters="tyre_slip_stiffness tyre_slip_shape"
                 signals="wheel_speed mg2_speed mg1_speed ring_speed engine_speed rear_tyre_slip battery_current"
+                resembles="a wheel or machine speed that disagrees with the vehicle speed for another reason: a wheel-speed sensor's scale, a rolling radius set wrong or changing with wear, pressure or temperature (a ratio constant in speed, where slip grows with the force)"
                 description="Longitudinal slip of the driven rear tyres on the slip curve mu W sin(C atan(B s)): the wheels, the ring and MG2 turn at v / (R_t (1 - s)) under drive and v (1 + s) / R_t under braking, so the machines run faster than the bus for the same speed and the slip dissipates power"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia battery_resistance"/>

@@ -39,30 +39,37 @@
         <Effect name="aero_drag" flag="effect_aero_drag"
                 parameters="drag_area"
                 signals="speed acceleration aero_drag_force"
+                resembles="any resistance that grows with the square of the speed (a roof load, open windows); a steady headwind w gives 0.5 rho CdA (v + w)^2, the same plus parts linear in speed and constant, which the rolling coefficients take up"
                 description="Aerodynamic drag 0.5 rho CdA v|v|: grows with the square of the speed, dominates coast-down at high speed"/>
         <Effect name="rolling_speed_dependence" flag="effect_rolling_speed_dependence"
                 parameters="rolling_f1"
                 signals="speed acceleration rolling_resistance_force"
+                resembles="any resistance linear in speed: a brake pad or bearing seal that drags harder the faster it turns, the cross term 2 w v of a steady headwind on top of the drag"
                 description="Speed dependence of the rolling resistance f0 (1 + f1 |v|): a resistance linear in speed on top of the constant f0 part"/>
         <Effect name="rotating_inertia" flag="effect_rotating_inertia"
                 parameters="rotating_inertia"
                 signals="acceleration speed jerk"
+                resembles="on a level road, a heavier vehicle with a smaller rolling coefficient (only slope forces, which scale with the mass, tell them apart); any other inertia that turns with the wheels, such as heavier wheels and tyres or a trailer's wheels"
                 description="Rotating inertia of wheels and driveline reflected to the wheels: adds J/r^2 to the mass in every acceleration and deceleration"/>
         <Effect name="road_grade" flag="effect_road_grade"
                 parameters="grade_scale"
                 signals="acceleration speed grade_force potential_energy"
+                resembles="forces tied to position rather than time: a grade table shifted in distance or from another route, a wind that changes along the route; a distance sensor that reads long or short moves every slope force along the route"
                 description="Road grade from the grade-versus-distance table grade_table (scaled by grade_scale) added to the road_grade input: slope forces tied to position, not to time"/>
         <Effect name="driveline_losses" flag="effect_driveline_losses"
                 parameters="driveline_loss_constant driveline_loss_fraction"
                 signals="acceleration speed driveline_loss_torque"
+                resembles="a drive-torque signal that reads high: a torque sensor's scale error k gives the fraction 1 - 1/k without a constant, and only negative drive torque, where a loss adds drag and a scale error takes it away, tells them apart; a dragging brake gives the constant alone, like the rolling coefficient f0"
                 description="Torque-dependent mesh and bearing losses T_loss = c0 + c1 |T_drive| at the wheels, opposing the rotation: less drive under load, extra drag when coasting"/>
         <Effect name="driveline_compliance" flag="effect_driveline_compliance"
                 parameters="driveline_stiffness driveline_damping"
                 signals="acceleration jerk speed driveline_twist"
+                resembles="any oscillation near the same frequency from elsewhere: engine-mount rock, clutch judder, the tyres' longitudinal compliance, a suspension fore-aft mode; gear backlash adds a dead band that a linear shaft lacks"
                 description="Half-shaft torsional stiffness and damping between the driveline and the wheels: the oscillation behind jerk"/>
         <Effect name="tyre_slip" flag="effect_tyre_slip"
                 parameters="tyre_slip_stiffness tyre_slip_shape road_friction"
                 signals="wheel_speed wheel_slip acceleration speed"
+                resembles="a wheel or machine speed that disagrees with the vehicle speed for another reason: a wheel-speed sensor's scale, a rolling radius set wrong or changing with wear, pressure or temperature (a ratio constant in speed, where slip grows with the force)"
                 description="Longitudinal tyre slip curve F = mu W sin(C atan(B s)) with a wheel-speed degree of freedom: wheel speed runs ahead of the vehicle under drive, behind it under braking, and the force saturates at mu W"/>
         <Presets>
           <Preset name="paper" effects="aero_drag rolling_speed_dependence rotating_inertia"/>

@@ -34,6 +34,9 @@ pub struct Effect {
     pub same_physics_as: Vec<String>,
     pub signals: Vec<String>,
     pub description: String,
+    /// Causes outside the catalogue that leave the same trace in the signals.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub resembles: String,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -130,6 +133,7 @@ pub fn parse_model_description(xml: &str) -> Result<Catalogue, String> {
         cat.effects.push(Effect {
             same_physics_as,
             description: e.attribute("description").unwrap_or("").to_string(),
+            resembles: e.attribute("resembles").unwrap_or("").to_string(),
             name,
             flag,
             nominal,
@@ -210,6 +214,12 @@ pub fn render_text(cats: &[Catalogue]) -> String {
                 out.push_str(&format!(
                     "      same physics as: {} (diagnose names the effect first on a tie)\n",
                     e.same_physics_as.join(" ")
+                ));
+            }
+            if !e.resembles.is_empty() {
+                out.push_str(&format!(
+                    "      looks like (outside the catalogue): {}\n",
+                    e.resembles
                 ));
             }
         }
@@ -298,7 +308,11 @@ mod tests {
         }
         let text = render_text(std::slice::from_ref(vb));
         assert!(text.contains("driveline_stiffness") && text.contains("N.m/rad"));
+        assert!(text.contains("looks like (outside the catalogue): a drive-torque signal"));
         let lib = library();
+        for e in lib.iter().flat_map(|c| &c.effects) {
+            assert!(!e.resembles.trim().is_empty(), "{}: no look-alikes", e.name);
+        }
         let phev = lib.iter().find(|c| c.model == "ParallelHev").unwrap();
         let ri = phev
             .effects

@@ -350,6 +350,13 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
         "{:?}",
         out.warnings
     );
+    // The finding names what outside the catalogue leaves the same trace.
+    assert_eq!(out.diagnosis.verdict, "effect");
+    assert!(
+        warned(&out, "torque sensor's scale error"),
+        "{:?}",
+        out.warnings
+    );
     for (name, truth) in [
         ("driveline_loss_constant", c0),
         ("driveline_loss_fraction", c1),
@@ -367,6 +374,7 @@ fn excluding_the_stops_lets_the_loss_constant_interval_cover_the_truth() {
     write_outputs(&out, &dir.join("d")).unwrap();
     let html = std::fs::read_to_string(dir.join("d/report.html")).unwrap();
     assert!(html.contains("within 1 s of a standstill"));
+    assert!(html.contains("causes outside the catalogue that leave the same trace"));
     let all = diagnose(&options(csv.clone(), StopExclusion::Off)).unwrap();
     assert!(!warned(&all, "standstill"));
     assert!(all.stops_left_out.is_none());

@@ -259,6 +259,8 @@ pub struct CandidateSpec {
     /// Parameter candidates that are this effect by another name (see
     /// [`same_physics_first`]).
     pub same_physics_as: Vec<String>,
+    /// Causes outside the catalogue that leave the same trace (the effect's `resembles`).
+    pub resembles: String,
 }
 
 fn nominal_value(md: &ModelDescription, sets: &[(String, String)], name: &str) -> Option<f64> {
@@ -359,6 +361,7 @@ pub fn candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<Candi
             switch: vec![(e.flag.clone(), "true".into())],
             params,
             same_physics_as: e.same_physics_as.clone(),
+            resembles: e.resembles.clone(),
         });
     }
     for p in parameter_candidates(md, sets) {
@@ -368,6 +371,7 @@ pub fn candidates(md: &ModelDescription, sets: &[(String, String)]) -> Vec<Candi
             switch: vec![],
             params: vec![p],
             same_physics_as: vec![],
+            resembles: String::new(),
         });
     }
     out
@@ -781,6 +785,7 @@ fn pair_spec(top: &CandidateSpec, fitted: &Ranked, x: &CandidateSpec) -> Candida
         switch: [top.switch.clone(), x.switch.clone()].concat(),
         params,
         same_physics_as: vec![],
+        resembles: String::new(),
     }
 }
 
@@ -1155,6 +1160,7 @@ fn system_candidates(
                 switch: c.switch.iter().map(|(k, v)| (q(k), v.clone())).collect(),
                 params: c.params.into_iter().map(fp).collect(),
                 same_physics_as: c.same_physics_as.iter().map(|n| q(n)).collect(),
+                resembles: c.resembles,
             });
         }
         nuisance.extend(parameter_candidates(md, &cs).into_iter().map(fp));
@@ -2873,6 +2879,21 @@ fn mask_within_windows(mask: &[Vec<bool>], time: &[f64], windows: &[[f64; 2]]) -
 /// rules may have missed an effect that acts in a small part of a long record. A parameter is
 /// never judged by its windows, so for one the note says instead what a fit inside the
 /// tolerance is (a mismatch that moved an event), and a parameter beyond it gets none.
+/// A found effect is a trace in the data that the effect explains; causes outside the
+/// catalogue that leave the same trace (the effect's `resembles`) are not ruled out by it, and
+/// the engineer is the one who can check them (a sensor's calibration, the route's profile).
+fn look_alike_warning(verdict: &str, cands: &[CandidateSpec], top: &str) -> Option<String> {
+    let spec = cands.iter().find(|c| c.name == top)?;
+    if verdict != "effect" || spec.kind != "effect" || spec.resembles.trim().is_empty() {
+        return None;
+    }
+    Some(format!(
+        "{top} explains the record, but so could causes outside the catalogue that leave the \
+         same trace: {}. Rule them out before taking {top} as the cause",
+        spec.resembles.trim()
+    ))
+}
+
 fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
     let d = &top.detail;
     // (A NaN share, no windows, gives no hint.)
@@ -3242,6 +3263,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         switch: vec![],
         params: vec![],
         same_physics_as: vec![],
+        resembles: String::new(),
     };
     let nominal_start = Start::nominal(&pb.lag0, nuisance.params.len());
     let heldout_nominal = pb.ssr(&r0, &mask, false).0;
@@ -3399,6 +3421,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             aliases_of_top.join(", "),
             top.ranked.candidate
         ));
+    }
+    if let Some(w) = fits
+        .first()
+        .and_then(|top| look_alike_warning(&verdict, &cands, &top.ranked.candidate))
+    {
+        warnings.push(w);
     }
     if let Some(hint) = fits
         .first()
@@ -4152,6 +4180,38 @@ mod tests {
     }
 
     #[test]
+    fn a_found_effect_names_what_outside_the_catalogue_looks_like_it() {
+        for xml in [
+            include_str!("../../modelDescription/VehicleBody.xml"),
+            include_str!("../../modelDescription/ParallelHev.xml"),
+            include_str!("../../modelDescription/PowerSplitBus.xml"),
+        ] {
+            let md = crate::runner::fmu::parse_model_description(xml, "x.xml").unwrap();
+            let cands = candidates(&md, &[]);
+            for e in cands.iter().filter(|c| c.kind == "effect") {
+                let w = look_alike_warning("effect", &cands, &e.name)
+                    .unwrap_or_else(|| panic!("{}: no look-alikes", e.name));
+                assert!(
+                    w.contains(e.resembles.trim()) && w.starts_with(&e.name),
+                    "{w}"
+                );
+                // Only a finding of the effect carries the caveat.
+                assert!(look_alike_warning("none", &cands, &e.name).is_none());
+                assert!(look_alike_warning("parameter", &cands, &e.name).is_none());
+            }
+            let p = cands.iter().find(|c| c.kind == "parameter").unwrap();
+            assert!(look_alike_warning("effect", &cands, &p.name).is_none());
+        }
+        let md = crate::runner::fmu::parse_model_description(
+            include_str!("../../modelDescription/VehicleBody.xml"),
+            "x.xml",
+        )
+        .unwrap();
+        let w = look_alike_warning("effect", &candidates(&md, &[]), "driveline_losses").unwrap();
+        assert!(w.contains("torque sensor's scale error"), "{w}");
+    }
+
+    #[test]
     fn the_rolling_radius_is_a_candidate_of_every_plant_and_the_clutch_geometry_is_not() {
         for (xml, radius) in [
             (
@@ -4191,6 +4251,7 @@ mod tests {
                 hi,
             }],
             same_physics_as: vec![],
+            resembles: String::new(),
         };
         let ranked = |value: f64| Ranked {
             candidate: "plant.mass".into(),
@@ -4363,6 +4424,7 @@ mod tests {
             switch: vec![("effect_driveline_losses".into(), "true".into())],
             params: vec![fp("c0", 10.0), fp("c1", 0.03)],
             same_physics_as: vec![],
+            resembles: String::new(),
         };
         let mass = CandidateSpec {
             name: "mass".into(),
@@ -4370,6 +4432,7 @@ mod tests {
             switch: vec![],
             params: vec![fp("mass", 1130.0)],
             same_physics_as: vec![],
+            resembles: String::new(),
         };
         let est = |v: f64| Estimate {
             value: v,

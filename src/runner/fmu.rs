@@ -40,6 +40,9 @@ pub struct EffectDesc {
     pub same_physics_as: Vec<String>,
     pub signals: Vec<String>,
     pub description: String,
+    /// Causes outside the catalogue that leave the same trace in the signals (the optional
+    /// `resembles` attribute): what a finding of this effect cannot rule out.
+    pub resembles: String,
 }
 
 /// A named set of effects (`Presets/Preset`).
@@ -170,6 +173,7 @@ fn parse_effects(root: &roxmltree::Node) -> (Vec<EffectDesc>, Vec<PresetDesc>) {
                             same_physics_as: words(e.attribute("same_physics_as")),
                             signals: words(e.attribute("signals")),
                             description: e.attribute("description").unwrap_or_default().to_string(),
+                            resembles: e.attribute("resembles").unwrap_or_default().to_string(),
                         })
                     }
                     ("Presets", "Preset") => presets.push(PresetDesc {
