@@ -190,3 +190,26 @@ fn cli_replay_of_a_component_needs_a_system() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A reader that goes away (`hevfmu effects | head -1`) ends the CLI quietly, as it does any
+/// Unix filter, instead of a panic with a backtrace on the broken pipe.
+#[cfg(unix)]
+#[test]
+fn cli_ends_quietly_when_its_reader_goes_away() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hevfmu"))
+        .arg("effects")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        out.status.success() || out.status.signal() == Some(13),
+        "{:?}",
+        out.status
+    );
+}
