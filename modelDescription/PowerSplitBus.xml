@@ -64,7 +64,7 @@
         <Effect name="battery_resistance" flag="effect_battery_resistance"
                 parameters="battery_r0_cell battery_r1_cell battery_c1_cell"
                 signals="battery_voltage battery_current battery_soc battery_polarisation_voltage"
-                resembles="a terminal voltage that drops with current for another reason: cable and contactor resistance, a cold pack, a weak cell; a lagging voltage sensor or its filter relaxes like the R1-C1 pair, and an offset on the current sensor moves the voltage with a current that did not flow"
+                resembles="a terminal voltage that drops with current for another reason: cable and contactor resistance, a cold pack, a weak cell; a lagging voltage sensor or its filter relaxes like the R1-C1 pair"
                 description="Battery ohmic resistance R0 plus the R1-C1 polarisation pair: terminal voltage sags with current and relaxes with the RC time constant"/>
         <Effect name="road_grade" flag="effect_road_grade"
                 parameters="grade_scale"
