@@ -57,6 +57,7 @@ struct Case {
     top: String,
     top_value: Option<(f64, f64, f64)>,
     speed_reduction: Option<f64>,
+    warnings: Vec<String>,
 }
 
 fn run_case(
@@ -105,6 +106,7 @@ fn run_case(
             let s = a.signals.iter().find(|s| s.signal == "speed")?;
             Some(1.0 - s.nrmse_after? / s.nrmse_before?)
         }),
+        warnings: out.warnings.clone(),
     }
 }
 
@@ -159,6 +161,14 @@ fn noise_only_sets_give_none() {
     for seed in [11, 12] {
         let c = run_case(&fmu, &dir, seed, None, Some(SECTION), false);
         assert_eq!(c.verdict, "none", "seed {seed}: top {}", c.top);
+        // Nothing fails, so no signal is put down to a sensor's calibration either.
+        assert!(
+            !c.warnings
+                .iter()
+                .any(|w| w.contains("check its calibration")),
+            "seed {seed}: {:?}",
+            c.warnings
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

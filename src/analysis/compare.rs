@@ -46,6 +46,99 @@ pub struct SignalResult {
     pub windows: Vec<Window>,
     /// SAE J2951 figures (speed signals only): measured = target, simulated = driven.
     pub j2951: Option<J2951>,
+    /// The affine map from the model's trace to the measured one (not for accumulated totals).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Calibration>,
+}
+
+/// `measured = gain * simulated + offset`, least squares over the samples where both are
+/// finite, and the RMS error before and after the map. A sensor's scale or offset is the one
+/// cause that such a map removes whole from a trace; physics the model lacks shows up in it
+/// rarely, since its error changes with the operating point along the record.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Calibration {
+    pub gain: f64,
+    pub offset: f64,
+    pub rms_before: f64,
+    pub rms_after: f64,
+}
+
+/// The [`Calibration`] of `measured` against `simulated`; None with fewer than 10 samples.
+pub fn calibration(measured: &[f64], simulated: &[f64]) -> Option<Calibration> {
+    let pairs: Vec<(f64, f64)> = simulated
+        .iter()
+        .zip(measured)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(&x, &y)| (x, y))
+        .collect();
+    if pairs.len() < 10 {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let mx = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pairs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pairs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    // A trace that hardly moves carries no scale: an offset alone.
+    let spread = pairs.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    let gain = if sxx > 1e-18 * n * spread.max(1e-300).powi(2) {
+        sxy / sxx
+    } else {
+        1.0
+    };
+    let offset = my - gain * mx;
+    let rms = |f: &dyn Fn(f64, f64) -> f64| {
+        (pairs.iter().map(|&(x, y)| f(x, y).powi(2)).sum::<f64>() / n).sqrt()
+    };
+    Some(Calibration {
+        gain,
+        offset,
+        rms_before: rms(&|x, y| y - x),
+        rms_after: rms(&|x, y| y - gain * x - offset),
+    })
+}
+
+/// A hint when a signal fails (its error at least 3 noise sigmas RMS) and its affine map
+/// removes at least 80 % of the error beyond the noise, with a scale or offset that is not
+/// nothing: what a sensor's calibration would leave. `diagnose` gives it when nothing in the
+/// catalogue explains the record.
+pub fn calibration_hint(s: &SignalResult) -> Option<String> {
+    calibration_hint_of(
+        &s.name,
+        s.unit.as_deref(),
+        s.noise_sigma,
+        s.calibration.as_ref()?,
+    )
+}
+
+/// [`calibration_hint`] for signal `name` of noise standard deviation `sigma`.
+pub fn calibration_hint_of(
+    name: &str,
+    unit: Option<&str>,
+    sigma: f64,
+    c: &Calibration,
+) -> Option<String> {
+    if !(sigma > 0.0 && sigma.is_finite()) {
+        return None;
+    }
+    let excess = |r: f64| (r * r - sigma * sigma).max(0.0);
+    let fails = c.rms_before >= 3.0 * sigma;
+    let explained = excess(c.rms_after) <= 0.2 * excess(c.rms_before);
+    let moved = (c.gain - 1.0).abs() > 1e-3 || c.offset.abs() > sigma;
+    if !(fails && explained && moved) {
+        return None;
+    }
+    let unit = unit.unwrap_or("");
+    Some(format!(
+        "{}: the measured trace is {:.4} x the model's {:+.4} {unit}, to within {:.2} noise sigmas \
+         RMS (the model alone: {:.1}); a sensor's scale or offset, outside the catalogue, would \
+         explain this signal's error: check its calibration",
+        name,
+        c.gain,
+        c.offset,
+        c.rms_after / sigma,
+        c.rms_before / sigma
+    ))
 }
 
 /// Error of an accumulated quantity (fuel used, an energy) over the record.
@@ -804,6 +897,11 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             threshold: det.threshold,
             windows: det.windows,
             j2951: j,
+            calibration: if is_total(&c.name) {
+                None
+            } else {
+                calibration(&c.values, &s)
+            },
         });
         traces.push((c.name.clone(), c.values.clone(), s));
     }
@@ -857,6 +955,79 @@ pub fn write_outputs(out: &Outcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_affine_map_is_fitted_exactly_and_a_flat_trace_gets_an_offset_only() {
+        let sim = [0.0, 1.0, 2.0, 4.0, 5.0, 7.0, 8.0, 9.0, 11.0, 12.0];
+        let measured: Vec<f64> = sim.iter().map(|x| 2.0 * x + 1.0).collect();
+        let c = calibration(&measured, &sim).unwrap();
+        assert!(
+            (c.gain - 2.0).abs() < 1e-12 && (c.offset - 1.0).abs() < 1e-12,
+            "{c:?}"
+        );
+        assert!(c.rms_after < 1e-12);
+        // y - x = x + 1: mean of (x + 1)^2 over the ten samples.
+        let ms: f64 = sim.iter().map(|x| (x + 1.0) * (x + 1.0)).sum::<f64>() / 10.0;
+        assert!((c.rms_before - ms.sqrt()).abs() < 1e-12);
+        let flat = [3.0; 12];
+        let c = calibration(&[3.5; 12], &flat).unwrap();
+        assert_eq!((c.gain, c.offset), (1.0, 0.5));
+        assert!(calibration(&[1.0; 9], &[1.0; 9]).is_none());
+    }
+
+    #[test]
+    fn a_sensor_scale_or_offset_is_named_and_noise_or_a_drifting_error_is_not() {
+        let t: Vec<f64> = (0..3000).map(|i| 0.1 * i as f64).collect();
+        let sim: Vec<f64> = t.iter().map(|&x| 12.0 + 9.0 * (x / 15.0).sin()).collect();
+        // Uniform noise of standard deviation 0.07 / sqrt(12) = 0.0202, from a fixed LCG.
+        let mut state = 12345u64;
+        let noise: Vec<f64> = (0..t.len())
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.07
+            })
+            .collect();
+        let signal = |f: &dyn Fn(usize) -> f64| -> SignalResult {
+            let m: Vec<f64> = (0..t.len()).map(f).collect();
+            SignalResult {
+                name: "speed".into(),
+                unit: Some("m/s".into()),
+                metrics: signal_metrics(&t, &m, &sim),
+                noise_sigma: 0.0202,
+                threshold: 0.06,
+                windows: vec![],
+                j2951: None,
+                calibration: calibration(&m, &sim),
+            }
+        };
+        let scaled = signal(&|i| 1.03 * sim[i] + noise[i]);
+        let c = scaled.calibration.as_ref().unwrap();
+        assert!(
+            (c.gain - 1.03).abs() < 1e-3 && c.offset.abs() < 0.01,
+            "{c:?}"
+        );
+        let hint = calibration_hint(&scaled).expect("a 3 % scale is named");
+        assert!(
+            hint.starts_with("speed: the measured trace is 1.03"),
+            "{hint}"
+        );
+        let biased = signal(&|i| sim[i] + 0.15 + noise[i]);
+        let c = biased.calibration.as_ref().unwrap();
+        assert!(
+            (c.gain - 1.0).abs() < 1e-3 && (c.offset - 0.15).abs() < 0.005,
+            "{c:?}"
+        );
+        let hint = calibration_hint(&biased).expect("a bias of 7 noise sigmas is named");
+        assert!(hint.contains("1.0000 x the model's +0.1"), "{hint}");
+        assert!(calibration_hint(&signal(&|i| sim[i] + noise[i])).is_none());
+        // An error that comes and goes along the record (physics the model lacks) is not an
+        // affine map of the trace.
+        let drifting = signal(&|i| sim[i] + 0.5 * (t[i] / 7.0).sin() + noise[i]);
+        assert!(drifting.calibration.as_ref().unwrap().rms_before > 10.0 * 0.0202);
+        assert!(calibration_hint(&drifting).is_none());
+    }
 
     #[test]
     fn speed_and_total_names() {

@@ -2879,6 +2879,27 @@ fn mask_within_windows(mask: &[Vec<bool>], time: &[f64], windows: &[[f64; 2]]) -
 /// rules may have missed an effect that acts in a small part of a long record. A parameter is
 /// never judged by its windows, so for one the note says instead what a fit inside the
 /// tolerance is (a mismatch that moved an event), and a parameter beyond it gets none.
+/// The calibration hints ([`crate::analysis::compare::calibration_hint_of`]) of the fitted
+/// signals against the null's traces, rebuilt from its normalised residual `r` (simulated
+/// minus measured, over sigma, per signal).
+fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) -> Vec<String> {
+    use crate::analysis::compare::{calibration, calibration_hint_of};
+    pb.signals
+        .iter()
+        .zip(r)
+        .filter_map(|((name, meas, sigma), r)| {
+            let sim: Vec<f64> = meas.iter().zip(r).map(|(m, r)| m + sigma * r).collect();
+            let unit = baseline
+                .report
+                .signals
+                .iter()
+                .find(|s| &s.name == name)
+                .and_then(|s| s.unit.as_deref());
+            calibration_hint_of(name, unit, *sigma, &calibration(meas, &sim)?)
+        })
+        .collect()
+}
+
 /// A found effect is a trace in the data that the effect explains; causes outside the
 /// catalogue that leave the same trace (the effect's `resembles`) are not ruled out by it, and
 /// the engineer is the one who can check them (a sensor's calibration, the route's profile).
@@ -3427,6 +3448,15 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         .and_then(|top| look_alike_warning(&verdict, &cands, &top.ranked.candidate))
     {
         warnings.push(w);
+    }
+    // Nothing in the catalogue explains the record: a failing signal that a sensor's scale or
+    // offset would explain is the lead the engineer can follow. Judged against the null (the
+    // nominal model with its small mismatches and sensor lags fitted), since the nominal
+    // model's own mismatches leave errors close to a scale.
+    if verdict == "none" {
+        if let Some(r) = null_residual.as_deref() {
+            warnings.extend(sensor_calibration_hints(&pb, r, &baseline));
+        }
     }
     if let Some(hint) = fits
         .first()

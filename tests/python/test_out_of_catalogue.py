@@ -48,6 +48,15 @@ def test_out_of_catalogue_causes_are_not_claimed_as_effects(tmp_path, clean_set,
                    check=True, cwd=REPO, capture_output=True)
     d = json.loads((out / "diagnosis.json").read_text())
     assert d["verdict"] in ("none", "parameter"), d["ranking"][:2]
+    # With nothing in the catalogue to blame, the corrupted signal is put down to its sensor,
+    # with the scale or offset that was put into it, and no other signal is.
+    warnings = json.loads((out / "diagnosis_details.json").read_text())["warnings"]
+    hints = [w for w in warnings if "check its calibration" in w]
+    if d["verdict"] == "none":
+        assert len(hints) == 1 and hints[0].startswith(f"{column}: the measured trace is "), warnings
+        gain, offset = (1.04, 0.0) if column == "speed" else (1.0, 0.15)
+        words = hints[0].split()
+        assert abs(float(words[5]) - gain) < 0.003 and abs(float(words[9]) - offset) < 0.03, hints[0]
     cmp = tmp_path / "cmp"
     subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(m), "--out", str(cmp), "--quiet"],
                    check=True, cwd=REPO, capture_output=True)
