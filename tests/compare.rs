@@ -128,6 +128,16 @@ fn heavier_vehicle_is_flagged_nominal_is_not() {
     );
     let html = std::fs::read_to_string(dir.join("heavy/report.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("J2951"));
+    // The affine map of each signal, in the JSON and the table.
+    let c = speed
+        .calibration
+        .as_ref()
+        .expect("an affine map for the speed");
+    assert!(c.rms_after <= c.rms_before && c.gain.is_finite());
+    assert!(json["signals"][0]["calibration"]["gain"].is_number());
+    assert!(
+        html.contains("<th>affine map</th>") && html.contains(&format!("{:.4} &times;", c.gain))
+    );
     assert!(
         !html.contains("src=\"http"),
         "the report must be self-contained"

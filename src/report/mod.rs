@@ -85,7 +85,8 @@ pub fn compare_html(o: &Outcome) -> String {
     h.push_str(
         "<h2>Metrics per signal</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
         <th>n</th><th>RMSE</th><th>NRMSE</th><th>max error</th><th>at [s]</th><th>bias</th>\
-        <th>R&sup2;</th><th>lag [s]</th><th>noise &sigma;</th><th>failing windows</th></tr>",
+        <th>R&sup2;</th><th>lag [s]</th><th>noise &sigma;</th><th>failing windows</th>\
+        <th>affine map</th><th>RMSE after it</th></tr>",
     );
     for s in &r.signals {
         let m = &s.metrics;
@@ -94,7 +95,7 @@ pub fn compare_html(o: &Outcome) -> String {
             h,
             "<tr><td class=\"l\"><a href=\"#sig-{}\">{}</a></td><td>{}</td><td>{}</td><td>{}</td>\
              <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td class=\"{}\">{}</td></tr>",
+             <td class=\"{}\">{}</td><td>{}</td><td>{}</td></tr>",
             escape(&s.name),
             escape(&s.name),
             escape(s.unit.as_deref().unwrap_or("")),
@@ -110,12 +111,25 @@ pub fn compare_html(o: &Outcome) -> String {
             opt(m.lag_s),
             num(s.noise_sigma),
             if nw > 0 { "bad" } else { "ok" },
-            nw
+            nw,
+            s.calibration
+                .as_ref()
+                .map(|c| format!("{:.4} &times; {:+.4}", c.gain, c.offset))
+                .unwrap_or_else(|| "-".into()),
+            s.calibration
+                .as_ref()
+                .map(|c| num(c.rms_after))
+                .unwrap_or_else(|| "-".into()),
         );
     }
-    h.push_str("</table><p class=\"note\">Residual = simulated &minus; measured; bias is its mean. \
+    h.push_str(
+        "</table><p class=\"note\">Residual = simulated &minus; measured; bias is its mean. \
         NRMSE = RMSE / range of the measurement. Lag &gt; 0: the measurement is delayed behind the \
-        model. Noise &sigma;: MAD of the residual's first differences &times; 1.4826 / &radic;2.</p>");
+        model. Noise &sigma;: MAD of the residual's first differences &times; 1.4826 / &radic;2. \
+        Affine map: measured &asymp; gain &times; simulated + offset (least squares; not for \
+        accumulated totals), what a sensor's scale or offset leaves: an RMSE after it near the \
+        noise where the plain RMSE is far above it points at a sensor's calibration.</p>",
+    );
     if !r.totals.is_empty() {
         h.push_str(
             "<h2>Fuel and energy</h2><table><tr><th class=\"l\">signal</th><th>unit</th>\
