@@ -560,19 +560,25 @@ fn compare(a: CompareArgs) -> Result<(), String> {
         eprintln!("hevfmu: warning: {w}");
     }
     println!(
-        "{:<32} {:>10} {:>8} {:>10} {:>8} {:>7}",
-        "signal", "RMSE", "NRMSE", "bias", "R2", "windows"
+        "{:<32} {:>10} {:>8} {:>10} {:>8} {:>7} {:>20}",
+        "signal", "RMSE", "NRMSE", "bias", "R2", "windows", "affine map: RMSE"
     );
     for s in &out.report.signals {
         let m = &s.metrics;
+        // What a sensor's scale or offset would leave (measured = gain x simulated + offset).
+        let map = s.calibration.as_ref().map_or_else(
+            || "-".to_string(),
+            |c| format!("{:.4}x{:+.3}: {:.4}", c.gain, c.offset, c.rms_after),
+        );
         println!(
-            "{:<32} {:>10.4} {:>7.2}% {:>10.4} {:>8.4} {:>7}",
+            "{:<32} {:>10.4} {:>7.2}% {:>10.4} {:>8.4} {:>7} {:>20}",
             s.name,
             m.rmse,
             100.0 * m.nrmse.unwrap_or(f64::NAN),
             m.bias,
             m.r2.unwrap_or(f64::NAN),
-            s.windows.len()
+            s.windows.len(),
+            map
         );
     }
     println!(
