@@ -162,13 +162,7 @@ fn noise_only_sets_give_none() {
         let c = run_case(&fmu, &dir, seed, None, Some(SECTION), false);
         assert_eq!(c.verdict, "none", "seed {seed}: top {}", c.top);
         // Nothing fails, so no signal is put down to a sensor's calibration either.
-        assert!(
-            !c.warnings
-                .iter()
-                .any(|w| w.contains("check its calibration")),
-            "seed {seed}: {:?}",
-            c.warnings
-        );
+        common::assert_no_calibration_hint(&format!("seed {seed}"), &c.warnings);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

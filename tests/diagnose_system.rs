@@ -240,14 +240,7 @@ fn closed_loop_engine_lag_is_not_steered_by_a_shifted_event() {
     let twin = run(&clean);
     assert_eq!(twin.diagnosis.verdict, "none");
     // An effect-free closed-loop record puts no signal down to a sensor's calibration.
-    assert!(
-        !twin
-            .warnings
-            .iter()
-            .any(|w| w.contains("check its calibration")),
-        "{:?}",
-        twin.warnings
-    );
+    common::assert_no_calibration_hint("twin", &twin.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -372,14 +365,7 @@ fn an_engine_lag_that_acts_only_in_the_first_seconds_of_a_highway_record_is_foun
     let twin = run(&clean);
     assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     // An effect-free closed-loop record puts no signal down to a sensor's calibration.
-    assert!(
-        !twin
-            .warnings
-            .iter()
-            .any(|w| w.contains("check its calibration")),
-        "{:?}",
-        twin.warnings
-    );
+    common::assert_no_calibration_hint("twin", &twin.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -789,14 +775,7 @@ fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
     let twin = run(&clean);
     assert_eq!(twin.diagnosis.verdict, "none", "{:?}", twin.details[0]);
     // An effect-free closed-loop record puts no signal down to a sensor's calibration.
-    assert!(
-        !twin
-            .warnings
-            .iter()
-            .any(|w| w.contains("check its calibration")),
-        "{:?}",
-        twin.warnings
-    );
+    common::assert_no_calibration_hint("twin", &twin.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

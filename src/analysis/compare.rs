@@ -98,21 +98,11 @@ pub fn calibration(measured: &[f64], simulated: &[f64]) -> Option<Calibration> {
     })
 }
 
-/// A hint when a signal fails (its error at least 3 noise sigmas RMS) and its affine map
-/// removes at least 80 % of the error beyond the noise, with a scale or offset that is not
-/// nothing: what a sensor's calibration would leave. `diagnose` gives it when nothing in the
-/// catalogue explains the record.
-pub fn calibration_hint(s: &SignalResult) -> Option<String> {
-    calibration_hint_of(
-        &s.name,
-        s.unit.as_deref(),
-        s.noise_sigma,
-        s.calibration.as_ref()?,
-    )
-}
-
-/// [`calibration_hint`] for signal `name` of noise standard deviation `sigma`.
-pub fn calibration_hint_of(
+/// A hint when signal `name` (noise standard deviation `sigma`) fails (its error at least 3
+/// noise sigmas RMS) and its affine map `c` removes at least 80 % of the error beyond the
+/// noise, with a scale or offset that is not nothing: what a sensor's calibration would leave.
+/// `diagnose` gives it when nothing in the catalogue explains the record.
+pub fn calibration_hint(
     name: &str,
     unit: Option<&str>,
     sigma: f64,
@@ -989,44 +979,37 @@ mod tests {
                 ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.07
             })
             .collect();
-        let signal = |f: &dyn Fn(usize) -> f64| -> SignalResult {
+        let signal = |f: &dyn Fn(usize) -> f64| -> Calibration {
             let m: Vec<f64> = (0..t.len()).map(f).collect();
-            SignalResult {
-                name: "speed".into(),
-                unit: Some("m/s".into()),
-                metrics: signal_metrics(&t, &m, &sim),
-                noise_sigma: 0.0202,
-                threshold: 0.06,
-                windows: vec![],
-                j2951: None,
-                calibration: calibration(&m, &sim),
-            }
+            calibration(&m, &sim).unwrap()
         };
-        let scaled = signal(&|i| 1.03 * sim[i] + noise[i]);
-        let c = scaled.calibration.as_ref().unwrap();
+        let hint = |c: &Calibration| calibration_hint("speed", Some("m/s"), 0.0202, c);
+        let c = signal(&|i| 1.03 * sim[i] + noise[i]);
         assert!(
             (c.gain - 1.03).abs() < 1e-3 && c.offset.abs() < 0.01,
             "{c:?}"
         );
-        let hint = calibration_hint(&scaled).expect("a 3 % scale is named");
+        let hint_scaled = hint(&c).expect("a 3 % scale is named");
         assert!(
-            hint.starts_with("speed: the measured trace is 1.03"),
-            "{hint}"
+            hint_scaled.starts_with("speed: the measured trace is 1.03"),
+            "{hint_scaled}"
         );
-        let biased = signal(&|i| sim[i] + 0.15 + noise[i]);
-        let c = biased.calibration.as_ref().unwrap();
+        let c = signal(&|i| sim[i] + 0.15 + noise[i]);
         assert!(
             (c.gain - 1.0).abs() < 1e-3 && (c.offset - 0.15).abs() < 0.005,
             "{c:?}"
         );
-        let hint = calibration_hint(&biased).expect("a bias of 7 noise sigmas is named");
-        assert!(hint.contains("1.0000 x the model's +0.1"), "{hint}");
-        assert!(calibration_hint(&signal(&|i| sim[i] + noise[i])).is_none());
+        let hint_biased = hint(&c).expect("a bias of 7 noise sigmas is named");
+        assert!(
+            hint_biased.contains("1.0000 x the model's +0.1"),
+            "{hint_biased}"
+        );
+        assert!(hint(&signal(&|i| sim[i] + noise[i])).is_none());
         // An error that comes and goes along the record (physics the model lacks) is not an
         // affine map of the trace.
         let drifting = signal(&|i| sim[i] + 0.5 * (t[i] / 7.0).sin() + noise[i]);
-        assert!(drifting.calibration.as_ref().unwrap().rms_before > 10.0 * 0.0202);
-        assert!(calibration_hint(&drifting).is_none());
+        assert!(drifting.rms_before > 10.0 * 0.0202);
+        assert!(hint(&drifting).is_none());
     }
 
     #[test]

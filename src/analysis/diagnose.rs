@@ -2874,16 +2874,11 @@ fn mask_within_windows(mask: &[Vec<bool>], time: &[f64], windows: &[[f64; 2]]) -
         .collect()
 }
 
-/// The note for a "none" verdict whose top candidate is significant and explains at least
-/// [`MIN_EXPLAINED`] of the held-out residual inside its own acting windows: the record-wide
-/// rules may have missed an effect that acts in a small part of a long record. A parameter is
-/// never judged by its windows, so for one the note says instead what a fit inside the
-/// tolerance is (a mismatch that moved an event), and a parameter beyond it gets none.
-/// The calibration hints ([`crate::analysis::compare::calibration_hint_of`]) of the fitted
+/// The calibration hints ([`crate::analysis::compare::calibration_hint`]) of the fitted
 /// signals against the null's traces, rebuilt from its normalised residual `r` (simulated
 /// minus measured, over sigma, per signal).
 fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) -> Vec<String> {
-    use crate::analysis::compare::{calibration, calibration_hint_of};
+    use crate::analysis::compare::{calibration, calibration_hint};
     pb.signals
         .iter()
         .zip(r)
@@ -2895,7 +2890,7 @@ fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) ->
                 .iter()
                 .find(|s| &s.name == name)
                 .and_then(|s| s.unit.as_deref());
-            calibration_hint_of(name, unit, *sigma, &calibration(meas, &sim)?)
+            calibration_hint(name, unit, *sigma, &calibration(meas, &sim)?)
         })
         .collect()
 }
@@ -2915,6 +2910,11 @@ fn look_alike_warning(verdict: &str, cands: &[CandidateSpec], top: &str) -> Opti
     ))
 }
 
+/// The note for a "none" verdict whose top candidate is significant and explains at least
+/// [`MIN_EXPLAINED`] of the held-out residual inside its own acting windows: the record-wide
+/// rules may have missed an effect that acts in a small part of a long record. A parameter is
+/// never judged by its windows, so for one the note says instead what a fit inside the
+/// tolerance is (a mismatch that moved an event), and a parameter beyond it gets none.
 fn local_effect_hint(verdict: &str, top: &FitOut) -> Option<String> {
     let d = &top.detail;
     // (A NaN share, no windows, gives no hint.)

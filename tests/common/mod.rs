@@ -263,3 +263,12 @@ pub fn assert_covers(what: &str, e: &hevfmu::analysis::diagnose::Estimate, truth
         e.value
     );
 }
+
+/// Asserts that no warning puts a signal down to a sensor's calibration (the lead `diagnose`
+/// gives when nothing in the catalogue explains a record).
+pub fn assert_no_calibration_hint(what: &str, warnings: &[String]) {
+    assert!(
+        !warnings.iter().any(|w| w.contains("check its calibration")),
+        "{what}: {warnings:?}"
+    );
+}
