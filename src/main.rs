@@ -211,6 +211,10 @@ struct DiagnoseArgs {
     /// (by default each parameter candidate may be off by up to +-2 % in every fit).
     #[arg(long)]
     no_mismatches: bool,
+    /// Leave the sensors out of the ranking: by default each fitted signal's sensor
+    /// calibration (measured = gain x model + offset) is a candidate beside the catalogue.
+    #[arg(long)]
+    no_sensor_candidates: bool,
     /// How residuals are weighed in the fits and tests: squares, or huber (squares within 3
     /// noise sigmas, linear beyond: a gear shift or engine start that a closed loop makes a
     /// few steps earlier or later than the vehicle does not steer the fit); auto = huber for
@@ -378,6 +382,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         threads: a.threads,
         candidates: a.candidates,
         mismatches: !a.no_mismatches,
+        sensors: !a.no_sensor_candidates,
         loss: a.loss,
         exclude_stops: a.exclude_stops,
         step: a.step,

@@ -730,7 +730,9 @@ pub fn system_descriptions(
 /// Run the comparison.
 pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let mut warnings = Vec::new();
-    let (m, sim, units, road_load, model_name, kind) = match &o.model {
+    // A sensor's calibration acts on the recorded traces, after the model's run.
+    let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
+    let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
             let mut lf = load_fmu(path)?;
             let m = measurements::read(&o.measurements, &fmu_classifier(&lf.fmu))?;
@@ -745,13 +747,13 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 .collect();
             let md = lf.fmu.md.clone();
             let param = |n: &str| -> Option<f64> {
-                if let Some((_, t)) = o.sets.iter().find(|(k, _)| k == n) {
+                if let Some((_, t)) = model_sets.iter().find(|(k, _)| k == n) {
                     return t.parse().ok();
                 }
                 md.var(n)?.start.as_ref()?.parse().ok()
             };
             let rl = o.road_load.or_else(|| road_load_from(&param));
-            let sim = simulate_fmu(&mut lf.fmu, &m, &o.sets, o.step, o.progress)?;
+            let sim = simulate_fmu(&mut lf.fmu, &m, &model_sets, o.step, o.progress)?;
             (m, sim, units, rl, md.model_name.clone(), "fmu")
         }
         ModelSource::System(path) => {
@@ -799,7 +801,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                     let comp = &decl.components[i];
                     let param = |n: &str| -> Option<f64> {
                         let full = format!("{fname}.{n}");
-                        if let Some((_, t)) = o.sets.iter().find(|(k, _)| *k == full) {
+                        if let Some((_, t)) = model_sets.iter().find(|(k, _)| *k == full) {
                             return t.parse().ok();
                         }
                         if let Some(p) = comp.parameters.iter().rev().find(|p| p.name == n) {
@@ -817,13 +819,24 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
             }
-            let mut run_opts = system_options(&m, &o.sets, record, o.step);
+            let mut run_opts = system_options(&m, &model_sets, record, o.step);
             run_opts.progress = o.progress;
             let mut sys = System::load(path, &run_opts)?;
             let sim = run_system(&mut sys, &run_opts)?;
             (m, sim, units, rl, name, "system")
         }
     };
+    super::sensor::apply(&mut sim, &sensor_maps)?;
+    for s in &sensor_maps {
+        warnings.push(format!(
+            "the simulated {} is compared as its sensor would log it: {} x {:+} (--set {}, {})",
+            s.signal,
+            s.gain,
+            s.offset,
+            super::sensor::gain_name(&s.signal),
+            super::sensor::offset_name(&s.signal)
+        ));
+    }
     let t = m.time.clone();
     let mut signals = Vec::new();
     let mut traces = Vec::new();

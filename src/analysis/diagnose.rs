@@ -884,6 +884,9 @@ pub struct DiagnoseOptions {
     /// Fit the other parameter candidates' small mismatches inside every fit (see "Small
     /// mismatches"); false takes them as exact.
     pub mismatches: bool,
+    /// Rank each fitted signal's sensor calibration beside the catalogue (see "Sensor
+    /// calibration").
+    pub sensors: bool,
     /// How the residuals are weighed (see "Loss").
     pub loss: LossChoice,
     /// Which samples near a standstill are left out of the fits and tests (see
@@ -1042,6 +1045,7 @@ impl Default for DiagnoseOptions {
             threads: 0,
             alpha: ALPHA,
             mismatches: true,
+            sensors: true,
             loss: LossChoice::Auto,
             exclude_stops: StopExclusion::Auto,
             step: None,
@@ -1063,6 +1067,8 @@ struct Runner<'a> {
     fmu: Option<Fmu>,
     system: Option<System>,
     runs: usize,
+    /// The model sets and traces of the last run a sensor map was applied to.
+    last: Option<(Vec<(String, String)>, SimTraces)>,
 }
 
 impl<'a> Runner<'a> {
@@ -1072,9 +1078,29 @@ impl<'a> Runner<'a> {
             fmu: None,
             system: None,
             runs: 0,
+            last: None,
         }
     }
     fn run(&mut self, m: &Measurements, sets: &[(String, String)]) -> Result<SimTraces, String> {
+        let (model_sets, maps) = super::sensor::split_sets(sets)?;
+        if maps.is_empty() {
+            return self.simulate(m, sets);
+        }
+        // A sensor map acts after the run: the fit of a calibration moves only the map, so
+        // the model's run is kept for the next evaluation with the same model sets.
+        let mut sim = match self.last.take() {
+            Some((s, sim)) if s == model_sets => sim,
+            _ => self.simulate(m, &model_sets)?,
+        };
+        self.last = Some((model_sets, sim.clone()));
+        super::sensor::apply(&mut sim, &maps)?;
+        Ok(sim)
+    }
+    fn simulate(
+        &mut self,
+        m: &Measurements,
+        sets: &[(String, String)],
+    ) -> Result<SimTraces, String> {
         self.runs += 1;
         match self.model {
             Model::Fmu(dir) => {
@@ -2895,6 +2921,80 @@ fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) ->
         .collect()
 }
 
+/// When the top of the ranking is a sensor calibration and a physical candidate further down
+/// fits the held-out data as well (within [`VUONG_Z`], and a finding whenever the sensor is
+/// one), the index of the first such candidate. A battery capacity and a state-of-charge
+/// sensor's gain move a lone SoC trace alike; the catalogue and the model's parameters are
+/// what the engineer came to check, and a sensor is named first only when the data say so.
+fn physical_before_sensor(fits: &[FitOut]) -> Option<usize> {
+    let (top, rest) = fits.split_first()?;
+    if !super::sensor::is_sensor(&top.ranked.candidate) {
+        return None;
+    }
+    let finding = |f: &FitOut| f.detail.significant && f.detail.material;
+    let ratio = top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
+    rest.iter()
+        .position(|f| {
+            !super::sensor::is_sensor(&f.ranked.candidate)
+                && f.ranked.explained_fraction.is_finite()
+                && (finding(f) || !finding(top))
+                && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
+        })
+        .map(|i| i + 1)
+}
+
+/// Widest sensor gain error a candidate is fitted over: a factor of this either way.
+pub const SENSOR_GAIN_RANGE: f64 = 2.0;
+
+/// Each fitted signal's sensor calibration as a candidate (see "Sensor calibration"): the
+/// gain within [`SENSOR_GAIN_RANGE`] either way of 1, the offset within half the largest
+/// measured magnitude (at least ten noise sigmas) either way of 0, in the signal's unit.
+fn sensor_candidates(pb: &Problem, baseline: &Outcome) -> Vec<CandidateSpec> {
+    use super::sensor::{candidate_name, gain_name, offset_name};
+    pb.signals
+        .iter()
+        .map(|(name, meas, sigma)| {
+            let unit = baseline
+                .report
+                .signals
+                .iter()
+                .find(|s| &s.name == name)
+                .and_then(|s| s.unit.clone());
+            let largest = meas
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0f64, |a, x| a.max(x.abs()));
+            let half = (0.5 * largest).max(10.0 * sigma);
+            CandidateSpec {
+                name: candidate_name(name),
+                kind: "parameter",
+                switch: vec![],
+                params: vec![
+                    FitParam {
+                        name: gain_name(name),
+                        unit: Some("1".into()),
+                        nominal: 1.0,
+                        lo: 1.0 / SENSOR_GAIN_RANGE,
+                        hi: SENSOR_GAIN_RANGE,
+                    },
+                    FitParam {
+                        name: offset_name(name),
+                        unit,
+                        nominal: 0.0,
+                        lo: -half,
+                        hi: half,
+                    },
+                ],
+                same_physics_as: vec![],
+                resembles: format!(
+                    "an error of the model that scales or shifts {name} and leaves the other \
+                     signals alone"
+                ),
+            }
+        })
+        .collect()
+}
+
 /// A found effect is a trace in the data that the effect explains; causes outside the
 /// catalogue that leave the same trace (the effect's `resembles`) are not ruled out by it, and
 /// the engineer is the one who can check them (a sensor's calibration, the route's profile).
@@ -3114,20 +3214,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             (m, c, n, record)
         }
     };
-    if !o.candidates.is_empty() {
-        if let Some(bad) = o
-            .candidates
-            .iter()
-            .find(|n| !cands.iter().any(|c| &c.name == *n))
-        {
-            let all: Vec<&str> = cands.iter().map(|c| c.name.as_str()).collect();
-            return Err(format!(
-                "--candidates: '{bad}' is not a candidate of this model as configured ({})",
-                all.join(", ")
-            ));
-        }
-        cands.retain(|c| o.candidates.contains(&c.name));
-    }
     let model = match &o.system {
         None => Model::Fmu(&dir),
         Some(p) => Model::System(p, &record, o.step),
@@ -3255,6 +3341,23 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 }
             }
         }
+    }
+    if o.sensors {
+        cands.extend(sensor_candidates(&pb, &baseline));
+    }
+    if !o.candidates.is_empty() {
+        if let Some(bad) = o
+            .candidates
+            .iter()
+            .find(|n| !cands.iter().any(|c| &c.name == *n))
+        {
+            let all: Vec<&str> = cands.iter().map(|c| c.name.as_str()).collect();
+            return Err(format!(
+                "--candidates: '{bad}' is not a candidate of this model as configured ({})",
+                all.join(", ")
+            ));
+        }
+        cands.retain(|c| o.candidates.contains(&c.name));
     }
     if cands.is_empty() {
         warnings.push("the model has no candidate effect or parameter".into());
@@ -3405,6 +3508,16 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             fits[..=i].rotate_right(1);
         }
     }
+    // A sensor's calibration comes after a physical candidate the data cannot tell from it.
+    if let Some(i) = physical_before_sensor(&fits) {
+        let (sensor, physical) = (&fits[0].ranked.candidate, &fits[i].ranked.candidate);
+        warnings.push(format!(
+            "{physical} explains the record as well as {sensor} does (the held-out data cannot \
+             tell their fits apart), so the model's physics is ranked first and the sensor \
+             follows it; a check of the sensor's calibration tells the two apart"
+        ));
+        fits[..=i].rotate_right(1);
+    }
     let verdict = match fits.first() {
         Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
         _ => "none".to_string(),
@@ -3526,8 +3639,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 .iter()
                 .filter(|f| f.ranked.explained_fraction.is_finite())
                 .filter(|f| {
+                    // A sensor's map is no partner: fitted to what a cause leaves, it takes
+                    // up whatever of it is affine in one signal.
                     let n = &f.ranked.candidate;
-                    !aliases_of_top.contains(n) && !indistinguishable.contains(n)
+                    !aliases_of_top.contains(n)
+                        && !indistinguishable.contains(n)
+                        && !super::sensor::is_sensor(n)
                 })
                 .filter_map(|f| cands.iter().find(|c| c.name == f.ranked.candidate))
                 .filter(|c| apart(c, top_spec))
