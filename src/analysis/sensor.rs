@@ -14,6 +14,9 @@
 
 use super::compare::SimTraces;
 
+/// `name=value` sets of a run.
+pub type Sets = Vec<(String, String)>;
+
 /// One sensor's calibration map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensorMap {
@@ -52,9 +55,7 @@ fn parse_name(name: &str) -> Option<(&str, &str)> {
 /// The sets of a run split into the model's own and the sensor maps (in order of first
 /// mention; a later set of the same field overrides an earlier one). An error names a sensor
 /// set that is malformed or whose value is not a finite number.
-pub fn split_sets(
-    sets: &[(String, String)],
-) -> Result<(Vec<(String, String)>, Vec<SensorMap>), String> {
+pub fn split_sets(sets: &[(String, String)]) -> Result<(Sets, Vec<SensorMap>), String> {
     let mut model = Vec::new();
     let mut maps: Vec<SensorMap> = Vec::new();
     for (k, v) in sets {
