@@ -11,6 +11,29 @@
 //!   aero_drag on can be mis-set. Fitted: the parameter itself, bounded by its `[min, max]`
 //!   and by `[nominal / 3, 3 nominal]` ([`PARAMETER_RANGE_FACTOR`]; a significant fit at
 //!   such an end is warned about, naming the `--set` that re-centres the range).
+//! * kind "parameter", named `sensor(SIGNAL)`: each fitted signal's sensor calibration (see
+//!   "Sensor calibration"); `--no-sensor-candidates` leaves them out.
+//!
+//! # Sensor calibration
+//! A logged trace passed a sensor, and a sensor can be mis-calibrated: a wheel-speed sensor
+//! set up for the wrong tyre reads a few per cent high, an accelerometer carries a bias. The
+//! vehicle then does what the model says and only one column is off, by an affine map of the
+//! true value. That is outside every catalogue, and without a candidate for it the nearest
+//! physics takes it: a speed sensor 3 % high on the highway came out as a drag area 5 % low
+//! (99.8 % explained), an accelerometer's bias as "none". So each fitted signal gets a
+//! candidate `sensor(SIGNAL)` with two parameters, `sensor(SIGNAL).gain` (1 nominal, within a
+//! factor [`SENSOR_GAIN_RANGE`]) and `sensor(SIGNAL).offset` (0 nominal, in the signal's unit),
+//! that maps the simulated signal after the run ([`super::sensor`]; the controllers of a
+//! closed loop see the model's value). Its fit needs one run of the model per setting of the
+//! small mismatches (the map itself is applied to a kept run), and it is tested and judged as
+//! any parameter candidate. Two rules keep it from taking what the catalogue explains: a
+//! physical candidate that the held-out data cannot tell from a top sensor (within
+//! [`VUONG_Z`]) is ranked before it ([`physical_before_sensor`]: on a lone SoC trace a
+//! battery capacity and the SoC sensor's gain are the same fit), and a sensor is never a
+//! second cause beside a top candidate (its map would take up whatever of the top's leftover
+//! is affine in one signal). A scale error of a replayed input (a torque sensor reading high)
+//! is no candidate: it changes the whole run, the way a proportional driveline loss does, and
+//! is named in that effect's look-alike warning instead.
 //!
 //! # Fit
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference

@@ -36,27 +36,33 @@ def clean_set(tmp_path_factory):
     return m
 
 
-@pytest.mark.parametrize("kind,column,fn", [
-    ("speed_sensor_scale", "speed", lambda v: 1.04 * v),
-    ("accelerometer_bias", "acceleration", lambda a: a + 0.15),
-])
-def test_out_of_catalogue_causes_are_not_claimed_as_effects(tmp_path, clean_set, kind, column, fn):
-    m = tmp_path / f"{kind}.csv"
-    corrupt(clean_set, m, column, fn)
-    out = tmp_path / "diag"
-    subprocess.run([str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(out)],
+CASES = [
+    ("speed_sensor_scale", "speed", lambda v: 1.04 * v, (1.04, 0.0)),
+    ("accelerometer_bias", "acceleration", lambda a: a + 0.15, (1.0, 0.15)),
+]
+
+
+def diagnose(m, out, *extra):
+    subprocess.run([str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(out), *extra],
                    check=True, cwd=REPO, capture_output=True)
     d = json.loads((out / "diagnosis.json").read_text())
-    assert d["verdict"] in ("none", "parameter"), d["ranking"][:2]
-    # With nothing in the catalogue to blame, the corrupted signal is put down to its sensor,
-    # with the scale or offset that was put into it, and no other signal is.
     warnings = json.loads((out / "diagnosis_details.json").read_text())["warnings"]
-    hints = [w for w in warnings if "check its calibration" in w]
-    if d["verdict"] == "none":
-        assert len(hints) == 1 and hints[0].startswith(f"{column}: the measured trace is "), warnings
-        gain, offset = (1.04, 0.0) if column == "speed" else (1.0, 0.15)
-        words = hints[0].split()
-        assert abs(float(words[5]) - gain) < 0.003 and abs(float(words[9]) - offset) < 0.03, hints[0]
+    return d, warnings
+
+
+@pytest.mark.parametrize("kind,column,fn,truth", CASES)
+def test_out_of_catalogue_causes_are_not_claimed_as_effects(tmp_path, clean_set, kind, column, fn, truth):
+    m = tmp_path / f"{kind}.csv"
+    corrupt(clean_set, m, column, fn)
+    d, _ = diagnose(m, tmp_path / "diag")
+    assert d["verdict"] in ("none", "parameter"), d["ranking"][:2]
+    # The corrupted signal's sensor calibration is the top candidate, its gain and offset
+    # intervals cover what was put into the column.
+    top = d["ranking"][0]
+    assert d["verdict"] == "parameter" and top["candidate"] == f"sensor({column})", d["ranking"][:2]
+    for field, value in zip(("gain", "offset"), truth):
+        e = top["parameters"][f"sensor({column}).{field}"]
+        assert e["ci_low"] <= value <= e["ci_high"], (field, e)
     cmp = tmp_path / "cmp"
     subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(m), "--out", str(cmp), "--quiet"],
                    check=True, cwd=REPO, capture_output=True)
@@ -67,3 +73,27 @@ def test_out_of_catalogue_causes_are_not_claimed_as_effects(tmp_path, clean_set,
     flagged = [s for s in (signals if isinstance(signals, list) else []) if s.get("windows")]
     assert flagged, "compare shows where the model fails"
     assert (cmp / "report.html").stat().st_size > 10_000
+    # The fitted calibration given back to compare as sets removes the failure.
+    sets = [f"--set=sensor({column}).{f}={top['parameters'][f'sensor({column}).{f}']['value']}" for f in ("gain", "offset")]
+    fixed = tmp_path / "fixed"
+    subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(m), "--out", str(fixed), "--quiet", *sets],
+                   check=True, cwd=REPO, capture_output=True)
+    after = {s["name"]: s for s in json.loads((fixed / "compare.json").read_text())["signals"]}
+    before = {s["name"]: s for s in signals}
+    assert after[column]["metrics"]["rmse"] < 0.3 * before[column]["metrics"]["rmse"], (before[column]["metrics"], after[column]["metrics"])
+
+
+@pytest.mark.parametrize("kind,column,fn,truth", CASES[1:])
+def test_without_sensor_candidates_the_calibration_is_a_lead(tmp_path, clean_set, kind, column, fn, truth):
+    # Sensors left out of the ranking (and a short list of physical candidates, to keep it
+    # quick): nothing explains the accelerometer's bias, and the warning names the column's
+    # calibration. (The speed sensor's scale is then a drag-area or wheel-radius "parameter".)
+    m = tmp_path / f"{kind}.csv"
+    corrupt(clean_set, m, column, fn)
+    d, warnings = diagnose(m, tmp_path / "diag", "--no-sensor-candidates", "--candidates", "drag_area,driveline_losses")
+    assert d["verdict"] == "none", d["ranking"][:2]
+    assert not any(r["candidate"].startswith("sensor(") for r in d["ranking"])
+    hints = [w for w in warnings if "check its calibration" in w]
+    assert len(hints) == 1 and hints[0].startswith(f"{column}: the measured trace is "), warnings
+    words = hints[0].split()
+    assert abs(float(words[5]) - truth[0]) < 0.003 and abs(float(words[9]) - truth[1]) < 0.03, hints[0]
