@@ -2949,21 +2949,15 @@ fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) ->
 /// one), the index of the first such candidate. A battery capacity and a state-of-charge
 /// sensor's gain move a lone SoC trace alike; the catalogue and the model's parameters are
 /// what the engineer came to check, and a sensor is named first only when the data say so.
-fn physical_before_sensor(fits: &[FitOut]) -> Option<usize> {
-    let (top, rest) = fits.split_first()?;
-    if !super::sensor::is_sensor(&top.ranked.candidate) {
+fn physical_before_sensor(ranked: &[&str], tied: impl Fn(usize) -> bool) -> Option<usize> {
+    let (top, rest) = ranked.split_first()?;
+    if !super::sensor::is_sensor(top) {
         return None;
     }
-    let finding = |f: &FitOut| f.detail.significant && f.detail.material;
-    let ratio = top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
     rest.iter()
-        .position(|f| {
-            !super::sensor::is_sensor(&f.ranked.candidate)
-                && f.ranked.explained_fraction.is_finite()
-                && (finding(f) || !finding(top))
-                && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
-        })
-        .map(|i| i + 1)
+        .enumerate()
+        .find(|(i, name)| !super::sensor::is_sensor(name) && tied(i + 1))
+        .map(|(i, _)| i + 1)
 }
 
 /// Widest sensor gain error a candidate is fitted over: a factor of this either way.
@@ -3532,7 +3526,17 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         }
     }
     // A sensor's calibration comes after a physical candidate the data cannot tell from it.
-    if let Some(i) = physical_before_sensor(&fits) {
+    let by_name: Vec<&str> = fits.iter().map(|f| f.ranked.candidate.as_str()).collect();
+    let sensor_tied = |i: usize| {
+        let (top, f) = (&fits[0], &fits[i]);
+        let finding = |f: &FitOut| f.detail.significant && f.detail.material;
+        let ratio =
+            top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
+        f.ranked.explained_fraction.is_finite()
+            && (finding(f) || !finding(top))
+            && vuong_z(&top.heldout, &f.heldout, ratio) < VUONG_Z
+    };
+    if let Some(i) = physical_before_sensor(&by_name, sensor_tied) {
         let (sensor, physical) = (&fits[0].ranked.candidate, &fits[i].ranked.candidate);
         warnings.push(format!(
             "{physical} explains the record as well as {sensor} does (the held-out data cannot \
@@ -4255,6 +4259,23 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_on_top_yields_to_the_first_physical_candidate_tied_with_it() {
+        let r = ["sensor(soc)", "sensor(speed)", "mass", "battery_capacity"];
+        assert_eq!(physical_before_sensor(&r, |_| true), Some(2));
+        assert_eq!(physical_before_sensor(&r, |i| i == 3), Some(3));
+        // Told apart from every physical candidate: the sensor keeps its place.
+        assert_eq!(physical_before_sensor(&r, |_| false), None);
+        // Another sensor tied with it is no reason to move.
+        assert_eq!(physical_before_sensor(&r, |i| i == 1), None);
+        // A physical candidate on top is never moved by this rule.
+        assert_eq!(
+            physical_before_sensor(&["mass", "sensor(speed)"], |_| true),
+            None
+        );
+        assert_eq!(physical_before_sensor(&[], |_| true), None);
+    }
+
+    #[test]
     fn parameters_that_act_only_as_a_product_are_aliases_and_look_alikes_are_not() {
         // Drag force 0.5 rho Cd A v^2 on a speed ramp: a relative change of Cd or of A moves
         // it by the same amount, to rounding; the mass moves an acceleration, a third one
@@ -4879,4 +4900,19 @@ mod tests {
         let b = profile_reach(2.0, 4.0, |a| (0.0, a >= 5.0));
         assert!((5.0..=8.0).contains(&b), "{b}");
     }
+}
+#[test]
+fn a_sensor_on_top_yields_to_the_first_physical_candidate_tied_with_it() {
+    let r = ["sensor(soc)", "sensor(speed)", "mass", "battery_capacity"];
+    assert_eq!(physical_before_sensor(&r, |_| true), Some(2));
+    assert_eq!(physical_before_sensor(&r, |i| i == 3), Some(3));
+    // Told apart from every physical candidate: the sensor keeps its place.
+    assert_eq!(physical_before_sensor(&r, |_| false), None);
+    // Another sensor tied with it is no reason to move.
+    assert_eq!(physical_before_sensor(&r, |i| i == 1), None);
+    // A physical candidate on top is never moved by this rule.
+    assert_eq!(
+        physical_before_sensor(&["mass", "sensor(speed)"], |_| true),
+        None
+    );
 }
