@@ -227,6 +227,12 @@ pub fn render_text(cats: &[Catalogue]) -> String {
             out.push_str(&format!("  preset {}: {}\n", p.name, p.effects.join(" ")));
         }
     }
+    if !cats.is_empty() {
+        out.push_str(
+            "beside these, diagnose ranks each fitted signal's sensor calibration, sensor(SIGNAL): \
+             measured = gain x model + offset (--set sensor(SIGNAL).gain=G, .offset=B)\n",
+        );
+    }
     out
 }
 
@@ -309,6 +315,7 @@ mod tests {
         let text = render_text(std::slice::from_ref(vb));
         assert!(text.contains("driveline_stiffness") && text.contains("N.m/rad"));
         assert!(text.contains("looks like (outside the catalogue): a drive-torque signal"));
+        assert!(text.contains("sensor(SIGNAL).gain=G"));
         let lib = library();
         for e in lib.iter().flat_map(|c| &c.effects) {
             assert!(!e.resembles.trim().is_empty(), "{}: no look-alikes", e.name);
