@@ -3639,11 +3639,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     }
     // A closed loop's fitted values carry an error the intervals do not: the controllers'
     // shifts and engine starts move with every parameter, so the loss is faceted and the
-    // search can stop short of its optimum (README, "Closed-loop intervals fall short").
-    if let Some(top) = fits
-        .first()
-        .filter(|t| o.system.is_some() && verdict != "none" && !t.ranked.parameters.is_empty())
-    {
+    // search can stop short of its optimum (README, "Closed-loop intervals fall short"). A
+    // sensor's map moves no event: its loss is smooth.
+    if let Some(top) = fits.first().filter(|t| {
+        o.system.is_some()
+            && verdict != "none"
+            && !t.ranked.parameters.is_empty()
+            && !super::sensor::is_sensor(&t.ranked.candidate)
+    }) {
         warnings.push(closed_loop_interval_warning(&top.ranked.candidate));
     }
     // A finding that leaves more than the noise: is a second cause beside it?
