@@ -196,6 +196,101 @@ fn closed_loop_battery_resistance_is_found_in_the_plant() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A current clamp reading 3 A high in a closed-loop record (outside every catalogue): the
+/// battery current's sensor calibration is found, with the offset's interval covering it, and
+/// the map that `--apply` puts on the simulated current removes the error. The sensor's map
+/// acts after the system's run, on a system's `component.variable` name.
+#[test]
+fn a_current_clamps_offset_in_a_closed_loop_is_put_down_to_its_sensor() {
+    let dir = fresh_dir("clamp");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let clean = dir.join("clean.csv");
+    synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        section: Some((0.0, 80.0)),
+        seed: 5,
+        out: clean.clone(),
+        signals: [
+            "plant.vehicle_speed",
+            "plant.battery_current",
+            "plant.battery_voltage",
+        ]
+        .map(String::from)
+        .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let offset_a = 3.0;
+    let text = std::fs::read_to_string(&clean).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let k = header
+        .split(',')
+        .position(|c| c == "plant.battery_current")
+        .unwrap();
+    let mut out_text = format!("{header}\n");
+    for line in lines {
+        let cells: Vec<String> = line
+            .split(',')
+            .enumerate()
+            .map(|(i, c)| match (i == k, c.parse::<f64>()) {
+                (true, Ok(x)) => format!("{}", x + offset_a),
+                _ => c.to_string(),
+            })
+            .collect();
+        out_text.push_str(&cells.join(","));
+        out_text.push('\n');
+    }
+    let csv = dir.join("clamp.csv");
+    std::fs::write(&csv, out_text).unwrap();
+    let out = diagnose(&DiagnoseOptions {
+        system: Some(ssd),
+        measurements: csv,
+        apply: true,
+        candidates: [
+            "sensor(plant.battery_current)",
+            "sensor(plant.battery_voltage)",
+            "plant.battery_capacity",
+            "plant.mass",
+        ]
+        .map(String::from)
+        .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    write_outputs(&out, &dir.join("d")).unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.verdict, "parameter", "{:?}", &d.ranking[..2]);
+    let top = &d.ranking[0];
+    assert_eq!(top.candidate, "sensor(plant.battery_current)");
+    common::assert_covers(
+        "sensor(plant.battery_current).offset",
+        &top.parameters["sensor(plant.battery_current).offset"],
+        offset_a,
+    );
+    common::assert_covers(
+        "sensor(plant.battery_current).gain",
+        &top.parameters["sensor(plant.battery_current).gain"],
+        1.0,
+    );
+    let a = d.apply.as_ref().unwrap();
+    let i = a
+        .signals
+        .iter()
+        .find(|s| s.signal == "plant.battery_current")
+        .unwrap();
+    // Seen through its fitted sensor lag (the record's logger filters every signal), the
+    // current is left at its noise floor.
+    let after = i.rmse_after_through_lag.unwrap();
+    assert!(
+        after <= 1.5 * i.noise_sigma && after <= 0.3 * i.rmse_before,
+        "battery current {:.3} A RMS before, {after:.3} A after through the lag, noise {:.3} A",
+        i.rmse_before,
+        i.noise_sigma
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A closed loop makes its own decisions: with the truth's small parameter mismatches, a gear
 /// shift or an engine start comes a few controller steps earlier or later than the vehicle's,
 /// and the engine speed jumps by tens of noise sigmas for a second. Least squares let that
