@@ -178,6 +178,10 @@ struct SynthArgs {
     /// to give `diagnose --fmu`. The system runs at --sample, so the commands are exact.
     #[arg(long, value_name = "COMPONENT", requires = "system")]
     replay: Option<String>,
+    /// A mis-calibrated sensor, outside every catalogue: SIGNAL=gain:G,offset:B (either part
+    /// may be left out) logs G x true + B before the lag and noise (repeatable).
+    #[arg(long = "sensor-error", value_name = "SIGNAL=gain:G,offset:B")]
+    sensor_error: Vec<String>,
 }
 
 /// Arguments of `hevfmu diagnose`.
@@ -293,6 +297,7 @@ fn synth(a: SynthArgs) -> Result<(), String> {
         sample_s: a.sample,
         mismatch: a.mismatch,
         replay: a.replay,
+        sensor_errors: a.sensor_error,
     };
     let r = synth(&o)?;
     if let Some(n) = &r.truth.replay {

@@ -11,8 +11,10 @@
 //!    mis-set parameters (`--param name=value`), or both,
 //!    and every other candidate parameter (see [`super::diagnose::parameter_candidates`]) off
 //!    its nominal value by a uniform relative mismatch of up to [`DEFAULT_MISMATCH`] (+-0.5 %).
-//! 3. The sensors: a first-order lag ([`SENSOR_LAG_S`], 50 ms) on each measured output, then
-//!    white Gaussian noise (seeded per signal), then quantisation (see [`default_noise`]).
+//! 3. The sensors: a mis-calibration where `--sensor-error SIGNAL=gain:G,offset:B` asks for
+//!    one (logged `G x true + B`; outside every catalogue), a first-order lag
+//!    ([`SENSOR_LAG_S`], 50 ms) on each measured output, then white Gaussian noise (seeded per
+//!    signal), then quantisation (see [`default_noise`]).
 //! 4. The CSV holds time, the input columns and the measured outputs; the truth (cause,
 //!    parameter values, mismatches, noise, seed) goes to a separate JSON file, never into the CSV.
 
@@ -99,6 +101,10 @@ pub struct SynthOptions {
     /// `synth --system` only: make the record for this component alone (see
     /// [`synth_system`], "Replay").
     pub replay: Option<String>,
+    /// Mis-calibrated sensors, each `SIGNAL=gain:G,offset:B` (either part may be left out):
+    /// the logger records `G x true + B` before its lag, noise and quantisation. A cause
+    /// outside every catalogue, for checking that `diagnose` puts it down to the sensor.
+    pub sensor_errors: Vec<String>,
 }
 
 impl Default for SynthOptions {
@@ -119,6 +125,7 @@ impl Default for SynthOptions {
             sample_s: 0.1,
             mismatch: DEFAULT_MISMATCH,
             replay: None,
+            sensor_errors: vec![],
         }
     }
 }
@@ -137,11 +144,13 @@ pub struct Mismatch {
 }
 
 /// The hidden cause a truth record names: a catalogue effect wins over mis-set parameters.
-fn truth_kind(has_effect: bool, mis_set: &BTreeMap<String, f64>) -> String {
+fn truth_kind(has_effect: bool, mis_set: &BTreeMap<String, f64>, has_sensor: bool) -> String {
     if has_effect {
         "effect"
     } else if !mis_set.is_empty() {
         "parameter"
+    } else if has_sensor {
+        "sensor"
     } else {
         "none"
     }
@@ -155,8 +164,8 @@ pub struct Truth {
     pub cycle: String,
     pub section_s: Option<(f64, f64)>,
     pub seed: u64,
-    /// "effect" (one or more hidden effects, mis-set parameters or not), "parameter" or
-    /// "none".
+    /// "effect" (one or more hidden effects, mis-set parameters or not), "parameter",
+    /// "sensor" (mis-calibrated sensors only) or "none".
     pub kind: String,
     /// The hidden effects, in the order given.
     pub effects: Vec<TruthEffect>,
@@ -177,6 +186,60 @@ pub struct Truth {
     /// system gives it (pass it to `compare`/`diagnose --fmu` as `--set`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub replay: Option<ReplayNote>,
+    /// The mis-calibrated sensors (`sensor_errors`), by signal.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub sensor_errors: BTreeMap<String, SensorError>,
+}
+
+/// A mis-calibrated sensor: it logs `gain x true + offset` (offset in the signal's unit).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct SensorError {
+    pub gain: f64,
+    pub offset: f64,
+}
+
+/// The sensor errors of `o`, checked: each names a measured signal once, with
+/// finite numbers and a positive gain.
+pub fn parse_sensor_errors(o: &SynthOptions) -> Result<BTreeMap<String, SensorError>, String> {
+    let mut out = BTreeMap::new();
+    for spec in &o.sensor_errors {
+        let bad = |why: &str| format!("--sensor-error {spec}: {why}");
+        let (signal, rest) = spec
+            .split_once('=')
+            .ok_or_else(|| bad("expected SIGNAL=gain:G,offset:B"))?;
+        let signal = signal.trim();
+        if !o.signals.iter().any(|s| s == signal) {
+            return Err(bad(&format!(
+                "'{signal}' is not a measured signal (--signals {})",
+                o.signals.join(",")
+            )));
+        }
+        let mut e = SensorError {
+            gain: 1.0,
+            offset: 0.0,
+        };
+        for part in rest.split(',').filter(|p| !p.trim().is_empty()) {
+            let (k, v) = part
+                .split_once(':')
+                .ok_or_else(|| bad(&format!("'{part}': expected gain:G or offset:B")))?;
+            let x: f64 = v
+                .trim()
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| bad(&format!("'{v}' is not a finite number")))?;
+            match k.trim() {
+                "gain" if x > 0.0 => e.gain = x,
+                "gain" => return Err(bad("the gain must be positive")),
+                "offset" => e.offset = x,
+                other => return Err(bad(&format!("'{other}': expected gain or offset"))),
+            }
+        }
+        if out.insert(signal.to_string(), e).is_some() {
+            return Err(bad(&format!("'{signal}' is given twice")));
+        }
+    }
+    Ok(out)
 }
 
 /// What a replay record was made for (see [`synth_system`], "Replay").
@@ -537,6 +600,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
             "--replay {c}: needs --system (the record of one component of a closed loop)"
         ));
     }
+    let errors = parse_sensor_errors(o)?;
     let mut lf = load_fmu(&o.fmu)?;
     let fmu = &mut lf.fmu;
     let md = fmu.md.clone();
@@ -811,13 +875,13 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         );
         warnings.extend(invisible_warning(&cause, &vis, &hints));
     }
-    let measured = sensors(o, &noise, &clean, &discrete);
+    let measured = sensors(o, &noise, &clean, &discrete, &errors);
     let truth = Truth {
         fmu: o.fmu.display().to_string(),
         cycle: o.cycle.clone(),
         section_s: o.section,
         seed: o.seed,
-        kind: truth_kind(!effects.is_empty(), &mis),
+        kind: truth_kind(!effects.is_empty(), &mis, !errors.is_empty()),
         effects,
         parameters: mis,
         nominal,
@@ -828,6 +892,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         sample_s: h,
         sets: o.sets.clone(),
         replay: None,
+        sensor_errors: errors,
     };
     let inputs = vec![
         ("drive_torque".to_string(), drive),
@@ -871,6 +936,7 @@ fn sensors(
     noise: &BTreeMap<String, Sensor>,
     clean: &[Vec<f64>],
     discrete: &[bool],
+    errors: &BTreeMap<String, SensorError>,
 ) -> Vec<(String, Vec<f64>)> {
     let alpha = o.sample_s / (SENSOR_LAG_S + o.sample_s);
     let mut measured = Vec::new();
@@ -886,11 +952,16 @@ fn sensors(
                 .wrapping_mul(1_000_003)
                 .wrapping_add(i as u64 * 7919 + 17),
         );
-        let mut y = clean[i][0];
+        let cal = errors.get(s).copied().unwrap_or(SensorError {
+            gain: 1.0,
+            offset: 0.0,
+        });
+        let logged = |x: f64| cal.gain * x + cal.offset;
+        let mut y = logged(clean[i][0]);
         let vals: Vec<f64> = clean[i]
             .iter()
             .map(|&x| {
-                y += alpha * (x - y);
+                y += alpha * (logged(x) - y);
                 let z = y + sensor.sigma * g.normal();
                 if sensor.quantum > 0.0 {
                     (z / sensor.quantum).round() * sensor.quantum
@@ -954,6 +1025,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
     use super::diagnose::component_sets;
     use crate::runner::master::{Options, System};
     let path = o.system.as_ref().ok_or("synth_system: no system")?;
+    let errors = parse_sensor_errors(o)?;
     let (decl, mds) = system_descriptions(path)?;
     let h = o.sample_s;
     if !(h > 0.0 && h.is_finite()) {
@@ -1258,13 +1330,13 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                 .is_some_and(is_discrete)
         })
         .collect();
-    let measured = sensors(o, &noise, &clean, &discrete);
+    let measured = sensors(o, &noise, &clean, &discrete, &errors);
     let truth = Truth {
         fmu: path.display().to_string(),
         cycle: "the system's own".into(),
         section_s: o.section,
         seed: o.seed,
-        kind: truth_kind(!effects.is_empty(), &mis),
+        kind: truth_kind(!effects.is_empty(), &mis, !errors.is_empty()),
         effects,
         parameters: mis,
         nominal,
@@ -1275,6 +1347,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
         sample_s: h,
         sets: o.sets.clone(),
         replay: replay.as_ref().map(|(note, _)| note.clone()),
+        sensor_errors: errors,
     };
     match replay {
         None => finish(o, truth, time, vec![], measured, clean, (vis, warnings)),
@@ -1500,6 +1573,58 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_error_is_logged_before_the_lag_and_bad_ones_are_named() {
+        let o = SynthOptions {
+            signals: vec!["speed".into(), "acceleration".into()],
+            noise: "none".into(),
+            sensor_errors: vec!["speed=gain:1.5,offset:0.25".into()],
+            ..Default::default()
+        };
+        let errors = parse_sensor_errors(&o).unwrap();
+        assert_eq!(
+            errors["speed"],
+            SensorError {
+                gain: 1.5,
+                offset: 0.25
+            }
+        );
+        let noise = parse_noise(&o.noise, &o.signals).unwrap();
+        let flat = vec![2.0; 5];
+        let m = sensors(
+            &o,
+            &noise,
+            &[flat.clone(), flat.clone()],
+            &[false, false],
+            &errors,
+        );
+        assert!(
+            m[0].1.iter().all(|&x| (x - 3.25).abs() < 1e-12),
+            "{:?}",
+            m[0].1
+        );
+        assert_eq!(m[1].1, flat, "the other signal is logged as it is");
+        for (spec, why) in [
+            ("wheel_speed=gain:1.1", "not a measured signal"),
+            ("speed=gain:0", "positive"),
+            ("speed=scale:1.1", "expected gain or offset"),
+            ("speed=gain:x", "not a finite number"),
+            ("speed", "expected SIGNAL="),
+        ] {
+            let bad = SynthOptions {
+                sensor_errors: vec![spec.into()],
+                ..o.clone()
+            };
+            let e = parse_sensor_errors(&bad).unwrap_err();
+            assert!(e.contains(spec) && e.contains(why), "{e}");
+        }
+        let twice = SynthOptions {
+            sensor_errors: vec!["speed=gain:1.1".into(), "speed=offset:1".into()],
+            ..o.clone()
+        };
+        assert!(parse_sensor_errors(&twice).unwrap_err().contains("twice"));
+    }
+
+    #[test]
     fn a_discrete_signal_is_logged_as_it_is_and_a_continuous_one_through_the_lag() {
         let o = SynthOptions {
             signals: vec!["plant.gear_request".into(), "plant.engine_speed".into()],
@@ -1508,7 +1633,13 @@ mod tests {
         };
         let noise = parse_noise(&o.noise, &o.signals).unwrap();
         let step: Vec<f64> = (0..20).map(|k| if k < 10 { 1.0 } else { 2.0 }).collect();
-        let m = sensors(&o, &noise, &[step.clone(), step.clone()], &[true, false]);
+        let m = sensors(
+            &o,
+            &noise,
+            &[step.clone(), step.clone()],
+            &[true, false],
+            &BTreeMap::new(),
+        );
         assert_eq!(m[0].1, step, "a gear keeps its integer values");
         // The lag: the first sample after the step is part of the way up, not there.
         let first = m[1].1[10];
