@@ -143,6 +143,48 @@ fn one_seed_mis_set_mass_is_found_as_a_parameter() {
     check(&rows);
 }
 
+/// A mis-calibrated speed sensor (outside every catalogue), one seed, a 60 s section: its
+/// calibration is the top candidate with the verdict "parameter", both intervals covering, and
+/// the clean twin "none".
+#[test]
+fn one_seed_speed_sensor_error_is_put_down_to_the_sensor() {
+    let mut o = options("vb-one-sensor", 7..8, (0.0, 60.0));
+    o.hide = Hide::Sensors;
+    o.effects = Some(vec!["sensor(speed)".into()]);
+    let (rows, sets) = sweep(&o).unwrap();
+    println!("{}", table(&rows));
+    let _ = std::fs::remove_dir_all(&o.dir);
+    assert_eq!(sets.len(), 1);
+    let s = &sets[0];
+    assert_eq!(
+        (s.top.as_str(), s.verdict.as_str()),
+        ("sensor(speed)", "parameter")
+    );
+    assert_eq!(s.estimates.len(), 2, "gain and offset are both checked");
+    assert!(
+        s.affected.iter().any(|a| a.0 == "speed"),
+        "the speed is off by more than its floor allows: {:?}",
+        s.affected
+    );
+    let gain = s.truth[0].1;
+    assert!(
+        (gain.max(1.0 / gain) - 1.0) >= 0.02 - 1e-12,
+        "the gain is off by 2-6 %: {gain}"
+    );
+    check(&rows);
+}
+
+/// Mis-calibrated sensors instead of missing effects (`Hide::Sensors`): each fitted signal's
+/// sensor off in gain and offset in turn; expected that sensor's calibration on top with the
+/// verdict "parameter" and every other criterion of the effect sweeps.
+#[test]
+#[ignore]
+fn sweep_vehicle_body_sensor_errors_5_seeds() {
+    let mut o = options("vb-sensor", 1300..1305, (0.0, 200.0));
+    o.hide = Hide::Sensors;
+    sweep_and_check(&sized(o));
+}
+
 #[test]
 #[ignore]
 fn sweep_vehicle_body_every_effect_10_seeds() {

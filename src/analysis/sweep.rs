@@ -28,6 +28,11 @@
 //! them on top, and the other as the diagnosis's `second_cause` beside it; the intervals
 //! checked are the joint fit's.
 //!
+//! With [`Hide::Sensors`] each set has one measured signal logged through a mis-calibrated
+//! sensor (`synth --sensor-error`), the model unchanged: a cause outside every catalogue.
+//! Expected: `sensor(SIGNAL)` on top, the verdict "parameter", its gain and offset intervals
+//! covering the truth ([`sensor_truth`]), and after `--apply` the signal at its floor.
+//!
 //! # Criteria
 //! * ranked first: the top candidate of the ranking is the hidden effect (or parameter); found:
 //!   additionally the verdict is "effect" (or "parameter"); first or tied: ranked first, or
@@ -109,6 +114,9 @@ pub enum Hide {
     /// Two causes at once, `a+b`: effects or parameter candidates (`effects` lists the pairs;
     /// by default every pair of catalogue effects).
     Pairs,
+    /// A mis-calibrated sensor of a fitted signal, outside every catalogue (`effects` filters
+    /// them by candidate name, `sensor(SIGNAL)`; see [`sensor_truth`]).
+    Sensors,
 }
 
 /// One measurement set with a hidden effect, and its clean twin.
@@ -242,6 +250,20 @@ pub fn draw_away(rng: &mut Rng, start: f64, lo: f64, hi: f64) -> f64 {
     draw_factor_off(rng, start, lo, hi, (1.3, 2.0), 0.1)
 }
 
+/// The gain and offset of signal `signal`'s mis-calibrated sensor on seed `seed`: the gain 1
+/// times or divided by `exp(U(ln 1.02, ln 1.06))` (a wheel-speed sensor set up for another
+/// tyre is a few per cent off), the offset `+-U(3, 8)` of the signal's default noise sigma
+/// (none for a signal without one).
+pub fn sensor_truth(seed: u64, signal: &str) -> (f64, f64) {
+    let mut rng =
+        Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5E05 ^ super::synth::fnv1a(signal));
+    let gain = draw_factor_off(&mut rng, 1.0, 0.0, f64::INFINITY, (1.02, 1.06), 0.0);
+    let size = 3.0 + 5.0 * rng.uniform();
+    let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    let offset = sign * size * super::synth::default_noise(signal).sigma;
+    (gain, offset)
+}
+
 fn is_acc(name: &str) -> bool {
     let v = name.rsplit('.').next().unwrap_or(name);
     v == "distance" || is_total(name)
@@ -256,9 +278,13 @@ pub fn run_set(
 ) -> Result<SetResult, String> {
     // In a system: `component.effect`, its variables `component.variable`.
     let (prefix, bare) = match (&o.system, effect.split_once('.')) {
+        _ if o.hide == Hide::Sensors => (String::new(), effect),
         (Some(_), Some((c, e))) => (format!("{c}."), e),
         _ => (String::new(), effect),
     };
+    if o.hide == Hide::Sensors && o.replay.is_some() {
+        return Err("a sensor sweep runs on a lone plant or a closed loop, not a replay".into());
+    }
     let q = |n: &str| format!("{prefix}{n}");
     let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
     let mut sets = o.shared.clone();
@@ -276,9 +302,22 @@ pub fn run_set(
     let mut truth: Vec<(String, f64)> = Vec::new();
     let mut specs = Vec::new();
     let mut params = Vec::new();
+    let mut sensor_errors = Vec::new();
     for part in &parts {
+        if o.hide == Hide::Sensors {
+            let signal = part
+                .strip_prefix("sensor(")
+                .and_then(|x| x.strip_suffix(')'))
+                .ok_or_else(|| format!("{part}: a sensor is named sensor(SIGNAL)"))?;
+            let (gain, offset) = sensor_truth(seed, signal);
+            sensor_errors.push(format!("{signal}=gain:{gain},offset:{offset}"));
+            truth.push((super::sensor::gain_name(signal), gain));
+            truth.push((super::sensor::offset_name(signal), offset));
+            kinds.push("parameter");
+            continue;
+        }
         let as_effect = match o.hide {
-            Hide::Effects => true,
+            Hide::Effects | Hide::Sensors => true,
             Hide::Parameters => false,
             Hide::Pairs => md.effects.iter().any(|e| e.name == *part),
         };
@@ -336,6 +375,7 @@ pub fn run_set(
     let s = synth(&SynthOptions {
         effects: specs,
         params,
+        sensor_errors,
         out: csv.clone(),
         ..base.clone()
     })?;
@@ -377,12 +417,18 @@ pub fn run_set(
         }
         _ => vec![effect.to_string()],
     };
+    // A mis-calibrated sensor's floor is against the truth as that sensor logs it: the map is
+    // what `--apply` should add, the lag, noise and quantisation what it cannot remove.
     let floor: Vec<(String, f64)> = s
         .measured
         .iter()
         .zip(&s.clean)
         .filter_map(|((n, meas), (_, clean))| {
-            Some((n.clone(), signal_metrics(&s.time, meas, clean).nrmse?))
+            let logged: Vec<f64> = match s.truth.sensor_errors.get(n) {
+                Some(e) => clean.iter().map(|x| e.gain * x + e.offset).collect(),
+                None => clean.clone(),
+            };
+            Some((n.clone(), signal_metrics(&s.time, meas, &logged).nrmse?))
         })
         .collect();
     let d = diagnose(&DiagnoseOptions {
@@ -530,6 +576,8 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
     let hidden = |md: &ModelDescription, prefix: &str| -> Vec<String> {
         match o.hide {
             Hide::Effects => md.effects.iter().map(|e| e.name.clone()).collect(),
+            // The fitted signals, once (named in full; see below).
+            Hide::Sensors => vec![],
             Hide::Parameters if md.effects.is_empty() => vec![],
             Hide::Parameters => {
                 super::diagnose::parameter_candidates(md, &component_sets(&o.shared, prefix))
@@ -573,6 +621,20 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
                     names.push((format!("{c}.{n}"), md.clone()));
                 }
             }
+        }
+    }
+    if o.hide == Hide::Sensors {
+        let md = match &o.system {
+            None => super::compare::load_fmu(&o.fmu)?.fmu.md.clone(),
+            Some(p) => super::compare::system_descriptions(p)?
+                .1
+                .into_iter()
+                .next()
+                .map(|(_, md)| md)
+                .ok_or("the system has no component")?,
+        };
+        for sig in o.signals.iter().filter(|s| !is_acc(s)) {
+            names.push((super::sensor::candidate_name(sig), md.clone()));
         }
     }
     names.retain(|(n, _)| {
