@@ -291,6 +291,38 @@ fn a_current_clamps_offset_in_a_closed_loop_is_put_down_to_its_sensor() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A gear is logged as it is: no sensor scales it, so it gets no sensor candidate, while the
+/// vehicle speed beside it does.
+#[test]
+fn a_discrete_signal_gets_no_sensor_candidate() {
+    let dir = fresh_dir("discrete");
+    let ssd = system_ssd(&dir, "hev12_iw");
+    let csv = dir.join("g.csv");
+    synth(&SynthOptions {
+        system: Some(ssd.clone()),
+        section: Some((0.0, 30.0)),
+        seed: 3,
+        out: csv.clone(),
+        signals: ["plant.vehicle_speed", "plant.gear"]
+            .map(String::from)
+            .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let e = diagnose(&DiagnoseOptions {
+        system: Some(ssd),
+        measurements: csv,
+        candidates: vec!["sensor(plant.gear)".into()],
+        ..Default::default()
+    })
+    .err()
+    .expect("the gear has no sensor candidate");
+    let listed = e.split_once("as configured").unwrap().1;
+    assert!(listed.contains("sensor(plant.vehicle_speed)"), "{e}");
+    assert!(!listed.contains("sensor(plant.gear)"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A closed loop makes its own decisions: with the truth's small parameter mismatches, a gear
 /// shift or an engine start comes a few controller steps earlier or later than the vehicle's,
 /// and the engine speed jumps by tens of noise sigmas for a second. Least squares let that

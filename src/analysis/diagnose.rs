@@ -2963,7 +2963,8 @@ fn physical_before_sensor(ranked: &[&str], tied: impl Fn(usize) -> bool) -> Opti
 /// Widest sensor gain error a candidate is fitted over: a factor of this either way.
 pub const SENSOR_GAIN_RANGE: f64 = 2.0;
 
-/// Each fitted signal's sensor calibration as a candidate (see "Sensor calibration"): the
+/// Each fitted signal's sensor calibration as a candidate (see "Sensor calibration"; the
+/// caller leaves out the discrete signals): the
 /// gain within [`SENSOR_GAIN_RANGE`] either way of 1, the offset within half the largest
 /// measured magnitude (at least ten noise sigmas) either way of 0, in the signal's unit.
 fn sensor_candidates(pb: &Problem, baseline: &Outcome) -> Vec<CandidateSpec> {
@@ -3212,15 +3213,24 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let baseline = compare(&copts)?;
     warnings.extend(baseline.report.warnings.iter().cloned());
     // The model, the measurements read against it, the candidates.
-    let (m, mut cands, nuisance, record) = match &o.system {
+    // The discrete outputs among the compared columns (a gear, a flag: no sensor scales them).
+    let discrete = |m: &Measurements, var: &dyn Fn(&str) -> Option<bool>| -> Vec<String> {
+        m.compared()
+            .filter(|c| var(&c.name).unwrap_or(false))
+            .map(|c| c.name.clone())
+            .collect()
+    };
+    let (m, mut cands, nuisance, record, discrete) = match &o.system {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
             let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
+            let d = discrete(&m, &|n| fmu.md.var(n).map(super::synth::is_discrete));
             (
                 m,
                 candidates(&fmu.md, &o.sets),
                 parameter_candidates(&fmu.md, &o.sets),
                 vec![],
+                d,
             )
         }
         Some(path) => {
@@ -3228,7 +3238,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             let m = measurements::read(&o.measurements, &system_classifier(&decl, &mds))?;
             let (c, n) = system_candidates(&decl, &mds, &o.sets);
             let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
-            (m, c, n, record)
+            let d = discrete(&m, &|n| {
+                let (comp, v) = n.split_once('.')?;
+                let md = &mds.iter().find(|(c, _)| c == comp)?.1;
+                md.var(v).map(super::synth::is_discrete)
+            });
+            (m, c, n, record, d)
         }
     };
     let model = match &o.system {
@@ -3360,7 +3375,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         }
     }
     if o.sensors {
-        cands.extend(sensor_candidates(&pb, &baseline));
+        cands.extend(sensor_candidates(&pb, &baseline).into_iter().filter(|c| {
+            !discrete
+                .iter()
+                .any(|d| *c.name == super::sensor::candidate_name(d))
+        }));
     }
     if !o.candidates.is_empty() {
         if let Some(bad) = o
