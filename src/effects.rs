@@ -230,7 +230,7 @@ pub fn render_text(cats: &[Catalogue]) -> String {
     if !cats.is_empty() {
         out.push_str(
             "beside these, diagnose ranks each fitted signal's sensor calibration, sensor(SIGNAL): \
-             measured = gain x model + offset (--set sensor(SIGNAL).gain=G, .offset=B)\n",
+             measured = gain x model + offset (--set 'sensor(SIGNAL).gain=G', .offset=B)\n",
         );
     }
     out

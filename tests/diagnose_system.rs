@@ -755,6 +755,27 @@ fn a_log_of_the_plants_commands_replays_the_plant_alone() {
         assert_eq!(a.name, b.name);
         assert_eq!(a.metrics.rmse, b.metrics.rmse, "{}", a.name);
     }
+    // A sensor map of one of the plant's outputs goes with it, under the plant's own name.
+    let with_sensor = [
+        sets.clone(),
+        vec![(
+            "sensor(plant.vehicle_speed).gain".to_string(),
+            "1.03".to_string(),
+        )],
+    ]
+    .concat();
+    let ps = prepare(&ssd, "plant", &logged, &with_sensor, &dir.join("replay-s")).unwrap();
+    assert!(
+        ps.sets
+            .contains(&("sensor(vehicle_speed).gain".into(), "1.03".into())),
+        "{:?}",
+        ps.sets
+    );
+    assert!(
+        !ps.warnings.iter().any(|w| w.contains("sensor(")),
+        "{:?}",
+        ps.warnings
+    );
     // Without the gear request the plant alone would run in its start gear: refused.
     let text = std::fs::read_to_string(&logged).unwrap();
     let header = text

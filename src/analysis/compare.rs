@@ -25,7 +25,8 @@ pub enum ModelSource {
 pub struct CompareOptions {
     pub model: ModelSource,
     pub measurements: PathBuf,
-    /// `name=value` parameter sets (`component.variable` for a system).
+    /// `name=value` parameter sets (`component.variable` for a system), and sensor maps
+    /// `sensor(SIGNAL).gain` / `.offset` applied to the simulated traces ([`super::sensor`]).
     pub sets: Vec<(String, String)>,
     /// Communication step [s]; default: the measurement's time base (for a system, its median
     /// sample interval).

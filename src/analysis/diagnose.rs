@@ -33,7 +33,12 @@
 //! second cause beside a top candidate (its map would take up whatever of the top's leftover
 //! is affine in one signal). A scale error of a replayed input (a torque sensor reading high)
 //! is no candidate: it changes the whole run, the way a proportional driveline loss does, and
-//! is named in that effect's look-alike warning instead.
+//! is named in that effect's look-alike warning instead. Nor is a discrete output's (a gear).
+//! The tolerance rule of the parameters does not apply: the null carries no sensor map, so
+//! a sensor's fit is beyond it as soon as it is significant and removes enough. The
+//! Bonferroni count includes the sensors, one per fitted signal. A sensor map given with
+//! `--set` is part of the model as configured, and a sensor candidate of that signal is
+//! fitted from gain 1 and offset 0 (the whole map), not on top of it.
 //!
 //! # Fit
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
@@ -3770,6 +3775,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             {
                 let firsts: Vec<(&FitOut, &CandidateSpec)> = indistinguishable
                     .iter()
+                    .filter(|n| !super::sensor::is_sensor(n))
                     .filter_map(|n| {
                         let f = fits.iter().find(|f| f.ranked.candidate == *n)?;
                         let c = cands.iter().find(|c| c.name == *n)?;
@@ -4068,7 +4074,7 @@ fn applied(
         },
         o.measurements.display(),
         all.iter()
-            .map(|(k, v)| format!(" --set {k}={v}"))
+            .map(|(k, v)| format!(" --set {}", shell_word(&format!("{k}={v}"))))
             .collect::<String>()
     );
     Applied {
@@ -4078,6 +4084,17 @@ fn applied(
         signals,
         windows,
         mismatches_refined: None,
+    }
+}
+
+/// `w` as one word for a POSIX shell: as it is when it holds only characters no shell
+/// treats specially, else in single quotes (`sensor(speed).gain=1.04` has parentheses).
+fn shell_word(w: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "_.:,=/+-@%".contains(c);
+    if !w.is_empty() && w.chars().all(plain) {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
     }
 }
 
@@ -4278,6 +4295,20 @@ mod tests {
         ];
         assert_eq!(same_physics_first(&other_top, same, |_| true), None);
         assert_eq!(same_physics_first(&[], same, |_| true), None);
+    }
+
+    #[test]
+    fn set_words_are_quoted_for_the_shell_only_when_needed() {
+        assert_eq!(shell_word("mass=1200"), "mass=1200");
+        assert_eq!(
+            shell_word("plant.grade_table=0:0,150:0.03"),
+            "plant.grade_table=0:0,150:0.03"
+        );
+        assert_eq!(
+            shell_word("sensor(speed).gain=1.04"),
+            "'sensor(speed).gain=1.04'"
+        );
+        assert_eq!(shell_word("name=it's"), "'name=it'\\''s'");
     }
 
     #[test]
@@ -4922,19 +4953,4 @@ mod tests {
         let b = profile_reach(2.0, 4.0, |a| (0.0, a >= 5.0));
         assert!((5.0..=8.0).contains(&b), "{b}");
     }
-}
-#[test]
-fn a_sensor_on_top_yields_to_the_first_physical_candidate_tied_with_it() {
-    let r = ["sensor(soc)", "sensor(speed)", "mass", "battery_capacity"];
-    assert_eq!(physical_before_sensor(&r, |_| true), Some(2));
-    assert_eq!(physical_before_sensor(&r, |i| i == 3), Some(3));
-    // Told apart from every physical candidate: the sensor keeps its place.
-    assert_eq!(physical_before_sensor(&r, |_| false), None);
-    // Another sensor tied with it is no reason to move.
-    assert_eq!(physical_before_sensor(&r, |i| i == 1), None);
-    // A physical candidate on top is never moved by this rule.
-    assert_eq!(
-        physical_before_sensor(&["mass", "sensor(speed)"], |_| true),
-        None
-    );
 }

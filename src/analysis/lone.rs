@@ -91,7 +91,8 @@ pub(crate) fn find_component<'a>(
 }
 
 /// Write the record of `component` alone into `dir` (`DIR/COMPONENT.csv`, and its FMU when
-/// the system is an `.ssp`). `sets` are the caller's, named `component.variable`.
+/// the system is an `.ssp`). `sets` are the caller's, named `component.variable` (a sensor
+/// map `sensor(component.x).gain` becomes `sensor(x).gain`).
 pub fn prepare(
     system: &Path,
     component: &str,
@@ -165,9 +166,16 @@ pub fn prepare(
         to
     };
     let mut warnings = m.warnings.clone();
+    // A sensor map of one of the component's outputs goes with it, renamed.
+    let sensor_sets: Vec<(String, String)> = sets
+        .iter()
+        .filter_map(|(k, v)| Some((super::sensor::for_component(k, &prefix)?, v.clone())))
+        .collect();
     let other: Vec<&str> = sets
         .iter()
-        .filter(|(k, _)| !k.starts_with(&prefix))
+        .filter(|(k, _)| {
+            !k.starts_with(&prefix) && super::sensor::for_component(k, &prefix).is_none()
+        })
         .map(|(k, _)| k.as_str())
         .collect();
     if !other.is_empty() {
@@ -186,7 +194,7 @@ pub fn prepare(
     Ok(Prepared {
         fmu,
         measurements: csv,
-        sets: component_sets(&decl, component, sets),
+        sets: [component_sets(&decl, component, sets), sensor_sets].concat(),
         warnings,
     })
 }

@@ -638,7 +638,12 @@ pub fn sweep(o: &SweepOptions) -> Result<(Vec<EffectRow>, Vec<SetResult>), Strin
         }
     }
     names.retain(|(n, _)| {
-        let bare = n.rsplit('.').next().unwrap_or(n);
+        // A sensor is named by its signal in full (`sensor(plant.vehicle_speed)`).
+        let bare = if super::sensor::is_sensor(n) {
+            n.as_str()
+        } else {
+            n.rsplit('.').next().unwrap_or(n)
+        };
         o.effects
             .as_ref()
             .is_none_or(|f| f.iter().any(|x| x == n || x == bare))

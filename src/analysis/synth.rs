@@ -917,7 +917,6 @@ pub(crate) fn fnv1a(name: &str) -> u64 {
 
 /// Whether a variable is discrete (an Integer or Boolean, or a Real of discrete variability:
 /// a gear, an engine-on flag, a held command).
-/// Whether a variable takes discrete values (not Real, or Real of discrete variability).
 pub(crate) fn is_discrete(v: &crate::runner::fmu::VarDesc) -> bool {
     v.ty != VarType::Real || v.variability == "discrete"
 }
