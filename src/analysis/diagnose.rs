@@ -2938,15 +2938,20 @@ fn sensor_calibration_hints(pb: &Problem, r: &[Vec<f64>], baseline: &Outcome) ->
         .zip(r)
         .filter_map(|((name, meas, sigma), r)| {
             let sim: Vec<f64> = meas.iter().zip(r).map(|(m, r)| m + sigma * r).collect();
-            let unit = baseline
-                .report
-                .signals
-                .iter()
-                .find(|s| &s.name == name)
-                .and_then(|s| s.unit.as_deref());
+            let unit = signal_unit(baseline, name);
             calibration_hint(name, unit, *sigma, &calibration(meas, &sim)?)
         })
         .collect()
+}
+
+/// The unit of compared signal `name` in the baseline comparison.
+fn signal_unit<'a>(baseline: &'a Outcome, name: &str) -> Option<&'a str> {
+    baseline
+        .report
+        .signals
+        .iter()
+        .find(|s| s.name == name)
+        .and_then(|s| s.unit.as_deref())
 }
 
 /// When the top of the ranking is a sensor calibration and a physical candidate further down
@@ -2969,20 +2974,14 @@ fn physical_before_sensor(ranked: &[&str], tied: impl Fn(usize) -> bool) -> Opti
 pub const SENSOR_GAIN_RANGE: f64 = 2.0;
 
 /// Each fitted signal's sensor calibration as a candidate (see "Sensor calibration"; the
-/// caller leaves out the discrete signals): the
-/// gain within [`SENSOR_GAIN_RANGE`] either way of 1, the offset within half the largest
+/// caller leaves out the discrete signals): the gain within [`SENSOR_GAIN_RANGE`] either way of 1, the offset within half the largest
 /// measured magnitude (at least ten noise sigmas) either way of 0, in the signal's unit.
 fn sensor_candidates(pb: &Problem, baseline: &Outcome) -> Vec<CandidateSpec> {
     use super::sensor::{candidate_name, gain_name, offset_name};
     pb.signals
         .iter()
         .map(|(name, meas, sigma)| {
-            let unit = baseline
-                .report
-                .signals
-                .iter()
-                .find(|s| &s.name == name)
-                .and_then(|s| s.unit.clone());
+            let unit = signal_unit(baseline, name).map(str::to_string);
             let largest = meas
                 .iter()
                 .filter(|x| x.is_finite())

@@ -98,12 +98,12 @@ pub fn split_sets(sets: &[(String, String)]) -> Result<(Sets, Vec<SensorMap>), S
 /// Apply `maps` to the recorded traces; an error names a map whose signal was not recorded.
 pub fn apply(sim: &mut SimTraces, maps: &[SensorMap]) -> Result<(), String> {
     for m in maps {
-        let names: Vec<&str> = sim.columns.iter().map(|c| c.0.as_str()).collect();
         let col = sim
             .columns
             .iter()
             .position(|c| c.0 == m.signal)
             .ok_or_else(|| {
+                let names: Vec<&str> = sim.columns.iter().map(|c| c.0.as_str()).collect();
                 format!(
                     "--set {}: the simulation records no '{}' (it records {})",
                     gain_name(&m.signal),
