@@ -1450,6 +1450,43 @@ fn range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
     ))
 }
 
+/// The warning for a sensor map fitted at an end of its range (a gain off by the factor
+/// [`SENSOR_GAIN_RANGE`], an offset of half the signal's largest reading): no sensor is that far
+/// out of calibration and still logs a plausible trace, so the map is standing in for an error
+/// of the model or of the signal's scaling (a wrong unit), and its fit understates it.
+fn sensor_range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
+    if !super::sensor::is_sensor(&c.name) {
+        return None;
+    }
+    let at_end: Vec<String> = c
+        .params
+        .iter()
+        .filter_map(|p| {
+            let e = r.parameters.get(&p.name)?;
+            let tol = 1e-6 * p.lo.abs().max(p.hi.abs());
+            let end = [p.lo, p.hi]
+                .into_iter()
+                .find(|b| (e.value - b).abs() <= tol)?;
+            let unit = p.unit.as_deref().unwrap_or("");
+            Some(
+                format!("{} = {end:.6} {unit}", p.name)
+                    .trim_end()
+                    .to_string(),
+            )
+        })
+        .collect();
+    if at_end.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "{} was fitted at the end of its range ({}): a sensor that far out of calibration is \
+         implausible, so look for a wrong unit or scaling of the logged signal, or an error of \
+         the model that this map only stands in for",
+        c.name,
+        at_end.join(", ")
+    ))
+}
+
 /// A sensor lag of the top fit at its bound: no logger's filter is that slow, so the lag is
 /// absorbing an error of the model (a wrong candidate's lone fit shifts the traces in time
 /// to follow a missing force), and the fit and its verdict rest on that.
@@ -3630,7 +3667,9 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     // A significant parameter fitted at the end of its candidate range wants a value beyond.
     for f in fits.iter().take(3).filter(|f| f.detail.significant) {
         let spec = cands.iter().find(|c| c.name == f.ranked.candidate);
-        if let Some(w) = spec.and_then(|c| range_end_warning(c, &f.ranked)) {
+        if let Some(w) = spec.and_then(|c| {
+            range_end_warning(c, &f.ranked).or_else(|| sensor_range_end_warning(c, &f.ranked))
+        }) {
             warnings.push(w);
         }
     }
@@ -4518,6 +4557,63 @@ mod tests {
         let mut effect = band.clone();
         effect.kind = "effect";
         assert!(range_end_warning(&effect, &ranked(3000.0)).is_none());
+    }
+
+    #[test]
+    fn a_sensor_map_fitted_at_the_end_of_its_range_is_warned_about() {
+        let est = |value: f64, unit: &str| Estimate {
+            value,
+            ci_low: value,
+            ci_high: value,
+            unit: unit.into(),
+        };
+        let spec = CandidateSpec {
+            name: super::super::sensor::candidate_name("speed"),
+            kind: "parameter",
+            switch: vec![],
+            params: vec![
+                FitParam {
+                    name: super::super::sensor::gain_name("speed"),
+                    unit: Some("1".into()),
+                    nominal: 1.0,
+                    lo: 1.0 / SENSOR_GAIN_RANGE,
+                    hi: SENSOR_GAIN_RANGE,
+                },
+                FitParam {
+                    name: super::super::sensor::offset_name("speed"),
+                    unit: Some("m/s".into()),
+                    nominal: 0.0,
+                    lo: -12.0,
+                    hi: 12.0,
+                },
+            ],
+            same_physics_as: vec![],
+            resembles: String::new(),
+        };
+        let ranked = |gain: f64, offset: f64| Ranked {
+            candidate: spec.name.clone(),
+            kind: "parameter".into(),
+            explained_fraction: 0.9,
+            p_value: 0.0,
+            parameters: [
+                (spec.params[0].name.clone(), est(gain, "1")),
+                (spec.params[1].name.clone(), est(offset, "m/s")),
+            ]
+            .into(),
+            windows: vec![],
+        };
+        let w = sensor_range_end_warning(&spec, &ranked(SENSOR_GAIN_RANGE, 0.1)).unwrap();
+        assert!(
+            w.contains("sensor(speed).gain = 2.000000 1") && !w.contains("offset"),
+            "{w}"
+        );
+        let w = sensor_range_end_warning(&spec, &ranked(1.01, -12.0)).unwrap();
+        assert!(w.contains("sensor(speed).offset = -12.000000 m/s"), "{w}");
+        assert!(sensor_range_end_warning(&spec, &ranked(1.04, 0.2)).is_none());
+        // Only sensor maps: a parameter candidate has its own rule.
+        let mut other = spec.clone();
+        other.name = "plant.mass".into();
+        assert!(sensor_range_end_warning(&other, &ranked(SENSOR_GAIN_RANGE, 0.0)).is_none());
     }
 
     #[test]

@@ -198,6 +198,25 @@ pub struct SensorError {
     pub offset: f64,
 }
 
+/// A sensor error on a discrete signal (a gear, a flag) makes no record a real logger writes:
+/// such a signal is logged as the integer the bus carries, and diagnose offers no calibration
+/// for it, so the set could only be misjudged.
+fn refuse_discrete_sensor_errors(
+    errors: &BTreeMap<String, SensorError>,
+    signals: &[String],
+    discrete: &[bool],
+) -> Result<(), String> {
+    for (s, &d) in signals.iter().zip(discrete) {
+        if d && errors.contains_key(s) {
+            return Err(format!(
+                "--sensor-error {s}: '{s}' is a discrete signal (an integer or a flag); a \
+                 sensor's gain and offset apply to continuous signals only"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The sensor errors of `o`, checked: each names a measured signal once, with
 /// finite numbers and a positive gain.
 pub fn parse_sensor_errors(o: &SynthOptions) -> Result<BTreeMap<String, SensorError>, String> {
@@ -647,6 +666,7 @@ pub fn synth(o: &SynthOptions) -> Result<Synthesised, String> {
         .iter()
         .map(|s| md.var(s).is_some_and(is_discrete))
         .collect();
+    refuse_discrete_sensor_errors(&errors, &o.signals, &discrete)?;
     let cyc = cycle(&o.cycle)?;
     let (t0, t1) = o
         .section
@@ -1330,6 +1350,7 @@ pub fn synth_system(o: &SynthOptions) -> Result<Synthesised, String> {
                 .is_some_and(is_discrete)
         })
         .collect();
+    refuse_discrete_sensor_errors(&errors, &o.signals, &discrete)?;
     let measured = sensors(o, &noise, &clean, &discrete, &errors);
     let truth = Truth {
         fmu: path.display().to_string(),
@@ -1622,6 +1643,34 @@ mod tests {
             ..o.clone()
         };
         assert!(parse_sensor_errors(&twice).unwrap_err().contains("twice"));
+    }
+
+    #[test]
+    fn a_sensor_error_on_a_discrete_signal_is_refused() {
+        let signals: Vec<String> = vec!["plant.gear".into(), "plant.engine_speed".into()];
+        let errors = |name: &str| {
+            [(
+                name.to_string(),
+                SensorError {
+                    gain: 1.1,
+                    offset: 0.0,
+                },
+            )]
+            .into_iter()
+            .collect::<BTreeMap<_, _>>()
+        };
+        let e = refuse_discrete_sensor_errors(&errors("plant.gear"), &signals, &[true, false])
+            .unwrap_err();
+        assert!(
+            e.contains("--sensor-error plant.gear") && e.contains("discrete"),
+            "{e}"
+        );
+        assert!(refuse_discrete_sensor_errors(
+            &errors("plant.engine_speed"),
+            &signals,
+            &[true, false]
+        )
+        .is_ok());
     }
 
     #[test]
