@@ -82,31 +82,34 @@ pub fn parse(
     file: &str,
     classify: &dyn Fn(&str) -> VarClass,
 ) -> Result<Measurements, String> {
+    // A spreadsheet's "CSV UTF-8" export starts with a byte-order mark; it is no part of the
+    // first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
-    let (_, header) = lines
+    let (header_line, header) = lines
         .by_ref()
         .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
         .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
     let names: Vec<String> = header.split(',').map(|s| unquote(s).to_string()).collect();
     if !names[0].eq_ignore_ascii_case("time") {
         return Err(format!(
-            "{file}: line 1, column 1: the first column must be 'time', found '{}'",
+            "{file}: line {header_line}, column 1: the first column must be 'time', found '{}'",
             names[0]
         ));
     }
     for (i, n) in names.iter().enumerate().skip(1) {
         if n.is_empty() {
             return Err(format!(
-                "{file}: line 1, column {}: empty column name",
+                "{file}: line {header_line}, column {}: empty column name",
                 i + 1
             ));
         }
         if let Some(j) = names[..i].iter().position(|m| m == n) {
             return Err(format!(
-                "{file}: line 1, column {}: '{n}' repeats column {}",
+                "{file}: line {header_line}, column {}: '{n}' repeats column {}",
                 i + 1,
                 j + 1
             ));
@@ -173,7 +176,15 @@ pub fn parse(
             } else {
                 match s.parse::<f64>() {
                     Ok(x) if x.is_finite() => x,
-                    _ => {
+                    Ok(_) => {
+                        return Err(format!(
+                            "{file}: line {line_no}, column {} ({}): '{s}' is not finite (beyond \
+                             the range of a double)",
+                            c + 1,
+                            names[c]
+                        ))
+                    }
+                    Err(_) => {
                         return Err(format!(
                             "{file}: line {line_no}, column {} ({}): '{s}' is not a number",
                             c + 1,
@@ -346,6 +357,21 @@ mod tests {
     }
 
     #[test]
+    fn a_byte_order_mark_is_no_part_of_the_first_name() {
+        let m = p("\u{feff}time,speed\r\n0,1\r\n1,2\r\n").unwrap();
+        assert_eq!(m.time, vec![0.0, 1.0]);
+        assert_eq!(m.column("speed").unwrap().values, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn header_errors_name_the_header_line_after_comments() {
+        let e = p("# logged 2026-12-24\n\nt,speed\n0,1\n1,2\n").unwrap_err();
+        assert!(e.contains("m.csv: line 3, column 1"), "{e}");
+        let e = p("# logger v2\ntime,speed,speed\n0,1,1\n1,1,1\n").unwrap_err();
+        assert!(e.contains("m.csv: line 2, column 3"), "{e}");
+    }
+
+    #[test]
     fn non_monotonic_time_names_line_and_column() {
         let e = p("time,speed\n0,1\n1,2\n1,3\n").unwrap_err();
         assert!(e.contains("m.csv: line 4, column 1 (time)"), "{e}");
@@ -359,6 +385,11 @@ mod tests {
         assert!(e.contains("'x1' is not a number"), "{e}");
         let e = p("time,speed\n0,inf\n1,2\n").unwrap_err();
         assert!(e.contains("line 2, column 2 (speed)"), "{e}");
+        let e = p("time,speed\n0,1e400\n1,2\n").unwrap_err();
+        assert!(
+            e.contains("line 2, column 2 (speed): '1e400' is not finite"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -28,6 +28,8 @@ impl DriveCycle {
         let mut t: Vec<f64> = Vec::new();
         let mut v: Vec<f64> = Vec::new();
         let mut last_line = 0;
+        // A spreadsheet's "CSV UTF-8" export starts with a byte-order mark.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         for (idx, raw) in text.lines().enumerate() {
             let line_no = idx + 1;
             let line = raw.trim();
@@ -133,6 +135,12 @@ impl DriveCycle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_byte_order_mark_before_the_header_is_accepted() {
+        let c = DriveCycle::parse("\u{feff}time_s,speed_mps\r\n0,0\r\n10,5\r\n", "c.csv").unwrap();
+        assert_eq!(c.speed_m_s(5.0), 2.5);
+    }
 
     #[test]
     fn interpolates_linearly_and_holds_outside() {

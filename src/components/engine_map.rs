@@ -23,6 +23,8 @@ use serde::{Deserialize, Serialize};
 fn parse_csv(text: &str, what: &str, ncols: usize) -> Result<Vec<(usize, Vec<f64>)>, String> {
     let mut rows = Vec::new();
     let mut header_seen = false;
+    // A spreadsheet's "CSV UTF-8" export starts with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (idx, raw) in text.lines().enumerate() {
         let line_no = idx + 1;
         let line = raw.trim();
