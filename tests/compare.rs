@@ -143,7 +143,23 @@ fn heavier_vehicle_is_flagged_nominal_is_not() {
         "the report must be self-contained"
     );
 
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|w| w.contains("looks logged") || w.contains("sign flipped")),
+        "a 10 % heavier vehicle is no unit slip: {:?}",
+        r.warnings
+    );
+
     let out = compare(&options(&fmu, &nominal)).unwrap();
+    assert!(
+        !out.report
+            .warnings
+            .iter()
+            .any(|w| w.contains("looks logged")),
+        "{:?}",
+        out.report.warnings
+    );
     for s in &out.report.signals {
         assert!(s.metrics.rmse < 1e-9, "{}: RMSE {}", s.name, s.metrics.rmse);
         assert!(s.windows.is_empty(), "{}: {:?}", s.name, s.windows);
@@ -222,4 +238,61 @@ fn cli_ends_quietly_when_its_reader_goes_away() {
         "{:?}",
         out.status
     );
+}
+
+/// A speed column logged in km/h and a distance in km, the rest of the record right: each is
+/// named with the unit it looks logged in; the same record with the speed's sign flipped is
+/// named as a sign convention.
+#[test]
+fn a_column_in_another_unit_or_sign_is_named() {
+    let dir = tmp("units");
+    let fmu = vehicle_body_fmu(&dir);
+    let nominal = dir.join("nominal.csv");
+    measurement_csv(&fmu, &[], &nominal);
+    let text = std::fs::read_to_string(&nominal).unwrap();
+    let rewrite = |speed: f64, distance: f64| -> String {
+        let mut lines = text.lines();
+        let mut out = format!("{}\n", lines.next().unwrap());
+        for l in lines {
+            let c: Vec<&str> = l.split(',').collect();
+            let scaled = |s: &str, f: f64| {
+                s.parse::<f64>()
+                    .map(|x| (f * x).to_string())
+                    .unwrap_or_default()
+            };
+            out.push_str(&format!(
+                "{},{},{},{},{},{}\n",
+                c[0],
+                c[1],
+                c[2],
+                scaled(c[3], speed),
+                scaled(c[4], distance),
+                c[5]
+            ));
+        }
+        out
+    };
+    let km = dir.join("km.csv");
+    std::fs::write(&km, rewrite(3.6, 1e-3)).unwrap();
+    let w = compare(&options(&fmu, &km)).unwrap().report.warnings;
+    assert!(
+        w.iter()
+            .any(|w| w.starts_with("speed:") && w.contains("looks logged in km/h")),
+        "{w:?}"
+    );
+    assert!(
+        w.iter()
+            .any(|w| w.starts_with("distance:") && w.contains("looks logged in km,")),
+        "{w:?}"
+    );
+    let flipped = dir.join("flipped.csv");
+    std::fs::write(&flipped, rewrite(-1.0, 1.0)).unwrap();
+    let w = compare(&options(&fmu, &flipped)).unwrap().report.warnings;
+    assert!(
+        w.iter()
+            .any(|w| w.starts_with("speed:") && w.contains("sign flipped")),
+        "{w:?}"
+    );
+    assert!(!w.iter().any(|w| w.starts_with("distance:")), "{w:?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -685,3 +685,56 @@ fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
     assert!(one.diagnosis.second_cause.is_none());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A record whose speed column is in km/h: `diagnose` stops before fitting anything, naming
+/// the column and the unit it looks logged in (any fit would be physics bent to a unit
+/// error).
+#[test]
+fn a_speed_logged_in_km_h_stops_the_diagnosis_with_the_column_named() {
+    let dir = tmp("km-h");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("m.csv");
+    synth(&SynthOptions {
+        fmu: fmu.clone(),
+        section: Some((0.0, 60.0)),
+        seed: 5,
+        out: csv.clone(),
+        ..Default::default()
+    })
+    .unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|c| c == "speed").unwrap();
+    let mut kmh = format!("{header}\n");
+    for l in lines {
+        let cells: Vec<String> = l
+            .split(',')
+            .enumerate()
+            .map(|(i, c)| match (i == col, c.parse::<f64>()) {
+                (true, Ok(x)) => (3.6 * x).to_string(),
+                _ => c.to_string(),
+            })
+            .collect();
+        kmh.push_str(&cells.join(","));
+        kmh.push('\n');
+    }
+    let bad = dir.join("kmh.csv");
+    std::fs::write(&bad, kmh).unwrap();
+    let options = |measurements: PathBuf| DiagnoseOptions {
+        fmu: fmu.clone(),
+        measurements,
+        candidates: vec!["mass".into()],
+        ..Default::default()
+    };
+    let e = diagnose(&options(bad))
+        .err()
+        .expect("a km/h column is refused");
+    assert!(
+        e.contains("kmh.csv") && e.contains("speed:") && e.contains("looks logged in km/h"),
+        "{e}"
+    );
+    // The same record in m/s diagnoses.
+    diagnose(&options(csv)).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}

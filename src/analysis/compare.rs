@@ -62,6 +62,8 @@ pub struct Calibration {
     pub offset: f64,
     pub rms_before: f64,
     pub rms_after: f64,
+    /// RMS error left by the best offset alone (gain 1).
+    pub rms_offset_only: f64,
 }
 
 /// The [`Calibration`] of `measured` against `simulated`; None with fewer than 10 samples.
@@ -96,6 +98,7 @@ pub fn calibration(measured: &[f64], simulated: &[f64]) -> Option<Calibration> {
         offset,
         rms_before: rms(&|x, y| y - x),
         rms_after: rms(&|x, y| y - gain * x - offset),
+        rms_offset_only: rms(&|x, y| y - x - (my - mx)),
     })
 }
 
@@ -132,6 +135,110 @@ pub fn calibration_hint(
     ))
 }
 
+/// Common non-SI units a logger writes, by the SI unit the model declares: a column in
+/// `logged` reads `factor` times the SI value (`measured = factor x SI`).
+const UNIT_SLIPS: &[(&str, f64, &str)] = &[
+    ("m/s", 3.6, "km/h"),
+    ("m/s", 3600.0 / 1609.344, "mph"),
+    ("rad/s", 30.0 / std::f64::consts::PI, "rpm"),
+    ("rad/s", 180.0 / std::f64::consts::PI, "deg/s"),
+    ("rad", 180.0 / std::f64::consts::PI, "deg"),
+    ("m/s2", 1.0 / 9.80665, "g (standard gravity)"),
+    ("m", 1e-3, "km"),
+    ("N", 1e-3, "kN"),
+    ("N.m", 1e-3, "kN.m"),
+    ("W", 1e-3, "kW"),
+    ("J", 1e-3, "kJ"),
+    ("J", 1.0 / 3600.0, "Wh"),
+    ("J", 1.0 / 3.6e6, "kWh"),
+    ("kg", 1e3, "g"),
+    ("kg/s", 1e3, "g/s"),
+    ("kg/s", 3600.0, "kg/h"),
+    ("ml", 1e-3, "l"),
+    ("Pa", 1e-3, "kPa"),
+    ("Pa", 1e-5, "bar"),
+    ("1", 100.0, "%"),
+    ("s", 1e3, "ms"),
+];
+
+/// Relative distance within which a measured-to-model ratio is taken for a unit's factor (or
+/// -1 for a sign convention): wide enough for a model that is off as well (the shipped
+/// example's nominal model, 17 % too fast, puts its speed in km/h at 2.975 x), narrow enough
+/// that no two factors of one unit overlap (km/h and mph are 1.61 apart).
+const UNIT_SLIP_TOLERANCE: f64 = 0.2;
+
+/// What a measured-to-model ratio `ratio` of signal `name` (unit `unit`) looks like: a column
+/// logged in another unit, or with the opposite sign convention. Checked only on a ratio that
+/// explains the signal's error; the caller makes sure of that.
+fn unit_slip_of(name: &str, unit: Option<&str>, ratio: f64) -> Option<String> {
+    let near = |f: f64| (ratio / f - 1.0).abs() <= UNIT_SLIP_TOLERANCE;
+    if near(-1.0) {
+        return Some(format!(
+            "{name}: the measured column is the model's with its sign flipped ({ratio:.3} x): \
+             the logger's sign convention differs from the model's (its description says which \
+             direction is positive); negate the column"
+        ));
+    }
+    let unit = unit?;
+    UNIT_SLIPS
+        .iter()
+        .find(|(si, f, _)| *si == unit && near(*f))
+        .map(|(si, f, logged)| {
+            format!(
+                "{name}: the measured column reads {} x the model's, close to {}, the factor \
+                 from {si} to {logged}: it looks logged in {logged}, and the measurements must \
+                 be in the model's SI unit ({si}); convert the column",
+                four_digits(ratio),
+                four_digits(*f)
+            )
+        })
+}
+
+/// `x` to four significant digits, in exponent form when small or large.
+fn four_digits(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if !(0.01..1e4).contains(&x.abs()) {
+        format!("{x:.3e}")
+    } else {
+        format!(
+            "{:.*}",
+            (3 - x.abs().log10().floor() as i32).clamp(0, 5) as usize,
+            x
+        )
+    }
+}
+
+/// A unit slip or flipped sign of a compared trace: the affine map `c` removes at least 90 %
+/// of a failing signal's squared error (more than 3 noise sigmas RMS, noise sigma `sigma`)
+/// with a gain at one of the unit's factors or at -1.
+pub fn unit_slip_hint(
+    name: &str,
+    unit: Option<&str>,
+    sigma: f64,
+    c: &Calibration,
+) -> Option<String> {
+    let fails = c.rms_before > 3.0 * sigma.max(0.0) && c.rms_before > 0.0;
+    let explained = c.rms_after * c.rms_after <= 0.1 * c.rms_before * c.rms_before;
+    // The gain must be what removes the error: on a trace that hardly moves, the map's gain is
+    // whatever the noise makes it, and an offset alone does as well.
+    let by_the_gain = c.rms_after * c.rms_after <= 0.1 * c.rms_offset_only * c.rms_offset_only
+        && c.rms_offset_only > 3.0 * sigma.max(0.0);
+    if !(fails && explained && by_the_gain && c.gain.is_finite()) {
+        return None;
+    }
+    unit_slip_of(name, unit, c.gain)
+}
+
+/// A unit slip of an accumulated total (distance, fuel, energy): its change over the record
+/// measured against simulated, at one of the unit's factors or at -1.
+pub fn total_unit_slip_hint(t: &TotalError) -> Option<String> {
+    if !(t.simulated.abs() > 1e-12 && t.measured.is_finite() && t.simulated.is_finite()) {
+        return None;
+    }
+    unit_slip_of(&t.signal, t.unit.as_deref(), t.measured / t.simulated)
+}
+
 /// Error of an accumulated quantity (fuel used, an energy) over the record.
 #[derive(Clone, Debug, Serialize)]
 pub struct TotalError {
@@ -160,6 +267,9 @@ pub struct CompareReport {
     pub signals: Vec<SignalResult>,
     pub totals: Vec<TotalError>,
     pub warnings: Vec<String>,
+    /// Compared columns (or totals) that look logged in another unit or with the other sign
+    /// convention ([`unit_slip_hint`]); each is among the warnings too.
+    pub unit_slips: Vec<String>,
 }
 
 /// Everything compare computed: the report plus the traces for plots.
@@ -915,6 +1025,21 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             m.file
         ));
     }
+    // A column in km/h or rpm, or with the other sign convention, fails as a whole; say so
+    // before anyone takes its error for the model's.
+    let mut unit_slips: Vec<String> = signals
+        .iter()
+        .filter_map(|r| {
+            unit_slip_hint(
+                &r.name,
+                r.unit.as_deref(),
+                r.noise_sigma,
+                r.calibration.as_ref()?,
+            )
+        })
+        .collect();
+    unit_slips.extend(totals.iter().filter_map(total_unit_slip_hint));
+    warnings.extend(unit_slips.iter().cloned());
     let report = CompareReport {
         model: model_name,
         model_kind: kind,
@@ -935,6 +1060,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
         signals,
         totals,
         warnings,
+        unit_slips,
     };
     Ok(Outcome {
         report,
@@ -959,6 +1085,85 @@ pub fn write_outputs(out: &Outcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn map(gain: f64, rms_before: f64, rms_after: f64) -> Calibration {
+        Calibration {
+            gain,
+            offset: 0.0,
+            rms_before,
+            rms_after,
+            rms_offset_only: rms_before,
+        }
+    }
+
+    #[test]
+    fn a_unit_slip_or_a_flipped_sign_is_named_and_a_model_error_is_not() {
+        let hint =
+            |unit, gain, after| unit_slip_hint("x", Some(unit), 0.01, &map(gain, 5.0, after));
+        assert_eq!(
+            [3.6, 9.549296585513721, 2.7778e-7, -0.98, 1234.5, 0.0].map(four_digits),
+            ["3.600", "9.549", "2.778e-7", "-0.9800", "1234", "0"].map(String::from)
+        );
+        let kmh = hint("m/s", 3.55, 0.5).expect("km/h");
+        assert!(
+            kmh.contains("looks logged in km/h") && kmh.contains("(m/s)"),
+            "{kmh}"
+        );
+        assert!(hint("m/s", 2.2, 0.5).unwrap().contains("in mph"));
+        assert!(hint("rad/s", 9.549, 0.1).unwrap().contains("in rpm"));
+        assert!(hint("1", 100.0, 0.1).unwrap().contains("in %"));
+        assert!(hint("A", -1.02, 0.2).unwrap().contains("sign flipped"));
+        // Beyond the tolerance of every factor, in a unit without that factor, or a map that
+        // leaves most of the error: no hint.
+        assert!(hint("m/s", 2.975, 0.5).unwrap().contains("in km/h"));
+        assert_eq!(hint("m/s", 2.75, 0.5), None);
+        assert_eq!(hint("m/s", 1.15, 0.1), None);
+        assert_eq!(hint("N.m", 3.6, 0.1), None);
+        assert_eq!(hint("m/s", 3.6, 2.0), None);
+        assert_eq!(hint("A", -1.0, 1.6), None);
+        // A flat trace off by an offset, its gain set by the noise: an offset alone does as
+        // well, so no unit is named.
+        let flat = Calibration {
+            rms_offset_only: 0.6,
+            ..map(-1.0, 5.0, 0.5)
+        };
+        assert_eq!(unit_slip_hint("x", Some("V"), 0.01, &flat), None);
+        // A voltage 20 V off whose model moves by less than the sensor's noise (sigma 0.007 V):
+        // the noise sets the map's gain (here -1.0), and an offset does as well.
+        let noise = [
+            0.004, -0.011, 0.009, -0.002, 0.006, -0.008, 0.003, -0.005, 0.01, -0.006,
+        ];
+        let flat_real = calibration(
+            &noise.map(|e| 300.0 + e),
+            &[0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0].map(|n| 280.0 + 0.0128 * n),
+        )
+        .unwrap();
+        assert!(
+            (flat_real.gain + 1.0).abs() < 0.05 && flat_real.rms_before > 19.0,
+            "{flat_real:?}"
+        );
+        assert_eq!(unit_slip_hint("x", Some("V"), 0.007, &flat_real), None);
+        // A trace that agrees within its noise has nothing to name.
+        assert_eq!(
+            unit_slip_hint("x", Some("m/s"), 2.0, &map(3.6, 5.0, 0.5)),
+            None
+        );
+        let total = |unit: &str, measured, simulated| TotalError {
+            signal: "d".into(),
+            unit: Some(unit.into()),
+            measured,
+            simulated,
+            error_percent: None,
+        };
+        assert!(total_unit_slip_hint(&total("m", 1.21, 1200.0))
+            .unwrap()
+            .contains("in km,"));
+        assert!(total_unit_slip_hint(&total("ml", 0.3, 310.0))
+            .unwrap()
+            .contains("in l,"));
+        assert_eq!(total_unit_slip_hint(&total("m", 1150.0, 1200.0)), None);
+        assert_eq!(total_unit_slip_hint(&total("m", 1.0, 0.0)), None);
+    }
 
     #[test]
     fn an_affine_map_is_fitted_exactly_and_a_flat_trace_gets_an_offset_only() {

@@ -3252,6 +3252,16 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         road_load: None,
     };
     let baseline = compare(&copts)?;
+    // Physics fitted to a column in km/h (or with the other sign) would be a confident
+    // answer to the wrong question.
+    if !baseline.report.unit_slips.is_empty() {
+        return Err(format!(
+            "{}: {}; fix the column (or leave it out) before diagnosing, or every candidate \
+             would be fitted to a unit error",
+            o.measurements.display(),
+            baseline.report.unit_slips.join("; ")
+        ));
+    }
     warnings.extend(baseline.report.warnings.iter().cloned());
     // The model, the measurements read against it, the candidates.
     // The discrete outputs among the compared columns (a gear, a flag: no sensor scales them).
