@@ -242,7 +242,7 @@ fn cli_ends_quietly_when_its_reader_goes_away() {
 
 /// A speed column logged in km/h and a distance in km, the rest of the record right: each is
 /// named with the unit it looks logged in; the same record with the speed's sign flipped is
-/// named as a sign convention.
+/// named as a sign convention; a replayed grade in degrees is named as leaving its range.
 #[test]
 fn a_column_in_another_unit_or_sign_is_named() {
     let dir = tmp("units");
@@ -294,5 +294,32 @@ fn a_column_in_another_unit_or_sign_is_named() {
         "{w:?}"
     );
     assert!(!w.iter().any(|w| w.starts_with("distance:")), "{w:?}");
+
+    // A road grade logged in degrees leaves the input's range [-0.5, 0.5] rad; one in rad
+    // does not.
+    let with_grade = |grade: f64| -> String {
+        let mut lines = text.lines();
+        let mut out = format!("{},road_grade\n", lines.next().unwrap());
+        for l in lines {
+            let t: f64 = l.split(',').next().unwrap().parse().unwrap();
+            out.push_str(&format!("{l},{}\n", if t >= 10.0 { grade } else { 0.0 }));
+        }
+        out
+    };
+    let deg = dir.join("deg.csv");
+    std::fs::write(&deg, with_grade(2.0)).unwrap();
+    let w = compare(&options(&fmu, &deg)).unwrap().report.warnings;
+    assert!(
+        w.iter().any(
+            |w| w.contains("input column 'road_grade' leaves the variable's range")
+                && w.contains("first at t = 10 s: 2")
+                && w.contains("logged in deg")
+        ),
+        "{w:?}"
+    );
+    let rad = dir.join("rad.csv");
+    std::fs::write(&rad, with_grade(0.035)).unwrap();
+    let w = compare(&options(&fmu, &rad)).unwrap().report.warnings;
+    assert!(!w.iter().any(|w| w.contains("road_grade")), "{w:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -768,6 +768,53 @@ fn input_gap_warnings(m: &Measurements) -> Vec<String> {
     w
 }
 
+/// The replayed input columns of `m` that leave their variable's `[min, max]`: the model clamps
+/// an input to its range, so the run sees the range's end where the record says more, and the
+/// error that follows is the record's, not the model's. A factor that would bring the column
+/// inside (degrees for rad, per cent for a fraction) is named.
+fn input_range_warnings(m: &Measurements, md: &ModelDescription) -> Vec<String> {
+    let mut w = Vec::new();
+    for c in m.inputs() {
+        let Some(v) = md.var(&c.name) else { continue };
+        let (lo, hi) = (
+            v.min.unwrap_or(f64::NEG_INFINITY),
+            v.max.unwrap_or(f64::INFINITY),
+        );
+        let out: Vec<usize> = (0..c.values.len())
+            .filter(|&i| c.values[i].is_finite() && !(lo..=hi).contains(&c.values[i]))
+            .collect();
+        let Some(&first) = out.first() else { continue };
+        let unit = v.unit.as_deref().unwrap_or("");
+        let largest = c
+            .values
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let guess = match unit {
+            "rad" if largest <= 90.0 => {
+                " (its largest magnitude fits degrees: is it logged in deg? The model takes rad)"
+            }
+            "1" if largest <= 100.0 => {
+                " (its largest magnitude fits a percentage: is it logged in %? The model takes a \
+                 fraction)"
+            }
+            _ => "",
+        };
+        w.push(format!(
+            "{}: input column '{}' leaves the variable's range [{lo}, {hi}] {unit} in {} of {} \
+             samples (first at t = {} s: {}){guess}; the model clamps its inputs to their range, \
+             so the run does not see what the record says there",
+            m.file,
+            c.name,
+            out.len(),
+            c.values.len(),
+            m.time[first],
+            c.values[first]
+        ));
+    }
+    w
+}
+
 /// Whether a compared variable is a vehicle speed (J2951 applies).
 pub fn is_speed(name: &str) -> bool {
     matches!(
@@ -849,6 +896,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             let m = measurements::read(&o.measurements, &fmu_classifier(&lf.fmu))?;
             warnings.extend(m.warnings.iter().cloned());
             warnings.extend(input_gap_warnings(&m));
+            warnings.extend(input_range_warnings(&m, &lf.fmu.md));
             let units: HashMap<String, String> = lf
                 .fmu
                 .md
