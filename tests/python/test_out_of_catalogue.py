@@ -97,3 +97,21 @@ def test_without_sensor_candidates_the_calibration_is_a_lead(tmp_path, clean_set
     assert len(hints) == 1 and hints[0].startswith(f"{column}: the measured trace is "), warnings
     words = hints[0].split()
     assert abs(float(words[5]) - truth[0]) < 0.003 and abs(float(words[9]) - truth[1]) < 0.03, hints[0]
+
+
+def test_a_speed_column_in_km_h_is_named_and_not_diagnosed(tmp_path, clean_set):
+    # A unit slip is no sensor calibration and no physics: compare names it in compare.json
+    # and diagnose stops on it with a message naming the file, the column and the unit.
+    m = tmp_path / "kmh.csv"
+    corrupt(clean_set, m, "speed", lambda v: 3.6 * v)
+    cmp = tmp_path / "cmp"
+    subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(m), "--out", str(cmp), "--quiet"],
+                   check=True, cwd=REPO, capture_output=True)
+    c = json.loads((cmp / "compare.json").read_text())
+    assert len(c["unit_slips"]) == 1 and c["unit_slips"][0].startswith("speed:"), c["unit_slips"]
+    assert "looks logged in km/h" in c["unit_slips"][0]
+    r = subprocess.run([str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(tmp_path / "d")],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "kmh.csv" in r.stderr and "km/h" in r.stderr, r.stderr
+    assert not (tmp_path / "d" / "diagnosis.json").exists()
