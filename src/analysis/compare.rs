@@ -230,10 +230,14 @@ pub fn unit_slip_hint(
     unit_slip_of(name, unit, c.gain)
 }
 
-/// A unit slip of an accumulated total (distance, fuel, energy): its change over the record
-/// measured against simulated, at one of the unit's factors or at -1.
-pub fn total_unit_slip_hint(t: &TotalError) -> Option<String> {
-    if !(t.simulated.abs() > 1e-12 && t.measured.is_finite() && t.simulated.is_finite()) {
+/// A unit slip of an accumulated total (distance, fuel, energy; noise sigma `sigma`): its change
+/// over the record measured against simulated, at one of the unit's factors or at -1, when the
+/// two changes differ by more than ten noise sigmas (a total that hardly moves, such as the
+/// fuel of an electric drive, has a ratio the noise makes).
+pub fn total_unit_slip_hint(t: &TotalError, sigma: f64) -> Option<String> {
+    let material = (t.measured - t.simulated).abs() > 10.0 * sigma.max(0.0);
+    if !(material && t.simulated.abs() > 1e-12 && t.measured.is_finite() && t.simulated.is_finite())
+    {
         return None;
     }
     unit_slip_of(&t.signal, t.unit.as_deref(), t.measured / t.simulated)
@@ -1086,7 +1090,10 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             )
         })
         .collect();
-    unit_slips.extend(totals.iter().filter_map(total_unit_slip_hint));
+    unit_slips.extend(totals.iter().filter_map(|t| {
+        let sigma = signals.iter().find(|r| r.name == t.signal)?.noise_sigma;
+        total_unit_slip_hint(t, sigma)
+    }));
     warnings.extend(unit_slips.iter().cloned());
     let report = CompareReport {
         model: model_name,
@@ -1203,14 +1210,19 @@ mod tests {
             simulated,
             error_percent: None,
         };
-        assert!(total_unit_slip_hint(&total("m", 1.21, 1200.0))
+        assert!(total_unit_slip_hint(&total("m", 1.21, 1200.0), 0.1)
             .unwrap()
             .contains("in km,"));
-        assert!(total_unit_slip_hint(&total("ml", 0.3, 310.0))
+        assert!(total_unit_slip_hint(&total("ml", 0.3, 310.0), 0.1)
             .unwrap()
             .contains("in l,"));
-        assert_eq!(total_unit_slip_hint(&total("m", 1150.0, 1200.0)), None);
-        assert_eq!(total_unit_slip_hint(&total("m", 1.0, 0.0)), None);
+        assert_eq!(total_unit_slip_hint(&total("m", 1150.0, 1200.0), 0.1), None);
+        assert_eq!(total_unit_slip_hint(&total("m", 1.0, 0.0), 0.1), None);
+        // The fuel of an electric drive: two changes within the noise, of opposite signs.
+        assert_eq!(total_unit_slip_hint(&total("ml", -0.02, 0.021), 0.01), None);
+        assert!(total_unit_slip_hint(&total("J", -2e5, 2.1e5), 10.0)
+            .unwrap()
+            .contains("sign flipped"));
     }
 
     #[test]
