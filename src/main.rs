@@ -219,6 +219,10 @@ struct DiagnoseArgs {
     /// calibration (measured = gain x model + offset) is a candidate beside the catalogue.
     #[arg(long)]
     no_sensor_candidates: bool,
+    /// Diagnose even when a compared column looks logged in another unit or with the other
+    /// sign (by default that stops the diagnosis: see compare's unit_slips).
+    #[arg(long)]
+    ignore_unit_slips: bool,
     /// How residuals are weighed in the fits and tests: squares, or huber (squares within 3
     /// noise sigmas, linear beyond: a gear shift or engine start that a closed loop makes a
     /// few steps earlier or later than the vehicle does not steer the fit); auto = huber for
@@ -388,6 +392,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         candidates: a.candidates,
         mismatches: !a.no_mismatches,
         sensors: !a.no_sensor_candidates,
+        ignore_unit_slips: a.ignore_unit_slips,
         loss: a.loss,
         exclude_stops: a.exclude_stops,
         step: a.step,

@@ -727,13 +727,20 @@ fn a_speed_logged_in_km_h_stops_the_diagnosis_with_the_column_named() {
         candidates: vec!["mass".into()],
         ..Default::default()
     };
-    let e = diagnose(&options(bad))
+    let e = diagnose(&options(bad.clone()))
         .err()
         .expect("a km/h column is refused");
     assert!(
         e.contains("kmh.csv") && e.contains("speed:") && e.contains("looks logged in km/h"),
         "{e}"
     );
+    // Asked to go on, it does, with the slip among the warnings.
+    let out = diagnose(&DiagnoseOptions {
+        ignore_unit_slips: true,
+        ..options(bad)
+    })
+    .unwrap();
+    assert!(warned(&out, "looks logged in km/h"), "{:?}", out.warnings);
     // The same record in m/s diagnoses.
     diagnose(&options(csv)).unwrap();
     let _ = std::fs::remove_dir_all(&dir);

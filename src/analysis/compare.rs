@@ -171,6 +171,19 @@ const UNIT_SLIP_TOLERANCE: f64 = 0.2;
 /// logged in another unit, or with the opposite sign convention. Checked only on a ratio that
 /// explains the signal's error; the caller makes sure of that.
 fn unit_slip_of(name: &str, unit: Option<&str>, ratio: f64) -> Option<String> {
+    unit_slip_of_trace(name, unit, ratio, None)
+}
+
+/// [`unit_slip_of`], with the largest magnitudes of the simulated and measured traces when
+/// known: a fraction reads as a percentage only when the model's trace is one (within 1 in
+/// magnitude) and the measured one leaves it (a small slip the model computes where the
+/// vehicle had a hundred times more is physics, not a unit).
+fn unit_slip_of_trace(
+    name: &str,
+    unit: Option<&str>,
+    ratio: f64,
+    magnitudes: Option<(f64, f64)>,
+) -> Option<String> {
     let near = |f: f64| (ratio / f - 1.0).abs() <= UNIT_SLIP_TOLERANCE;
     if near(-1.0) {
         return Some(format!(
@@ -180,8 +193,10 @@ fn unit_slip_of(name: &str, unit: Option<&str>, ratio: f64) -> Option<String> {
         ));
     }
     let unit = unit?;
+    let a_fraction = magnitudes.is_none_or(|(sim, meas)| sim <= 1.0 && meas > 1.5);
     UNIT_SLIPS
         .iter()
+        .filter(|(_, _, logged)| *logged != "%" || a_fraction)
         .find(|(si, f, _)| *si == unit && near(*f))
         .map(|(si, f, logged)| {
             format!(
@@ -211,12 +226,14 @@ fn four_digits(x: f64) -> String {
 
 /// A unit slip or flipped sign of a compared trace: the affine map `c` removes at least 90 %
 /// of a failing signal's squared error (more than 3 noise sigmas RMS, noise sigma `sigma`)
-/// with a gain at one of the unit's factors or at -1.
+/// with a gain at one of the unit's factors or at -1. `magnitudes`: the largest magnitudes of
+/// the simulated and measured traces, when known (see [`unit_slip_of_trace`]).
 pub fn unit_slip_hint(
     name: &str,
     unit: Option<&str>,
     sigma: f64,
     c: &Calibration,
+    magnitudes: Option<(f64, f64)>,
 ) -> Option<String> {
     let fails = c.rms_before > 3.0 * sigma.max(0.0) && c.rms_before > 0.0;
     let explained = c.rms_after * c.rms_after <= 0.1 * c.rms_before * c.rms_before;
@@ -227,7 +244,7 @@ pub fn unit_slip_hint(
     if !(fails && explained && by_the_gain && c.gain.is_finite()) {
         return None;
     }
-    unit_slip_of(name, unit, c.gain)
+    unit_slip_of_trace(name, unit, c.gain, magnitudes)
 }
 
 /// A unit slip of an accumulated total (distance, fuel, energy; noise sigma `sigma`): its change
@@ -1079,14 +1096,21 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     }
     // A column in km/h or rpm, or with the other sign convention, fails as a whole; say so
     // before anyone takes its error for the model's.
+    let largest = |x: &[f64]| {
+        x.iter()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+    };
     let mut unit_slips: Vec<String> = signals
         .iter()
-        .filter_map(|r| {
+        .zip(&traces)
+        .filter_map(|(r, (_, meas, sim))| {
             unit_slip_hint(
                 &r.name,
                 r.unit.as_deref(),
                 r.noise_sigma,
                 r.calibration.as_ref()?,
+                Some((largest(sim), largest(meas))),
             )
         })
         .collect();
@@ -1154,7 +1178,7 @@ mod tests {
     #[test]
     fn a_unit_slip_or_a_flipped_sign_is_named_and_a_model_error_is_not() {
         let hint =
-            |unit, gain, after| unit_slip_hint("x", Some(unit), 0.01, &map(gain, 5.0, after));
+            |unit, gain, after| unit_slip_hint("x", Some(unit), 0.01, &map(gain, 5.0, after), None);
         assert_eq!(
             [3.6, 9.549296585513721, 2.7778e-7, -0.98, 1234.5, 0.0].map(four_digits),
             ["3.600", "9.549", "2.778e-7", "-0.9800", "1234", "0"].map(String::from)
@@ -1167,6 +1191,20 @@ mod tests {
         assert!(hint("m/s", 2.2, 0.5).unwrap().contains("in mph"));
         assert!(hint("rad/s", 9.549, 0.1).unwrap().contains("in rpm"));
         assert!(hint("1", 100.0, 0.1).unwrap().contains("in %"));
+        // A fraction in per cent: the model's trace within 1, the measured one beyond it. A
+        // small slip the model computes where the vehicle had a hundred times more is not.
+        let pct = |sim: f64, meas: f64| {
+            unit_slip_hint(
+                "x",
+                Some("1"),
+                0.01,
+                &map(95.0, 5.0, 0.1),
+                Some((sim, meas)),
+            )
+        };
+        assert!(pct(0.8, 76.0).unwrap().contains("in %"));
+        assert_eq!(pct(0.004, 0.38), None);
+        assert_eq!(pct(3.0, 285.0), None);
         assert!(hint("A", -1.02, 0.2).unwrap().contains("sign flipped"));
         // Beyond the tolerance of every factor, in a unit without that factor, or a map that
         // leaves most of the error: no hint.
@@ -1182,7 +1220,7 @@ mod tests {
             rms_offset_only: 0.6,
             ..map(-1.0, 5.0, 0.5)
         };
-        assert_eq!(unit_slip_hint("x", Some("V"), 0.01, &flat), None);
+        assert_eq!(unit_slip_hint("x", Some("V"), 0.01, &flat, None), None);
         // A voltage 20 V off whose model moves by less than the sensor's noise (sigma 0.007 V):
         // the noise sets the map's gain (here -1.0), and an offset does as well.
         let noise = [
@@ -1197,10 +1235,13 @@ mod tests {
             (flat_real.gain + 1.0).abs() < 0.05 && flat_real.rms_before > 19.0,
             "{flat_real:?}"
         );
-        assert_eq!(unit_slip_hint("x", Some("V"), 0.007, &flat_real), None);
+        assert_eq!(
+            unit_slip_hint("x", Some("V"), 0.007, &flat_real, None),
+            None
+        );
         // A trace that agrees within its noise has nothing to name.
         assert_eq!(
-            unit_slip_hint("x", Some("m/s"), 2.0, &map(3.6, 5.0, 0.5)),
+            unit_slip_hint("x", Some("m/s"), 2.0, &map(3.6, 5.0, 0.5), None),
             None
         );
         let total = |unit: &str, measured, simulated| TotalError {

@@ -915,6 +915,9 @@ pub struct DiagnoseOptions {
     /// Rank each fitted signal's sensor calibration beside the catalogue (see "Sensor
     /// calibration").
     pub sensors: bool,
+    /// Go on when a compared column looks logged in another unit or with the other sign
+    /// (compare's `unit_slips`); by default that is an error.
+    pub ignore_unit_slips: bool,
     /// How the residuals are weighed (see "Loss").
     pub loss: LossChoice,
     /// Which samples near a standstill are left out of the fits and tests (see
@@ -1074,6 +1077,7 @@ impl Default for DiagnoseOptions {
             alpha: ALPHA,
             mismatches: true,
             sensors: true,
+            ignore_unit_slips: false,
             loss: LossChoice::Auto,
             exclude_stops: StopExclusion::Auto,
             step: None,
@@ -3254,10 +3258,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let baseline = compare(&copts)?;
     // Physics fitted to a column in km/h (or with the other sign) would be a confident
     // answer to the wrong question.
-    if !baseline.report.unit_slips.is_empty() {
+    if !baseline.report.unit_slips.is_empty() && !o.ignore_unit_slips {
         return Err(format!(
             "{}: {}; fix the column (or leave it out) before diagnosing, or every candidate \
-             would be fitted to a unit error",
+             would be fitted to a unit error (--ignore-unit-slips goes on regardless)",
             o.measurements.display(),
             baseline.report.unit_slips.join("; ")
         ));
