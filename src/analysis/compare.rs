@@ -170,15 +170,11 @@ const UNIT_SLIP_TOLERANCE: f64 = 0.2;
 /// What a measured-to-model ratio `ratio` of signal `name` (unit `unit`) looks like: a column
 /// logged in another unit, or with the opposite sign convention. Checked only on a ratio that
 /// explains the signal's error; the caller makes sure of that.
-fn unit_slip_of(name: &str, unit: Option<&str>, ratio: f64) -> Option<String> {
-    unit_slip_of_trace(name, unit, ratio, None)
-}
-
-/// [`unit_slip_of`], with the largest magnitudes of the simulated and measured traces when
-/// known: a fraction reads as a percentage only when the model's trace is one (within 1 in
-/// magnitude) and the measured one leaves it (a small slip the model computes where the
-/// vehicle had a hundred times more is physics, not a unit).
-fn unit_slip_of_trace(
+/// `magnitudes`: the largest magnitudes of the simulated and measured traces when known: a
+/// fraction reads as a percentage only when the model's trace is one (within 1 in magnitude)
+/// and the measured one leaves it (a small slip the model computes where the vehicle had a
+/// hundred times more is physics, not a unit).
+fn unit_slip_of(
     name: &str,
     unit: Option<&str>,
     ratio: f64,
@@ -209,6 +205,13 @@ fn unit_slip_of_trace(
         })
 }
 
+/// The largest finite magnitude in `x` (0 when there is none).
+pub fn largest_magnitude(x: &[f64]) -> f64 {
+    x.iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
 /// `x` to four significant digits, in exponent form when small or large.
 fn four_digits(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
@@ -227,7 +230,7 @@ fn four_digits(x: f64) -> String {
 /// A unit slip or flipped sign of a compared trace: the affine map `c` removes at least 90 %
 /// of a failing signal's squared error (more than 3 noise sigmas RMS, noise sigma `sigma`)
 /// with a gain at one of the unit's factors or at -1. `magnitudes`: the largest magnitudes of
-/// the simulated and measured traces, when known (see [`unit_slip_of_trace`]).
+/// the simulated and measured traces, when known (see [`unit_slip_of`]).
 pub fn unit_slip_hint(
     name: &str,
     unit: Option<&str>,
@@ -244,7 +247,7 @@ pub fn unit_slip_hint(
     if !(fails && explained && by_the_gain && c.gain.is_finite()) {
         return None;
     }
-    unit_slip_of_trace(name, unit, c.gain, magnitudes)
+    unit_slip_of(name, unit, c.gain, magnitudes)
 }
 
 /// A unit slip of an accumulated total (distance, fuel, energy; noise sigma `sigma`): its change
@@ -257,7 +260,7 @@ pub fn total_unit_slip_hint(t: &TotalError, sigma: f64) -> Option<String> {
     {
         return None;
     }
-    unit_slip_of(&t.signal, t.unit.as_deref(), t.measured / t.simulated)
+    unit_slip_of(&t.signal, t.unit.as_deref(), t.measured / t.simulated, None)
 }
 
 /// Error of an accumulated quantity (fuel used, an energy) over the record.
@@ -806,11 +809,7 @@ fn input_range_warnings(m: &Measurements, md: &ModelDescription) -> Vec<String> 
             .collect();
         let Some(&first) = out.first() else { continue };
         let unit = v.unit.as_deref().unwrap_or("");
-        let largest = c
-            .values
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let largest = largest_magnitude(&c.values);
         let guess = match unit {
             "rad" if largest <= 90.0 => {
                 " (its largest magnitude fits degrees: is it logged in deg? The model takes rad)"
@@ -1096,11 +1095,6 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     }
     // A column in km/h or rpm, or with the other sign convention, fails as a whole; say so
     // before anyone takes its error for the model's.
-    let largest = |x: &[f64]| {
-        x.iter()
-            .filter(|v| v.is_finite())
-            .fold(0.0f64, |a, v| a.max(v.abs()))
-    };
     let mut unit_slips: Vec<String> = signals
         .iter()
         .zip(&traces)
@@ -1110,7 +1104,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 r.unit.as_deref(),
                 r.noise_sigma,
                 r.calibration.as_ref()?,
-                Some((largest(sim), largest(meas))),
+                Some((largest_magnitude(sim), largest_magnitude(meas))),
             )
         })
         .collect();

@@ -3023,10 +3023,7 @@ fn sensor_candidates(pb: &Problem, baseline: &Outcome) -> Vec<CandidateSpec> {
         .iter()
         .map(|(name, meas, sigma)| {
             let unit = signal_unit(baseline, name).map(str::to_string);
-            let largest = meas
-                .iter()
-                .filter(|x| x.is_finite())
-                .fold(0.0f64, |a, x| a.max(x.abs()));
+            let largest = super::compare::largest_magnitude(meas);
             let half = (0.5 * largest).max(10.0 * sigma);
             CandidateSpec {
                 name: candidate_name(name),
