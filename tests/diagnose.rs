@@ -745,3 +745,59 @@ fn a_speed_logged_in_km_h_stops_the_diagnosis_with_the_column_named() {
     diagnose(&options(csv)).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A wheel-speed sensor 2.9 % low (seed 1305 of the sensor sweep): its gain is the wheel
+/// radius by another name (the motion the speed records stays put when the radius, mass, drag
+/// area and inertias move together), and fitted with every mismatch free it wandered along that
+/// ridge to 0.954 [0.943, 0.965]. With the radius held it lands on the truth as the record
+/// sees it (the gain over the truth's own radius mismatch), the interval widened by the
+/// radius's tolerance and a warning naming it.
+#[test]
+fn a_wheel_speed_gain_is_fitted_with_the_radius_held_and_its_tolerance_in_the_interval() {
+    let dir = tmp("wheel-speed-gain");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("m.csv");
+    let (gain, offset) = (0.97124, -0.3246);
+    let sets = vec![
+        ("grade_table".to_string(), common::GRADE_TABLE.to_string()),
+        ("effect_road_grade".to_string(), "true".to_string()),
+    ];
+    let s = synth(&SynthOptions {
+        fmu: fmu.clone(),
+        section: Some(SECTION),
+        seed: 1305,
+        sets: sets.clone(),
+        signals: SWEEP_SIGNALS.iter().map(|s| s.to_string()).collect(),
+        sensor_errors: vec![format!("wheel_speed=gain:{gain},offset:{offset}")],
+        out: csv.clone(),
+        ..Default::default()
+    })
+    .unwrap();
+    let radius = &s.truth.mismatches["wheel_radius"];
+    let seen = gain * radius.nominal / radius.truth;
+    let out = diagnose(&DiagnoseOptions {
+        fmu,
+        measurements: csv,
+        sets,
+        candidates: vec!["sensor(wheel_speed)".into()],
+        ..Default::default()
+    })
+    .unwrap();
+    let top = &out.diagnosis.ranking[0];
+    assert_eq!(top.candidate, "sensor(wheel_speed)");
+    let g = &top.parameters["sensor(wheel_speed).gain"];
+    assert!(
+        (g.value - seen).abs() < 0.003,
+        "gain {} for {seen} as the record sees it",
+        g.value
+    );
+    assert!(g.ci_low <= gain && gain <= g.ci_high, "{g:?} for {gain}");
+    // The interval holds the radius's +-2 % on either side.
+    assert!(g.ci_high - g.ci_low > 0.035, "{g:?}");
+    assert!(
+        warned(&out, "holds wheel_radius at its nominal value"),
+        "{:?}",
+        out.warnings
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

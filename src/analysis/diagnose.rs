@@ -40,6 +40,17 @@
 //! `--set` is part of the model as configured, and a sensor candidate of that signal is
 //! fitted from gain 1 and offset 0 (the whole map), not on top of it.
 //!
+//! A gain that the small mismatches reproduce (all but [`GAIN_RIDGE_UNEXPLAINED`] of its
+//! sensitivity: a wheel-speed sensor's gain against the wheel radius, with the mass, drag
+//! area and inertias that keep the motion the speed records) lies on a ridge the record
+//! cannot resolve. Fitted with every mismatch free it wandered along that ridge on the noise:
+//! six noise draws of one record put the radius anywhere from -2 % to +2 % and the gain as far
+//! either side of its truth, against intervals of +-1.1 %. So that fit holds the mismatch the
+//! ridge rests on (the one without which the others leave most of the gain's sensitivity) at
+//! its nominal value, and widens the gain's interval by the gain change that mismatch's
+//! tolerance stands in for ([`GainRidge`]); a warning names both. The six draws then gave
+//! gains within 0.05 % of the truth.
+//!
 //! # Fit
 //! Each candidate's parameters are fitted by Levenberg-Marquardt with forward-difference
 //! sensitivities (one simulation per parameter per iteration, one FMU instance per worker reset
@@ -487,7 +498,126 @@ pub struct FitDetail {
     /// Vuong's statistic of this candidate against the top one on the held-out samples (how
     /// many standard errors its held-out SSR lies above the top's); None for the top itself.
     pub vuong_z_vs_top: Option<f64>,
+    /// A sensor gain that the model's own parameters can stand in for (see "Sensor
+    /// calibration"): the mismatch held at nominal in this fit, and by how much the gain's
+    /// interval is widened for it.
+    pub gain_ridge: Option<GainRidge>,
     pub error: Option<String>,
+}
+
+/// A sensor's gain whose sensitivity the small mismatches reproduce (a wheel-speed sensor's
+/// gain against the wheel radius, with the mass, drag area and inertia that keep the
+/// vehicle's motion unchanged): the record sees only their combination.
+#[derive(Clone, Debug, Serialize)]
+pub struct GainRidge {
+    /// The mismatch held at its nominal value in the sensor's fit.
+    pub held: String,
+    #[serde(skip)]
+    held_index: usize,
+    /// The relative change of each mismatch that mimics a unit change of the gain (the
+    /// least-squares combination at the nominal model; the held one included).
+    pub along: BTreeMap<String, f64>,
+    /// The gain change the held mismatch stands in for within +-[`PARAMETER_TOLERANCE`]
+    /// (its sensitivity regressed on the gain's and the other mismatches'): what the gain's
+    /// interval is widened by on each side.
+    pub gain_reach: f64,
+    /// The part of the gain's sensitivity that the mismatches leave (1 - R^2).
+    pub unexplained: f64,
+}
+
+/// A sensor gain is on a ridge when the mismatches reproduce all but this fraction of its
+/// sensitivity (a wheel-speed gain against the radius leaves 3e-4; a speed or acceleration
+/// gain, which the vehicle's motion pins, 0.6 and more).
+pub const GAIN_RIDGE_UNEXPLAINED: f64 = 1e-2;
+
+/// The ridge of a sensor candidate's gain (None for any other candidate or off a ridge): the
+/// gain's sensitivity at the nominal run regressed on the mismatches' over the training
+/// samples; on a ridge the mismatch it rests on is the one held.
+fn sensor_gain_ridge(
+    pb: &Problem,
+    c: &CandidateSpec,
+    nuisance: &Nuisance,
+    lags: &[f64],
+    mask: &[Vec<bool>],
+    sim0: &SimTraces,
+) -> Option<GainRidge> {
+    let signal = c.name.strip_prefix("sensor(")?.strip_suffix(')')?;
+    let gain = super::sensor::gain_name(signal);
+    let gi = c.params.iter().position(|p| p.name == gain)?;
+    let k = pb.signals.iter().position(|s| s.0 == signal)?;
+    let sampled = pb.sampled(sim0);
+    let h = 1e-3;
+    let mut moved = sampled.clone();
+    moved[k].iter_mut().for_each(|x| *x *= 1.0 + h);
+    let r0 = pb.train_raw(&pb.residuals_of(&sampled, lags), mask);
+    let r1 = pb.train_raw(&pb.residuals_of(&moved, lags), mask);
+    // Per unit of the gain's coordinate (its nominal is its scale).
+    let per_unit = h * c.params[gi].nominal.abs().max(f64::MIN_POSITIVE);
+    let y = DVector::from_iterator(
+        r0.len(),
+        r0.iter()
+            .zip(&r1)
+            .map(|(a, b)| finite_or_zero((b - a) / per_unit)),
+    );
+    let yy = y.norm_squared();
+    let cols: Vec<(usize, DVector<f64>)> = (0..nuisance.params.len())
+        .map(|j| (j, DVector::from_vec(pb.train_raw(&nuisance.sens[j], mask))))
+        .filter(|(_, v)| v.len() == y.len() && v.norm_squared() > 0.0)
+        .collect();
+    if yy.is_nan() || yy <= 0.0 || cols.is_empty() {
+        return None;
+    }
+    // The part of `target` that the columns `use_` leave, and their coefficients.
+    let fit = |target: &DVector<f64>, use_: &[&DVector<f64>]| -> Option<(f64, DVector<f64>)> {
+        let m = DMatrix::from_columns(&use_.iter().map(|v| (*v).clone()).collect::<Vec<_>>());
+        let coef = (m.transpose() * &m)
+            .cholesky()?
+            .solve(&(m.transpose() * target));
+        Some((
+            (target - &m * &coef).norm_squared() / target.norm_squared(),
+            coef,
+        ))
+    };
+    let all: Vec<&DVector<f64>> = cols.iter().map(|(_, v)| v).collect();
+    let (unexplained, coef) = fit(&y, &all)?;
+    if unexplained.is_nan() || unexplained >= GAIN_RIDGE_UNEXPLAINED {
+        return None;
+    }
+    // The mismatch the ridge rests on: the one whose absence leaves most of the gain's
+    // sensitivity unexplained (the wheel radius for a wheel-speed gain; the mass and
+    // inertias along with it can trade among themselves, so the largest coefficient need not
+    // be it).
+    let (a, _) = (0..cols.len())
+        .filter_map(|a| {
+            let rest: Vec<&DVector<f64>> = (0..cols.len())
+                .filter(|&b| b != a)
+                .map(|b| &cols[b].1)
+                .collect();
+            let left = if rest.is_empty() {
+                1.0
+            } else {
+                fit(&y, &rest)?.0
+            };
+            Some((a, left))
+        })
+        .max_by(|p, q| p.1.total_cmp(&q.1))?;
+    // The gain change that mimics the held mismatch's unit change: its sensitivity regressed
+    // on the gain's and the other mismatches'.
+    let mut with_gain: Vec<&DVector<f64>> = vec![&y];
+    with_gain.extend((0..cols.len()).filter(|&b| b != a).map(|b| &cols[b].1));
+    let (_, beta) = fit(&cols[a].1, &with_gain)?;
+    let held_index = cols[a].0;
+    Some(GainRidge {
+        held: nuisance.params[held_index].name.clone(),
+        held_index,
+        along: cols
+            .iter()
+            .zip(coef.iter())
+            .map(|((j, _), &x)| (nuisance.params[*j].name.clone(), x))
+            .collect(),
+        gain_reach: PARAMETER_TOLERANCE * beta[0].abs() * c.params[gi].nominal.abs(),
+        unexplained,
+    })
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -1491,6 +1621,39 @@ fn sensor_range_end_warning(c: &CandidateSpec, r: &Ranked) -> Option<String> {
     ))
 }
 
+/// The warning for a top sensor whose gain is on a ridge of the model's parameters.
+fn gain_ridge_warning(candidate: &str, r: &GainRidge) -> String {
+    let mut along: Vec<(&String, &f64)> = r
+        .along
+        .iter()
+        .filter(|(n, x)| **n != r.held && x.abs() >= 0.1)
+        .collect();
+    along.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+    let with = if along.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (with {} moving along)",
+            along
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    format!(
+        "the gain of {candidate} cannot be told from the model's {}{with}: the record sees \
+         only their combination, so the fit holds {} at its nominal value and widens the \
+         gain's interval by the +-{:.4} that its +-{:.0} % tolerance stands in for; a \
+         measurement of {} (or an independent reference of the signal) tells them apart",
+        r.held,
+        r.held,
+        r.gain_reach,
+        100.0 * PARAMETER_TOLERANCE,
+        r.held
+    )
+}
+
 /// A sensor lag of the top fit at its bound: no logger's filter is that slow, so the lag is
 /// absorbing an error of the model (a wrong candidate's lone fit shifts the traces in time
 /// to follow a missing force), and the fit and its verdict rest on that.
@@ -1925,8 +2088,13 @@ fn fit_candidate(
     // relative mismatch of every other parameter candidate (lags and mismatches change no
     // simulation: the last run is reused).
     let ns = pb.signals.len();
+    // A sensor gain on a ridge of the mismatches: one of them held, or the fit wanders along
+    // the ridge on whatever slight asymmetry the record has (a wheel-speed gain came out 1.8 %
+    // off with the radius at -1.6 %, the truth's at +0.2 %).
+    let ridge = sensor_gain_ridge(pb, c, nuisance, &start.lags, mask, sim0);
     let active: Vec<usize> = (0..nuisance.params.len())
         .filter(|&j| !c.params.iter().any(|p| p.name == nuisance.params[j].name))
+        .filter(|&j| ridge.as_ref().is_none_or(|r| r.held_index != j))
         .collect();
     let nn = active.len();
     let nt = np + ns + nn;
@@ -2585,6 +2753,11 @@ fn fit_candidate(
                 }
             }
         }
+        // The held mismatch's tolerance, which the record cannot tell from the gain.
+        if let Some(r) = ridge.as_ref().filter(|_| p.name.ends_with(".gain")) {
+            lo_x = (lo_x - r.gain_reach).max(p.lo);
+            hi_x = (hi_x + r.gain_reach).min(p.hi);
+        }
         parameters.insert(
             p.name.clone(),
             Estimate {
@@ -2739,6 +2912,7 @@ fn fit_candidate(
             vuong_z_vs_top: None,
             real_run_ssr: real_run,
             material: false,
+            gain_ridge: ridge,
             error: None,
         },
         // What --apply sets: the candidate, and the small corrections of the other
@@ -3690,6 +3864,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     {
         warnings.push(w);
     }
+    if let Some(w) = fits.first().and_then(|top| {
+        let r = top.detail.gain_ridge.as_ref()?;
+        Some(gain_ridge_warning(&top.ranked.candidate, r))
+    }) {
+        warnings.push(w);
+    }
     // Every fit was judged on a real run; how far its linearised mismatches were off says
     // whether the search ended near the real optimum (`--apply` refines the mismatches then).
     if let Some(top) = fits.first() {
@@ -4265,6 +4445,126 @@ mod tests {
             lag0: vec![],
             huber,
         }
+    }
+
+    /// A lone body's wheel-speed record in miniature: the speed pins the motion, and the wheel
+    /// speed is the speed over the radius, so a wheel-speed gain is a radius mismatch (with a
+    /// mass change keeping the wheel force's effect) while a speed gain is nobody's.
+    #[test]
+    fn a_wheel_speed_gain_rests_on_the_radius_and_a_speed_gain_on_nothing() {
+        let n = 400;
+        let time: Vec<f64> = (0..n).map(|k| 0.1 * k as f64).collect();
+        let v: Vec<f64> = time
+            .iter()
+            .map(|t| 8.0 + 6.0 * (0.21 * t).sin() + 2.0 * (0.05 * t).cos())
+            .collect();
+        let r = 0.3;
+        let w: Vec<f64> = v.iter().map(|x| x / r).collect();
+        let m = Measurements {
+            file: String::new(),
+            time: time.clone(),
+            columns: vec![],
+            warnings: vec![],
+        };
+        let (sv, sw) = (0.02, 0.05);
+        let mut pb = problem(&m, None);
+        pb.signals = vec![
+            ("speed".into(), v.clone(), sv),
+            ("wheel_speed".into(), w.clone(), sw),
+        ];
+        pb.lag0 = vec![0.0, 0.0];
+        let sim0 = SimTraces {
+            time: time.clone(),
+            columns: vec![
+                ("speed".into(), v.clone()),
+                ("wheel_speed".into(), w.clone()),
+            ],
+        };
+        let mask = vec![vec![true; n]; 2];
+        // Sensitivities per unit relative change, normalised: the radius scales the wheel
+        // force down (the speed falls by a pattern g) and the wheel speed by 1/r; the mass
+        // slows the vehicle alike; the rolling coefficient by another pattern.
+        let g: Vec<f64> = time.iter().map(|t| -0.3 * t * (0.1 * t).cos()).collect();
+        let h: Vec<f64> = time.iter().map(|t| -0.05 * t).collect();
+        let column = |dv: &[f64], dw: &[f64]| -> Vec<Vec<f64>> {
+            vec![
+                dv.iter().map(|x| x / sv).collect(),
+                dw.iter().map(|x| x / sw).collect(),
+            ]
+        };
+        let radius = column(
+            &g,
+            &g.iter().zip(&w).map(|(a, b)| a / r - b).collect::<Vec<_>>(),
+        );
+        let mass = column(&g, &g.iter().map(|a| a / r).collect::<Vec<_>>());
+        let rolling = column(&h, &h.iter().map(|a| a / r).collect::<Vec<_>>());
+        let param = |name: &str| FitParam {
+            name: name.into(),
+            unit: None,
+            nominal: 1.0,
+            lo: 0.5,
+            hi: 2.0,
+        };
+        let nuisance = Nuisance {
+            params: vec![param("mass"), param("wheel_radius"), param("rolling_f0")],
+            sens: vec![mass, radius, rolling],
+        };
+        let sensor = |signal: &str| CandidateSpec {
+            name: super::super::sensor::candidate_name(signal),
+            kind: "parameter",
+            switch: vec![],
+            params: vec![
+                param(&super::super::sensor::gain_name(signal)),
+                FitParam {
+                    nominal: 0.0,
+                    ..param(&super::super::sensor::offset_name(signal))
+                },
+            ],
+            same_physics_as: vec![],
+            resembles: String::new(),
+        };
+        let lags = [0.0, 0.0];
+        let ridge = sensor_gain_ridge(&pb, &sensor("wheel_speed"), &nuisance, &lags, &mask, &sim0)
+            .expect("a wheel-speed gain is on the radius's ridge");
+        assert_eq!(ridge.held, "wheel_radius");
+        assert_eq!(ridge.held_index, 1);
+        assert!(ridge.unexplained < 1e-9, "{}", ridge.unexplained);
+        // A gain 1 % up is the radius 1 % down with the mass 1 % up.
+        assert!(
+            (ridge.along["wheel_radius"] + 1.0).abs() < 1e-6,
+            "{:?}",
+            ridge.along
+        );
+        assert!(
+            (ridge.along["mass"] - 1.0).abs() < 1e-6,
+            "{:?}",
+            ridge.along
+        );
+        assert!(ridge.along["rolling_f0"].abs() < 1e-6, "{:?}", ridge.along);
+        assert!(
+            (ridge.gain_reach - PARAMETER_TOLERANCE).abs() < 1e-8,
+            "{}",
+            ridge.gain_reach
+        );
+        let w = gain_ridge_warning("sensor(wheel_speed)", &ridge);
+        assert!(w.contains("holds wheel_radius at its nominal value"), "{w}");
+        assert!(w.contains("with mass moving along"), "{w}");
+        assert!(w.contains("+-0.0200"), "{w}");
+        // The speed's gain: the motion itself, which no mismatch reproduces.
+        assert!(sensor_gain_ridge(&pb, &sensor("speed"), &nuisance, &lags, &mask, &sim0).is_none());
+        // Nor is a physical candidate ever on a ridge.
+        let mut physical = sensor("wheel_speed");
+        physical.name = "wheel_radius".into();
+        assert!(sensor_gain_ridge(&pb, &physical, &nuisance, &lags, &mask, &sim0).is_none());
+        // Without the radius among the mismatches the gain stands alone.
+        let no_radius = Nuisance {
+            params: vec![param("mass"), param("rolling_f0")],
+            sens: vec![nuisance.sens[0].clone(), nuisance.sens[2].clone()],
+        };
+        assert!(
+            sensor_gain_ridge(&pb, &sensor("wheel_speed"), &no_radius, &lags, &mask, &sim0)
+                .is_none()
+        );
     }
 
     #[test]
