@@ -219,8 +219,8 @@ struct DiagnoseArgs {
     /// calibration (measured = gain x model + offset) is a candidate beside the catalogue.
     #[arg(long)]
     no_sensor_candidates: bool,
-    /// Diagnose even when a compared column looks logged in another unit or with the other
-    /// sign (by default that stops the diagnosis: see compare's unit_slips).
+    /// Diagnose even when a compared column (or the time column) looks logged in another unit
+    /// or with the other sign (by default that stops the diagnosis: see compare's unit_slips).
     #[arg(long)]
     ignore_unit_slips: bool,
     /// How residuals are weighed in the fits and tests: squares, or huber (squares within 3
@@ -500,6 +500,10 @@ struct CompareArgs {
     /// Test mass for J2951 [kg] (with --road-load).
     #[arg(long)]
     test_mass: Option<f64>,
+    /// Compare even when the time column looks logged in ms, min or h (by default that is an
+    /// error: the run would span the wrong length of time). Other unit slips are warnings.
+    #[arg(long)]
+    ignore_unit_slips: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -568,6 +572,7 @@ fn compare(a: CompareArgs) -> Result<(), String> {
             ..Default::default()
         },
         road_load,
+        ignore_unit_slips: a.ignore_unit_slips,
     };
     let out = compare::compare(&opts)?;
     compare::write_outputs(&out, &a.out)?;

@@ -88,6 +88,7 @@ fn options(fmu: &Path, csv: &Path) -> CompareOptions {
         progress: false,
         windows: Default::default(),
         road_load: None,
+        ignore_unit_slips: false,
     }
 }
 
@@ -321,5 +322,24 @@ fn a_column_in_another_unit_or_sign_is_named() {
     std::fs::write(&rad, with_grade(0.035)).unwrap();
     let w = compare(&options(&fmu, &rad)).unwrap().report.warnings;
     assert!(!w.iter().any(|w| w.contains("road_grade")), "{w:?}");
+    assert!(!w.iter().any(|w| w.contains("time column")), "{w:?}");
+
+    // A time column in ms: the distance's rate of change against it is a thousandth of the
+    // speed, and the run (a thousand times too long) is refused before it starts.
+    let mut lines = text.lines();
+    let mut ms = format!("{}\n", lines.next().unwrap());
+    for l in lines {
+        let (t, rest) = l.split_once(',').unwrap();
+        ms.push_str(&format!("{},{rest}\n", 1000.0 * t.parse::<f64>().unwrap()));
+    }
+    let in_ms = dir.join("in_ms.csv");
+    std::fs::write(&in_ms, ms).unwrap();
+    let e = compare(&options(&fmu, &in_ms)).err().expect("refused");
+    assert!(
+        e.contains("in_ms.csv: the time column looks logged in ms")
+            && e.contains("'distance'")
+            && e.contains("--ignore-unit-slips"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -725,6 +725,7 @@ fn a_log_of_the_plants_commands_replays_the_plant_alone() {
         progress: false,
         windows: Default::default(),
         road_load: None,
+        ignore_unit_slips: false,
     };
     let closed = compare(&options(
         ModelSource::System(ssd.clone()),

@@ -2,7 +2,9 @@
 //! measured ones, find the failing windows, write `compare.json`, `report.html` and the simulated
 //! traces (`simulated.csv`).
 
-use super::measurements::{self, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S};
+use super::measurements::{
+    self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S,
+};
 use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
 use super::windows::{annotate, detect, Traces, Window, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
@@ -35,6 +37,9 @@ pub struct CompareOptions {
     pub windows: WindowOptions,
     /// Road-load coefficients for J2951; default: from the plant's parameters.
     pub road_load: Option<RoadLoad>,
+    /// Go on when the time column looks logged in another unit than s ([`time_unit_slips`]);
+    /// by default that is an error (the run would span the wrong length of time).
+    pub ignore_unit_slips: bool,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -210,6 +215,87 @@ pub fn largest_magnitude(x: &[f64]) -> f64 {
     x.iter()
         .filter(|v| v.is_finite())
         .fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+/// Units the time column can slip into: a record's rate of change against it is the logged
+/// derivative times this factor (logged in ms: 0.001).
+const TIME_SLIPS: [(&str, f64); 3] = [("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
+
+/// The unit of the rate of change of a quantity in `unit`, as the models spell units.
+fn per_second(unit: &str) -> String {
+    match unit {
+        "J" => "W".into(),
+        "1" | "" => "1/s".into(),
+        u if u.ends_with("/s") => format!("{u}2"),
+        u if u.ends_with("/s2") => format!("{}3", &u[..u.len() - 1]),
+        u => format!("{u}/s"),
+    }
+}
+
+/// The least-squares slope of the central-difference derivative of `x` against time `t` on
+/// `y`, and their correlation (None with fewer than 20 usable samples).
+fn derivative_slope(t: &[f64], x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    let (mut dy, mut yy, mut dd, mut n) = (0.0, 0.0, 0.0, 0usize);
+    for i in 1..t.len().saturating_sub(1) {
+        let dt = t[i + 1] - t[i - 1];
+        let d = (x[i + 1] - x[i - 1]) / dt;
+        if d.is_finite() && y[i].is_finite() && dt > 0.0 {
+            dy += d * y[i];
+            yy += y[i] * y[i];
+            dd += d * d;
+            n += 1;
+        }
+    }
+    (n >= 20 && yy > 0.0 && dd > 0.0).then(|| (dy / yy, dy / (dd * yy).sqrt()))
+}
+
+/// A time column logged in ms (or min, h) instead of s: two logged columns of which one is
+/// the other's rate of change by their units (a speed and an acceleration, a distance and a
+/// speed) say which unit the time was logged in, whatever the model. Against a time in ms a
+/// speed's slope is a thousandth of the logged acceleration. Nothing when any such pair agrees
+/// with seconds, or none is correlated enough to tell (|r| < 0.7).
+pub fn time_unit_slips(m: &Measurements, units: &HashMap<String, String>) -> Vec<String> {
+    let cols: Vec<&Column> = m
+        .columns
+        .iter()
+        .filter(|c| units.contains_key(&c.name))
+        .collect();
+    let mut slips = Vec::new();
+    for x in &cols {
+        let rate = per_second(&units[&x.name]);
+        for y in cols.iter().filter(|y| units[&y.name] == rate) {
+            let Some((slope, r)) = derivative_slope(&m.time, &x.values, &y.values) else {
+                continue;
+            };
+            if r < 0.7 {
+                continue;
+            }
+            if (slope - 1.0).abs() < 0.2 {
+                return vec![];
+            }
+            if let Some((unit, f)) = TIME_SLIPS
+                .iter()
+                .find(|(_, f)| (slope / f - 1.0).abs() < 0.2)
+            {
+                slips.push(format!(
+                    "{}: the time column looks logged in {unit}, not s: the rate of change of \
+                     '{}' against it is {} times the logged '{}' (correlation {:.2}; 1 with the \
+                     time in s, {} with it in {unit}), so the run would span {} times the \
+                     record's real length; convert the time to s (--ignore-unit-slips goes on \
+                     anyway)",
+                    m.file,
+                    x.name,
+                    four_digits(slope),
+                    y.name,
+                    r,
+                    f,
+                    four_digits(1.0 / f)
+                ));
+            }
+        }
+    }
+    slips.truncate(1);
+    slips
 }
 
 /// `x` to four significant digits, in exponent form when small or large.
@@ -910,6 +996,16 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let mut warnings = Vec::new();
     // A sensor's calibration acts on the recorded traces, after the model's run.
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
+    // Before the run: a time column in ms would make it a thousand times too long.
+    let mut time_slips = Vec::new();
+    let mut check_time = |m: &Measurements, units: &HashMap<String, String>| {
+        time_slips = time_unit_slips(m, units);
+        if time_slips.is_empty() || o.ignore_unit_slips {
+            Ok(())
+        } else {
+            Err(time_slips.join("; "))
+        }
+    };
     let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
             let mut lf = load_fmu(path)?;
@@ -932,6 +1028,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 md.var(n)?.start.as_ref()?.parse().ok()
             };
             let rl = o.road_load.or_else(|| road_load_from(&param));
+            check_time(&m, &units)?;
             let sim = simulate_fmu(&mut lf.fmu, &m, &model_sets, o.step, o.progress)?;
             (m, sim, units, rl, md.model_name.clone(), "fmu")
         }
@@ -995,6 +1092,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 }
             }
             let name = decl.name.clone();
+            check_time(&m, &units)?;
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
             }
@@ -1095,19 +1193,21 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     }
     // A column in km/h or rpm, or with the other sign convention, fails as a whole; say so
     // before anyone takes its error for the model's.
-    let mut unit_slips: Vec<String> = signals
-        .iter()
-        .zip(&traces)
-        .filter_map(|(r, (_, meas, sim))| {
-            unit_slip_hint(
-                &r.name,
-                r.unit.as_deref(),
-                r.noise_sigma,
-                r.calibration.as_ref()?,
-                Some((largest_magnitude(sim), largest_magnitude(meas))),
-            )
-        })
-        .collect();
+    let mut unit_slips = time_slips;
+    unit_slips.extend(
+        signals
+            .iter()
+            .zip(&traces)
+            .filter_map(|(r, (_, meas, sim))| {
+                unit_slip_hint(
+                    &r.name,
+                    r.unit.as_deref(),
+                    r.noise_sigma,
+                    r.calibration.as_ref()?,
+                    Some((largest_magnitude(sim), largest_magnitude(meas))),
+                )
+            }),
+    );
     unit_slips.extend(totals.iter().filter_map(|t| {
         let sigma = signals.iter().find(|r| r.name == t.signal)?.noise_sigma;
         total_unit_slip_hint(t, sigma)
@@ -1158,6 +1258,79 @@ pub fn write_outputs(out: &Outcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A speed and its acceleration (and the distance) logged against a time column in `unit`.
+    fn logged(time_factor: f64, noise: f64) -> (Measurements, HashMap<String, String>) {
+        let t: Vec<f64> = (0..600).map(|k| 0.1 * k as f64).collect();
+        // A deterministic rough noise (no generator needed).
+        let jitter = |k: usize| noise * ((k as f64 * 12.9898).sin() * 43758.5453).fract();
+        let v: Vec<f64> = t.iter().map(|x| 10.0 + 5.0 * (0.3 * x).sin()).collect();
+        let a: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(k, x)| 1.5 * (0.3 * x).cos() + jitter(k))
+            .collect();
+        let d: Vec<f64> = t
+            .iter()
+            .map(|x| 10.0 * x - 5.0 / 0.3 * ((0.3 * x).cos() - 1.0))
+            .collect();
+        let col = |name: &str, values: Vec<f64>| Column {
+            name: name.into(),
+            role: Role::Compared,
+            values,
+        };
+        let m = Measurements {
+            file: "m.csv".into(),
+            time: t.iter().map(|x| x * time_factor).collect(),
+            columns: vec![col("speed", v), col("acceleration", a), col("distance", d)],
+            warnings: vec![],
+        };
+        let units = [
+            ("speed", "m/s"),
+            ("acceleration", "m/s2"),
+            ("distance", "m"),
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .into_iter()
+        .collect();
+        (m, units)
+    }
+
+    #[test]
+    fn a_time_column_in_ms_or_minutes_is_told_by_a_speed_and_its_acceleration() {
+        let (m, units) = logged(1.0, 0.1);
+        assert!(time_unit_slips(&m, &units).is_empty());
+        let (m, units) = logged(1000.0, 0.1);
+        let w = time_unit_slips(&m, &units);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("m.csv: the time column looks logged in ms"),
+            "{}",
+            w[0]
+        );
+        assert!(
+            w[0].contains("1000 times the record's real length"),
+            "{}",
+            w[0]
+        );
+        let (m, units) = logged(1.0 / 60.0, 0.1);
+        let w = time_unit_slips(&m, &units);
+        assert!(w.len() == 1 && w[0].contains("logged in min"), "{w:?}");
+        // An acceleration that is only noise tells nothing; nor does the distance alone
+        // once its speed is gone.
+        let (mut m, units) = logged(1000.0, 0.1);
+        m.columns[1].values = (0..600).map(|k| ((k * 7919) % 13) as f64 - 6.0).collect();
+        let w = time_unit_slips(&m, &units);
+        assert!(w.len() == 1 && w[0].contains("'distance'"), "{w:?}");
+        m.columns.remove(0);
+        assert!(time_unit_slips(&m, &units).is_empty());
+        // Units the models use for rates.
+        assert_eq!(per_second("m/s"), "m/s2");
+        assert_eq!(per_second("m/s2"), "m/s3");
+        assert_eq!(per_second("rad"), "rad/s");
+        assert_eq!(per_second("J"), "W");
+        assert_eq!(per_second("kg"), "kg/s");
+    }
 
     fn map(gain: f64, rms_before: f64, rms_after: f64) -> Calibration {
         Calibration {

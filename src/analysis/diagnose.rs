@@ -3425,6 +3425,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         progress: false,
         windows: WindowOptions::default(),
         road_load: None,
+        ignore_unit_slips: o.ignore_unit_slips,
     };
     let baseline = compare(&copts)?;
     // Physics fitted to a column in km/h (or with the other sign) would be a confident

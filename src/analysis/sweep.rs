@@ -510,6 +510,7 @@ pub fn run_set(
             step: None,
             progress: false,
             windows: Default::default(),
+            ignore_unit_slips: false,
             road_load: None,
         })?;
         for sr in &before.report.signals {
