@@ -321,8 +321,58 @@ fn a_column_in_another_unit_or_sign_is_named() {
     let rad = dir.join("rad.csv");
     std::fs::write(&rad, with_grade(0.035)).unwrap();
     let w = compare(&options(&fmu, &rad)).unwrap().report.warnings;
-    assert!(!w.iter().any(|w| w.contains("road_grade")), "{w:?}");
+    assert!(
+        !w.iter().any(|w| w.contains("leaves the variable's range")),
+        "{w:?}"
+    );
     assert!(!w.iter().any(|w| w.contains("time column")), "{w:?}");
+    // This record's speed is the flat road's, so the grade acts on the vehicle as if it were
+    // 57 times smaller: read in degrees, the column explains the record, and that is named
+    // (with the other reading of a column that does not act as logged).
+    assert!(
+        w.iter().any(
+            |w| w.contains("input column 'road_grade' looks logged in deg")
+                && w.contains("does not act on the vehicle as logged")
+        ),
+        "{w:?}"
+    );
+
+    // A drive torque in kN.m leaves the vehicle standing, and no scale of the model's speed
+    // makes it drive: the rerun with the column read in kN.m does; so for a drive torque logged
+    // with the other sign.
+    let input_scaled = |col: usize, f: f64| -> String {
+        let mut lines = text.lines();
+        let mut out = format!("{}\n", lines.next().unwrap());
+        for l in lines {
+            let mut c: Vec<String> = l.split(',').map(String::from).collect();
+            c[col] = (f * c[col].parse::<f64>().unwrap()).to_string();
+            out.push_str(&c.join(","));
+            out.push('\n');
+        }
+        out
+    };
+    let knm = dir.join("knm.csv");
+    std::fs::write(&knm, input_scaled(1, 1e-3)).unwrap();
+    let r = compare(&options(&fmu, &knm)).unwrap().report;
+    assert!(
+        r.unit_slips.iter().any(|w| w.contains(
+            "input column 'drive_torque' looks logged in kN.m, not N.m: read so (x 1000)"
+        )),
+        "{:?}",
+        r.unit_slips
+    );
+    let negative = dir.join("negative.csv");
+    std::fs::write(&negative, input_scaled(1, -1.0)).unwrap();
+    let r = compare(&options(&fmu, &negative)).unwrap().report;
+    assert!(
+        r.unit_slips.iter().any(|w| w
+            .contains("input column 'drive_torque' looks logged with the other sign convention")),
+        "{:?}",
+        r.unit_slips
+    );
+    // The record as logged names no input.
+    let r = compare(&options(&fmu, &nominal)).unwrap().report;
+    assert!(r.unit_slips.is_empty(), "{:?}", r.unit_slips);
 
     // A time column in ms: the distance's rate of change against it is a thousandth of the
     // speed, and the run (a thousand times too long) is refused before it starts.

@@ -6,7 +6,7 @@ use super::measurements::{
     self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S,
 };
 use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
-use super::windows::{annotate, detect, Traces, Window, WindowOptions};
+use super::windows::{annotate, detect, noise_sigma, Traces, Window, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
 use crate::runner::fmu::{parse_model_description, status_name, Fmu, ModelDescription, VarType};
 use crate::runner::master::{Options, System};
@@ -921,6 +921,120 @@ fn input_range_warnings(m: &Measurements, md: &ModelDescription) -> Vec<String> 
     w
 }
 
+/// A compared signal fails this badly (RMS error in noise sigmas) before the replayed inputs
+/// are rerun in other units: a torque in kN.m leaves the vehicle standing, far beyond it.
+const INPUT_SLIP_FAILING_SIGMA: f64 = 10.0;
+
+/// The squared error of each compared column of `m` against `sim`, in noise sigmas `sigmas`
+/// (those of the first run when None; returned).
+fn compared_ssr(m: &Measurements, sim: &SimTraces, sigmas: Option<&[f64]>) -> (f64, Vec<f64>, f64) {
+    let mut total = 0.0;
+    let mut used = Vec::new();
+    let mut worst = 0.0f64;
+    for (k, c) in m.compared().enumerate() {
+        let Some(s) = sim.at_times(&c.name, &m.time) else {
+            used.push(0.0);
+            continue;
+        };
+        let r: Vec<f64> = s.iter().zip(&c.values).map(|(a, b)| a - b).collect();
+        let sigma = match sigmas {
+            Some(v) => v.get(k).copied().unwrap_or(0.0),
+            None => noise_sigma(&r),
+        };
+        used.push(sigma);
+        if sigma.is_nan() || sigma <= 0.0 {
+            continue;
+        }
+        let (ss, n) = r
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((0.0, 0usize), |(a, n), x| (a + (x / sigma).powi(2), n + 1));
+        total += ss;
+        if n > 0 {
+            worst = worst.max((ss / n as f64).sqrt());
+        }
+    }
+    (total, used, worst)
+}
+
+/// Replayed input columns logged in another unit (a torque in kN.m, a grade in degrees) or
+/// with the other sign convention: the output's affine map cannot see them (a torque a
+/// thousand times too small leaves the vehicle standing, no scale of the model's trace makes
+/// it drive), so where a compared signal fails by more than [`INPUT_SLIP_FAILING_SIGMA`], the
+/// lone FMU is rerun with each input read in each of its unit's other units and negated. A
+/// reading that leaves at most a tenth of the compared signals' squared error is named.
+fn input_unit_slips(
+    fmu: &mut Fmu,
+    m: &Measurements,
+    sets: &[(String, String)],
+    step: Option<f64>,
+    sim: &SimTraces,
+) -> Vec<String> {
+    let (before, sigmas, worst) = compared_ssr(m, sim, None);
+    if worst.is_nan() || worst <= INPUT_SLIP_FAILING_SIGMA || before.is_nan() || before <= 0.0 {
+        return vec![];
+    }
+    let mut best: Option<(f64, String)> = None;
+    for (k, c) in m.columns.iter().enumerate() {
+        if c.role != Role::Input {
+            continue;
+        }
+        let Some(unit) = fmu.md.var(&c.name).and_then(|v| v.unit.clone()) else {
+            continue;
+        };
+        // A per-cent command leaves its fraction's range, which the range check names.
+        let readings = UNIT_SLIPS
+            .iter()
+            .filter(|(si, _, logged)| *si == unit && *logged != "%")
+            .map(|(_, f, logged)| {
+                (
+                    *f,
+                    format!(
+                        "looks logged in {logged}, not {unit}: read so (x {})",
+                        four_digits(1.0 / f)
+                    ),
+                )
+            })
+            .chain(std::iter::once((
+                -1.0,
+                "looks logged with the other sign convention: read negated".to_string(),
+            )));
+        for (f, what) in readings {
+            let mut read = m.clone();
+            read.columns[k].values.iter_mut().for_each(|x| *x /= f);
+            if fmu.reset().is_err() {
+                return vec![];
+            }
+            let Ok(s2) = simulate_fmu(fmu, &read, sets, step, false) else {
+                continue;
+            };
+            let (after, _, _) = compared_ssr(m, &s2, Some(&sigmas));
+            if after <= 0.1 * before && best.as_ref().is_none_or(|b| after < b.0) {
+                best = Some((
+                    after,
+                    format!(
+                        "{}: input column '{}' {what}, it leaves {} % of the compared signals' \
+                         squared error; the inputs must be in the model's SI unit ({unit}) and \
+                         sign convention, so convert the column{}",
+                        m.file,
+                        c.name,
+                        four_digits(100.0 * after / before),
+                        if f.abs() > 10.0 {
+                            " (or, since that reading all but removes it, check that the column \
+                             does not act on the vehicle as logged at all: another route's grade, \
+                             a signal the vehicle never got)"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+    }
+    let _ = fmu.reset();
+    best.map(|b| b.1).into_iter().collect()
+}
+
 /// Whether a compared variable is a vehicle speed (J2951 applies).
 pub fn is_speed(name: &str) -> bool {
     matches!(
@@ -998,6 +1112,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
     // Before the run: a time column in ms would make it a thousand times too long.
     let mut time_slips = Vec::new();
+    let mut input_slips = Vec::new();
     let mut check_time = |m: &Measurements, units: &HashMap<String, String>| {
         time_slips = time_unit_slips(m, units);
         if time_slips.is_empty() || o.ignore_unit_slips {
@@ -1030,6 +1145,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             let rl = o.road_load.or_else(|| road_load_from(&param));
             check_time(&m, &units)?;
             let sim = simulate_fmu(&mut lf.fmu, &m, &model_sets, o.step, o.progress)?;
+            input_slips = input_unit_slips(&mut lf.fmu, &m, &model_sets, o.step, &sim);
             (m, sim, units, rl, md.model_name.clone(), "fmu")
         }
         ModelSource::System(path) => {
@@ -1194,6 +1310,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     // A column in km/h or rpm, or with the other sign convention, fails as a whole; say so
     // before anyone takes its error for the model's.
     let mut unit_slips = time_slips;
+    unit_slips.extend(input_slips);
     unit_slips.extend(
         signals
             .iter()
