@@ -115,3 +115,27 @@ def test_a_speed_column_in_km_h_is_named_and_not_diagnosed(tmp_path, clean_set):
     assert r.returncode != 0
     assert "kmh.csv" in r.stderr and "km/h" in r.stderr, r.stderr
     assert not (tmp_path / "d" / "diagnosis.json").exists()
+
+
+def test_a_time_column_in_ms_and_a_torque_in_kn_m_are_named(tmp_path, clean_set):
+    # A time in ms is refused before the run (it would span a thousand times the record),
+    # naming the file and the unit; --ignore-unit-slips goes on. A drive torque in kN.m is told
+    # by rerunning the plant with it read so: a unit slip in compare.json, and diagnose stops.
+    ms = tmp_path / "ms.csv"
+    corrupt(clean_set, ms, "time", lambda t: 1000.0 * t)
+    r = subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(ms), "--out",
+                        str(tmp_path / "c_ms"), "--quiet"], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "ms.csv: the time column looks logged in ms" in r.stderr, r.stderr
+    assert not (tmp_path / "c_ms" / "compare.json").exists()
+    knm = tmp_path / "knm.csv"
+    corrupt(clean_set, knm, "drive_torque", lambda x: 1e-3 * x)
+    cmp = tmp_path / "c_knm"
+    subprocess.run([str(EXE), "compare", "--fmu", str(FMU), "--measurements", str(knm), "--out", str(cmp), "--quiet"],
+                   check=True, cwd=REPO, capture_output=True)
+    c = json.loads((cmp / "compare.json").read_text())
+    assert any("input column 'drive_torque' looks logged in kN.m" in w for w in c["unit_slips"]), c["unit_slips"]
+    r = subprocess.run([str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(knm), "--out",
+                        str(tmp_path / "d")], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "knm.csv" in r.stderr and "kN.m" in r.stderr, r.stderr
