@@ -46,11 +46,13 @@ fn inputs() -> Measurements {
                 name: "drive_torque".into(),
                 role: Role::Input,
                 values: drive,
+                si_unit: None,
             },
             Column {
                 name: "brake_torque".into(),
                 role: Role::Input,
                 values: brake,
+                si_unit: None,
             },
         ],
         warnings: vec![],
@@ -335,6 +337,33 @@ fn a_column_in_another_unit_or_sign_is_named() {
                 && w.contains("does not act on the vehicle as logged")
         ),
         "{w:?}"
+    );
+
+    // Declared in the header, km/h is read and converted, not a slip; a unit the model does
+    // not use and the reader cannot convert is refused, naming the column.
+    let declared = |header_unit: &str| -> String {
+        let mut out = text.replacen("speed,", &format!("speed [{header_unit}],"), 1);
+        if header_unit == "km/h" {
+            out = rewrite(3.6, 1.0).replacen("speed,", "speed [km/h],", 1);
+        }
+        out
+    };
+    let kmh = dir.join("declared_kmh.csv");
+    std::fs::write(&kmh, declared("km/h")).unwrap();
+    let r = compare(&options(&fmu, &kmh)).unwrap().report;
+    assert!(r.unit_slips.is_empty(), "{:?}", r.unit_slips);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("speed [km/h] to m/s")),
+        "{:?}",
+        r.warnings
+    );
+    let rpm = dir.join("declared_rpm.csv");
+    std::fs::write(&rpm, declared("rpm")).unwrap();
+    let e = compare(&options(&fmu, &rpm)).err().expect("refused");
+    assert!(
+        e.contains("declared_rpm.csv: column 'speed' declares the unit rpm")
+            && e.contains("the model's speed is in m/s (the reader converts km/h, mph)"),
+        "{e}"
     );
 
     // A drive torque in kN.m leaves the vehicle standing, and no scale of the model's speed

@@ -3,7 +3,7 @@
 //! traces (`simulated.csv`).
 
 use super::measurements::{
-    self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S,
+    self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S, UNIT_FACTORS,
 };
 use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
 use super::windows::{annotate, detect, noise_sigma, Traces, Window, WindowOptions};
@@ -140,32 +140,6 @@ pub fn calibration_hint(
     ))
 }
 
-/// Common non-SI units a logger writes, by the SI unit the model declares: a column in
-/// `logged` reads `factor` times the SI value (`measured = factor x SI`).
-const UNIT_SLIPS: &[(&str, f64, &str)] = &[
-    ("m/s", 3.6, "km/h"),
-    ("m/s", 3600.0 / 1609.344, "mph"),
-    ("rad/s", 30.0 / std::f64::consts::PI, "rpm"),
-    ("rad/s", 180.0 / std::f64::consts::PI, "deg/s"),
-    ("rad", 180.0 / std::f64::consts::PI, "deg"),
-    ("m/s2", 1.0 / 9.80665, "g (standard gravity)"),
-    ("m", 1e-3, "km"),
-    ("N", 1e-3, "kN"),
-    ("N.m", 1e-3, "kN.m"),
-    ("W", 1e-3, "kW"),
-    ("J", 1e-3, "kJ"),
-    ("J", 1.0 / 3600.0, "Wh"),
-    ("J", 1.0 / 3.6e6, "kWh"),
-    ("kg", 1e3, "g"),
-    ("kg/s", 1e3, "g/s"),
-    ("kg/s", 3600.0, "kg/h"),
-    ("ml", 1e-3, "l"),
-    ("Pa", 1e-3, "kPa"),
-    ("Pa", 1e-5, "bar"),
-    ("1", 100.0, "%"),
-    ("s", 1e3, "ms"),
-];
-
 /// Relative distance within which a measured-to-model ratio is taken for a unit's factor (or
 /// -1 for a sign convention): wide enough for a model that is off as well (the shipped
 /// example's nominal model, 17 % too fast, puts its speed in km/h at 2.975 x), narrow enough
@@ -195,7 +169,7 @@ fn unit_slip_of(
     }
     let unit = unit?;
     let a_fraction = magnitudes.is_none_or(|(sim, meas)| sim <= 1.0 && meas > 1.5);
-    UNIT_SLIPS
+    UNIT_FACTORS
         .iter()
         .filter(|(_, _, logged)| *logged != "%" || a_fraction)
         .find(|(si, f, _)| *si == unit && near(*f))
@@ -220,6 +194,47 @@ pub fn largest_magnitude(x: &[f64]) -> f64 {
 /// Units the time column can slip into: a record's rate of change against it is the logged
 /// derivative times this factor (logged in ms: 0.001).
 const TIME_SLIPS: [(&str, f64); 3] = [("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
+
+/// A header's declared unit (after the reader's conversion to SI) against the model's unit of
+/// the variable: an error naming the column when they differ (a unit the reader knows no
+/// conversion for).
+fn declared_units_agree(m: &Measurements, units: &HashMap<String, String>) -> Result<(), String> {
+    for c in &m.columns {
+        let (Some((declared, written)), Some(model)) = (&c.si_unit, units.get(&c.name)) else {
+            continue;
+        };
+        if declared != model {
+            let declared = if declared == written {
+                declared.clone()
+            } else {
+                format!("{written} (in SI {declared})")
+            };
+            let known: Vec<&str> = UNIT_FACTORS
+                .iter()
+                .filter(|(si, _, _)| si == model)
+                .map(|(_, _, logged)| *logged)
+                .collect();
+            return Err(format!(
+                "{}: column '{}' declares the unit {declared} in its header, but the model's {} \
+                 is in {model}{}; give it in {model}{}",
+                m.file,
+                c.name,
+                c.name,
+                if known.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (the reader converts {})", known.join(", "))
+                },
+                if known.is_empty() {
+                    ""
+                } else {
+                    " or one of those"
+                }
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// The unit of the rate of change of a quantity in `unit`, as the models spell units.
 fn per_second(unit: &str) -> String {
@@ -983,7 +998,7 @@ fn input_unit_slips(
             continue;
         };
         // A per-cent command leaves its fraction's range, which the range check names.
-        let readings = UNIT_SLIPS
+        let readings = UNIT_FACTORS
             .iter()
             .filter(|(si, _, logged)| *si == unit && *logged != "%")
             .map(|(_, f, logged)| {
@@ -1110,10 +1125,12 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let mut warnings = Vec::new();
     // A sensor's calibration acts on the recorded traces, after the model's run.
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
-    // Before the run: a time column in ms would make it a thousand times too long.
+    // Before the run: a time column in ms would make it a thousand times too long, and a
+    // header's unit the model does not use is no measurement of its variable.
     let mut time_slips = Vec::new();
     let mut input_slips = Vec::new();
     let mut check_time = |m: &Measurements, units: &HashMap<String, String>| {
+        declared_units_agree(m, units)?;
         time_slips = time_unit_slips(m, units);
         if time_slips.is_empty() || o.ignore_unit_slips {
             Ok(())
@@ -1395,6 +1412,7 @@ mod tests {
             name: name.into(),
             role: Role::Compared,
             values,
+            si_unit: None,
         };
         let m = Measurements {
             file: "m.csv".into(),

@@ -246,11 +246,13 @@ mod tests {
                     name: "plant.throttle".into(),
                     role: Role::Input,
                     values: vec![0.1, 0.30000000000000004, 1e-300],
+                    si_unit: None,
                 },
                 measurements::Column {
                     name: "plant.vehicle_speed".into(),
                     role: Role::Compared,
                     values: vec![1.0, f64::NAN, -2.5],
+                    si_unit: None,
                 },
             ],
             warnings: vec![],

@@ -7,11 +7,62 @@
 //!   line (1-based, the header is line 1) and the column (1-based, with its name).
 //! * Columns are classified by the caller (`classify`): inputs are replayed, outputs compared;
 //!   unknown columns and columns that are neither are dropped with a warning naming them.
+//! * A header may declare a unit (`speed [km/h]`, `speed (km/h)`, `time [ms]`): a unit of
+//!   [`UNIT_FACTORS`] (or of the time's s, ms, min, h) is converted to SI on reading; any other
+//!   is kept in [`Column::si_unit`] for the caller to check against the model's.
 
 use std::path::Path;
 
 /// Input samples further apart than this (because of gaps in between) are held, not interpolated.
 pub const MAX_INTERPOLATION_GAP_S: f64 = 1.0;
+
+/// Common non-SI units a logger writes, by the SI unit the models declare: a column in
+/// `logged` reads `factor` times the SI value (`measured = factor x SI`). A header that
+/// declares one (`speed [km/h]`) is converted on reading; compare names a column that looks
+/// logged in one without saying so.
+pub const UNIT_FACTORS: &[(&str, f64, &str)] = &[
+    ("m/s", 3.6, "km/h"),
+    ("m/s", 3600.0 / 1609.344, "mph"),
+    ("rad/s", 30.0 / std::f64::consts::PI, "rpm"),
+    ("rad/s", 180.0 / std::f64::consts::PI, "deg/s"),
+    ("rad", 180.0 / std::f64::consts::PI, "deg"),
+    ("m/s2", 1.0 / 9.80665, "g (standard gravity)"),
+    ("m", 1e-3, "km"),
+    ("N", 1e-3, "kN"),
+    ("N.m", 1e-3, "kN.m"),
+    ("W", 1e-3, "kW"),
+    ("J", 1e-3, "kJ"),
+    ("J", 1.0 / 3600.0, "Wh"),
+    ("J", 1.0 / 3.6e6, "kWh"),
+    ("kg", 1e3, "g"),
+    ("kg/s", 1e3, "g/s"),
+    ("kg/s", 3600.0, "kg/h"),
+    ("ml", 1e-3, "l"),
+    ("Pa", 1e-3, "kPa"),
+    ("Pa", 1e-5, "bar"),
+    ("1", 100.0, "%"),
+    ("s", 1e3, "ms"),
+];
+
+/// Units a header may declare for the time column, with their length in s.
+const TIME_UNITS: [(&str, f64); 4] = [("s", 1.0), ("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
+
+/// A header cell's variable name and the unit it declares, if any: `speed [km/h]` or
+/// `speed (km/h)` (a space before the bracket, so a name like `der(x)` stays whole).
+pub fn split_unit(cell: &str) -> (&str, Option<&str>) {
+    for (open, close) in [(" [", ']'), (" (", ')')] {
+        if let Some(body) = cell.strip_suffix(close) {
+            if let Some(k) = body.rfind(open) {
+                let unit = body[k + open.len()..].trim();
+                let name = body[..k].trim_end();
+                if !unit.is_empty() && !name.is_empty() {
+                    return (name, Some(unit));
+                }
+            }
+        }
+    }
+    (cell, None)
+}
 
 /// What a column names, as the model sees it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -39,6 +90,10 @@ pub struct Column {
     pub role: Role,
     /// One value per time sample; NaN marks a gap.
     pub values: Vec<f64>,
+    /// The SI unit its header declared (`speed [km/h]`: m/s, the values converted), for the
+    /// caller to check against the model's, and the unit as the header wrote it; None: the
+    /// header declared none.
+    pub si_unit: Option<(String, String)>,
 }
 
 #[derive(Clone, Debug)]
@@ -93,7 +148,27 @@ pub fn parse(
         .by_ref()
         .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
         .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
-    let names: Vec<String> = header.split(',').map(|s| unquote(s).to_string()).collect();
+    let cells: Vec<&str> = header.split(',').map(unquote).collect();
+    let (names, declared): (Vec<String>, Vec<Option<&str>>) = cells
+        .iter()
+        .map(|c| {
+            let (n, u) = split_unit(c);
+            (n.to_string(), u)
+        })
+        .unzip();
+    // Seconds per unit of the time column, as its header declares.
+    let time_factor = match declared[0] {
+        None => 1.0,
+        Some(u) => TIME_UNITS
+            .iter()
+            .find(|(t, _)| *t == u)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| {
+                format!(
+                    "{file}: line {header_line}, column 1: unknown time unit '{u}' (s, ms, min or h)"
+                )
+            })?,
+    };
     if !names[0].eq_ignore_ascii_case("time") {
         return Err(format!(
             "{file}: line {header_line}, column 1: the first column must be 'time', found '{}'",
@@ -216,15 +291,38 @@ pub fn parse(
     if time.len() < 2 {
         return Err(format!("{file}: fewer than two data rows"));
     }
+    let mut converted = Vec::new();
+    if time_factor != 1.0 {
+        time.iter_mut().for_each(|t| *t *= time_factor);
+        converted.push(format!("{} to s", cells[0]));
+    }
     let mut columns = Vec::new();
     for (c, role) in keep.iter().enumerate() {
         if let Some(role) = role {
+            let mut values = std::mem::take(&mut data[c]);
+            let si_unit = declared[c].map(|u| {
+                match UNIT_FACTORS.iter().find(|(_, _, logged)| *logged == u) {
+                    Some((si, f, _)) => {
+                        values.iter_mut().for_each(|x| *x /= f);
+                        converted.push(format!("{} to {si}", cells[c]));
+                        (si.to_string(), u.to_string())
+                    }
+                    None => (u.to_string(), u.to_string()),
+                }
+            });
             columns.push(Column {
                 name: names[c].clone(),
                 role: *role,
-                values: std::mem::take(&mut data[c]),
+                values,
+                si_unit,
             });
         }
+    }
+    if !converted.is_empty() {
+        warnings.push(format!(
+            "{file}: converted to SI as the header declares: {}",
+            converted.join(", ")
+        ));
     }
     for col in &columns {
         let gaps = col.values.iter().filter(|x| x.is_nan()).count();
@@ -348,6 +446,52 @@ mod tests {
             .warnings
             .iter()
             .any(|w| w.contains("'mass' is a parameter")));
+    }
+
+    #[test]
+    fn a_unit_in_the_header_is_read_and_converted_to_si() {
+        let m = p(
+            "time [ms],speed [km/h],distance (m),drive_torque [kN.m]\n0,36,1,0.2\n100,72,2,0.5\n",
+        )
+        .unwrap();
+        assert_eq!(m.time, vec![0.0, 0.1]);
+        let v = &m.column("speed").unwrap();
+        assert!((v.values[0] - 10.0).abs() < 1e-12 && (v.values[1] - 20.0).abs() < 1e-12);
+        assert_eq!(v.si_unit.as_ref().unwrap().0, "m/s");
+        let d = m.column("distance").unwrap();
+        assert_eq!(d.values, vec![1.0, 2.0]);
+        assert_eq!(d.si_unit, Some(("m".into(), "m".into())));
+        let t = m.column("drive_torque").unwrap();
+        assert!((t.values[1] - 500.0).abs() < 1e-9, "{:?}", t.values);
+        assert_eq!(t.si_unit, Some(("N.m".into(), "kN.m".into())));
+        assert!(
+            m.warnings.iter().any(|w| w.contains("converted to SI as the header declares: time [ms] to s, speed [km/h] to m/s, drive_torque [kN.m] to N.m")),
+            "{:?}",
+            m.warnings
+        );
+        // A unit the reader does not know is kept for the caller to check; a name with
+        // brackets but no space before them is a name.
+        let m = p("time (s),speed [furlong/fortnight],der(speed)\n0,1,1\n1,2,2\n").unwrap();
+        assert_eq!(m.time, vec![0.0, 1.0]);
+        assert_eq!(
+            m.column("speed").unwrap().si_unit.as_ref().unwrap().1,
+            "furlong/fortnight"
+        );
+        assert!(
+            m.warnings.iter().any(|w| w.contains("der(speed)")),
+            "{:?}",
+            m.warnings
+        );
+        assert_eq!(split_unit("der(x)"), ("der(x)", None));
+        assert_eq!(split_unit("speed [ ]"), ("speed [ ]", None));
+        // An unknown time unit, and a column named twice (once with its unit), are errors.
+        let e = p("time [days],speed\n0,1\n1,2\n").unwrap_err();
+        assert!(
+            e.contains("m.csv: line 1, column 1: unknown time unit 'days'"),
+            "{e}"
+        );
+        let e = p("time,speed,speed [km/h]\n0,1,1\n1,2,2\n").unwrap_err();
+        assert!(e.contains("column 3: 'speed' repeats column 2"), "{e}");
     }
 
     #[test]
