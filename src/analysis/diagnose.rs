@@ -44,8 +44,9 @@
 //! sensitivity: a wheel-speed sensor's gain against the wheel radius, with the mass, drag
 //! area and inertias that keep the motion the speed records) lies on a ridge the record
 //! cannot resolve. Fitted with every mismatch free it wandered along that ridge on the noise:
-//! six noise draws of one record put the radius anywhere from -2 % to +2 % and the gain as far
-//! either side of its truth, against intervals of +-1.1 %. So that fit holds the mismatch the
+//! six noise draws of one record (its truth without mismatches) put the radius anywhere from
+//! -2 % to +2 % and the gain as far either side of its truth, against intervals of +-1.1 %.
+//! So that fit holds the mismatch the
 //! ridge rests on (the one without which the others leave most of the gain's sensitivity) at
 //! its nominal value, and widens the gain's interval by the gain change that mismatch's
 //! tolerance stands in for ([`GainRidge`]); a warning names both. The six draws then gave
