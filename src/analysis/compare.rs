@@ -3,7 +3,8 @@
 //! traces (`simulated.csv`).
 
 use super::measurements::{
-    self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S, UNIT_FACTORS,
+    self, Column, Measurements, Replay, Role, VarClass, MAX_INTERPOLATION_GAP_S, TIME_UNITS,
+    UNIT_FACTORS,
 };
 use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
 use super::windows::{annotate, detect, noise_sigma, Traces, Window, WindowOptions};
@@ -191,10 +192,6 @@ pub fn largest_magnitude(x: &[f64]) -> f64 {
         .fold(0.0f64, |a, v| a.max(v.abs()))
 }
 
-/// Units the time column can slip into: a record's rate of change against it is the logged
-/// derivative times this factor (logged in ms: 0.001).
-const TIME_SLIPS: [(&str, f64); 3] = [("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
-
 /// A header's declared unit (after the reader's conversion to SI) against the model's unit of
 /// the variable: an error naming the column when they differ (a unit the reader knows no
 /// conversion for).
@@ -234,6 +231,23 @@ fn declared_units_agree(m: &Measurements, units: &HashMap<String, String>) -> Re
         }
     }
     Ok(())
+}
+
+/// What is checked before the run: a header's unit the model does not use is no measurement of
+/// its variable (an error), and a time column in ms would make the run a thousand times too
+/// long (an error unless `ignore_slips`; the time slips found otherwise).
+fn checks_before_run(
+    m: &Measurements,
+    units: &HashMap<String, String>,
+    ignore_slips: bool,
+) -> Result<Vec<String>, String> {
+    declared_units_agree(m, units)?;
+    let slips = time_unit_slips(m, units);
+    if slips.is_empty() || ignore_slips {
+        Ok(slips)
+    } else {
+        Err(slips.join("; "))
+    }
 }
 
 /// The unit of the rate of change of a quantity in `unit`, as the models spell units.
@@ -288,8 +302,11 @@ pub fn time_unit_slips(m: &Measurements, units: &HashMap<String, String>) -> Vec
             if (slope - 1.0).abs() < 0.2 {
                 return vec![];
             }
-            if let Some((unit, f)) = TIME_SLIPS
+            // Against a time logged in a unit of `f` seconds, the rate reads `f` times the
+            // logged derivative (in ms: 0.001).
+            if let Some((unit, f)) = TIME_UNITS
                 .iter()
+                .filter(|(_, f)| *f != 1.0)
                 .find(|(_, f)| (slope / f - 1.0).abs() < 0.2)
             {
                 slips.push(format!(
@@ -1125,19 +1142,8 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let mut warnings = Vec::new();
     // A sensor's calibration acts on the recorded traces, after the model's run.
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
-    // Before the run: a time column in ms would make it a thousand times too long, and a
-    // header's unit the model does not use is no measurement of its variable.
-    let mut time_slips = Vec::new();
+    let time_slips;
     let mut input_slips = Vec::new();
-    let mut check_time = |m: &Measurements, units: &HashMap<String, String>| {
-        declared_units_agree(m, units)?;
-        time_slips = time_unit_slips(m, units);
-        if time_slips.is_empty() || o.ignore_unit_slips {
-            Ok(())
-        } else {
-            Err(time_slips.join("; "))
-        }
-    };
     let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
             let mut lf = load_fmu(path)?;
@@ -1160,7 +1166,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 md.var(n)?.start.as_ref()?.parse().ok()
             };
             let rl = o.road_load.or_else(|| road_load_from(&param));
-            check_time(&m, &units)?;
+            time_slips = checks_before_run(&m, &units, o.ignore_unit_slips)?;
             let sim = simulate_fmu(&mut lf.fmu, &m, &model_sets, o.step, o.progress)?;
             input_slips = input_unit_slips(&mut lf.fmu, &m, &model_sets, o.step, &sim);
             (m, sim, units, rl, md.model_name.clone(), "fmu")
@@ -1225,7 +1231,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 }
             }
             let name = decl.name.clone();
-            check_time(&m, &units)?;
+            time_slips = checks_before_run(&m, &units, o.ignore_unit_slips)?;
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
             }

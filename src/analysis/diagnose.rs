@@ -515,6 +515,9 @@ pub struct GainRidge {
     pub held: String,
     #[serde(skip)]
     held_index: usize,
+    /// The gain's index among the candidate's parameters.
+    #[serde(skip)]
+    gain_index: usize,
     /// The relative change of each mismatch that mimics a unit change of the gain (the
     /// least-squares combination at the nominal model; the held one included).
     pub along: BTreeMap<String, f64>,
@@ -611,6 +614,7 @@ fn sensor_gain_ridge(
     Some(GainRidge {
         held: nuisance.params[held_index].name.clone(),
         held_index,
+        gain_index: gi,
         along: cols
             .iter()
             .zip(coef.iter())
@@ -2755,7 +2759,7 @@ fn fit_candidate(
             }
         }
         // The held mismatch's tolerance, which the record cannot tell from the gain.
-        if let Some(r) = ridge.as_ref().filter(|_| p.name.ends_with(".gain")) {
+        if let Some(r) = ridge.as_ref().filter(|r| r.gain_index == i) {
             lo_x = (lo_x - r.gain_reach).max(p.lo);
             hi_x = (hi_x + r.gain_reach).min(p.hi);
         }
@@ -4530,6 +4534,7 @@ mod tests {
             .expect("a wheel-speed gain is on the radius's ridge");
         assert_eq!(ridge.held, "wheel_radius");
         assert_eq!(ridge.held_index, 1);
+        assert_eq!(ridge.gain_index, 0);
         assert!(ridge.unexplained < 1e-9, "{}", ridge.unexplained);
         // A gain 1 % up is the radius 1 % down with the mass 1 % up.
         assert!(

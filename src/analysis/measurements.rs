@@ -44,8 +44,9 @@ pub const UNIT_FACTORS: &[(&str, f64, &str)] = &[
     ("s", 1e3, "ms"),
 ];
 
-/// Units a header may declare for the time column, with their length in s.
-const TIME_UNITS: [(&str, f64); 4] = [("s", 1.0), ("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
+/// Units a header may declare for the time column, with their length in s (compare also
+/// tells a time column logged in one of them without saying so).
+pub const TIME_UNITS: [(&str, f64); 4] = [("s", 1.0), ("ms", 1e-3), ("min", 60.0), ("h", 3600.0)];
 
 /// A header cell's variable name and the unit it declares, if any: `speed [km/h]` or
 /// `speed (km/h)` (a space before the bracket, so a name like `der(x)` stays whole).
