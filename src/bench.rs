@@ -43,26 +43,33 @@ pub fn run(
     let opts = Options {
         step_size: 0.01,
         progress: false,
-        profile: true,
         format_results: false,
         ..Options::default()
     };
-    let mut sys = System::load(system, &opts)?;
     // Nothing is written (format_results is off); the sink only satisfies the signature.
     let mut sink = std::io::sink();
+    // The wall time from a run that reads no clock inside its loop.
+    let mut sys = System::load(system, &opts)?;
     let t0 = Instant::now();
     let stats = sys.run(&opts, &mut sink).map_err(|e| e.to_string())?;
     let wall = t0.elapsed().as_secs_f64();
-    // The split of the exchange, in a run of its own: timing each of the ~9 get and set calls
-    // of a communication step would slow the timed run above.
-    let split_opts = Options {
-        profile_calls: true,
-        ..opts.clone()
+    // The shares, each from a run of its own: the fmi2DoStep calls timed, then every get and
+    // set call too. Reading the time-stamp counter around a call costs its run little where
+    // it overlaps the call (40 alternations of these runs with the untimed one, 2026-12-25:
+    // 0.7 ms more for the 410,700 timed steps, 3.7 ms for the 1.6 M timed calls, in runs of
+    // 0.42 s), so the shares are taken as measured.
+    let profiled = |profile_calls: bool| {
+        let o = Options {
+            profile: true,
+            profile_calls,
+            ..opts.clone()
+        };
+        System::load(system, &o)?
+            .run(&o, &mut std::io::sink())
+            .map_err(|e| e.to_string())
     };
-    let own = System::load(system, &split_opts)?
-        .run(&split_opts, &mut sink)
-        .map_err(|e| e.to_string())?
-        .runner_own_share();
+    let share = profiled(false)?.runner_share();
+    let own = profiled(true)?.runner_own_share();
     let simulated = stats.stop_time - sys.decl.start_time.unwrap_or(0.0);
     let internal = (simulated / plant_internal_step_s).round() as u64;
     let fmpy_wall = match python {
@@ -96,7 +103,7 @@ pub fn run(
         wall_s: wall,
         realtime_factor: simulated / wall,
         ns_per_internal_step: wall * 1e9 / internal.max(1) as f64,
-        runner_share: stats.runner_share(),
+        runner_share: share,
         runner_own_share: own,
         fmpy_wall_s: fmpy_wall,
         speedup_vs_fmpy: fmpy_wall.map(|f| f / wall),
