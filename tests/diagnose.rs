@@ -686,6 +686,78 @@ fn a_missing_effect_and_a_mis_set_mass_are_found_as_two_causes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Two causes that put a third candidate on top: the drag area 21 % high and compliant
+/// half-shafts (6630 N m/rad, 31.4 N m s/rad) on 90 s of HWFET (seed 1200, the hilly route).
+/// On a highway a rolling force takes the drag's share of the resistance, so rolling_f0 comes
+/// out on top alone, and beside it neither the drag area nor the compliance reaches the noise
+/// (6.8 noise variances per held-out sample left). The pairs led by the next findings are
+/// fitted too, and the drag area beside the compliance leaves about one: the drag area leads
+/// the ranking, the compliance is the second cause and the joint fit covers all three values.
+/// Before that stage the diagnosis said "parameter" with rolling_f0, a cause the record lacks.
+#[test]
+fn a_pair_the_top_stands_in_for_is_found_and_leads_the_ranking() {
+    let dir = tmp("pair-led");
+    let fmu = vehicle_body_fmu(&dir);
+    let (stiffness, damping, drag_area) = (6630.1, 31.396, 0.71599);
+    let csv = dir.join("m.csv");
+    synth(&SynthOptions {
+        fmu: fmu.clone(),
+        cycle: "hwfet".into(),
+        section: Some((0.0, 90.0)),
+        seed: 1200,
+        effects: vec![format!(
+            "driveline_compliance=driveline_stiffness:{stiffness},driveline_damping:{damping}"
+        )],
+        params: vec![("drag_area".into(), format!("{drag_area}"))],
+        sets: hilly_sets("driveline_compliance"),
+        signals: SWEEP_SIGNALS.iter().map(|s| s.to_string()).collect(),
+        out: csv.clone(),
+        ..Default::default()
+    })
+    .unwrap();
+    let out = diagnose(&DiagnoseOptions {
+        fmu,
+        measurements: csv,
+        sets: hilly_sets("driveline_compliance"),
+        candidates: ["rolling_f0", "drag_area", "driveline_compliance"]
+            .map(String::from)
+            .to_vec(),
+        ..Default::default()
+    })
+    .unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.ranking[0].candidate, "drag_area", "{:?}", d.ranking);
+    assert_eq!(d.verdict, "parameter");
+    // Alone, rolling_f0 explains more than the drag area: the pair put the drag area first.
+    let alone = |n: &str| {
+        d.ranking
+            .iter()
+            .find(|r| r.candidate == n)
+            .unwrap()
+            .explained_fraction
+    };
+    assert!(alone("rolling_f0") > alone("drag_area"));
+    assert!(warned(
+        &out,
+        "drag_area is ranked first instead of rolling_f0"
+    ));
+    assert!(warned(&out, "pairs led by the next findings"));
+    let sc = d.second_cause.as_ref().expect("a second cause");
+    assert_eq!(
+        (sc.candidate.as_str(), sc.with.as_str()),
+        ("driveline_compliance", "drag_area")
+    );
+    for (name, truth) in [
+        ("drag_area", drag_area),
+        ("driveline_stiffness", stiffness),
+        ("driveline_damping", damping),
+    ] {
+        common::assert_covers(name, &sc.parameters[name], truth);
+    }
+    assert!(!warned(&out, "third cause"), "{:?}", out.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A record whose speed column is in km/h: `diagnose` stops before fitting anything, naming
 /// the column and the unit it looks logged in (any fit would be physics bent to a unit
 /// error).

@@ -930,10 +930,11 @@ fn a_parameter_that_shows_in_one_signal_is_judged_on_that_signal() {
 
 /// Two missing effects in a replayed ParallelHev record (seed 4300): a driveline loss of 12 N m
 /// plus 4 % and the battery resistance (r0 2.5, r1 1.5 mohm, c1 15000 F). A constant loss and a
-/// rolling force look alike, so rolling_f0 tops the ranking, tied with the loss; the
+/// rolling force look alike, so rolling_f0 comes out on top alone, tied with the loss; the
 /// resistance is the second cause, and fitted beside the loss (the tied candidate) the pair
 /// fits better than beside rolling_f0: every interval covers the truth and the vehicle speed
-/// ends at its noise. Beside rolling_f0 it ended at four noise sigmas. By hand (about 6
+/// ends at its noise (beside rolling_f0 it ended at four noise sigmas). So the loss leads the
+/// ranking, rolling_f0 tied with it, and the verdict is "effect". By hand (about 6
 /// minutes in release): `cargo test --release --test diagnose_system -- --ignored`.
 #[test]
 #[ignore]
@@ -984,11 +985,20 @@ fn a_second_cause_is_fitted_beside_the_candidate_tied_with_the_top() {
     })
     .unwrap();
     let d = &out.diagnosis;
-    assert_eq!(d.ranking[0].candidate, "rolling_f0", "{:?}", d.ranking);
+    assert_eq!(
+        d.ranking[0].candidate, "driveline_losses",
+        "{:?}",
+        d.ranking
+    );
+    assert_eq!(d.verdict, "effect");
     assert!(d
         .indistinguishable_from_top
         .iter()
-        .any(|c| c == "driveline_losses"));
+        .any(|c| c == "rolling_f0"));
+    assert!(out
+        .warnings
+        .iter()
+        .any(|w| w.starts_with("driveline_losses is ranked first instead of rolling_f0")));
     let sc = d.second_cause.as_ref().expect("a second cause");
     assert_eq!(
         (sc.candidate.as_str(), sc.with.as_str()),

@@ -767,6 +767,10 @@ pub struct Diagnosis {
 /// the other candidates beside it.
 pub const SECOND_CAUSE_MIN_LEFT: f64 = 2.0;
 
+/// How many of the ranking's next findings lead pairs of their own when the top's pairs leave
+/// more than [`SECOND_CAUSE_MIN_LEFT`] (a lone FMU only; see the second-cause stage).
+pub const WIDER_PAIR_LEADS: usize = 2;
+
 /// A second candidate that, fitted together with the top finding, explains what the top
 /// leaves: a real vehicle can have a missing effect and a mis-set parameter at once, and the
 /// top alone then absorbs part of the other (a driveline loss fraction fitted at 0.099 for 0.04
@@ -924,6 +928,33 @@ fn third_cause_warning(pair: &str, left: &[f64], signals: &[&str]) -> Option<Str
             signals.get(k).copied().unwrap_or("?")
         )
     })
+}
+
+/// The verdict of a ranking: the top's kind when it is a significant, material finding.
+fn verdict_of(fits: &[FitOut]) -> String {
+    match fits.first() {
+        Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
+        _ => "none".to_string(),
+    }
+}
+
+/// The candidates the held-out data cannot tell from the top (Vuong's statistic below
+/// `VUONG_Z`, and findings themselves), each fit's statistic against the top recorded.
+fn tied_with_top(fits: &mut [FitOut], verdict: &str) -> Vec<String> {
+    let mut tied = Vec::new();
+    if let Some((top, rest)) = fits.split_first_mut() {
+        top.detail.vuong_z_vs_top = None;
+        let ratio =
+            top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
+        for f in rest.iter_mut() {
+            let z = vuong_z(&top.heldout, &f.heldout, ratio);
+            f.detail.vuong_z_vs_top = Some(z);
+            if verdict != "none" && f.detail.significant && f.detail.material && z < VUONG_Z {
+                tied.push(f.ranked.candidate.clone());
+            }
+        }
+    }
+    tied
 }
 
 /// The top candidate and `x` as one candidate: the top's parameters start where its own fit
@@ -3796,34 +3827,22 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         ));
         fits[..=i].rotate_right(1);
     }
-    let verdict = match fits.first() {
-        Some(f) if f.detail.significant && f.detail.material => f.ranked.kind.clone(),
-        _ => "none".to_string(),
-    };
+    let mut verdict = verdict_of(&fits);
     // Which of the others the held-out data cannot tell from the top.
-    let mut indistinguishable = Vec::new();
-    if let Some((top, rest)) = fits.split_first_mut() {
-        let ratio =
-            top.detail.heldout_samples as f64 / top.detail.heldout_effective_samples.max(1.0);
-        for f in rest.iter_mut() {
-            let z = vuong_z(&top.heldout, &f.heldout, ratio);
-            f.detail.vuong_z_vs_top = Some(z);
-            if verdict != "none" && f.detail.significant && f.detail.material && z < VUONG_Z {
-                indistinguishable.push(f.ranked.candidate.clone());
-            }
-        }
-    }
+    let mut indistinguishable = tied_with_top(&mut fits, &verdict);
     // Parameters that act only in combination with the top one: the order between them is
     // arbitrary, so the diagnosis names them with it, whatever the verdict.
-    let aliases_of_top: Vec<String> = fits
-        .first()
-        .filter(|t| t.ranked.kind == "parameter")
-        .map(|t| {
-            aliases_of(&aliases, &t.ranked.candidate)
-                .map(str::to_string)
-                .collect()
-        })
-        .unwrap_or_default();
+    let aliases_of_top_of = |fits: &[FitOut]| -> Vec<String> {
+        fits.first()
+            .filter(|t| t.ranked.kind == "parameter")
+            .map(|t| {
+                aliases_of(&aliases, &t.ranked.candidate)
+                    .map(str::to_string)
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let mut aliases_of_top = aliases_of_top_of(&fits);
     if let Some(top) = fits.first().filter(|_| !aliases_of_top.is_empty()) {
         warnings.push(format!(
             "{} moves every compared sample exactly as {} does (their sensitivities agree to \
@@ -4037,6 +4056,99 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         .collect();
                 }
             }
+            // Neither the top nor a candidate tied with it explains the record beside a second
+            // cause: the top may itself stand in for the two causes. A record with a drag area
+            // 21 % high and compliant half-shafts on a highway section put a rolling force on
+            // top (it takes the drag's share of the resistance) and the compliance last; the
+            // top's pairs left the wheel speed at 9.5 noise variances. So a lone FMU's
+            // diagnosis then also fits pairs led by the next findings of the ranking, and a
+            // pair that leaves less than SECOND_CAUSE_MIN_LEFT on every signal, where the top's
+            // best leaves more, is the second cause (and its lead goes to the top below). Not
+            // for a closed loop: each of its fits runs the loop, and its faceted loss leaves
+            // more than the noise for right causes too.
+            let still_left = |h: &[f64]| {
+                worst_signal(&left_by_signal(h, &counts)).map_or(f64::INFINITY, |x| x.1)
+            };
+            let top_left = still_left(second.as_ref().map_or(&top.heldout, |s| &s.1.heldout));
+            if o.system.is_none() && top_left >= SECOND_CAUSE_MIN_LEFT {
+                let used: Vec<&str> = std::iter::once(top.ranked.candidate.as_str())
+                    .chain(indistinguishable.iter().map(String::as_str))
+                    .chain(aliases_of_top.iter().map(String::as_str))
+                    .collect();
+                let leads: Vec<(&FitOut, &CandidateSpec)> = fits[1..]
+                    .iter()
+                    .filter(|f| f.detail.significant && f.detail.material)
+                    .filter(|f| {
+                        let n = f.ranked.candidate.as_str();
+                        !used.contains(&n) && !super::sensor::is_sensor(n)
+                    })
+                    .filter_map(|f| Some((f, cands.iter().find(|c| c.name == f.ranked.candidate)?)))
+                    .take(WIDER_PAIR_LEADS)
+                    .collect();
+                let mut meta: Vec<(&FitOut, &CandidateSpec)> = Vec::new();
+                let mut specs: Vec<CandidateSpec> = Vec::new();
+                for (k_lead, (lf, lc)) in leads.iter().enumerate() {
+                    for f in &fits {
+                        let n = f.ranked.candidate.as_str();
+                        // The top's pairs were fitted above, and a pair of two leads once.
+                        let earlier_lead =
+                            leads[..k_lead].iter().any(|(g, _)| g.ranked.candidate == n);
+                        if n == lc.name
+                            || n == top.ranked.candidate
+                            || earlier_lead
+                            || super::sensor::is_sensor(n)
+                            || !f.ranked.explained_fraction.is_finite()
+                        {
+                            continue;
+                        }
+                        if let Some(c) = cands.iter().find(|c| c.name == n).filter(|c| apart(c, lc))
+                        {
+                            specs.push(pair_spec(lc, &lf.ranked, c));
+                            meta.push((lf, c));
+                        }
+                    }
+                }
+                let wide_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
+                let k = k + specs.len() as f64;
+                let mut best: Option<(SecondCause, FitOut)> = None;
+                for ((lf, c), r) in meta.iter().zip(wide_fits) {
+                    match r {
+                        Ok(f) => keep(&mut best, judge(c, lf, &f, k), f),
+                        Err(e) => {
+                            warnings.push(format!("{} beside {}: {e}", c.name, lf.ranked.candidate))
+                        }
+                    }
+                }
+                let led: Vec<String> = leads
+                    .iter()
+                    .map(|(f, _)| f.ranked.candidate.clone())
+                    .collect();
+                match best {
+                    Some((sc, f)) if still_left(&f.heldout) < SECOND_CAUSE_MIN_LEFT => {
+                        warnings.push(format!(
+                            "{} and the candidates tied with it leave {top_left:.1} noise \
+                             variances per held-out sample on some signal beside every second \
+                             cause tried; fitted as pairs led by the next findings ({}), {} \
+                             and {} leave {:.1}: the pair explains the record, and {} stood in \
+                             for it",
+                            top.ranked.candidate,
+                            led.join(", "),
+                            sc.with,
+                            sc.candidate,
+                            still_left(&f.heldout),
+                            top.ranked.candidate
+                        ));
+                        second = Some((sc, f));
+                    }
+                    _ if !specs.is_empty() => warnings.push(format!(
+                        "pairs led by the next findings ({}) were fitted too, as the top's pairs \
+                         leave {top_left:.1} noise variances per held-out sample; none leaves \
+                         less than {SECOND_CAUSE_MIN_LEFT} on every signal",
+                        led.join(", ")
+                    )),
+                    _ => {}
+                }
+            }
             if let Some((sc, f)) = &second {
                 let names: Vec<&str> = pb.signals.iter().map(|s| s.0.as_str()).collect();
                 warnings.extend(third_cause_warning(
@@ -4059,6 +4171,37 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     }
                 ));
             }
+        }
+    }
+    // The best pair was found beside a candidate the held-out data cannot tell from the top,
+    // not beside the top: alone the two are one explanation, with the second cause that one
+    // explains more than the top does beside any candidate, so it leads the ranking (and its
+    // kind is the verdict). In a record whose drag area was 21 % high and whose half-shafts
+    // were compliant, a rotating inertia 2.5 times nominal topped the ranking, tied with the
+    // compliance, and beside the compliance the drag area was the second cause.
+    if let Some(sc) = second.as_ref().map(|s| s.0.clone()) {
+        let at = fits.iter().position(|f| f.ranked.candidate == sc.with);
+        if let Some(i) = at.filter(|&i| i > 0) {
+            let why = if indistinguishable.contains(&sc.with) {
+                "the held-out data cannot tell the two apart alone, and"
+            } else {
+                "alone it explains less, but"
+            };
+            warnings.push(format!(
+                "{} is ranked first instead of {}: {why} beside {} it explains the record \
+                 better than {} does beside any candidate tried",
+                sc.with, fits[0].ranked.candidate, sc.candidate, fits[0].ranked.candidate
+            ));
+            let tie = indistinguishable.contains(&sc.with);
+            let old_top = fits[0].ranked.candidate.clone();
+            fits[..=i].rotate_right(1);
+            if let Some((sc, _)) = second.as_mut() {
+                // A tie's cause was fitted beside the old top too (its first stage).
+                sc.also_beside = if tie { vec![old_top] } else { vec![] };
+            }
+            verdict = verdict_of(&fits);
+            indistinguishable = tied_with_top(&mut fits, &verdict);
+            aliases_of_top = aliases_of_top_of(&fits);
         }
     }
     let mut runner = Runner::new(&model);
