@@ -4123,8 +4123,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     .iter()
                     .map(|(f, _)| f.ranked.candidate.clone())
                     .collect();
+                let top_best_ssr = second
+                    .as_ref()
+                    .map_or(top.detail.heldout_ssr, |s| s.1.detail.heldout_ssr);
                 match best {
-                    Some((sc, f)) if still_left(&f.heldout) < SECOND_CAUSE_MIN_LEFT => {
+                    Some((sc, f))
+                        if still_left(&f.heldout) < SECOND_CAUSE_MIN_LEFT
+                            && f.detail.heldout_ssr < top_best_ssr =>
+                    {
                         warnings.push(format!(
                             "{} and the candidates tied with it leave {top_left:.1} noise \
                              variances per held-out sample on some signal beside every second \
