@@ -1004,7 +1004,8 @@ fn a_second_cause_is_fitted_beside_the_candidate_tied_with_the_top() {
         (sc.candidate.as_str(), sc.with.as_str()),
         ("battery_resistance", "driveline_losses")
     );
-    assert_eq!(sc.also_beside, ["driveline_losses"]);
+    // Fitted beside the old top too (the first stage), which it now follows.
+    assert_eq!(sc.also_beside, ["rolling_f0"]);
     for (name, truth) in battery.into_iter().chain([
         ("driveline_loss_constant", c0),
         ("driveline_loss_fraction", c1),

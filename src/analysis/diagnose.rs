@@ -4208,6 +4208,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             verdict = verdict_of(&fits);
             indistinguishable = tied_with_top(&mut fits, &verdict);
             aliases_of_top = aliases_of_top_of(&fits);
+            warnings.extend(look_alike_warning(&verdict, &cands, &sc.with));
         }
     }
     let mut runner = Runner::new(&model);
