@@ -120,9 +120,10 @@ enum Command {
     /// Rank the candidate explanations of the model's error (missing effects, mis-set
     /// parameters) with fitted values, intervals and a held-out significance test
     /// (DIR/diagnosis.json, DIR/report.html); a top finding that leaves more than the noise
-    /// is fitted again beside every other candidate (a second cause; a pair that still leaves
-    /// more is warned of: apply it and diagnose again); --apply reruns with the top
-    /// candidate, or with the pair.
+    /// is fitted again beside every other candidate (a second cause; if those pairs leave
+    /// more, a lone FMU's pairs led by the next two findings are tried, and a pair that
+    /// explains the record leads the ranking; a pair that still leaves more is warned of:
+    /// apply it and diagnose again); --apply reruns with the top candidate, or with the pair.
     Diagnose(DiagnoseArgs),
 }
 
