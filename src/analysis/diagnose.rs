@@ -4188,7 +4188,8 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     if let Some(sc) = second.as_ref().map(|s| s.0.clone()) {
         let at = fits.iter().position(|f| f.ranked.candidate == sc.with);
         if let Some(i) = at.filter(|&i| i > 0) {
-            let why = if indistinguishable.contains(&sc.with) {
+            let tie = indistinguishable.contains(&sc.with);
+            let why = if tie {
                 "the held-out data cannot tell the two apart alone, and"
             } else {
                 "alone it explains less, but"
@@ -4198,7 +4199,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                  better than {} does beside any candidate tried",
                 sc.with, fits[0].ranked.candidate, sc.candidate, fits[0].ranked.candidate
             ));
-            let tie = indistinguishable.contains(&sc.with);
             let old_top = fits[0].ranked.candidate.clone();
             fits[..=i].rotate_right(1);
             if let Some((sc, _)) = second.as_mut() {
