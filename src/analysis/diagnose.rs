@@ -930,6 +930,25 @@ fn third_cause_warning(pair: &str, left: &[f64], signals: &[&str]) -> Option<Str
     })
 }
 
+/// The candidates a pair led by `lead` can take beside it, in ranking order: every fitted one
+/// but those named in `skip` and the sensors (a sensor's map is no partner: fitted to what a
+/// cause leaves, it takes up whatever of it is affine in one signal), and only those [`apart`]
+/// from the lead.
+fn pair_partners<'a>(
+    fits: &[FitOut],
+    cands: &'a [CandidateSpec],
+    lead: &CandidateSpec,
+    skip: &[&str],
+) -> Vec<&'a CandidateSpec> {
+    fits.iter()
+        .filter(|f| f.ranked.explained_fraction.is_finite())
+        .map(|f| f.ranked.candidate.as_str())
+        .filter(|n| !skip.contains(n) && !super::sensor::is_sensor(n))
+        .filter_map(|n| cands.iter().find(|c| c.name == n))
+        .filter(|c| apart(c, lead))
+        .collect()
+}
+
 /// The verdict of a ranking: the top's kind when it is a significant, material finding.
 fn verdict_of(fits: &[FitOut]) -> String {
     match fits.first() {
@@ -3943,20 +3962,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             // replayed ParallelHev record that lacked its battery resistance the mass 8 % high
             // was 5th and not significant alone (p = 0.06), and beside a mass 15 % high a
             // half-shaft compliance was 7th.
-            let partners: Vec<&CandidateSpec> = fits[1..]
-                .iter()
-                .filter(|f| f.ranked.explained_fraction.is_finite())
-                .filter(|f| {
-                    // A sensor's map is no partner: fitted to what a cause leaves, it takes
-                    // up whatever of it is affine in one signal.
-                    let n = &f.ranked.candidate;
-                    !aliases_of_top.contains(n)
-                        && !indistinguishable.contains(n)
-                        && !super::sensor::is_sensor(n)
-                })
-                .filter_map(|f| cands.iter().find(|c| c.name == f.ranked.candidate))
-                .filter(|c| apart(c, top_spec))
+            let skip: Vec<&str> = std::iter::once(top.ranked.candidate.as_str())
+                .chain(aliases_of_top.iter().map(String::as_str))
+                .chain(indistinguishable.iter().map(String::as_str))
                 .collect();
+            let partners = pair_partners(&fits, &cands, top_spec, &skip);
             let pairs: Vec<CandidateSpec> = partners
                 .iter()
                 .map(|x| pair_spec(top_spec, &top.ranked, x))
@@ -4088,24 +4098,15 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 let mut meta: Vec<(&FitOut, &CandidateSpec)> = Vec::new();
                 let mut specs: Vec<CandidateSpec> = Vec::new();
                 for (k_lead, (lf, lc)) in leads.iter().enumerate() {
-                    for f in &fits {
-                        let n = f.ranked.candidate.as_str();
-                        // The top's pairs were fitted above, and a pair of two leads once.
-                        let earlier_lead =
-                            leads[..k_lead].iter().any(|(g, _)| g.ranked.candidate == n);
-                        if n == lc.name
-                            || n == top.ranked.candidate
-                            || earlier_lead
-                            || super::sensor::is_sensor(n)
-                            || !f.ranked.explained_fraction.is_finite()
-                        {
-                            continue;
-                        }
-                        if let Some(c) = cands.iter().find(|c| c.name == n).filter(|c| apart(c, lc))
-                        {
-                            specs.push(pair_spec(lc, &lf.ranked, c));
-                            meta.push((lf, c));
-                        }
+                    // The top's pairs were fitted above, and a pair of two leads once.
+                    let skip: Vec<&str> = leads[..=k_lead]
+                        .iter()
+                        .map(|(g, _)| g.ranked.candidate.as_str())
+                        .chain(std::iter::once(top.ranked.candidate.as_str()))
+                        .collect();
+                    for c in pair_partners(&fits, &cands, lc, &skip) {
+                        specs.push(pair_spec(lc, &lf.ranked, c));
+                        meta.push((lf, c));
                     }
                 }
                 let wide_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
@@ -4185,10 +4186,13 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     // kind is the verdict). In a record whose drag area was 21 % high and whose half-shafts
     // were compliant, a rotating inertia 2.5 times nominal topped the ranking, tied with the
     // compliance, and beside the compliance the drag area was the second cause.
-    if let Some(sc) = second.as_ref().map(|s| s.0.clone()) {
-        let at = fits.iter().position(|f| f.ranked.candidate == sc.with);
+    if let Some((with, cause)) = second
+        .as_ref()
+        .map(|s| (s.0.with.clone(), s.0.candidate.clone()))
+    {
+        let at = fits.iter().position(|f| f.ranked.candidate == with);
         if let Some(i) = at.filter(|&i| i > 0) {
-            let tie = indistinguishable.contains(&sc.with);
+            let tie = indistinguishable.contains(&with);
             let why = if tie {
                 "the held-out data cannot tell the two apart alone, and"
             } else {
@@ -4197,7 +4201,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             warnings.push(format!(
                 "{} is ranked first instead of {}: {why} beside {} it explains the record \
                  better than {} does beside any candidate tried",
-                sc.with, fits[0].ranked.candidate, sc.candidate, fits[0].ranked.candidate
+                with, fits[0].ranked.candidate, cause, fits[0].ranked.candidate
             ));
             let old_top = fits[0].ranked.candidate.clone();
             fits[..=i].rotate_right(1);
@@ -4208,7 +4212,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             verdict = verdict_of(&fits);
             indistinguishable = tied_with_top(&mut fits, &verdict);
             aliases_of_top = aliases_of_top_of(&fits);
-            warnings.extend(look_alike_warning(&verdict, &cands, &sc.with));
+            warnings.extend(look_alike_warning(&verdict, &cands, &with));
         }
     }
     let mut runner = Runner::new(&model);
