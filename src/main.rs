@@ -249,6 +249,10 @@ struct DiagnoseArgs {
     /// uneven (a logger's jitter) or slower than the vehicle's controllers needs it.
     #[arg(long, requires = "system", conflicts_with = "replay")]
     step: Option<f64>,
+    /// No progress on stderr (by default a bar per stage on a terminal, a line per stage in a
+    /// log: a diagnosis runs for minutes to an hour).
+    #[arg(long)]
+    quiet: bool,
 }
 
 fn pairs(items: &[String], what: &str) -> Result<Vec<(String, String)>, String> {
@@ -397,6 +401,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         loss: a.loss,
         exclude_stops: a.exclude_stops,
         step: a.step,
+        progress: !a.quiet,
         ..Default::default()
     };
     let out = diagnose(&o)?;

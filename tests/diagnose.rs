@@ -873,3 +873,58 @@ fn a_wheel_speed_gain_is_fitted_with_the_radius_held_and_its_tolerance_in_the_in
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A diagnosis runs for minutes: in a log (stderr not a terminal) the CLI says which stage it
+/// is in as each starts, and how long the whole took; `--quiet` says none of it. The
+/// diagnosis itself (stdout) is the same either way.
+#[test]
+fn the_cli_reports_each_stage_of_a_diagnosis_unless_quiet() {
+    let dir = tmp("progress");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("m.csv");
+    synth(&SynthOptions {
+        fmu: fmu.clone(),
+        section: Some((0.0, 60.0)),
+        seed: 7,
+        out: csv.clone(),
+        params: vec![("mass".into(), "1300".into())],
+        ..Default::default()
+    })
+    .unwrap();
+    let run = |quiet: bool| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hevfmu"));
+        c.args(["diagnose", "--candidates", "mass,drag_area", "--fmu"])
+            .arg(&fmu)
+            .arg("--measurements")
+            .arg(&csv)
+            .arg("--out")
+            .arg(dir.join(if quiet { "quiet" } else { "loud" }));
+        if quiet {
+            c.arg("--quiet");
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{out:?}");
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (loud_out, loud_err) = run(false);
+    for stage in [
+        "hevfmu: diagnose: comparing with the nominal model, at ",
+        "hevfmu: diagnose: sensitivities to the small mismatches (",
+        "hevfmu: diagnose: fitting the null",
+        "hevfmu: diagnose: fitting the candidates (2), at ",
+        "hevfmu: diagnose: done in ",
+    ] {
+        assert!(loud_err.contains(stage), "no '{stage}' in:\n{loud_err}");
+    }
+    let (quiet_out, quiet_err) = run(true);
+    assert!(!quiet_err.contains("hevfmu: diagnose:"), "{quiet_err}");
+    // The same ranking: only the output folder's name differs.
+    assert_eq!(
+        loud_out.replace("loud", "X"),
+        quiet_out.replace("quiet", "X")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -189,6 +189,7 @@ use super::compare::{
     system_options, CompareOptions, ModelSource, Outcome, SimTraces,
 };
 use super::measurements::{self, Measurements};
+use super::progress::Progress;
 use super::stats::{effective_samples, f_sf, lag1_autocorrelation, t_quantile_two_sided};
 use super::windows::{noise_sigma, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
@@ -1010,6 +1011,7 @@ fn fit_all(
     specs: &[CandidateSpec],
     ctx: &FitContext,
     threads: usize,
+    progress: &Progress,
 ) -> Vec<Result<FitOut, String>> {
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -1033,6 +1035,7 @@ fn fit_all(
                     let r = fit_candidate(pb, &mut runner, &specs[i], ctx)
                         .map(|f| (f, runner.runs - before));
                     results.lock().unwrap()[i] = Some(r);
+                    progress.done(&specs[i].name);
                 }
             });
         }
@@ -1112,6 +1115,8 @@ pub struct DiagnoseOptions {
     /// ([`record_step`](super::compare::record_step)). Ignored for a lone FMU, which replays
     /// the record's own times.
     pub step: Option<f64>,
+    /// Progress on stderr: a bar per stage on a terminal, a line per stage in a log.
+    pub progress: bool,
 }
 
 /// Which samples near a standstill the fits and tests leave out.
@@ -1266,6 +1271,7 @@ impl Default for DiagnoseOptions {
             loss: LossChoice::Auto,
             exclude_stops: StopExclusion::Auto,
             step: None,
+            progress: false,
         }
     }
 }
@@ -3440,6 +3446,7 @@ fn acting_windows(t: &[f64], pb: &Problem, sim0: &SimTraces, sim1: &SimTraces) -
 /// Run the diagnosis (and `--apply`).
 pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let mut warnings = Vec::new();
+    let progress = Progress::new(o.progress, "diagnose");
     if let Some(h) = o.step {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!(
@@ -3482,6 +3489,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         road_load: None,
         ignore_unit_slips: o.ignore_unit_slips,
     };
+    progress.stage("comparing with the nominal model", 0);
     let baseline = compare(&copts)?;
     // Physics fitted to a column in km/h (or with the other sign) would be a confident
     // answer to the wrong question.
@@ -3684,8 +3692,13 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     // over the tolerance (one simulation each), for the mismatch coordinates of every fit.
     let mut sens = Vec::new();
     let mut nuisance_params = Vec::new();
+    if o.mismatches {
+        progress.stage("sensitivities to the small mismatches", nuisance.len());
+    }
     for n in nuisance.iter().filter(|_| o.mismatches) {
-        match mismatch_sensitivity(&pb, &mut first, &o.sets, n, 0.0, &pb.lag0, &r0) {
+        let r = mismatch_sensitivity(&pb, &mut first, &o.sets, n, 0.0, &pb.lag0, &r0);
+        progress.done(&n.name);
+        match r {
             Ok(sj) => {
                 sens.push(sj);
                 nuisance_params.push(n.clone());
@@ -3717,6 +3730,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         sim0: &sim0,
         null_residual: None,
     };
+    progress.stage("fitting the null (mismatches and sensor lags)", 0);
     let (null, start, null_residual) = match fit_candidate(&pb, &mut first, &null_spec, &ctx0) {
         Ok(f) => {
             let d = &f.detail;
@@ -3749,9 +3763,10 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     drop(first);
     let k = cands.len().max(1) as f64;
     let mut fits: Vec<FitOut> = Vec::new();
+    progress.stage("fitting the candidates", cands.len());
     for (c, r) in cands
         .iter()
-        .zip(fit_all(&pb, &model, &cands, &ctx, o.threads))
+        .zip(fit_all(&pb, &model, &cands, &ctx, o.threads, &progress))
     {
         match r {
             Ok(f) => fits.push(f),
@@ -3971,7 +3986,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 .iter()
                 .map(|x| pair_spec(top_spec, &top.ranked, x))
                 .collect();
-            let pair_fits = fit_all(&pb, &model, &pairs, &ctx, o.threads);
+            progress.stage(
+                &format!("second causes beside {}", top.ranked.candidate),
+                pairs.len(),
+            );
+            let pair_fits = fit_all(&pb, &model, &pairs, &ctx, o.threads, &progress);
             let tried: Vec<String> = partners.iter().map(|c| c.name.clone()).collect();
             let k = tried.len().max(1) as f64;
             // A pair against its first member alone: a second cause when it passes the
@@ -4050,7 +4069,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                     .iter()
                     .map(|(f, c)| pair_spec(c, &f.ranked, x))
                     .collect();
-                let tie_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
+                progress.stage(
+                    &format!("second causes beside the ties of {}", top.ranked.candidate),
+                    specs.len(),
+                );
+                let tie_fits = fit_all(&pb, &model, &specs, &ctx, o.threads, &progress);
                 let k = k + specs.len() as f64;
                 for ((first, _), r) in firsts.iter().zip(tie_fits) {
                     match r {
@@ -4109,7 +4132,8 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         meta.push((lf, c));
                     }
                 }
-                let wide_fits = fit_all(&pb, &model, &specs, &ctx, o.threads);
+                progress.stage("pairs led by the next findings", specs.len());
+                let wide_fits = fit_all(&pb, &model, &specs, &ctx, o.threads, &progress);
                 let k = k + specs.len() as f64;
                 let mut best: Option<(SecondCause, FitOut)> = None;
                 for ((lf, c), r) in meta.iter().zip(wide_fits) {
@@ -4237,6 +4261,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                         top.ranked.candidate
                     ));
                 }
+                progress.stage(&format!("applying {}", top.ranked.candidate), 0);
                 let refined = refine_mismatches(&pb, &mut runner, &mask, &nuisance, top);
                 let top_sets = refined.as_ref().map_or(&top.sets, |r| &r.sets);
                 let mut sets = o.sets.clone();
@@ -4259,6 +4284,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             }
         }
     }
+    progress.finish();
     Ok(DiagnoseOutcome {
         diagnosis,
         details: fits.into_iter().map(|f| f.detail).collect(),

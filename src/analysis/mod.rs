@@ -6,6 +6,7 @@ pub mod diagnose;
 pub mod lone;
 pub mod measurements;
 pub mod metrics;
+pub mod progress;
 pub mod sensor;
 pub mod stats;
 pub mod sweep;
