@@ -444,6 +444,12 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
             d.ranking[0].candidate
         );
     }
+    if !d.not_acting.is_empty() {
+        println!(
+            "not ranked (they move no fitted signal of this record): {}",
+            d.not_acting.join(", ")
+        );
+    }
     if let Some(sc) = &d.second_cause {
         println!("{}", hevfmu::analysis::diagnose::describe_second_cause(sc));
     }

@@ -928,3 +928,47 @@ fn the_cli_reports_each_stage_of_a_diagnosis_unless_quiet() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// On a level road without a grade table the grade scale moves nothing, and the VehicleBody's
+/// driveline inertia acts only through a wheel degree of freedom (tyre slip, a compliant
+/// shaft): fitted, each used to come back with the null's figures under its own name and an
+/// interval spanning its range. Now they are named as not acting and left out of the ranking,
+/// while every candidate that acts is ranked as before.
+#[test]
+fn candidates_that_move_no_fitted_signal_are_named_and_not_ranked() {
+    let dir = tmp("not-acting");
+    let fmu = vehicle_body_fmu(&dir);
+    let csv = dir.join("m.csv");
+    synth(&SynthOptions {
+        fmu: fmu.clone(),
+        section: Some((0.0, 60.0)),
+        seed: 8,
+        out: csv.clone(),
+        params: vec![("mass".into(), "1300".into())],
+        ..Default::default()
+    })
+    .unwrap();
+    let out = diagnose(&DiagnoseOptions {
+        fmu: fmu.clone(),
+        measurements: csv,
+        candidates: vec![
+            "mass".into(),
+            "road_grade".into(),
+            "driveline_inertia".into(),
+            "drag_area".into(),
+        ],
+        ..Default::default()
+    })
+    .unwrap();
+    let d = &out.diagnosis;
+    assert_eq!(d.not_acting, ["road_grade", "driveline_inertia"], "{d:?}");
+    let ranked: Vec<&str> = d.ranking.iter().map(|r| r.candidate.as_str()).collect();
+    assert_eq!(ranked, ["mass", "drag_area"]);
+    assert_eq!(d.verdict, "parameter");
+    assert!(
+        warned(&out, "road_grade, driveline_inertia move no fitted signal"),
+        "{:?}",
+        out.warnings
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

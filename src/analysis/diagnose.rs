@@ -759,6 +759,10 @@ pub struct Diagnosis {
     /// then applies both.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub second_cause: Option<SecondCause>,
+    /// Candidates that move no fitted signal of the record (see [`acts_on_record`]): not
+    /// fitted, not ranked.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_acting: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub apply: Option<Applied>,
 }
@@ -1003,6 +1007,44 @@ fn pair_spec(top: &CandidateSpec, fitted: &Ranked, x: &CandidateSpec) -> Candida
     }
 }
 
+/// `work(runner, i)` for every `i < n` on `threads` workers (0: one per core), each with its
+/// own instances; the results in index order. `name(i)` is what the progress shows as done.
+fn on_workers<T: Send>(
+    model: &Model,
+    n: usize,
+    threads: usize,
+    progress: &Progress,
+    name: impl Fn(usize) -> String + Sync,
+    work: impl Fn(&mut Runner, usize) -> T + Sync,
+) -> Vec<Option<T>> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+    .min(n)
+    .max(1);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<T>>> = Mutex::new((0..n).map(|_| None).collect());
+    std::thread::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|| {
+                let mut runner = Runner::new(model);
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= n {
+                        break;
+                    }
+                    let r = work(&mut runner, i);
+                    results.lock().unwrap()[i] = Some(r);
+                    progress.done(&name(i));
+                }
+            });
+        }
+    });
+    results.into_inner().unwrap()
+}
+
 /// Fits every spec on `threads` workers (0: one per core), each with its own instances; the
 /// results in the specs' order, each with the simulations it ran.
 fn fit_all(
@@ -1013,36 +1055,18 @@ fn fit_all(
     threads: usize,
     progress: &Progress,
 ) -> Vec<Result<FitOut, String>> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    }
-    .min(specs.len())
-    .max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<FitSlot>> = Mutex::new((0..specs.len()).map(|_| None).collect());
-    std::thread::scope(|sc| {
-        for _ in 0..threads {
-            sc.spawn(|| {
-                let mut runner = Runner::new(model);
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if i >= specs.len() {
-                        break;
-                    }
-                    let before = runner.runs;
-                    let r = fit_candidate(pb, &mut runner, &specs[i], ctx)
-                        .map(|f| (f, runner.runs - before));
-                    results.lock().unwrap()[i] = Some(r);
-                    progress.done(&specs[i].name);
-                }
-            });
-        }
-    });
+    let results = on_workers(
+        model,
+        specs.len(),
+        threads,
+        progress,
+        |i| specs[i].name.clone(),
+        |runner, i| {
+            let before = runner.runs;
+            fit_candidate(pb, runner, &specs[i], ctx).map(|f| (f, runner.runs - before))
+        },
+    );
     results
-        .into_inner()
-        .unwrap()
         .into_iter()
         .map(|r| match r {
             Some(Ok((mut f, runs))) => {
@@ -1053,6 +1077,63 @@ fn fit_all(
             None => Err("not fitted".into()),
         })
         .collect()
+}
+
+/// A fitted signal that moves by less than this many of its noise sigmas on every sample does
+/// not move: what is left is rounding in the last bits.
+const NOT_ACTING_SIGMA: f64 = 1e-6;
+
+/// The probes of whether a candidate acts on the record: switched on as declared, and with
+/// every parameter at the low and at the high end of its range.
+fn probe_points(c: &CandidateSpec) -> Vec<Vec<f64>> {
+    let nominal: Vec<f64> = c.params.iter().map(|p| p.nominal).collect();
+    let low: Vec<f64> = c.params.iter().map(|p| p.lo).collect();
+    let high: Vec<f64> = c.params.iter().map(|p| p.hi).collect();
+    let mut points = vec![low, high];
+    if !c.switch.is_empty() {
+        points.insert(0, nominal);
+    }
+    points.retain(|x| x.iter().all(|v| v.is_finite()));
+    points
+}
+
+/// Whether `c` moves no fitted signal of the record anywhere it was probed (see
+/// [`probe_points`]): a battery's capacity in a record of a car without one, a grade scale
+/// without a grade table, an effect whose signals are not logged and that moves none of the
+/// others. Such a candidate cannot be tested: fitted, it returned the null's figures with an
+/// interval spanning its whole range, and the null's mismatch fit as its "windows". A probe
+/// that fails to run counts as acting (the fit will say why).
+fn acts_on_record(
+    pb: &Problem,
+    runner: &mut Runner,
+    c: &CandidateSpec,
+    reference: &[Vec<f64>],
+) -> bool {
+    if super::sensor::is_sensor(&c.name) {
+        return true;
+    }
+    let points = probe_points(c);
+    if points.is_empty() {
+        return true;
+    }
+    points.iter().any(|x| {
+        let Ok(sim) = runner.run(pb.m, &sets_for(&pb.base, c, x)) else {
+            return true;
+        };
+        pb.sampled(&sim)
+            .iter()
+            .zip(reference)
+            .zip(&pb.signals)
+            .any(|((a, b), (_, _, sigma))| {
+                a.iter()
+                    .zip(b)
+                    .any(|(x, y)| match (x.is_nan(), y.is_nan()) {
+                        (true, true) => false,
+                        (false, false) => (x - y).abs() > NOT_ACTING_SIGMA * sigma,
+                        _ => true,
+                    })
+            })
+    })
 }
 
 /// Everything diagnose computed.
@@ -2015,8 +2096,6 @@ fn sets_for(base: &[(String, String)], c: &CandidateSpec, x: &[f64]) -> Vec<(Str
 type Eval = Option<(DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
 /// A point of a fit (its coordinates) with its evaluation.
 type Point = Option<(Vec<f64>, DVector<f64>, Vec<Vec<f64>>, Rc<SimTraces>)>;
-/// A candidate's fit and the number of simulations it took.
-type FitSlot = Option<Result<(FitOut, usize), String>>;
 
 /// Where a local search stands: the point, its evaluation and the damping.
 #[derive(Clone)]
@@ -3762,6 +3841,38 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     drop(first);
     let k = cands.len().max(1) as f64;
+    // A candidate that moves no fitted signal is not fitted: no test can find it, and its fit
+    // would show the null's figures under its name. It still counts in k (the thresholds stay
+    // those of every candidate considered).
+    progress.stage("probing which candidates act on the record", cands.len());
+    let reference = pb.sampled(&sim0);
+    let acting = on_workers(
+        &model,
+        cands.len(),
+        o.threads,
+        &progress,
+        |i| cands[i].name.clone(),
+        |runner, i| acts_on_record(&pb, runner, &cands[i], &reference),
+    );
+    let mut not_acting = Vec::new();
+    let mut kept = Vec::new();
+    for (c, acts) in cands.into_iter().zip(acting) {
+        if acts.unwrap_or(true) {
+            kept.push(c);
+        } else {
+            not_acting.push(c.name);
+        }
+    }
+    cands = kept;
+    if !not_acting.is_empty() {
+        warnings.push(format!(
+            "{} move no fitted signal of this record, switched on or anywhere in their ranges \
+             (by less than {NOT_ACTING_SIGMA:e} noise sigmas on every sample), and are left out \
+             of the ranking (`not_acting` in diagnosis.json): a record that logs the signals \
+             they act on, or the operating points where they act, can test them",
+            not_acting.join(", ")
+        ));
+    }
     let mut fits: Vec<FitOut> = Vec::new();
     progress.stage("fitting the candidates", cands.len());
     for (c, r) in cands
@@ -4246,6 +4357,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         indistinguishable_from_top: indistinguishable,
         aliases_of_top,
         second_cause: second.as_ref().map(|s| s.0.clone()),
+        not_acting,
         apply: None,
     };
     let mut after = None;

@@ -243,6 +243,18 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
          A finding needs p &lt; 0.01 / candidates, explained &ge; 50 % and a removed RMS of at \
          least one noise &sigma;.</p>",
     );
+    if !r.not_acting.is_empty() {
+        let _ = write!(
+            h,
+            "<p class=\"note\">Not ranked: {} move no fitted signal of this record, switched on \
+             or anywhere in their ranges, so no test can find them here.</p>",
+            r.not_acting
+                .iter()
+                .map(|n| format!("<b>{}</b>", escape(n)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if let Some(top) = r.ranking.first() {
         // Aliases have their own warning above: no record of these signals separates them.
         let tied: Vec<&String> = r
