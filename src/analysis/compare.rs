@@ -240,11 +240,15 @@ fn checks_before_run(
     m: &Measurements,
     units: &HashMap<String, String>,
     ignore_slips: bool,
-) -> Result<Vec<String>, String> {
+) -> Result<(Vec<String>, Option<String>), String> {
     declared_units_agree(m, units)?;
-    let slips = time_unit_slips(m, units);
+    let (slips, seconds_confirmed) = time_unit_evidence(m, units);
+    // No pair to decide: a warning, not a refusal (a coarse log is possible).
+    let coarse = (slips.is_empty() && !seconds_confirmed)
+        .then(|| coarse_time_base_warning(m))
+        .flatten();
     if slips.is_empty() || ignore_slips {
-        Ok(slips)
+        Ok((slips, coarse))
     } else {
         Err(slips.join("; "))
     }
@@ -284,6 +288,43 @@ fn derivative_slope(t: &[f64], x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
 /// speed's slope is a thousandth of the logged acceleration. Nothing when any such pair agrees
 /// with seconds, or none is correlated enough to tell (|r| < 0.7).
 pub fn time_unit_slips(m: &Measurements, units: &HashMap<String, String>) -> Vec<String> {
+    time_unit_evidence(m, units).0
+}
+
+/// A record's samples this far apart (median, s) are coarser than any vehicle log's: see
+/// [`coarse_time_base_warning`].
+pub const COARSE_SAMPLE_INTERVAL_S: f64 = 5.0;
+
+/// Without a pair of a signal and its rate to decide the time's unit: a median sample
+/// interval of [`COARSE_SAMPLE_INTERVAL_S`] or more is what a time in ms makes of a log at 5 ms
+/// or slower (a 10 Hz log reads 100 s apart), and no vehicle's dynamics are logged that coarse.
+pub fn coarse_time_base_warning(m: &Measurements) -> Option<String> {
+    let mut dt: Vec<f64> = m
+        .time
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if dt.len() < 2 {
+        return None;
+    }
+    dt.sort_by(f64::total_cmp);
+    let median = dt[dt.len() / 2];
+    (median >= COARSE_SAMPLE_INTERVAL_S).then(|| {
+        format!(
+            "{}: the samples are {} s apart (median), coarser than any vehicle's dynamics: if \
+             the time column is in ms, they are {} ms apart and the run spans 1000 times the \
+             record's real length (no logged signal and its rate of change, such as a speed \
+             and an acceleration, are there to tell); convert the time to s",
+            m.file,
+            four_digits(median),
+            four_digits(median)
+        )
+    })
+}
+
+/// The slips [`time_unit_slips`] reports, and whether a pair confirmed the time in s.
+fn time_unit_evidence(m: &Measurements, units: &HashMap<String, String>) -> (Vec<String>, bool) {
     let cols: Vec<&Column> = m
         .columns
         .iter()
@@ -300,7 +341,7 @@ pub fn time_unit_slips(m: &Measurements, units: &HashMap<String, String>) -> Vec
                 continue;
             }
             if (slope - 1.0).abs() < 0.2 {
-                return vec![];
+                return (vec![], true);
             }
             // Against a time logged in a unit of `f` seconds, the rate reads `f` times the
             // logged derivative (in ms: 0.001).
@@ -327,7 +368,7 @@ pub fn time_unit_slips(m: &Measurements, units: &HashMap<String, String>) -> Vec
         }
     }
     slips.truncate(1);
-    slips
+    (slips, false)
 }
 
 /// `x` to four significant digits, in exponent form when small or large.
@@ -1166,7 +1207,9 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 md.var(n)?.start.as_ref()?.parse().ok()
             };
             let rl = o.road_load.or_else(|| road_load_from(&param));
-            time_slips = checks_before_run(&m, &units, o.ignore_unit_slips)?;
+            let (slips, coarse) = checks_before_run(&m, &units, o.ignore_unit_slips)?;
+            time_slips = slips;
+            warnings.extend(coarse);
             let sim = simulate_fmu(&mut lf.fmu, &m, &model_sets, o.step, o.progress)?;
             input_slips = input_unit_slips(&mut lf.fmu, &m, &model_sets, o.step, &sim);
             (m, sim, units, rl, md.model_name.clone(), "fmu")
@@ -1231,7 +1274,9 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 }
             }
             let name = decl.name.clone();
-            time_slips = checks_before_run(&m, &units, o.ignore_unit_slips)?;
+            let (slips, coarse) = checks_before_run(&m, &units, o.ignore_unit_slips)?;
+            time_slips = slips;
+            warnings.extend(coarse);
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
             }
@@ -1465,6 +1510,14 @@ mod tests {
         assert!(w.len() == 1 && w[0].contains("'distance'"), "{w:?}");
         m.columns.remove(0);
         assert!(time_unit_slips(&m, &units).is_empty());
+        // Without the pair the interval alone says it: 100 s apart is a 10 Hz log in ms.
+        let w = coarse_time_base_warning(&m).expect("a coarse time base is named");
+        assert!(
+            w.contains("the samples are 100.0 s apart (median)") && w.contains("100.0 ms apart"),
+            "{w}"
+        );
+        let (m, _) = logged(1.0, 0.1);
+        assert_eq!(coarse_time_base_warning(&m), None);
         // Units the models use for rates.
         assert_eq!(per_second("m/s"), "m/s2");
         assert_eq!(per_second("m/s2"), "m/s3");
