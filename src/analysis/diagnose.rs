@@ -1097,10 +1097,10 @@ fn probe_points(c: &CandidateSpec) -> Vec<Vec<f64>> {
     points
 }
 
-/// Whether `c` moves no fitted signal of the record anywhere it was probed (see
-/// [`probe_points`]): a battery's capacity in a record of a car without one, a grade scale
-/// without a grade table, an effect whose signals are not logged and that moves none of the
-/// others. Such a candidate cannot be tested: fitted, it returned the null's figures with an
+/// Whether `c` moves some fitted signal of the record at one of its probes (see
+/// [`probe_points`]). Not so: a battery's capacity in a record of a car without one, a grade
+/// scale without a grade table, an effect whose signals are not logged and that moves none of
+/// the others. Such a candidate cannot be tested: fitted, it returned the null's figures with an
 /// interval spanning its whole range, and the null's mismatch fit as its "windows". A probe
 /// that fails to run counts as acting (the fit will say why).
 fn acts_on_record(
