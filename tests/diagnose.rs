@@ -874,23 +874,30 @@ fn a_wheel_speed_gain_is_fitted_with_the_radius_held_and_its_tolerance_in_the_in
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A diagnosis runs for minutes: in a log (stderr not a terminal) the CLI says which stage it
-/// is in as each starts, and how long the whole took; `--quiet` says none of it. The
-/// diagnosis itself (stdout) is the same either way.
-#[test]
-fn the_cli_reports_each_stage_of_a_diagnosis_unless_quiet() {
-    let dir = tmp("progress");
+/// A 60 s UDDS record of a VehicleBody 1300 kg heavy (nominal 1130): its folder, the FMU
+/// and the CSV.
+fn heavy_car_record(tag: &str, seed: u64) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = tmp(tag);
     let fmu = vehicle_body_fmu(&dir);
     let csv = dir.join("m.csv");
     synth(&SynthOptions {
         fmu: fmu.clone(),
         section: Some((0.0, 60.0)),
-        seed: 7,
+        seed,
         out: csv.clone(),
         params: vec![("mass".into(), "1300".into())],
         ..Default::default()
     })
     .unwrap();
+    (dir, fmu, csv)
+}
+
+/// A diagnosis runs for minutes: in a log (stderr not a terminal) the CLI says which stage it
+/// is in as each starts, and how long the whole took; `--quiet` says none of it. The
+/// diagnosis itself (stdout) is the same either way.
+#[test]
+fn the_cli_reports_each_stage_of_a_diagnosis_unless_quiet() {
+    let (dir, fmu, csv) = heavy_car_record("progress", 7);
     let run = |quiet: bool| {
         let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hevfmu"));
         c.args(["diagnose", "--candidates", "mass,drag_area", "--fmu"])
@@ -936,18 +943,7 @@ fn the_cli_reports_each_stage_of_a_diagnosis_unless_quiet() {
 /// while every candidate that acts is ranked as before.
 #[test]
 fn candidates_that_move_no_fitted_signal_are_named_and_not_ranked() {
-    let dir = tmp("not-acting");
-    let fmu = vehicle_body_fmu(&dir);
-    let csv = dir.join("m.csv");
-    synth(&SynthOptions {
-        fmu: fmu.clone(),
-        section: Some((0.0, 60.0)),
-        seed: 8,
-        out: csv.clone(),
-        params: vec![("mass".into(), "1300".into())],
-        ..Default::default()
-    })
-    .unwrap();
+    let (dir, fmu, csv) = heavy_car_record("not-acting", 8);
     let out = diagnose(&DiagnoseOptions {
         fmu: fmu.clone(),
         measurements: csv,

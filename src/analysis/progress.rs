@@ -42,16 +42,6 @@ impl Progress {
         }
     }
 
-    /// Reports nothing (library callers, the sweeps, the tests).
-    pub fn off() -> Progress {
-        Progress {
-            bar: None,
-            log: false,
-            command: "",
-            t0: Instant::now(),
-        }
-    }
-
     /// A new stage of `steps` items (0: one item of unknown length).
     pub fn stage(&self, what: &str, steps: usize) {
         if let Some(b) = &self.bar {
@@ -135,7 +125,7 @@ mod tests {
 
     #[test]
     fn an_off_progress_reports_nothing_and_takes_every_call() {
-        let p = Progress::off();
+        let p = Progress::new(false, "diagnose");
         assert!(p.bar.is_none() && !p.log);
         p.stage("fits", 3);
         p.done("a");
