@@ -2,16 +2,62 @@
 //! simulations per candidate), so its user needs to see that it moves and how far it has got:
 //! on a terminal a bar per stage (its candidates fitted, the one that finished last, elapsed
 //! time and an estimate of what is left), in a log (stderr not a terminal) one line as each
-//! stage starts, so that a CI log shows where a slow run spends its time.
+//! stage starts, so that a CI log shows where a slow run spends its time, and within a long
+//! stage a line on the items done at most every [`LOG_INTERVAL`] (a closed loop's candidates
+//! take half an hour to fit, and a log silent that long looks hung).
 
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// The shortest time between two lines of items done in a log.
+pub const LOG_INTERVAL: Duration = Duration::from_secs(30);
+
+/// What a log's lines need to know of the current stage.
+#[derive(Debug, Default)]
+struct LogStage {
+    what: String,
+    steps: usize,
+    done: usize,
+    /// When the last line was written (from the start).
+    last_line: Duration,
+}
+
+impl LogStage {
+    fn start(&mut self, what: &str, steps: usize, now: Duration) {
+        *self = LogStage {
+            what: what.to_string(),
+            steps,
+            done: 0,
+            last_line: now,
+        };
+    }
+
+    /// One item done at `now`: the line to write, if [`LOG_INTERVAL`] has passed since the
+    /// last one and items are left (the stage's next line or the end says the rest).
+    fn done(&mut self, name: &str, now: Duration) -> Option<String> {
+        self.done += 1;
+        if self.done >= self.steps || now < self.last_line + LOG_INTERVAL {
+            return None;
+        }
+        self.last_line = now;
+        Some(format!(
+            "{}: {}/{} done (last {name}), at {}",
+            self.what,
+            self.done,
+            self.steps,
+            elapsed(now)
+        ))
+    }
+}
 
 pub struct Progress {
     /// The bar, on a terminal.
     bar: Option<indicatif::ProgressBar>,
     /// Lines per stage, when stderr is not a terminal.
     log: bool,
+    /// The stage the log's lines are about (the fits report from worker threads).
+    log_stage: Mutex<LogStage>,
     /// The command's name in the lines ("diagnose").
     command: &'static str,
     t0: Instant,
@@ -37,6 +83,7 @@ impl Progress {
         Progress {
             bar,
             log: on && !terminal,
+            log_stage: Mutex::new(LogStage::default()),
             command,
             t0: Instant::now(),
         }
@@ -53,6 +100,9 @@ impl Progress {
             b.set_prefix(what.to_string());
         }
         if self.log {
+            if let Ok(mut l) = self.log_stage.lock() {
+                l.start(what, steps, self.t0.elapsed());
+            }
             let count = if steps > 1 {
                 format!(" ({steps})")
             } else {
@@ -71,6 +121,15 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.set_message(name.to_string());
             b.inc(1);
+        }
+        if self.log {
+            let line = match self.log_stage.lock() {
+                Ok(mut l) => l.done(name, self.t0.elapsed()),
+                Err(_) => None,
+            };
+            if let Some(line) = line {
+                eprintln!("hevfmu: {}: {line}", self.command);
+            }
         }
     }
 
@@ -121,6 +180,25 @@ mod tests {
         assert_eq!(elapsed(Duration::from_secs(42)), "42 s");
         assert_eq!(elapsed(Duration::from_secs(185)), "3 min 05 s");
         assert_eq!(elapsed(Duration::from_secs(3725)), "1 h 02 min");
+    }
+
+    #[test]
+    fn a_log_reports_items_done_at_most_every_interval_and_never_the_last() {
+        let mut l = LogStage::default();
+        let at = Duration::from_secs;
+        l.start("fitting the candidates", 4, at(10));
+        // Ten seconds in: too soon after the stage's own line.
+        assert_eq!(l.done("a", at(20)), None);
+        assert_eq!(
+            l.done("b", at(41)).as_deref(),
+            Some("fitting the candidates: 2/4 done (last b), at 41 s")
+        );
+        assert_eq!(l.done("c", at(60)), None, "20 s after the last line");
+        // The last item: the next stage's line (or the end) follows at once.
+        assert_eq!(l.done("d", at(200)), None);
+        l.start("pairs", 3, at(200));
+        assert_eq!(l.done("x", at(229)), None);
+        assert!(l.done("y", at(231)).unwrap().starts_with("pairs: 2/3"));
     }
 
     #[test]
