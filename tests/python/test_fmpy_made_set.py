@@ -1,0 +1,77 @@
+"""A measurement set that no code of this project made: fmpy simulates the VehicleBody FMU with
+an effect switched on through its parameters, numpy adds the sensor noise and Python writes the
+CSV. `hevfmu diagnose` must find the effect and its values on it as it does on `synth`'s sets
+(which share the project's sensor model, driver and CSV writer with the diagnosis, and so could
+hide a mistake both make)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+from fmpy import simulate_fmu
+
+from fmu_tools import DIST, REPO, target_dir
+
+EXE = target_dir() / "release" / "hevfmu"
+FMU = DIST / "VehicleBody.fmu"
+
+# Open-loop wheel torques (time s, drive N m, brake N m), linear between the knots: launches,
+# cruising, coasting, engine braking (negative drive, where a loss adds drag rather than taking
+# drive away) and braking to rest.
+KNOTS = [
+    (0, 0, 0), (3, 0, 0), (6, 450, 0), (20, 450, 0), (24, 160, 0), (60, 160, 0), (62, 0, 0),
+    (80, 0, 0), (82, 0, 500), (95, 0, 500), (100, 0, 0), (104, 600, 0), (115, 600, 0),
+    (118, 250, 0), (160, 250, 0), (163, -80, 0), (185, -80, 0), (187, 0, 900), (200, 0, 900),
+]
+STOP_S = 200.0
+TRUTH = {"driveline_loss_constant": 14.0, "driveline_loss_fraction": 0.07}
+SIGMA = {"speed": 0.02, "acceleration": 0.03, "distance": 0.05, "wheel_speed": 0.05}
+
+
+def make_set(path):
+    t = np.arange(0.0, STOP_S + 1e-9, 0.1)
+    kt = np.array([k[0] for k in KNOTS], float)
+    drive = np.interp(t, kt, [k[1] for k in KNOTS])
+    brake = np.interp(t, kt, [k[2] for k in KNOTS])
+    inputs = np.zeros(len(t), dtype=[("time", float), ("drive_torque", float), ("brake_torque", float)])
+    inputs["time"], inputs["drive_torque"], inputs["brake_torque"] = t, drive, brake
+    res = simulate_fmu(
+        str(FMU), stop_time=STOP_S, output_interval=0.1, input=inputs,
+        start_values={"effect_driveline_losses": True, **TRUTH},
+        output=list(SIGMA),
+    )
+    rng = np.random.default_rng(11)
+    cols = {"time": res["time"], "drive_torque": np.interp(res["time"], t, drive),
+            "brake_torque": np.interp(res["time"], t, brake)}
+    for name, sigma in SIGMA.items():
+        cols[name] = res[name] + rng.normal(0.0, sigma, len(res))
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for i in range(len(res)):
+            f.write(",".join(repr(float(c[i])) for c in cols.values()) + "\n")
+
+
+def test_an_effect_hidden_by_fmpy_is_found_with_its_values(tmp_path):
+    m = tmp_path / "fmpy_made.csv"
+    make_set(m)
+    out = tmp_path / "D"
+    proc = subprocess.run(
+        [str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(out), "--apply"],
+        cwd=REPO, capture_output=True, text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads((out / "diagnosis.json").read_text())
+    assert d["verdict"] == "effect", proc.stdout
+    top = d["ranking"][0]
+    assert top["candidate"] == "driveline_losses", proc.stdout
+    for name, truth in TRUTH.items():
+        p = top["parameters"][name]
+        assert p["ci_low"] <= truth <= p["ci_high"], (name, p, truth)
+    # --apply: every signal's error falls to within 1.5 times the noise the set was given.
+    applied = d["apply"]
+    assert applied["candidate"] == "driveline_losses"
+    for s in applied["signals"]:
+        assert s["rmse_after"] < 1.5 * SIGMA[s["signal"]], s
+        assert s["reduction_percent"] > 70.0, s
