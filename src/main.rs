@@ -602,13 +602,21 @@ fn compare(a: CompareArgs) -> Result<(), String> {
             || "-".to_string(),
             |c| format!("{:.4}x{:+.3}: {:.4}", c.gain, c.offset, c.rms_after),
         );
+        // A measured signal without range (a force that stays zero) has no NRMSE or R2.
+        let nrmse = m
+            .nrmse
+            .filter(|x| x.is_finite())
+            .map_or_else(|| "-".to_string(), |x| format!("{:.2}%", 100.0 * x));
+        let r2 =
+            m.r2.filter(|x| x.is_finite())
+                .map_or_else(|| "-".to_string(), |x| format!("{x:.4}"));
         println!(
-            "{:<32} {:>10.4} {:>7.2}% {:>10.4} {:>8.4} {:>7} {:>20}",
+            "{:<32} {:>10.4} {:>8} {:>10.4} {:>8} {:>7} {:>20}",
             s.name,
             m.rmse,
-            100.0 * m.nrmse.unwrap_or(f64::NAN),
+            nrmse,
             m.bias,
-            m.r2.unwrap_or(f64::NAN),
+            r2,
             s.windows.len(),
             map
         );

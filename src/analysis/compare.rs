@@ -955,6 +955,62 @@ fn input_gap_warnings(m: &Measurements) -> Vec<String> {
 /// an input to its range, so the run sees the range's end where the record says more, and the
 /// error that follows is the record's, not the model's. A factor that would bring the column
 /// inside (degrees for rad, per cent for a fraction) is named.
+/// The FMU's inputs that no column of the record drives: the run holds them at their start
+/// values. A record with none of them drives nothing, and is most likely a simulation result
+/// written without its inputs (fmpy's `simulate_fmu` returns the outputs only).
+fn missing_input_warnings(m: &Measurements, md: &ModelDescription) -> Vec<String> {
+    let inputs: Vec<&crate::runner::fmu::VarDesc> = md
+        .variables
+        .iter()
+        .filter(|v| v.causality == "input" && v.ty != VarType::String)
+        .collect();
+    let absent: Vec<&&crate::runner::fmu::VarDesc> = inputs
+        .iter()
+        .filter(|v| m.column(&v.name).is_none())
+        .collect();
+    // A road grade held at zero is the level road most records are taken on: named only when
+    // nothing at all drives the model.
+    let missing: Vec<String> = absent
+        .iter()
+        .filter(|v| absent.len() == inputs.len() || !v.name.contains("grade"))
+        .map(|v| {
+            let start = v.start.as_deref().unwrap_or("0");
+            let unit = v
+                .unit
+                .as_deref()
+                .map(|u| format!(" {u}"))
+                .unwrap_or_default();
+            format!("{} = {start}{unit}", v.name)
+        })
+        .collect();
+    if missing.is_empty() {
+        return Vec::new();
+    }
+    if absent.len() == inputs.len() {
+        return vec![format!(
+            "{}: no column drives an input of {} (expected {}): the model runs undriven, every \
+             input at its start value, and its comparison says nothing about the record; a \
+             record for a lone FMU must log what drove it beside what it measured (fmpy's \
+             simulate_fmu result holds the outputs only: write the input signals' columns too)",
+            m.file,
+            md.model_name,
+            inputs
+                .iter()
+                .map(|v| v.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )];
+    }
+    vec![format!(
+        "{}: no column for the input{} {}; held at {} start value{} over the whole run",
+        m.file,
+        if missing.len() == 1 { "" } else { "s" },
+        missing.join(", "),
+        if missing.len() == 1 { "its" } else { "their" },
+        if missing.len() == 1 { "" } else { "s" },
+    )]
+}
+
 fn input_range_warnings(m: &Measurements, md: &ModelDescription) -> Vec<String> {
     let mut w = Vec::new();
     for c in m.inputs() {
@@ -1191,6 +1247,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             let m = measurements::read(&o.measurements, &fmu_classifier(&lf.fmu))?;
             warnings.extend(m.warnings.iter().cloned());
             warnings.extend(input_gap_warnings(&m));
+            warnings.extend(missing_input_warnings(&m, &lf.fmu.md));
             warnings.extend(input_range_warnings(&m, &lf.fmu.md));
             let units: HashMap<String, String> = lf
                 .fmu
@@ -1750,6 +1807,60 @@ mod tests {
         assert_eq!(&v[..3], &[0.0, 5.0, 20.0]);
         assert!(v[3].is_nan());
         assert!(s.at_times("y", &[0.0]).is_none());
+    }
+
+    #[test]
+    fn inputs_no_column_drives_are_named_and_an_undriven_record_is_called_so() {
+        let xml = r#"<fmiModelDescription fmiVersion="2.0" modelName="Body" guid="g">
+          <CoSimulation modelIdentifier="Body"/><ModelVariables>
+            <ScalarVariable name="drive_torque" valueReference="1" causality="input">
+              <Real unit="N.m" start="0"/></ScalarVariable>
+            <ScalarVariable name="brake_torque" valueReference="2" causality="input">
+              <Real unit="N.m" start="0"/></ScalarVariable>
+            <ScalarVariable name="road_grade" valueReference="3" causality="input">
+              <Real unit="rad" start="0"/></ScalarVariable>
+            <ScalarVariable name="speed" valueReference="4" causality="output">
+              <Real unit="m/s"/></ScalarVariable>
+          </ModelVariables></fmiModelDescription>"#;
+        let md = parse_model_description(xml, "m.xml").unwrap();
+        let record = |names: &[&str]| Measurements {
+            file: "m.csv".into(),
+            time: vec![0.0, 0.1],
+            columns: names
+                .iter()
+                .map(|n| Column {
+                    name: n.to_string(),
+                    role: if *n == "speed" {
+                        Role::Compared
+                    } else {
+                        Role::Input
+                    },
+                    values: vec![0.0, 1.0],
+                    si_unit: None,
+                })
+                .collect(),
+            warnings: vec![],
+        };
+        // Every input logged, or all but the grade (a level road): nothing to say.
+        let all = ["drive_torque", "brake_torque", "road_grade", "speed"];
+        assert!(missing_input_warnings(&record(&all), &md).is_empty());
+        assert!(missing_input_warnings(&record(&all[..2]), &md).is_empty());
+        // A command missing is held at its start value, and said so.
+        let w = missing_input_warnings(&record(&["drive_torque", "speed"]), &md);
+        assert_eq!(
+            w,
+            [
+                "m.csv: no column for the input brake_torque = 0 N.m; held at its start value \
+              over the whole run"
+            ]
+        );
+        // Outputs only (fmpy's result): the run is undriven, and the warning says why.
+        let w = missing_input_warnings(&record(&["speed"]), &md);
+        assert_eq!(w.len(), 1);
+        assert!(
+            w[0].contains("no column drives an input of Body (expected drive_torque, brake_torque, road_grade)"),
+            "{w:?}"
+        );
     }
 
     #[test]

@@ -249,6 +249,11 @@ pub fn parse(
             let s = unquote(cell);
             let x = if s.is_empty() || s.eq_ignore_ascii_case("nan") {
                 f64::NAN
+            } else if s.eq_ignore_ascii_case("true") {
+                // fmpy's write_csv writes a Boolean variable as Python does: True / False.
+                1.0
+            } else if s.eq_ignore_ascii_case("false") {
+                0.0
             } else {
                 match s.parse::<f64>() {
                     Ok(x) if x.is_finite() => x,
@@ -499,6 +504,15 @@ mod tests {
     fn quoted_header_and_crlf() {
         let m = p("\"time\",\"speed\"\r\n0,1\r\n1,2\r\n").unwrap();
         assert_eq!(m.column("speed").unwrap().values, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn booleans_as_fmpy_writes_them_read_as_one_and_zero() {
+        let m = p("\"time\",\"distance\",\"speed\"\n0,True,0.0\n0.1,False,0.5\n0.2,true,0.4\n")
+            .unwrap();
+        assert_eq!(m.column("distance").unwrap().values, vec![1.0, 0.0, 1.0]);
+        let e = p("time,distance\n0,Truth\n").unwrap_err();
+        assert!(e.contains("'Truth' is not a number"), "{e}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 """A measurement set that no code of this project made: fmpy simulates the VehicleBody FMU with
-an effect switched on through its parameters, numpy adds the sensor noise and Python writes the
-CSV. `hevfmu diagnose` must find the effect and its values on it as it does on `synth`'s sets
+an effect switched on through its parameters, numpy adds the sensor noise and fmpy's own
+`write_csv` writes the CSV (quoted names, the Boolean `held` as True / False). `hevfmu diagnose` must find the effect and its values on it as it does on `synth`'s sets
 (which share the project's sensor model, driver and CSV writer with the diagnosis, and so could
 hide a mistake both make)."""
 
@@ -11,6 +11,7 @@ import subprocess
 
 import numpy as np
 from fmpy import simulate_fmu
+from fmpy.util import write_csv
 
 from fmu_tools import DIST, REPO, target_dir
 
@@ -40,22 +41,26 @@ def make_set(path):
     res = simulate_fmu(
         str(FMU), stop_time=STOP_S, output_interval=0.1, input=inputs,
         start_values={"effect_driveline_losses": True, **TRUTH},
-        output=list(SIGMA),
+        output=[*SIGMA, "held"],
     )
     rng = np.random.default_rng(11)
-    cols = {"time": res["time"], "drive_torque": np.interp(res["time"], t, drive),
-            "brake_torque": np.interp(res["time"], t, brake)}
+    names = ["time", "drive_torque", "brake_torque", *SIGMA, "held"]
+    record = np.zeros(len(res), dtype=[(n, bool if n == "held" else float) for n in names])
+    record["time"] = res["time"]
+    record["drive_torque"] = np.interp(res["time"], t, drive)
+    record["brake_torque"] = np.interp(res["time"], t, brake)
     for name, sigma in SIGMA.items():
-        cols[name] = res[name] + rng.normal(0.0, sigma, len(res))
-    with open(path, "w") as f:
-        f.write(",".join(cols) + "\n")
-        for i in range(len(res)):
-            f.write(",".join(repr(float(c[i])) for c in cols.values()) + "\n")
+        record[name] = res[name] + rng.normal(0.0, sigma, len(res))
+    record["held"] = res["held"]
+    write_csv(str(path), record)
 
 
 def test_an_effect_hidden_by_fmpy_is_found_with_its_values(tmp_path):
     m = tmp_path / "fmpy_made.csv"
     make_set(m)
+    text = m.read_text()
+    # What the test is about: fmpy's own format, quoted names and Python's Booleans.
+    assert text.startswith('"time","drive_torque"') and ",True" in text and ",False" in text
     out = tmp_path / "D"
     proc = subprocess.run(
         [str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(out), "--apply"],
@@ -73,5 +78,6 @@ def test_an_effect_hidden_by_fmpy_is_found_with_its_values(tmp_path):
     applied = d["apply"]
     assert applied["candidate"] == "driveline_losses"
     for s in applied["signals"]:
-        assert s["rmse_after"] < 1.5 * SIGMA[s["signal"]], s
-        assert s["reduction_percent"] > 70.0, s
+        if s["signal"] in SIGMA:
+            assert s["rmse_after"] < 1.5 * SIGMA[s["signal"]], s
+            assert s["reduction_percent"] > 70.0, s
