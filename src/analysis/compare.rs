@@ -860,9 +860,11 @@ pub fn system_classifier<'a>(
             return VarClass::Unknown;
         };
         match classify_var(md.var(var)) {
-            VarClass::Input if connected.iter().any(|c| c == n) => {
-                VarClass::Other("an input connected inside the system".into())
-            }
+            VarClass::Input if connected.iter().any(|c| c == n) => VarClass::Other(
+                "an input connected inside the system (its connection drives it, not the \
+                     record)"
+                    .into(),
+            ),
             c => c,
         }
     }

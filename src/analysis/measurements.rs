@@ -195,6 +195,7 @@ pub fn parse(
     let mut warnings = Vec::new();
     let mut keep: Vec<Option<Role>> = vec![None];
     let mut unknown = Vec::new();
+    let mut other: Vec<(String, Vec<String>)> = Vec::new();
     for n in &names[1..] {
         keep.push(match classify(n) {
             VarClass::Input => Some(Role::Input),
@@ -204,11 +205,27 @@ pub fn parse(
                 None
             }
             VarClass::Other(what) => {
-                warnings.push(format!(
-                    "{file}: column '{n}' is {what}, neither an input nor an output; ignored"
-                ));
+                match other.iter_mut().find(|(w, _)| *w == what) {
+                    Some((_, cols)) => cols.push(n.clone()),
+                    None => other.push((what, vec![n.clone()])),
+                }
                 None
             }
+        });
+    }
+    // One line per kind: a system's log can hold dozens of connected inputs.
+    for (what, cols) in &other {
+        warnings.push(if cols.len() == 1 {
+            format!(
+                "{file}: column '{}' is {what}, not an input the record drives nor an output it measures; ignored",
+                cols[0]
+            )
+        } else {
+            format!(
+                "{file}: {} columns are each {what}, not an input the record drives nor an output it measures; ignored: {}",
+                cols.len(),
+                cols.join(", ")
+            )
         });
     }
     if !unknown.is_empty() {
@@ -427,7 +444,7 @@ mod tests {
         match n {
             "drive_torque" | "brake_torque" => VarClass::Input,
             "speed" | "distance" => VarClass::Output,
-            "mass" => VarClass::Other("a parameter".into()),
+            "mass" | "gravity" => VarClass::Other("a parameter".into()),
             _ => VarClass::Unknown,
         }
     }
@@ -504,6 +521,18 @@ mod tests {
     fn quoted_header_and_crlf() {
         let m = p("\"time\",\"speed\"\r\n0,1\r\n1,2\r\n").unwrap();
         assert_eq!(m.column("speed").unwrap().values, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn ignored_columns_of_one_kind_share_a_warning() {
+        let m = p("time,mass,speed,gravity\n0,1,0,9.8\n1,1,1,9.8\n").unwrap();
+        assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+        assert!(
+            m.warnings[0].starts_with("m.csv: 2 columns are each a parameter")
+                && m.warnings[0].ends_with("ignored: mass, gravity"),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
