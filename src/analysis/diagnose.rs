@@ -3589,17 +3589,21 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             .map(|c| c.name.clone())
             .collect()
     };
-    let (m, mut cands, nuisance, record, discrete) = match &o.system {
+    // Those that move in whole steps (an Integer gear, a Boolean flag).
+    let whole_steps = |v: &crate::runner::fmu::VarDesc| v.ty != VarType::Real;
+    let (m, mut cands, nuisance, record, discrete, stepped) = match &o.system {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
             let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
             let d = discrete(&m, &|n| fmu.md.var(n).map(super::synth::is_discrete));
+            let st = discrete(&m, &|n| fmu.md.var(n).map(whole_steps));
             (
                 m,
                 candidates(&fmu.md, &o.sets),
                 parameter_candidates(&fmu.md, &o.sets),
                 vec![],
                 d,
+                st,
             )
         }
         Some(path) => {
@@ -3607,12 +3611,14 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             let m = measurements::read(&o.measurements, &system_classifier(&decl, &mds))?;
             let (c, n) = system_candidates(&decl, &mds, &o.sets);
             let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
-            let d = discrete(&m, &|n| {
+            let var = |n: &str| {
                 let (comp, v) = n.split_once('.')?;
                 let md = &mds.iter().find(|(c, _)| c == comp)?.1;
-                md.var(v).map(super::synth::is_discrete)
-            });
-            (m, c, n, record, d)
+                md.var(v).cloned()
+            };
+            let d = discrete(&m, &|n| var(n).map(|v| super::synth::is_discrete(&v)));
+            let st = discrete(&m, &|n| var(n).map(|v| whole_steps(&v)));
+            (m, c, n, record, d, st)
         }
     };
     let model = match &o.system {
@@ -3650,6 +3656,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         ));
     }
     let mut signals = Vec::new();
+    let mut noise_free = Vec::new();
     for c in &chosen {
         let s = sim0.at_times(&c.name, &m.time).unwrap();
         let r: Vec<f64> = s.iter().zip(&c.values).map(|(a, b)| a - b).collect();
@@ -3657,8 +3664,35 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             let v: Vec<f64> = c.values.iter().copied().filter(|x| x.is_finite()).collect();
             v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
         };
-        let sigma = noise_sigma(&r).max(1e-6 * range.abs()).max(1e-12);
+        let floor = 1e-6 * range.abs();
+        let estimated = noise_sigma(&r);
+        let sigma = if stepped.contains(&c.name) {
+            // A signal in whole steps agrees with the model sample for sample or by a step:
+            // its sample-to-sample scatter is zero and says nothing of its precision. Its
+            // quantisation, a uniform step of 1, has the standard deviation 1 / sqrt(12): a
+            // gear a sample early then weighs what a 3.5 sigma error does, not a million.
+            estimated.max(1.0 / 12f64.sqrt())
+        } else {
+            if estimated <= floor {
+                noise_free.push(c.name.clone());
+            }
+            estimated.max(floor).max(1e-12)
+        };
         signals.push((c.name.clone(), c.values.clone(), sigma));
+    }
+    if !noise_free.is_empty() {
+        warnings.push(format!(
+            "{} show{} no scatter from sample to sample (below 1e-6 of the range): a simulated \
+             or digitally logged signal? Weighted as if known to that precision, {} decide{} \
+             every fit {} {} in; leave {} out of the record or add the logger's real noise",
+            noise_free.join(", "),
+            if noise_free.len() == 1 { "s" } else { "" },
+            if noise_free.len() == 1 { "it" } else { "they" },
+            if noise_free.len() == 1 { "s" } else { "" },
+            if noise_free.len() == 1 { "it" } else { "they" },
+            if noise_free.len() == 1 { "is" } else { "are" },
+            if noise_free.len() == 1 { "it" } else { "them" },
+        ));
     }
     let t0 = m.time[0];
     let span = (m.time[m.time.len() - 1] - t0).max(1e-9);

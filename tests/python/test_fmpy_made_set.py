@@ -31,7 +31,7 @@ TRUTH = {"driveline_loss_constant": 14.0, "driveline_loss_fraction": 0.07}
 SIGMA = {"speed": 0.02, "acceleration": 0.03, "distance": 0.05, "wheel_speed": 0.05}
 
 
-def make_set(path):
+def make_set(path, exact=()):
     t = np.arange(0.0, STOP_S + 1e-9, 0.1)
     kt = np.array([k[0] for k in KNOTS], float)
     drive = np.interp(t, kt, [k[1] for k in KNOTS])
@@ -41,10 +41,10 @@ def make_set(path):
     res = simulate_fmu(
         str(FMU), stop_time=STOP_S, output_interval=0.1, input=inputs,
         start_values={"effect_driveline_losses": True, **TRUTH},
-        output=[*SIGMA, "held"],
+        output=[*SIGMA, "held", *exact],
     )
     rng = np.random.default_rng(11)
-    names = ["time", "drive_torque", "brake_torque", *SIGMA, "held"]
+    names = ["time", "drive_torque", "brake_torque", *SIGMA, "held", *exact]
     record = np.zeros(len(res), dtype=[(n, bool if n == "held" else float) for n in names])
     record["time"] = res["time"]
     record["drive_torque"] = np.interp(res["time"], t, drive)
@@ -52,6 +52,8 @@ def make_set(path):
     for name, sigma in SIGMA.items():
         record[name] = res[name] + rng.normal(0.0, sigma, len(res))
     record["held"] = res["held"]
+    for name in exact:
+        record[name] = res[name]
     write_csv(str(path), record)
 
 
@@ -71,6 +73,12 @@ def test_an_effect_hidden_by_fmpy_is_found_with_its_values(tmp_path):
     assert d["verdict"] == "effect", proc.stdout
     top = d["ranking"][0]
     assert top["candidate"] == "driveline_losses", proc.stdout
+    # The Boolean held agrees sample for sample: weighed by its quantisation (1 / sqrt 12),
+    # not by a scatter of zero.
+    sigmas = {s["signal"]: s["noise_sigma"] for s in
+              json.loads((out / "diagnosis_details.json").read_text())["fitted_signals"]}
+    assert abs(sigmas["held"] - 12 ** -0.5) < 1e-9, sigmas
+    assert 0.015 < sigmas["speed"] < 0.025, sigmas
     for name, truth in TRUTH.items():
         p = top["parameters"][name]
         assert p["ci_low"] <= truth <= p["ci_high"], (name, p, truth)
@@ -81,3 +89,18 @@ def test_an_effect_hidden_by_fmpy_is_found_with_its_values(tmp_path):
         if s["signal"] in SIGMA:
             assert s["rmse_after"] < 1.5 * SIGMA[s["signal"]], s
             assert s["reduction_percent"] > 70.0, s
+
+
+def test_a_column_without_noise_is_named(tmp_path):
+    m = tmp_path / "exact.csv"
+    make_set(m, exact=("tractive_force",))
+    out = tmp_path / "D"
+    proc = subprocess.run(
+        [str(EXE), "diagnose", "--fmu", str(FMU), "--measurements", str(m), "--out", str(out),
+         "--candidates", "driveline_losses", "--no-mismatches"],
+        cwd=REPO, capture_output=True, text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    warnings = json.loads((out / "diagnosis_details.json").read_text())["warnings"]
+    named = [w for w in warnings if "no scatter from sample to sample" in w]
+    assert len(named) == 1 and named[0].startswith("tractive_force shows"), warnings
