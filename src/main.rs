@@ -414,6 +414,9 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     if let Some(basis) = hevfmu::analysis::diagnose::verdict_basis(&out) {
         println!("  {basis}");
     }
+    if let Some(basis) = hevfmu::analysis::diagnose::explained_basis(&out) {
+        println!("  {basis}");
+    }
     println!(
         "{:<4} {:<28} {:<10} {:>10} {:>10}  parameters",
         "#", "candidate", "kind", "explained", "p-value"

@@ -170,8 +170,12 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
             _ => String::new(),
         }
     );
+    h.push_str("<h2>Candidate ranking</h2>");
+    if let Some(basis) = crate::analysis::diagnose::explained_basis(d) {
+        let _ = write!(h, "<p class=\"note\">{}.</p>", escape(&capitalise(&basis)));
+    }
     h.push_str(
-        "<h2>Candidate ranking</h2><table><tr><th>#</th><th class=\"l\">candidate</th>\
+        "<table><tr><th>#</th><th class=\"l\">candidate</th>\
          <th class=\"l\">kind</th><th>explained (held out)</th><th>p-value</th>\
          <th>removed RMS [&sigma;]</th><th class=\"l\">parameters: value [95 % interval] (nominal)</th>\
          <th class=\"l\">acts in [s]</th><th class=\"l\">fitted alongside: mismatches, sensor lags</th></tr>",
@@ -358,4 +362,13 @@ pub fn diagnose_html(d: &DiagnoseOutcome) -> String {
     traces(&mut h, &d.baseline, d.after.as_ref());
     h.push_str("</body></html>\n");
     h
+}
+
+/// The sentence's first letter in upper case.
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
 }
