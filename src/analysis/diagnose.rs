@@ -3236,7 +3236,7 @@ pub fn explained_basis(out: &DiagnoseOutcome) -> Option<String> {
         return None;
     }
     let null = 1.0 - d.heldout_ssr_null / d.heldout_ssr_nominal;
-    if !(null >= 0.005) {
+    if null.is_nan() || null < 0.005 {
         // No mismatches fitted (--no-mismatches), or they change nothing: nothing to add.
         return None;
     }
