@@ -622,6 +622,30 @@ pub fn record_step(t: &[f64]) -> f64 {
     }
 }
 
+/// A system runs at the record's sample interval unless `--step` says otherwise, so a 10 Hz
+/// record closes the loop at 10 Hz: controllers that sample every `rate_s` then see the plant
+/// a whole interval late. That is how `synth --system` makes its records, but a vehicle (or a
+/// co-simulation at the controllers' rate) closes it at their rate, and the two differ by that
+/// alone: a clean record of `hev5_iw` made by fmpy.ssp at 10 ms read 8.8 rad/s RMS of engine
+/// speed off at the record's 0.1 s, 2.0 at `--step 0.01` (noise 1 rad/s).
+pub fn slow_loop_warning(step_s: f64, rate_s: f64) -> Option<String> {
+    if !(rate_s.is_finite() && rate_s > 0.0 && step_s > 1.5 * rate_s) {
+        return None;
+    }
+    // fmpy's times accumulate t += h: 0.09999999999998153 is its 0.1.
+    let short = |x: f64| {
+        let t = format!("{x:.6}");
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    let (step, rate) = (short(step_s), short(rate_s));
+    Some(format!(
+        "the system runs at the record's sample interval, {step} s, so its controllers, which \
+         sample every {rate} s, see the plant up to {step} s late: right for a record that \
+         `synth --system` made (it runs so too), not for one logged on a vehicle or made by a \
+         co-simulation at the controllers' rate; for those pass --step {rate}"
+    ))
+}
+
 /// A closed loop runs at one communication step, and its controllers count time in steps: a
 /// record whose intervals are not one step (a logger's jitter, dropped samples) does not say
 /// which step its vehicle ran at. The warning names the spread and the step taken.
@@ -1338,6 +1362,15 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             warnings.extend(coarse);
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
+                let rates = mds.iter().filter_map(|(fname, md)| {
+                    let full = format!("{fname}.sample_time");
+                    match model_sets.iter().rev().find(|(k, _)| *k == full) {
+                        Some((_, v)) => v.parse::<f64>().ok(),
+                        None => md.var("sample_time")?.start.as_ref()?.parse().ok(),
+                    }
+                });
+                let rate = rates.fold(f64::INFINITY, f64::min);
+                warnings.extend(slow_loop_warning(record_step(&m.time), rate));
             }
             let mut run_opts = system_options(&m, &model_sets, record, o.step);
             run_opts.progress = o.progress;
@@ -1863,6 +1896,18 @@ mod tests {
             w[0].contains("no column drives an input of Body (expected drive_torque, brake_torque, road_grade)"),
             "{w:?}"
         );
+    }
+
+    #[test]
+    fn a_loop_closed_slower_than_its_controllers_is_named() {
+        let w = slow_loop_warning(0.09999999999998153, 0.01).unwrap();
+        assert!(
+            w.contains("interval, 0.1 s") && w.ends_with("pass --step 0.01"),
+            "{w}"
+        );
+        // At the controllers' rate, or with no controller declaring one: nothing to say.
+        assert_eq!(slow_loop_warning(0.01, 0.01), None);
+        assert_eq!(slow_loop_warning(0.1, f64::INFINITY), None);
     }
 
     #[test]
