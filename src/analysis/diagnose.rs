@@ -3224,12 +3224,10 @@ fn removed_where_most(d: &FitDetail) -> f64 {
     })
 }
 
-/// When a rule other than the pooled record-wide one made the verdict (that rule alone would
-/// have said "none"): one sentence saying which, for the console and the report. Either the
-/// window rule, or the record-wide rule on the one signal where the candidate removes most.
 /// What the "explained" column is measured against, and what the null alone explains on the
-/// same held-out samples: every candidate is fitted beside the small mismatches, so a candidate that adds nothing still shows the null's share (88.7 % on a replayed
-/// HWFET record whose nominal model was off mostly by its mismatches), with p = 1.
+/// same held-out samples: every candidate is fitted beside the small mismatches, so a
+/// candidate that adds nothing still shows the null's share (88.7 % on a replayed HWFET
+/// record whose nominal model was off mostly by its mismatches), with p = 1.
 pub fn explained_basis(out: &DiagnoseOutcome) -> Option<String> {
     let d = out.details.first()?;
     if !(d.heldout_ssr_nominal > 0.0 && d.heldout_ssr_null.is_finite()) {
@@ -3243,13 +3241,16 @@ pub fn explained_basis(out: &DiagnoseOutcome) -> Option<String> {
     Some(format!(
         "explained: the share of the nominal model's held-out residual a candidate removes; \
          the null alone (the small parameter mismatches within +-{:.0} %, fitted beside every \
-         candidate) removes {:.1} %, and a candidate counts only for what it removes beyond that (its \
-         p-value)",
+         candidate) removes {:.1} %, and a candidate counts only for what it removes beyond \
+         that (its p-value)",
         100.0 * PARAMETER_TOLERANCE,
         100.0 * null
     ))
 }
 
+/// When a rule other than the pooled record-wide one made the verdict (that rule alone would
+/// have said "none"): one sentence saying which, for the console and the report. Either the
+/// window rule, or the record-wide rule on the one signal where the candidate removes most.
 pub fn verdict_basis(out: &DiagnoseOutcome) -> Option<String> {
     let (top, d) = (out.diagnosis.ranking.first()?, out.details.first()?);
     if out.diagnosis.verdict == "none" || material_removing(top, d.removed_beyond_tolerance_sigma) {
