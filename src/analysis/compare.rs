@@ -1330,6 +1330,23 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             }
             // Parameters as the run will see them: start, system set, component set, --set.
             let mut record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
+            // Component i's parameter as the run will see it: --set, the component's own set,
+            // the system's, the start value.
+            let param_of = |i: usize, n: &str| -> Option<f64> {
+                let (fname, md) = &mds[i];
+                let comp = &decl.components[i];
+                let full = format!("{fname}.{n}");
+                if let Some((_, t)) = model_sets.iter().find(|(k, _)| *k == full) {
+                    return t.parse().ok();
+                }
+                if let Some(p) = comp.parameters.iter().rev().find(|p| p.name == n) {
+                    return value_f64(&p.value);
+                }
+                if let Some(p) = decl.parameters.iter().rev().find(|p| p.name == full) {
+                    return value_f64(&p.value);
+                }
+                md.var(n)?.start.as_ref()?.parse().ok()
+            };
             let mut rl = o.road_load;
             for (i, (fname, md)) in mds.iter().enumerate() {
                 for a in ANNOTATION_VARIABLES {
@@ -1339,21 +1356,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                     }
                 }
                 if rl.is_none() {
-                    let comp = &decl.components[i];
-                    let param = |n: &str| -> Option<f64> {
-                        let full = format!("{fname}.{n}");
-                        if let Some((_, t)) = model_sets.iter().find(|(k, _)| *k == full) {
-                            return t.parse().ok();
-                        }
-                        if let Some(p) = comp.parameters.iter().rev().find(|p| p.name == n) {
-                            return value_f64(&p.value);
-                        }
-                        if let Some(p) = decl.parameters.iter().rev().find(|p| p.name == full) {
-                            return value_f64(&p.value);
-                        }
-                        md.var(n)?.start.as_ref()?.parse().ok()
-                    };
-                    rl = road_load_from(&param);
+                    rl = road_load_from(&|n: &str| param_of(i, n));
                 }
             }
             let name = decl.name.clone();
@@ -1362,14 +1365,10 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             warnings.extend(coarse);
             if o.step.is_none() {
                 warnings.extend(uneven_time_base_warning(&m.time));
-                let rates = mds.iter().filter_map(|(fname, md)| {
-                    let full = format!("{fname}.sample_time");
-                    match model_sets.iter().rev().find(|(k, _)| *k == full) {
-                        Some((_, v)) => v.parse::<f64>().ok(),
-                        None => md.var("sample_time")?.start.as_ref()?.parse().ok(),
-                    }
-                });
-                let rate = rates.fold(f64::INFINITY, f64::min);
+                // The same look-up as the road load's, so a sample time set in the SSV counts.
+                let rate = (0..mds.len())
+                    .filter_map(|i| param_of(i, "sample_time"))
+                    .fold(f64::INFINITY, f64::min);
                 warnings.extend(slow_loop_warning(record_step(&m.time), rate));
             }
             let mut run_opts = system_options(&m, &model_sets, record, o.step);
