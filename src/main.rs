@@ -249,6 +249,11 @@ struct DiagnoseArgs {
     /// uneven (a logger's jitter) or slower than the vehicle's controllers needs it.
     #[arg(long, requires = "system", conflicts_with = "replay")]
     step: Option<f64>,
+    /// Step the system with the Jacobi master (every FMU on the previous exchange's values),
+    /// as fmpy.ssp.simulate_ssp and `hevfmu simulate --jacobi` run it: for a record that such a
+    /// master made. Default: Gauss-Seidel in connection order.
+    #[arg(long, requires = "system", conflicts_with = "replay")]
+    jacobi: bool,
     /// No progress on stderr (by default a bar per stage on a terminal, a line per stage in a
     /// log: a diagnosis runs for minutes to an hour).
     #[arg(long)]
@@ -401,6 +406,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         loss: a.loss,
         exclude_stops: a.exclude_stops,
         step: a.step,
+        jacobi: a.jacobi,
         progress: !a.quiet,
         ..Default::default()
     };
@@ -500,6 +506,11 @@ struct CompareArgs {
     /// Communication step [s] (default: the measurement's time base).
     #[arg(long)]
     step: Option<f64>,
+    /// Step the system with the Jacobi master (every FMU on the previous exchange's values),
+    /// as fmpy.ssp.simulate_ssp and `hevfmu simulate --jacobi` run it: for a record that such a
+    /// master made. Default: Gauss-Seidel in connection order.
+    #[arg(long, requires = "system", conflicts_with = "replay")]
+    jacobi: bool,
     /// Output folder for compare.json, report.html and simulated.csv.
     #[arg(long)]
     out: PathBuf,
@@ -580,6 +591,7 @@ fn compare(a: CompareArgs) -> Result<(), String> {
         measurements,
         sets,
         step: a.step,
+        jacobi: a.jacobi,
         progress: !a.quiet,
         windows: hevfmu::analysis::windows::WindowOptions {
             k: a.k,

@@ -87,6 +87,7 @@ fn options(fmu: &Path, csv: &Path) -> CompareOptions {
         measurements: csv.to_path_buf(),
         sets: vec![],
         step: None,
+        jacobi: false,
         progress: false,
         windows: Default::default(),
         road_load: None,

@@ -722,6 +722,7 @@ fn a_log_of_the_plants_commands_replays_the_plant_alone() {
         measurements,
         sets,
         step: None,
+        jacobi: false,
         progress: false,
         windows: Default::default(),
         road_load: None,

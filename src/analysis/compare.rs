@@ -10,7 +10,7 @@ use super::metrics::{j2951, signal_metrics, RoadLoad, SignalMetrics, J2951};
 use super::windows::{annotate, detect, noise_sigma, Traces, Window, WindowOptions};
 use crate::runner::archive::{extract, Limits, TempDir};
 use crate::runner::fmu::{parse_model_description, status_name, Fmu, ModelDescription, VarType};
-use crate::runner::master::{Options, System};
+use crate::runner::master::{Algorithm, Options, System};
 use crate::runner::ssd::Value;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -34,6 +34,10 @@ pub struct CompareOptions {
     /// Communication step [s]; default: the measurement's time base (for a system, its median
     /// sample interval).
     pub step: Option<f64>,
+    /// A system's master algorithm: Gauss-Seidel in connection order (the runner's default),
+    /// or Jacobi, every FMU stepped on the previous exchange's values (as `fmpy.ssp` and
+    /// `hevfmu simulate --jacobi` run it). Ignored for a lone FMU.
+    pub jacobi: bool,
     pub progress: bool,
     pub windows: WindowOptions,
     /// Road-load coefficients for J2951; default: from the plant's parameters.
@@ -434,6 +438,14 @@ pub struct TotalError {
     pub error_percent: Option<f64>,
 }
 
+/// A system's master algorithm and the communication step it ran at.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Master {
+    /// `gauss-seidel` (connection order) or `jacobi`.
+    pub algorithm: &'static str,
+    pub step_s: f64,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct CompareReport {
     pub model: String,
@@ -443,6 +455,9 @@ pub struct CompareReport {
     pub start_s: f64,
     pub stop_s: f64,
     pub step_s: Option<f64>,
+    /// How a system was stepped (absent for a lone FMU, which replays the record's times).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub master: Option<Master>,
     pub inputs: Vec<String>,
     pub parameters: Vec<(String, String)>,
     pub road_load: Option<RoadLoad>,
@@ -901,11 +916,17 @@ pub fn system_options(
     sets: &[(String, String)],
     record: Vec<String>,
     step: Option<f64>,
+    jacobi: bool,
 ) -> Options {
     Options {
         start_time: Some(m.time[0]),
         stop_time: Some(*m.time.last().unwrap()),
         step_size: step.unwrap_or_else(|| record_step(&m.time)),
+        algorithm: if jacobi {
+            Algorithm::Jacobi
+        } else {
+            Algorithm::GaussSeidel
+        },
         overrides: sets.to_vec(),
         record,
         progress: false,
@@ -1266,6 +1287,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     // A sensor's calibration acts on the recorded traces, after the model's run.
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
     let time_slips;
+    let mut master = None;
     let mut input_slips = Vec::new();
     let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
@@ -1371,8 +1393,15 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                     .fold(f64::INFINITY, f64::min);
                 warnings.extend(slow_loop_warning(record_step(&m.time), rate));
             }
-            let mut run_opts = system_options(&m, &model_sets, record, o.step);
+            let mut run_opts = system_options(&m, &model_sets, record, o.step, o.jacobi);
             run_opts.progress = o.progress;
+            master = Some(Master {
+                algorithm: match run_opts.algorithm {
+                    Algorithm::GaussSeidel => "gauss-seidel",
+                    Algorithm::Jacobi => "jacobi",
+                },
+                step_s: run_opts.step_size,
+            });
             let mut sys = System::load(path, &run_opts)?;
             let sim = run_system(&mut sys, &run_opts)?;
             (m, sim, units, rl, name, "system")
@@ -1497,6 +1526,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
         start_s: t[0],
         stop_s: *t.last().unwrap(),
         step_s: o.step,
+        master,
         inputs: m
             .columns
             .iter()

@@ -1196,6 +1196,8 @@ pub struct DiagnoseOptions {
     /// ([`record_step`](super::compare::record_step)). Ignored for a lone FMU, which replays
     /// the record's own times.
     pub step: Option<f64>,
+    /// Step a system with the Jacobi master (compare's `jacobi`); ignored for a lone FMU.
+    pub jacobi: bool,
     /// Progress on stderr: a bar per stage on a terminal, a line per stage in a log.
     pub progress: bool,
 }
@@ -1352,6 +1354,7 @@ impl Default for DiagnoseOptions {
             loss: LossChoice::Auto,
             exclude_stops: StopExclusion::Auto,
             step: None,
+            jacobi: false,
             progress: false,
         }
     }
@@ -1361,7 +1364,8 @@ impl Default for DiagnoseOptions {
 /// variables to record).
 enum Model<'a> {
     Fmu(&'a Path),
-    System(&'a Path, &'a [String], Option<f64>),
+    /// The system, the variables to record, the communication step and whether Jacobi.
+    System(&'a Path, &'a [String], Option<f64>, bool),
 }
 
 /// One FMU instance (or one loaded system) re-run many times (fmi2Reset between runs; reloaded
@@ -1418,8 +1422,8 @@ impl<'a> Runner<'a> {
                 }
                 r
             }
-            Model::System(path, record, step) => {
-                let opts = system_options(m, sets, record.to_vec(), *step);
+            Model::System(path, record, step, jacobi) => {
+                let opts = system_options(m, sets, record.to_vec(), *step, *jacobi);
                 if self.system.is_none() {
                     self.system = Some(System::load(path, &opts)?);
                 }
@@ -3562,6 +3566,12 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             ));
         }
     }
+    if o.jacobi && o.system.is_none() {
+        warnings.push(
+            "jacobi is ignored: a lone FMU has no master algorithm (it replays the record)"
+                .to_string(),
+        );
+    }
     // Unpack once; every worker instantiates from the folder.
     let _tmp;
     let dir: PathBuf = if o.system.is_some() {
@@ -3587,6 +3597,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         measurements: o.measurements.clone(),
         sets: o.sets.clone(),
         step: o.step.filter(|_| o.system.is_some()),
+        jacobi: o.jacobi && o.system.is_some(),
         progress: false,
         windows: WindowOptions::default(),
         road_load: None,
@@ -3647,7 +3658,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     let model = match &o.system {
         None => Model::Fmu(&dir),
-        Some(p) => Model::System(p, &record, o.step),
+        Some(p) => Model::System(p, &record, o.step, o.jacobi),
     };
     let mut first = Runner::new(&model);
     let sim0 = first.run(&m, &o.sets)?;

@@ -508,6 +508,7 @@ pub fn run_set(
             measurements: csv.clone(),
             sets: sets.clone(),
             step: None,
+            jacobi: false,
             progress: false,
             windows: Default::default(),
             ignore_unit_slips: false,

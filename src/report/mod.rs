@@ -48,7 +48,7 @@ pub fn compare_html(o: &Outcome) -> String {
     );
     let _ = write!(
         h,
-        "<h1>{} against {}</h1><p>{} {}, {} samples from {} s to {} s; inputs replayed: {}; \
+        "<h1>{} against {}</h1><p>{} {}{}, {} samples from {} s to {} s; inputs replayed: {}; \
          parameters set: {}.</p>",
         escape(&r.model),
         escape(&r.measurements),
@@ -58,6 +58,18 @@ pub fn compare_html(o: &Outcome) -> String {
             "System"
         },
         escape(&r.model),
+        match &r.master {
+            Some(m) => format!(
+                " ({} master, communication step {} s)",
+                if m.algorithm == "jacobi" {
+                    "Jacobi"
+                } else {
+                    "Gauss-Seidel"
+                },
+                num(m.step_s)
+            ),
+            None => String::new(),
+        },
         r.samples,
         num(r.start_s),
         num(r.stop_s),

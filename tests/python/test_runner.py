@@ -139,6 +139,34 @@ def test_runner_hosts_a_pythonfmu_fmu_and_matches_fmpy_in_jacobi_mode(tmp_path, 
     assert abs(gs["body.speed"][-1] - ours["body.speed"][-1]) < 0.5
 
 
+def compare_rmse(ssp: Path, csv: Path, out: Path, *extra) -> float:
+    import json
+    subprocess.run([str(EXE), "compare", "--system", str(ssp), "--measurements", str(csv), "--out", str(out),
+                    "--quiet", *extra], cwd=REPO, capture_output=True, text=True, check=True)
+    report = json.loads((out / "compare.json").read_text())
+    (signal,) = [s for s in report["signals"] if s["name"] == "body.speed"]
+    return signal["metrics"]["rmse"]
+
+
+def test_compare_jacobi_reproduces_a_record_that_fmpy_ssp_made(tmp_path, gain_fmu):
+    # A record of the closed loop made by fmpy.ssp (the Jacobi master), relabelled with each
+    # step's end time (fmpy labels a step's results with its start) and given the initial state.
+    ssp = make_ssp(tmp_path / "mixed.ssp", gain_fmu)
+    theirs = fmpy_ssp(ssp, 20.0, 0.1)
+    record = tmp_path / "record.csv"
+    rows = ["time,body.speed", "0,20"] + [f"{float(t) + 0.1},{float(v)}"
+                                          for t, v in zip(theirs["time"], theirs["body.speed"])]
+    record.write_text("\n".join(rows) + "\n")
+    jacobi = compare_rmse(ssp, record, tmp_path / "jacobi", "--jacobi")
+    gauss_seidel = compare_rmse(ssp, record, tmp_path / "gs")
+    assert jacobi < 1e-9, jacobi
+    # The default master is another co-simulation of the same loop: close, but not the record.
+    assert 1e-3 < gauss_seidel < 0.5, gauss_seidel
+    report = __import__("json").loads((tmp_path / "jacobi" / "compare.json").read_text())
+    assert report["master"]["algorithm"] == "jacobi"
+    assert "Jacobi master" in (tmp_path / "jacobi" / "report.html").read_text()
+
+
 def test_shipped_hybrid_system_matches_fmpy_in_jacobi_mode(tmp_path):
     ssp = DIST / "systems" / "hev12_iw.ssp"
     out = tmp_path / "hev.csv"
