@@ -642,7 +642,8 @@ pub fn record_step(t: &[f64]) -> f64 {
 /// a whole interval late. That is how `synth --system` makes its records, but a vehicle (or a
 /// co-simulation at the controllers' rate) closes it at their rate, and the two differ by that
 /// alone: a clean record of `hev5_iw` made by fmpy.ssp at 10 ms read 8.8 rad/s RMS of engine
-/// speed off at the record's 0.1 s, 2.0 at `--step 0.01` (noise 1 rad/s).
+/// speed off at the record's 0.1 s, 2.0 at `--step 0.01` (noise 1 rad/s), 1.49 with `--jacobi`
+/// as well.
 pub fn slow_loop_warning(step_s: f64, rate_s: f64) -> Option<String> {
     if !(rate_s.is_finite() && rate_s > 0.0 && step_s > 1.5 * rate_s) {
         return None;
@@ -657,7 +658,8 @@ pub fn slow_loop_warning(step_s: f64, rate_s: f64) -> Option<String> {
         "the system runs at the record's sample interval, {step} s, so its controllers, which \
          sample every {rate} s, see the plant up to {step} s late: right for a record that \
          `synth --system` made (it runs so too), not for one logged on a vehicle or made by a \
-         co-simulation at the controllers' rate; for those pass --step {rate}"
+         co-simulation at the controllers' rate; for those pass --step {rate} (and \
+         --jacobi for a co-simulation with a Jacobi master, such as fmpy.ssp's)"
     ))
 }
 
