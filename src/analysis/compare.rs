@@ -1933,7 +1933,7 @@ mod tests {
     fn a_loop_closed_slower_than_its_controllers_is_named() {
         let w = slow_loop_warning(0.09999999999998153, 0.01).unwrap();
         assert!(
-            w.contains("interval, 0.1 s") && w.ends_with("pass --step 0.01"),
+            w.contains("interval, 0.1 s") && w.contains("pass --step 0.01 (and --jacobi"),
             "{w}"
         );
         // At the controllers' rate, or with no controller declaring one: nothing to say.
