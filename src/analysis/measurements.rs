@@ -149,7 +149,31 @@ pub fn parse(
         .by_ref()
         .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
         .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
-    let cells: Vec<&str> = header.split(',').map(unquote).collect();
+    // fmpy writes commas; a spreadsheet set to a decimal comma exports semicolons, and some
+    // loggers write tabs. The header says which: a separator it lacks is not the file's.
+    let sep = [',', ';', '\t']
+        .into_iter()
+        .find(|c| header.contains(*c))
+        .unwrap_or(',');
+    let mut cells: Vec<&str> = header.split(sep).map(unquote).collect();
+    // Some loggers end every line with the separator: an unnamed last column that every row
+    // leaves empty (checked row by row below).
+    let trailing_sep = cells.len() > 2 && cells.last() == Some(&"");
+    if trailing_sep {
+        cells.pop();
+    }
+    let mut warnings = Vec::new();
+    if sep != ',' {
+        warnings.push(format!(
+            "{file}: columns separated by {} (the header has no comma){}",
+            if sep == ';' { "';'" } else { "tabs" },
+            if sep == ';' {
+                "; a decimal comma in a number is read as a point"
+            } else {
+                ""
+            }
+        ));
+    }
     let (names, declared): (Vec<String>, Vec<Option<&str>>) = cells
         .iter()
         .map(|c| {
@@ -192,7 +216,6 @@ pub fn parse(
         }
     }
     // Which columns to keep, and their roles.
-    let mut warnings = Vec::new();
     let mut keep: Vec<Option<Role>> = vec![None];
     let mut unknown = Vec::new();
     let mut other: Vec<(String, Vec<String>)> = Vec::new();
@@ -229,12 +252,27 @@ pub fn parse(
         });
     }
     if !unknown.is_empty() {
+        // A name that differs from a variable's only in case (a spreadsheet's capitalised
+        // header) is named with the variable it would be.
+        let near: Vec<String> = unknown
+            .iter()
+            .filter_map(|n| {
+                let lower = n.to_lowercase();
+                (lower != *n && classify(&lower) != VarClass::Unknown)
+                    .then(|| format!("'{n}' is '{lower}'?"))
+            })
+            .collect();
         warnings.insert(
-            0,
+            usize::from(sep != ','),
             format!(
-                "{file}: unknown column{} (not a variable of the model), ignored: {}",
+                "{file}: unknown column{} (not a variable of the model), ignored: {}{}",
                 if unknown.len() > 1 { "s" } else { "" },
-                unknown.join(", ")
+                unknown.join(", "),
+                if near.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (names are case-sensitive: {})", near.join(", "))
+                }
             ),
         );
     }
@@ -244,7 +282,17 @@ pub fn parse(
         if line.trim().is_empty() || line.starts_with('#') {
             continue;
         }
-        let cells: Vec<&str> = line.split(',').collect();
+        let mut cells: Vec<&str> = line.split(sep).collect();
+        if trailing_sep && cells.len() == names.len() + 1 {
+            if !cells[names.len()].trim().is_empty() {
+                return Err(format!(
+                    "{file}: line {line_no}, column {}: a value under the header's unnamed \
+                     last column",
+                    names.len() + 1
+                ));
+            }
+            cells.pop();
+        }
         if cells.len() < names.len() {
             return Err(format!(
                 "{file}: line {line_no}, column {} ({}): short row, {} of {} cells",
@@ -264,6 +312,13 @@ pub fn parse(
         }
         for (c, cell) in cells.iter().enumerate() {
             let s = unquote(cell);
+            let decimal_point;
+            let s = if sep == ';' && s.contains(',') {
+                decimal_point = s.replacen(',', ".", 1);
+                decimal_point.as_str()
+            } else {
+                s
+            };
             let x = if s.is_empty() || s.eq_ignore_ascii_case("nan") {
                 f64::NAN
             } else if s.eq_ignore_ascii_case("true") {
@@ -542,6 +597,54 @@ mod tests {
         assert_eq!(m.column("distance").unwrap().values, vec![1.0, 0.0, 1.0]);
         let e = p("time,distance\n0,Truth\n").unwrap_err();
         assert!(e.contains("'Truth' is not a number"), "{e}");
+    }
+
+    #[test]
+    fn semicolons_tabs_and_a_trailing_separator() {
+        // A spreadsheet with a decimal comma: ';' between cells, ',' in the numbers.
+        let m = p("time;speed;distance\n0;1,5;0\n0,1;2,25;0,2\n").unwrap();
+        assert_eq!(m.time, vec![0.0, 0.1]);
+        assert_eq!(m.column("speed").unwrap().values, vec![1.5, 2.25]);
+        assert!(
+            m.warnings[0].contains("separated by ';'") && m.warnings[0].contains("decimal comma"),
+            "{:?}",
+            m.warnings
+        );
+        let m = p("time\tspeed\n0\t1.5\n0.1\t2\n").unwrap();
+        assert_eq!(m.column("speed").unwrap().values, vec![1.5, 2.0]);
+        assert!(
+            m.warnings[0].contains("separated by tabs"),
+            "{:?}",
+            m.warnings
+        );
+        // A separator at the end of every line is no column; a value under it is an error,
+        // and the column numbers of other errors are unchanged.
+        let m = p("time,speed,\n0,1,\n0.1,2,\n").unwrap();
+        assert_eq!(m.column("speed").unwrap().values, vec![1.0, 2.0]);
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+        let e = p("time,speed,\n0,1,\n0.1,2,7\n").unwrap_err();
+        assert!(e.contains("m.csv: line 3, column 3: a value under"), "{e}");
+        let e = p("time,speed,\n0,1,\n0.1,x,\n").unwrap_err();
+        assert!(
+            e.contains("line 3, column 2 (speed): 'x' is not a number"),
+            "{e}"
+        );
+        // Without a trailing separator an empty name stays an error.
+        let e = p("time,,speed\n0,1,1\n1,2,2\n").unwrap_err();
+        assert!(e.contains("column 2: empty column name"), "{e}");
+    }
+
+    #[test]
+    fn a_name_in_the_wrong_case_is_named_with_the_variable() {
+        let m = p("time,Speed,DRIVE_torque,foo\n0,1,1,1\n1,2,2,2\n").unwrap();
+        assert!(
+            m.warnings[0].ends_with(
+                "ignored: Speed, DRIVE_torque, foo (names are case-sensitive: 'Speed' is \
+                 'speed'?, 'DRIVE_torque' is 'drive_torque'?)"
+            ),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
