@@ -254,6 +254,16 @@ struct DiagnoseArgs {
     /// master made. Default: Gauss-Seidel in connection order.
     #[arg(long, requires = "system", conflicts_with = "replay")]
     jacobi: bool,
+    /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
+    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        conflicts_with = "replay"
+    )]
+    time_shift: f64,
     /// No progress on stderr (by default a bar per stage on a terminal, a line per stage in a
     /// log: a diagnosis runs for minutes to an hour).
     #[arg(long)]
@@ -407,6 +417,7 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         exclude_stops: a.exclude_stops,
         step: a.step,
         jacobi: a.jacobi,
+        time_shift_s: a.time_shift,
         progress: !a.quiet,
         ..Default::default()
     };
@@ -511,6 +522,16 @@ struct CompareArgs {
     /// master made. Default: Gauss-Seidel in connection order.
     #[arg(long, requires = "system", conflicts_with = "replay")]
     jacobi: bool,
+    /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
+    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        conflicts_with = "replay"
+    )]
+    time_shift: f64,
     /// Output folder for compare.json, report.html and simulated.csv.
     #[arg(long)]
     out: PathBuf,
@@ -592,6 +613,7 @@ fn compare(a: CompareArgs) -> Result<(), String> {
         sets,
         step: a.step,
         jacobi: a.jacobi,
+        time_shift_s: a.time_shift,
         progress: !a.quiet,
         windows: hevfmu::analysis::windows::WindowOptions {
             k: a.k,

@@ -88,6 +88,7 @@ fn options(fmu: &Path, csv: &Path) -> CompareOptions {
         sets: vec![],
         step: None,
         jacobi: false,
+        time_shift_s: 0.0,
         progress: false,
         windows: Default::default(),
         road_load: None,

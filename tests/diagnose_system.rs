@@ -723,6 +723,7 @@ fn a_log_of_the_plants_commands_replays_the_plant_alone() {
         sets,
         step: None,
         jacobi: false,
+        time_shift_s: 0.0,
         progress: false,
         windows: Default::default(),
         road_load: None,

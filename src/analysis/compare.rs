@@ -38,6 +38,10 @@ pub struct CompareOptions {
     /// or Jacobi, every FMU stepped on the previous exchange's values (as `fmpy.ssp` and
     /// `hevfmu simulate --jacobi` run it). Ignored for a lone FMU.
     pub jacobi: bool,
+    /// Seconds added to every time of the record before anything reads it (0: as logged):
+    /// a logger's clock offset, or fmpy.ssp's rows, which it labels with the start of the
+    /// step whose results they hold ([`clock_offset_warning`]).
+    pub time_shift_s: f64,
     pub progress: bool,
     pub windows: WindowOptions,
     /// Road-load coefficients for J2951; default: from the plant's parameters.
@@ -637,6 +641,71 @@ pub fn record_step(t: &[f64]) -> f64 {
     }
 }
 
+/// Seconds to the microsecond, without trailing zeros, for an option to pass: fmpy's times
+/// accumulate t += h, and 0.09999999999998153 is its 0.1.
+fn plain_seconds(x: f64) -> String {
+    let t = format!("{x:.6}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" {
+        "0".into()
+    } else {
+        t.to_string()
+    }
+}
+
+/// Read the record at `path` and move its times by `shift_s` ([`CompareOptions::time_shift_s`]).
+pub fn read_record(
+    path: &Path,
+    classify: &dyn Fn(&str) -> measurements::VarClass,
+    shift_s: f64,
+) -> Result<Measurements, String> {
+    if !shift_s.is_finite() {
+        return Err(format!(
+            "--time-shift {shift_s}: the shift must be a finite number of seconds"
+        ));
+    }
+    let mut m = measurements::read(path, classify)?;
+    if shift_s != 0.0 {
+        m.time.iter_mut().for_each(|t| *t += shift_s);
+        m.warnings.push(format!(
+            "{}: every time moved by {shift_s:+} s (--time-shift): the record runs from {} s",
+            m.file, m.time[0]
+        ));
+    }
+    Ok(m)
+}
+
+/// A signal that depends on time alone (the driver's cycle speed) and lags the model by a
+/// quarter of a communication step `step_s` or more says the record's clock is off, not the
+/// model: fmpy.ssp labels each row with the start of the step whose results it holds, so its
+/// records lead by one step (a record of `hev5_iw` made by fmpy.ssp at 10 ms: driver.cycle_speed
+/// at -0.0097 s; the engine speed 1.49 rad/s RMS off with `--jacobi`, 1.006 once moved, the
+/// noise 1). Nothing at a correlation below 0.99, where the lag is no clock's.
+pub fn clock_offset_warning(signal: &str, lag_s: f64, corr: f64, step_s: f64) -> Option<String> {
+    if !(corr >= 0.99 && lag_s.abs() >= 0.25 * step_s) {
+        return None;
+    }
+    // A whole number of steps when the lag is close to one (fmpy's is one step).
+    let steps = (-lag_s / step_s).round();
+    let shift = if steps != 0.0 && (-lag_s - steps * step_s).abs() <= 0.3 * step_s {
+        steps * step_s
+    } else {
+        -lag_s
+    };
+    Some(format!(
+        "{signal} depends on time alone, yet it {} the model by {} s: the record's clock is off, \
+         not the model ({}); pass --time-shift {} to move the record's times",
+        if lag_s < 0.0 { "leads" } else { "lags" },
+        four_digits(lag_s.abs()),
+        if lag_s < 0.0 {
+            "fmpy.ssp labels each row with the start of the step whose results it holds"
+        } else {
+            "a logger's time stamps taken late"
+        },
+        plain_seconds(shift)
+    ))
+}
+
 /// A system runs at the record's sample interval unless `--step` says otherwise, so a 10 Hz
 /// record closes the loop at 10 Hz: controllers that sample every `rate_s` then see the plant
 /// a whole interval late. That is how `synth --system` makes its records, but a vehicle (or a
@@ -648,12 +717,7 @@ pub fn slow_loop_warning(step_s: f64, rate_s: f64) -> Option<String> {
     if !(rate_s.is_finite() && rate_s > 0.0 && step_s > 1.5 * rate_s) {
         return None;
     }
-    // fmpy's times accumulate t += h: 0.09999999999998153 is its 0.1.
-    let short = |x: f64| {
-        let t = format!("{x:.6}");
-        t.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
-    let (step, rate) = (short(step_s), short(rate_s));
+    let (step, rate) = (plain_seconds(step_s), plain_seconds(rate_s));
     Some(format!(
         "the system runs at the record's sample interval, {step} s, so its controllers, which \
          sample every {rate} s, see the plant up to {step} s late: right for a record that \
@@ -1290,11 +1354,12 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let (model_sets, sensor_maps) = super::sensor::split_sets(&o.sets)?;
     let time_slips;
     let mut master = None;
+    let mut clock_signals: Vec<String> = Vec::new();
     let mut input_slips = Vec::new();
     let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
             let mut lf = load_fmu(path)?;
-            let m = measurements::read(&o.measurements, &fmu_classifier(&lf.fmu))?;
+            let m = read_record(&o.measurements, &fmu_classifier(&lf.fmu), o.time_shift_s)?;
             warnings.extend(m.warnings.iter().cloned());
             warnings.extend(input_gap_warnings(&m));
             warnings.extend(missing_input_warnings(&m, &lf.fmu.md));
@@ -1324,7 +1389,13 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
         ModelSource::System(path) => {
             let (decl, mds) = system_descriptions(path)?;
             let classify = system_classifier(&decl, &mds);
-            let m = measurements::read(&o.measurements, &classify)?;
+            let m = read_record(&o.measurements, &classify, o.time_shift_s)?;
+            // The driver's cycle speed depends on time alone: its lag is the record's clock.
+            clock_signals = mds
+                .iter()
+                .filter(|(_, md)| md.model_name == "Driver" && md.var("cycle_speed").is_some())
+                .map(|(c, _)| format!("{c}.cycle_speed"))
+                .collect();
             warnings.extend(m.warnings.iter().cloned());
             let skipped: Vec<&str> = m.inputs().map(|c| c.name.as_str()).collect();
             if !skipped.is_empty() {
@@ -1520,6 +1591,16 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
         total_unit_slip_hint(t, sigma)
     }));
     warnings.extend(unit_slips.iter().cloned());
+    if let Some(h) = master.map(|x: Master| x.step_s) {
+        warnings.extend(
+            signals
+                .iter()
+                .filter(|r| clock_signals.contains(&r.name))
+                .find_map(|r| {
+                    clock_offset_warning(&r.name, r.metrics.lag_s?, r.metrics.lag_correlation?, h)
+                }),
+        );
+    }
     let report = CompareReport {
         model: model_name,
         model_kind: kind,
@@ -1927,6 +2008,34 @@ mod tests {
             w[0].contains("no column drives an input of Body (expected drive_torque, brake_torque, road_grade)"),
             "{w:?}"
         );
+    }
+
+    #[test]
+    fn a_clock_offset_is_named_with_the_shift_to_pass() {
+        // fmpy.ssp's record of hev5_iw at 10 ms: the cycle speed leads by 0.0097 s.
+        let w = clock_offset_warning("driver.cycle_speed", -0.0097, 1.0, 0.01).unwrap();
+        assert!(
+            w.contains("leads the model by 9.700e-3 s")
+                && w.ends_with("--time-shift 0.01 to move the record's times"),
+            "{w}"
+        );
+        // Late time stamps, not a whole step: the lag itself.
+        let w = clock_offset_warning("driver.cycle_speed", 0.043, 0.999, 0.1).unwrap();
+        assert!(
+            w.contains("lags the model") && w.contains("--time-shift -0.043 "),
+            "{w}"
+        );
+        // Within a quarter step, or poorly correlated: nothing to say.
+        assert_eq!(
+            clock_offset_warning("d.cycle_speed", -0.002, 1.0, 0.01),
+            None
+        );
+        assert_eq!(
+            clock_offset_warning("d.cycle_speed", -0.05, 0.9, 0.01),
+            None
+        );
+        assert_eq!(plain_seconds(0.09999999999998153), "0.1");
+        assert_eq!(plain_seconds(-0.0000001), "0");
     }
 
     #[test]

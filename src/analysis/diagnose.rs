@@ -1198,6 +1198,8 @@ pub struct DiagnoseOptions {
     pub step: Option<f64>,
     /// Step a system with the Jacobi master (compare's `jacobi`); ignored for a lone FMU.
     pub jacobi: bool,
+    /// Seconds added to the record's times (compare's `time_shift_s`).
+    pub time_shift_s: f64,
     /// Progress on stderr: a bar per stage on a terminal, a line per stage in a log.
     pub progress: bool,
 }
@@ -1355,6 +1357,7 @@ impl Default for DiagnoseOptions {
             exclude_stops: StopExclusion::Auto,
             step: None,
             jacobi: false,
+            time_shift_s: 0.0,
             progress: false,
         }
     }
@@ -3598,6 +3601,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         sets: o.sets.clone(),
         step: o.step.filter(|_| o.system.is_some()),
         jacobi: o.jacobi && o.system.is_some(),
+        time_shift_s: o.time_shift_s,
         progress: false,
         windows: WindowOptions::default(),
         road_load: None,
@@ -3629,7 +3633,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     let (m, mut cands, nuisance, record, discrete, stepped) = match &o.system {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
-            let m = measurements::read(&o.measurements, &super::compare::fmu_classifier(&fmu))?;
+            let m = super::compare::read_record(
+                &o.measurements,
+                &super::compare::fmu_classifier(&fmu),
+                o.time_shift_s,
+            )?;
             let d = discrete(&m, &|n| fmu.md.var(n).map(super::synth::is_discrete));
             let st = discrete(&m, &|n| fmu.md.var(n).map(whole_steps));
             (
@@ -3643,7 +3651,11 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         }
         Some(path) => {
             let (decl, mds) = system_descriptions(path)?;
-            let m = measurements::read(&o.measurements, &system_classifier(&decl, &mds))?;
+            let m = super::compare::read_record(
+                &o.measurements,
+                &system_classifier(&decl, &mds),
+                o.time_shift_s,
+            )?;
             let (c, n) = system_candidates(&decl, &mds, &o.sets);
             let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
             let var = |n: &str| {

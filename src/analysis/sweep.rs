@@ -509,6 +509,7 @@ pub fn run_set(
             sets: sets.clone(),
             step: None,
             jacobi: false,
+            time_shift_s: 0.0,
             progress: false,
             windows: Default::default(),
             ignore_unit_slips: false,

@@ -177,6 +177,27 @@ def test_shipped_hybrid_system_matches_fmpy_in_jacobi_mode(tmp_path):
     assert "plant.vehicle_speed" in cols and "pms.throttle" in cols
     assert_same(ours, theirs, cols)
     assert ours["plant.vehicle_speed"].max() > 5.0, "the driver follows the cycle"
+    # fmpy's rows as a record (every 10th, as a 10 Hz log): compare names the clock offset
+    # from the driver's cycle speed, and --time-shift takes it out.
+    names = ["plant.vehicle_speed", "plant.engine_speed", "driver.cycle_speed"]
+    record = tmp_path / "fmpy_record.csv"
+    rows = [",".join(["time", *names])] + [",".join(str(float(r[n])) for n in ["time", *names])
+                                           for r in theirs[::10]]
+    record.write_text("\n".join(rows) + "\n")
+    args = ["compare", "--system", str(ssp), "--measurements", str(record), "--step", "0.01", "--jacobi",
+            "--quiet"]
+    as_labelled = subprocess.run([str(EXE), *args, "--out", str(tmp_path / "c1")], cwd=REPO,
+                                 capture_output=True, text=True, check=True)
+    assert "driver.cycle_speed depends on time alone, yet it leads the model" in as_labelled.stderr
+    assert "pass --time-shift 0.01 " in as_labelled.stderr
+    moved = subprocess.run([str(EXE), *args, "--time-shift", "0.01", "--out", str(tmp_path / "c2")],
+                           cwd=REPO, capture_output=True, text=True, check=True)
+    assert "depends on time alone" not in moved.stderr
+    import json
+    rmse = {d: {s["name"]: s["metrics"]["rmse"] for s in
+                json.loads((tmp_path / d / "compare.json").read_text())["signals"]} for d in ("c1", "c2")}
+    assert rmse["c2"]["driver.cycle_speed"] < 1e-9 < rmse["c1"]["driver.cycle_speed"]
+    assert rmse["c2"]["plant.engine_speed"] < 0.5 * rmse["c1"]["plant.engine_speed"], rmse
 
 
 def test_failure_half_way_keeps_results_and_names_fmu_time_and_status(tmp_path, gain_fmu):
