@@ -4673,18 +4673,7 @@ fn applied(
             });
         }
     }
-    let all: Vec<(String, String)> = o.sets.iter().chain(sets).cloned().collect();
-    let compare_command = format!(
-        "hevfmu compare {} --measurements {}{} --out DIR",
-        match &o.system {
-            Some(p) => format!("--system {}", p.display()),
-            None => format!("--fmu {}", o.fmu.display()),
-        },
-        o.measurements.display(),
-        all.iter()
-            .map(|(k, v)| format!(" --set {}", shell_word(&format!("{k}={v}"))))
-            .collect::<String>()
-    );
+    let compare_command = compare_command(o, sets);
     Applied {
         candidate: candidate.to_string(),
         sets: sets.to_vec(),
@@ -4704,6 +4693,39 @@ fn shell_word(w: &str) -> String {
     } else {
         format!("'{}'", w.replace('\'', "'\\''"))
     }
+}
+
+/// The `hevfmu compare` that reruns the model as `--apply` did: `o`'s sets and `sets`, and
+/// for a system the same step, master and clock.
+fn compare_command(o: &DiagnoseOptions, sets: &[(String, String)]) -> String {
+    let all: Vec<(String, String)> = o.sets.iter().chain(sets).cloned().collect();
+    // The run as the diagnosis made it: the same step, master and clock for a system.
+    let mut how = String::new();
+    if o.system.is_some() {
+        if let Some(h) = o.step {
+            how.push_str(&format!(" --step {h}"));
+        }
+        if o.jacobi {
+            how.push_str(" --jacobi");
+        }
+    }
+    if o.time_shift_s != 0.0 {
+        how.push_str(&format!(" --time-shift {}", o.time_shift_s));
+    }
+    if o.ignore_unit_slips {
+        how.push_str(" --ignore-unit-slips");
+    }
+    format!(
+        "hevfmu compare {} --measurements {}{}{how} --out DIR",
+        match &o.system {
+            Some(p) => format!("--system {}", shell_word(&p.display().to_string())),
+            None => format!("--fmu {}", shell_word(&o.fmu.display().to_string())),
+        },
+        shell_word(&o.measurements.display().to_string()),
+        all.iter()
+            .map(|(k, v)| format!(" --set {}", shell_word(&format!("{k}={v}"))))
+            .collect::<String>()
+    )
 }
 
 /// Write `DIR/diagnosis.json`, `DIR/diagnosis_details.json` and `DIR/report.html`.
@@ -4742,6 +4764,35 @@ pub fn write_outputs(out: &DiagnoseOutcome, dir: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rerun_command_runs_the_model_as_the_diagnosis_did() {
+        let o = DiagnoseOptions {
+            system: Some(PathBuf::from("sys/hev5 iw.ssp")),
+            measurements: PathBuf::from("m.csv"),
+            sets: vec![("plant.mass".into(), "1200".into())],
+            step: Some(0.01),
+            jacobi: true,
+            time_shift_s: 0.01,
+            ..Default::default()
+        };
+        let c = compare_command(&o, &[("plant.effect_engine_lag".into(), "true".into())]);
+        assert_eq!(
+            c,
+            "hevfmu compare --system 'sys/hev5 iw.ssp' --measurements m.csv --set plant.mass=1200 \
+             --set plant.effect_engine_lag=true --step 0.01 --jacobi --time-shift 0.01 --out DIR"
+        );
+        // A lone FMU has no step or master to repeat.
+        let o = DiagnoseOptions {
+            fmu: PathBuf::from("VehicleBody.fmu"),
+            measurements: PathBuf::from("m.csv"),
+            ..Default::default()
+        };
+        assert_eq!(
+            compare_command(&o, &[]),
+            "hevfmu compare --fmu VehicleBody.fmu --measurements m.csv --out DIR"
+        );
+    }
 
     #[test]
     fn the_error_through_the_fitted_lag_is_what_the_sensor_leaves() {
