@@ -424,3 +424,46 @@ fn a_column_in_another_unit_or_sign_is_named() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_time_shift_moves_the_record_and_is_said() {
+    let dir = tmp("shift");
+    let fmu = vehicle_body_fmu(&dir);
+    let nominal = dir.join("nominal.csv");
+    measurement_csv(&fmu, &[], &nominal);
+    let plain = compare(&options(&fmu, &nominal)).unwrap().report;
+    let moved = compare(&CompareOptions {
+        time_shift_s: 100.0,
+        ..options(&fmu, &nominal)
+    })
+    .unwrap()
+    .report;
+    assert_eq!(plain.start_s, 0.0);
+    assert_eq!(moved.start_s, 100.0);
+    assert!((moved.stop_s - plain.stop_s - 100.0).abs() < 1e-9);
+    assert!(
+        moved
+            .warnings
+            .iter()
+            .any(|w| w.contains("every time moved by +100 s (--time-shift)")),
+        "{:?}",
+        moved.warnings
+    );
+    // The model runs on the moved times with the same inputs: the same speed trace.
+    let rmse = |r: &hevfmu::analysis::compare::CompareReport| {
+        r.signals
+            .iter()
+            .find(|s| s.name == "speed")
+            .unwrap()
+            .metrics
+            .rmse
+    };
+    assert!((rmse(&moved) - rmse(&plain)).abs() < 1e-9);
+    let e = compare(&CompareOptions {
+        time_shift_s: f64::NAN,
+        ..options(&fmu, &nominal)
+    })
+    .err()
+    .unwrap();
+    assert!(e.contains("--time-shift NaN"), "{e}");
+}
