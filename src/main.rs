@@ -255,12 +255,14 @@ struct DiagnoseArgs {
     #[arg(long, requires = "system", conflicts_with = "replay")]
     jacobi: bool,
     /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
-    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start).
+    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start). The model
+    /// starts at the record's first time, moved, in its initial state, where fmpy's first row
+    /// holds the state after one step.
     #[arg(
         long,
         value_name = "SECONDS",
         default_value_t = 0.0,
-        allow_hyphen_values = true,
+        allow_negative_numbers = true,
         conflicts_with = "replay"
     )]
     time_shift: f64,
@@ -523,12 +525,14 @@ struct CompareArgs {
     #[arg(long, requires = "system", conflicts_with = "replay")]
     jacobi: bool,
     /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
-    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start).
+    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start). The model
+    /// starts at the record's first time, moved, in its initial state, where fmpy's first row
+    /// holds the state after one step.
     #[arg(
         long,
         value_name = "SECONDS",
         default_value_t = 0.0,
-        allow_hyphen_values = true,
+        allow_negative_numbers = true,
         conflicts_with = "replay"
     )]
     time_shift: f64,

@@ -681,26 +681,36 @@ pub fn read_record(
 /// records lead by one step (a record of `hev5_iw` made by fmpy.ssp at 10 ms: driver.cycle_speed
 /// at -0.0097 s; the engine speed 1.49 rad/s RMS off with `--jacobi`, 1.006 once moved, the
 /// noise 1). Nothing at a correlation below 0.99, where the lag is no clock's.
-pub fn clock_offset_warning(signal: &str, lag_s: f64, corr: f64, step_s: f64) -> Option<String> {
+/// `shifted_s`: the `--time-shift` already given, to which the one named adds.
+pub fn clock_offset_warning(
+    signal: &str,
+    lag_s: f64,
+    corr: f64,
+    step_s: f64,
+    shifted_s: f64,
+) -> Option<String> {
     if !(corr >= 0.99 && lag_s.abs() >= 0.25 * step_s) {
         return None;
     }
-    // A whole number of steps when the lag is close to one (fmpy's is one step).
+    // A whole number of steps when the lag is within a quarter step of one (fmpy's is one
+    // step): moved so, the record leaves less than the quarter step that called for it.
     let steps = (-lag_s / step_s).round();
-    let shift = if steps != 0.0 && (-lag_s - steps * step_s).abs() <= 0.3 * step_s {
+    let more = if steps != 0.0 && (-lag_s - steps * step_s).abs() < 0.25 * step_s {
         steps * step_s
     } else {
         -lag_s
     };
+    let shift = shifted_s + more;
     Some(format!(
         "{signal} depends on time alone, yet it {} the model by {} s: the record's clock is off, \
          not the model ({}); pass --time-shift {} to move the record's times",
         if lag_s < 0.0 { "leads" } else { "lags" },
         four_digits(lag_s.abs()),
         if lag_s < 0.0 {
-            "fmpy.ssp labels each row with the start of the step whose results it holds"
+            "time stamps early: fmpy.ssp, for one, labels each row with the start of the step \
+             whose results it holds"
         } else {
-            "a logger's time stamps taken late"
+            "time stamps taken late"
         },
         plain_seconds(shift)
     ))
@@ -1597,7 +1607,13 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
                 .iter()
                 .filter(|r| clock_signals.contains(&r.name))
                 .find_map(|r| {
-                    clock_offset_warning(&r.name, r.metrics.lag_s?, r.metrics.lag_correlation?, h)
+                    clock_offset_warning(
+                        &r.name,
+                        r.metrics.lag_s?,
+                        r.metrics.lag_correlation?,
+                        h,
+                        o.time_shift_s,
+                    )
                 }),
         );
     }
@@ -2013,27 +2029,30 @@ mod tests {
     #[test]
     fn a_clock_offset_is_named_with_the_shift_to_pass() {
         // fmpy.ssp's record of hev5_iw at 10 ms: the cycle speed leads by 0.0097 s.
-        let w = clock_offset_warning("driver.cycle_speed", -0.0097, 1.0, 0.01).unwrap();
+        let w = clock_offset_warning("driver.cycle_speed", -0.0097, 1.0, 0.01, 0.0).unwrap();
         assert!(
             w.contains("leads the model by 9.700e-3 s")
                 && w.ends_with("--time-shift 0.01 to move the record's times"),
             "{w}"
         );
         // Late time stamps, not a whole step: the lag itself.
-        let w = clock_offset_warning("driver.cycle_speed", 0.043, 0.999, 0.1).unwrap();
+        let w = clock_offset_warning("driver.cycle_speed", 0.043, 0.999, 0.1, 0.0).unwrap();
         assert!(
             w.contains("lags the model") && w.contains("--time-shift -0.043 "),
             "{w}"
         );
         // Within a quarter step, or poorly correlated: nothing to say.
         assert_eq!(
-            clock_offset_warning("d.cycle_speed", -0.002, 1.0, 0.01),
+            clock_offset_warning("d.cycle_speed", -0.002, 1.0, 0.01, 0.0),
             None
         );
         assert_eq!(
-            clock_offset_warning("d.cycle_speed", -0.05, 0.9, 0.01),
+            clock_offset_warning("d.cycle_speed", -0.05, 0.9, 0.01, 0.0),
             None
         );
+        // A shift already given: the one to pass is the sum.
+        let w = clock_offset_warning("d.cycle_speed", -0.0101, 1.0, 0.01, 0.01).unwrap();
+        assert!(w.contains("--time-shift 0.02 "), "{w}");
         assert_eq!(plain_seconds(0.09999999999998153), "0.1");
         assert_eq!(plain_seconds(-0.0000001), "0");
     }

@@ -3571,7 +3571,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     }
     if o.jacobi && o.system.is_none() {
         warnings.push(
-            "jacobi is ignored: a lone FMU has no master algorithm (it replays the record)"
+            "--jacobi is ignored: a lone FMU has no master algorithm (it replays the record)"
                 .to_string(),
         );
     }

@@ -51,20 +51,12 @@ pub(crate) fn connected_inputs(
 /// The components of the system whose every connected input is a column of the record at
 /// `path` (they could be replayed alone; `--replay COMPONENT`).
 pub fn replayable_components(decl: &crate::runner::ssd::SystemDecl, path: &Path) -> Vec<String> {
-    use std::io::BufRead;
-    let Ok(file) = std::fs::File::open(path) else {
-        return vec![];
-    };
-    let mut first = String::new();
-    if std::io::BufReader::new(file).read_line(&mut first).is_err() {
-        return vec![];
-    }
-    let header: Vec<&str> = first.trim_end().split(',').map(str::trim).collect();
+    let header = super::measurements::header_names(path);
     decl.components
         .iter()
         .filter(|c| {
             let inputs = connected_inputs(decl, &c.name);
-            !inputs.is_empty() && inputs.iter().all(|i| header.contains(&i.as_str()))
+            !inputs.is_empty() && inputs.iter().all(|i| header.contains(i))
         })
         .map(|c| c.name.clone())
         .collect()

@@ -132,6 +132,45 @@ fn unquote(s: &str) -> &str {
         .trim()
 }
 
+/// The separator of a header line and its cells, unquoted. fmpy writes commas; a spreadsheet
+/// set to a decimal comma exports semicolons, and some loggers write tabs: the first of them
+/// outside quotes (a quoted name may hold a comma) is the file's.
+fn header_cells(header: &str) -> (char, Vec<&str>) {
+    let mut quoted = false;
+    let sep = header
+        .chars()
+        .find(|&c| {
+            if c == '"' {
+                quoted = !quoted;
+            }
+            !quoted && matches!(c, ',' | ';' | '\t')
+        })
+        .unwrap_or(',');
+    (sep, header.split(sep).map(unquote).collect())
+}
+
+/// The column names of the record at `path` as [`parse`] reads them (after comment lines and
+/// a byte-order mark, separator detected, unquoted, a declared unit dropped); empty when the
+/// file cannot be read.
+pub fn header_names(path: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return vec![];
+    };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let Some(header) = text
+        .lines()
+        .map(|l| l.trim_end_matches('\r'))
+        .find(|l| !l.trim().is_empty() && !l.starts_with('#'))
+    else {
+        return vec![];
+    };
+    header_cells(header)
+        .1
+        .into_iter()
+        .map(|c| split_unit(c).0.to_string())
+        .collect()
+}
+
 /// Parse CSV `text` (from `file`, for messages).
 pub fn parse(
     text: &str,
@@ -149,16 +188,11 @@ pub fn parse(
         .by_ref()
         .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
         .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
-    // fmpy writes commas; a spreadsheet set to a decimal comma exports semicolons, and some
-    // loggers write tabs. The header says which: a separator it lacks is not the file's.
-    let sep = [',', ';', '\t']
-        .into_iter()
-        .find(|c| header.contains(*c))
-        .unwrap_or(',');
-    let mut cells: Vec<&str> = header.split(sep).map(unquote).collect();
-    // Some loggers end every line with the separator: an unnamed last column that every row
-    // leaves empty (checked row by row below).
-    let trailing_sep = cells.len() > 2 && cells.last() == Some(&"");
+    let (sep, mut cells) = header_cells(header);
+    // Some loggers end every line with the separator: an unnamed last column. A row that has
+    // a cell under it must leave it empty (checked row by row below); a row without one (its
+    // separator left off) reads as any other.
+    let trailing_sep = cells.len() >= 2 && cells.last() == Some(&"");
     if trailing_sep {
         cells.pop();
     }
@@ -311,13 +345,14 @@ pub fn parse(
             ));
         }
         for (c, cell) in cells.iter().enumerate() {
-            let s = unquote(cell);
+            let logged = unquote(cell);
+            // A decimal comma, and with it the points between the thousands: 1.234,5.
             let decimal_point;
-            let s = if sep == ';' && s.contains(',') {
-                decimal_point = s.replacen(',', ".", 1);
+            let s = if sep == ';' && logged.contains(',') {
+                decimal_point = logged.replace('.', "").replacen(',', ".", 1);
                 decimal_point.as_str()
             } else {
-                s
+                logged
             };
             let x = if s.is_empty() || s.eq_ignore_ascii_case("nan") {
                 f64::NAN
@@ -331,15 +366,15 @@ pub fn parse(
                     Ok(x) if x.is_finite() => x,
                     Ok(_) => {
                         return Err(format!(
-                            "{file}: line {line_no}, column {} ({}): '{s}' is not finite (beyond \
-                             the range of a double)",
+                            "{file}: line {line_no}, column {} ({}): '{logged}' is not finite \
+                             (beyond the range of a double)",
                             c + 1,
                             names[c]
                         ))
                     }
                     Err(_) => {
                         return Err(format!(
-                            "{file}: line {line_no}, column {} ({}): '{s}' is not a number",
+                            "{file}: line {line_no}, column {} ({}): '{logged}' is not a number",
                             c + 1,
                             names[c]
                         ))
@@ -629,9 +664,43 @@ mod tests {
             e.contains("line 3, column 2 (speed): 'x' is not a number"),
             "{e}"
         );
+        // Thousands points beside a decimal comma; an error quotes the cell as logged.
+        let m = p("time;speed\n0;1.234,5\n1;2\n").unwrap();
+        assert_eq!(m.column("speed").unwrap().values, vec![1234.5, 2.0]);
+        let e = p("time;speed\n0;1,2,3\n1;2\n").unwrap_err();
+        assert!(
+            e.contains("column 2 (speed): '1,2,3' is not a number"),
+            "{e}"
+        );
+        // A quoted name may hold a comma: the separator is the first outside quotes.
+        let m = p("time;\"speed, km\";distance\n0;1;2\n1;2;3\n").unwrap();
+        assert_eq!(m.column("distance").unwrap().values, vec![2.0, 3.0]);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.contains("'speed, km'") || w.contains("speed, km")),
+            "{:?}",
+            m.warnings
+        );
+        // A lone time column with a trailing separator.
+        let m = p("time,\n0,\n1,\n").unwrap();
+        assert_eq!(m.time, vec![0.0, 1.0]);
         // Without a trailing separator an empty name stays an error.
         let e = p("time,,speed\n0,1,1\n1,2,2\n").unwrap_err();
         assert!(e.contains("column 2: empty column name"), "{e}");
+    }
+
+    #[test]
+    fn header_names_are_read_as_the_parser_reads_them() {
+        let d = std::env::temp_dir().join(format!("hevfmu-header-{}", std::process::id()));
+        std::fs::write(
+            &d,
+            "\u{feff}# fmpy\n\"time\";\"plant.speed [km/h]\";\"pms.gear\"\n0;1;2\n",
+        )
+        .unwrap();
+        assert_eq!(header_names(&d), vec!["time", "plant.speed", "pms.gear"]);
+        let _ = std::fs::remove_file(&d);
+        assert!(header_names(&d).is_empty());
     }
 
     #[test]

@@ -27,8 +27,9 @@ def test_a_bound_below_n_leaves_exactly_alpha_in_the_tail():
     p = rb.lower_bound(13, 15)
     assert rb.tail(13, 15, p) == pytest.approx(0.05, abs=1e-9)
     assert 0.63 < p < 0.64
-    # More sets at the same rate bound it higher.
+    # More sets at the same rate bound it higher, and thousands of sets do not overflow.
     assert rb.lower_bound(26, 30) > p
+    assert 0.89 < rb.lower_bound(1820, 2000) < 0.91
 
 
 def test_command_line_prints_rates_and_refuses_bad_counts():

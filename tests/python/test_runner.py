@@ -198,6 +198,7 @@ def test_shipped_hybrid_system_matches_fmpy_in_jacobi_mode(tmp_path):
                 json.loads((tmp_path / d / "compare.json").read_text())["signals"]} for d in ("c1", "c2")}
     assert rmse["c2"]["driver.cycle_speed"] < 1e-9 < rmse["c1"]["driver.cycle_speed"]
     assert rmse["c2"]["plant.engine_speed"] < 0.5 * rmse["c1"]["plant.engine_speed"], rmse
+    assert rmse["c2"]["plant.vehicle_speed"] < 0.01 * rmse["c1"]["plant.vehicle_speed"], rmse
 
 
 def test_failure_half_way_keeps_results_and_names_fmu_time_and_status(tmp_path, gain_fmu):
