@@ -1703,8 +1703,10 @@ pub fn closed_loop_interval_warning(candidate: &str) -> String {
         "{candidate} was fitted in a closed loop: the controllers' gear shifts and engine \
          starts move with every parameter, so the loss is faceted and the search can stop \
          short of its optimum by more than the intervals, which measure the noise, allow (in \
-         this project's checks, eight closed-loop engine-lag sets, the interval missed the truth \
-         by 1-3 % in five). The ranking and the verdict stand; where the values matter, log the \
+         this project's checks the interval missed the truth by 1-3 % in five of eight \
+         closed-loop engine-lag sets, and by 1.1 % (a mass) and 4.6 % (an engine lag) in two \
+         records that fmpy.ssp made). The ranking and the verdict stand; where the values \
+         matter, log the \
          plant's commands and diagnose the plant alone (--replay), whose loss is smooth"
     )
 }
