@@ -1305,6 +1305,15 @@ pub fn is_total(name: &str) -> bool {
 
 /// A system's declaration and its components' model descriptions, read without instantiating
 /// anything (to classify measurement columns before the run).
+/// The outputs of a system that depend on time alone, `component.variable`: the driver's
+/// cycle speed. No model parameter moves them, and their lag is the record's clock.
+pub fn time_only_signals(mds: &[(String, ModelDescription)]) -> Vec<String> {
+    mds.iter()
+        .filter(|(_, md)| md.model_name == "Driver" && md.var("cycle_speed").is_some())
+        .map(|(c, _)| format!("{c}.cycle_speed"))
+        .collect()
+}
+
 pub fn system_descriptions(
     path: &Path,
 ) -> Result<
@@ -1400,12 +1409,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             let (decl, mds) = system_descriptions(path)?;
             let classify = system_classifier(&decl, &mds);
             let m = read_record(&o.measurements, &classify, o.time_shift_s)?;
-            // The driver's cycle speed depends on time alone: its lag is the record's clock.
-            clock_signals = mds
-                .iter()
-                .filter(|(_, md)| md.model_name == "Driver" && md.var("cycle_speed").is_some())
-                .map(|(c, _)| format!("{c}.cycle_speed"))
-                .collect();
+            clock_signals = time_only_signals(&mds);
             warnings.extend(m.warnings.iter().cloned());
             let skipped: Vec<&str> = m.inputs().map(|c| c.name.as_str()).collect();
             if !skipped.is_empty() {

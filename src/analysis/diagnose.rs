@@ -3632,6 +3632,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
     };
     // Those that move in whole steps (an Integer gear, a Boolean flag).
     let whole_steps = |v: &crate::runner::fmu::VarDesc| v.ty != VarType::Real;
+    let mut time_only: Vec<String> = Vec::new();
     let (m, mut cands, nuisance, record, discrete, stepped) = match &o.system {
         None => {
             let fmu = Fmu::load(&dir, "diagnose", false)?;
@@ -3659,6 +3660,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
                 o.time_shift_s,
             )?;
             let (c, n) = system_candidates(&decl, &mds, &o.sets);
+            time_only = super::compare::time_only_signals(&mds);
             let record: Vec<String> = m.compared().map(|c| c.name.clone()).collect();
             let var = |n: &str| {
                 let (comp, v) = n.split_once('.')?;
@@ -3688,11 +3690,41 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         ));
     }
     let all_acc = compared.iter().all(|c| is_acc(&c.name));
+    // A signal of time alone (the driver's cycle speed) moves with no candidate; fitted, an
+    // exact one is weighed by the floor, and a clock a step off would put its residual,
+    // the same for every candidate, into every test's noise.
+    let clocked: Vec<&str> = compared
+        .iter()
+        .filter(|c| time_only.contains(&c.name))
+        .map(|c| c.name.as_str())
+        .collect();
+    let all_clock = clocked.len() == compared.len();
+    if !clocked.is_empty() && !all_clock {
+        warnings.push(format!(
+            "{} depend{} on time alone, which no candidate changes: compared (the lag checks the \
+             record's clock), not fitted",
+            clocked.join(", "),
+            if clocked.len() == 1 { "s" } else { "" }
+        ));
+    }
     let chosen: Vec<&measurements::Column> = compared
         .iter()
         .copied()
         .filter(|c| all_acc || !is_acc(&c.name))
+        .filter(|c| all_clock || !time_only.contains(&c.name))
         .collect();
+    if chosen.is_empty() {
+        return Err(format!(
+            "{}: every compared column is accumulated or depends on time alone ({}); nothing a \
+             candidate could be fitted to: log a speed, an acceleration or an engine speed",
+            m.file,
+            compared
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     let skipped: Vec<&str> = compared
         .iter()
         .filter(|c| !all_acc && is_acc(&c.name))

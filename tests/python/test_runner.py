@@ -201,6 +201,45 @@ def test_shipped_hybrid_system_matches_fmpy_in_jacobi_mode(tmp_path):
     assert rmse["c2"]["plant.vehicle_speed"] < 0.01 * rmse["c1"]["plant.vehicle_speed"], rmse
 
 
+def test_a_clock_signal_is_compared_not_fitted(tmp_path):
+    # fmpy.ssp runs hev12_iw with the engine lag switched on through its parameter set; the
+    # record keeps fmpy's labels (a step early) and the driver's exact cycle speed. Fitted,
+    # that column's residual (the clock's, the same for every candidate) drowned the lag: the
+    # verdict was "none". It is compared, not fitted, and the lag is found.
+    import copy
+    import json
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssv
+    ssp = DIST / "systems" / "hev12_iw.ssp"
+    ps = read_ssv(str(ssp), resource="resources/parameters.ssv")
+    real = next(p for p in ps.parameters if p.type == "Real")
+    lag, flag = copy.copy(real), copy.copy(real)
+    lag.name, lag.value = "plant.engine_lag_time_constant", 0.25
+    flag.name, flag.type, flag.value = "plant.effect_engine_lag", "Boolean", True
+    ps.parameters += [lag, flag]
+    r = simulate_ssp(str(ssp), stop_time=60.0, step_size=0.01, parameter_set=ps)[::10]
+    rng = np.random.default_rng(11)
+    noisy = {"plant.vehicle_speed": 0.05, "plant.engine_speed": 1.0}
+    names = [*noisy, "driver.cycle_speed"]
+    rows = ["time," + ",".join(names)]
+    for row in r:
+        cells = [float(row[n]) + (rng.normal(0.0, noisy[n]) if n in noisy else 0.0) for n in names]
+        rows.append(",".join(str(x) for x in [float(row["time"]), *cells]))
+    record = tmp_path / "record.csv"
+    record.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "d"
+    done = subprocess.run([str(EXE), "diagnose", "--system", str(ssp), "--measurements", str(record), "--out",
+                           str(out), "--step", "0.01", "--jacobi", "--candidates", "plant.engine_lag",
+                           "--no-mismatches", "--no-sensor-candidates", "--quiet"], cwd=REPO,
+                          capture_output=True, text=True, check=True)
+    assert "driver.cycle_speed depends on time alone, which no candidate changes" in done.stderr
+    d = json.loads((out / "diagnosis.json").read_text())
+    assert d["verdict"] == "effect", d["ranking"][:1]
+    assert d["ranking"][0]["candidate"] == "plant.engine_lag"
+    tau = d["ranking"][0]["parameters"]["plant.engine_lag_time_constant"]
+    assert 0.15 < tau["value"] < 0.35, tau
+
+
 def test_failure_half_way_keeps_results_and_names_fmu_time_and_status(tmp_path, gain_fmu):
     # y = k v fed to the drive torque with an absurd gain overflows to inf: the body refuses it.
     ssp = make_ssp(tmp_path / "bad.ssp", gain_fmu, target="drive_torque", k=1e308)
