@@ -249,23 +249,8 @@ struct DiagnoseArgs {
     /// uneven (a logger's jitter) or slower than the vehicle's controllers needs it.
     #[arg(long, requires = "system", conflicts_with = "replay")]
     step: Option<f64>,
-    /// Step the system with the Jacobi master (every FMU on the previous exchange's values),
-    /// as fmpy.ssp.simulate_ssp and `hevfmu simulate --jacobi` run it: for a record that such a
-    /// master made. Default: Gauss-Seidel in connection order.
-    #[arg(long, requires = "system", conflicts_with = "replay")]
-    jacobi: bool,
-    /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
-    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start). The model
-    /// starts at the record's first time, moved, in its initial state, where fmpy's first row
-    /// holds the state after one step.
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        conflicts_with = "replay"
-    )]
-    time_shift: f64,
+    #[command(flatten)]
+    timing: RecordTiming,
     /// No progress on stderr (by default a bar per stage on a terminal, a line per stage in a
     /// log: a diagnosis runs for minutes to an hour).
     #[arg(long)]
@@ -418,8 +403,8 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
         loss: a.loss,
         exclude_stops: a.exclude_stops,
         step: a.step,
-        jacobi: a.jacobi,
-        time_shift_s: a.time_shift,
+        jacobi: a.timing.jacobi,
+        time_shift_s: a.timing.time_shift,
         progress: !a.quiet,
         ..Default::default()
     };
@@ -501,6 +486,28 @@ fn diagnose(a: DiagnoseArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// How a record's run is timed, shared by `compare` and `diagnose`.
+#[derive(clap::Args)]
+struct RecordTiming {
+    /// Step the system with the Jacobi master (every FMU on the previous exchange's values),
+    /// as fmpy.ssp.simulate_ssp and `hevfmu simulate --jacobi` run it: for a record that such a
+    /// master made. Default: Gauss-Seidel in connection order.
+    #[arg(long, requires = "system", conflicts_with = "replay")]
+    jacobi: bool,
+    /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
+    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start). The model
+    /// starts at the record's first time, moved, in its initial state, where fmpy's first row
+    /// holds the state after one step.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        conflicts_with = "replay"
+    )]
+    time_shift: f64,
+}
+
 /// Arguments of `hevfmu compare`.
 #[derive(clap::Args)]
 struct CompareArgs {
@@ -519,23 +526,8 @@ struct CompareArgs {
     /// Communication step [s] (default: the measurement's time base).
     #[arg(long)]
     step: Option<f64>,
-    /// Step the system with the Jacobi master (every FMU on the previous exchange's values),
-    /// as fmpy.ssp.simulate_ssp and `hevfmu simulate --jacobi` run it: for a record that such a
-    /// master made. Default: Gauss-Seidel in connection order.
-    #[arg(long, requires = "system", conflicts_with = "replay")]
-    jacobi: bool,
-    /// Seconds added to every time of the record (a logger's clock offset; 0.01 for a record
-    /// that fmpy.ssp made at 10 ms, whose rows it labels with their step's start). The model
-    /// starts at the record's first time, moved, in its initial state, where fmpy's first row
-    /// holds the state after one step.
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        conflicts_with = "replay"
-    )]
-    time_shift: f64,
+    #[command(flatten)]
+    timing: RecordTiming,
     /// Output folder for compare.json, report.html and simulated.csv.
     #[arg(long)]
     out: PathBuf,
@@ -616,8 +608,8 @@ fn compare(a: CompareArgs) -> Result<(), String> {
         measurements,
         sets,
         step: a.step,
-        jacobi: a.jacobi,
-        time_shift_s: a.time_shift,
+        jacobi: a.timing.jacobi,
+        time_shift_s: a.timing.time_shift,
         progress: !a.quiet,
         windows: hevfmu::analysis::windows::WindowOptions {
             k: a.k,

@@ -446,7 +446,7 @@ pub struct TotalError {
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Master {
     /// `gauss-seidel` (connection order) or `jacobi`.
-    pub algorithm: &'static str,
+    pub algorithm: Algorithm,
     pub step_s: f64,
 }
 
@@ -1483,10 +1483,7 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
             let mut run_opts = system_options(&m, &model_sets, record, o.step, o.jacobi);
             run_opts.progress = o.progress;
             master = Some(Master {
-                algorithm: match run_opts.algorithm {
-                    Algorithm::GaussSeidel => "gauss-seidel",
-                    Algorithm::Jacobi => "jacobi",
-                },
+                algorithm: run_opts.algorithm,
                 step_s: run_opts.step_size,
             });
             let mut sys = System::load(path, &run_opts)?;

@@ -132,6 +132,20 @@ fn unquote(s: &str) -> &str {
         .trim()
 }
 
+/// The lines of `text`, numbered from 1, without their line ends. A spreadsheet's "CSV
+/// UTF-8" export starts with a byte-order mark; it is no part of the first column's name.
+fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+}
+
+/// Neither blank nor a `#` comment.
+fn is_header_or_row(line: &str) -> bool {
+    !line.trim().is_empty() && !line.starts_with('#')
+}
+
 /// The separator of a header line and its cells, unquoted. fmpy writes commas; a spreadsheet
 /// set to a decimal comma exports semicolons, and some loggers write tabs: the first of them
 /// outside quotes (a quoted name may hold a comma) is the file's.
@@ -156,12 +170,7 @@ pub fn header_names(path: &Path) -> Vec<String> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return vec![];
     };
-    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let Some(header) = text
-        .lines()
-        .map(|l| l.trim_end_matches('\r'))
-        .find(|l| !l.trim().is_empty() && !l.starts_with('#'))
-    else {
+    let Some((_, header)) = numbered_lines(&text).find(|(_, l)| is_header_or_row(l)) else {
         return vec![];
     };
     header_cells(header)
@@ -177,16 +186,10 @@ pub fn parse(
     file: &str,
     classify: &dyn Fn(&str) -> VarClass,
 ) -> Result<Measurements, String> {
-    // A spreadsheet's "CSV UTF-8" export starts with a byte-order mark; it is no part of the
-    // first column's name.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
+    let mut lines = numbered_lines(text);
     let (header_line, header) = lines
         .by_ref()
-        .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
+        .find(|(_, l)| is_header_or_row(l))
         .ok_or_else(|| format!("{file}: empty file (expected a header starting with 'time')"))?;
     let (sep, mut cells) = header_cells(header);
     // Some loggers end every line with the separator: an unnamed last column. A row that has
@@ -313,7 +316,7 @@ pub fn parse(
     let mut time = Vec::new();
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for (line_no, line) in lines {
-        if line.trim().is_empty() || line.starts_with('#') {
+        if !is_header_or_row(line) {
             continue;
         }
         let mut cells: Vec<&str> = line.split(sep).collect();

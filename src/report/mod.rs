@@ -61,11 +61,7 @@ pub fn compare_html(o: &Outcome) -> String {
         match &r.master {
             Some(m) => format!(
                 " ({} master, communication step {} s)",
-                if m.algorithm == "jacobi" {
-                    "Jacobi"
-                } else {
-                    "Gauss-Seidel"
-                },
+                m.algorithm.label(),
                 num(m.step_s)
             ),
             None => String::new(),

@@ -8,10 +8,21 @@ use super::ssd::{parse_ssd, reader_for_dir, SystemDecl, Value};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Algorithm {
     GaussSeidel,
     Jacobi,
+}
+
+impl Algorithm {
+    /// The name for people (reports); JSON has `gauss-seidel` / `jacobi`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Algorithm::GaussSeidel => "Gauss-Seidel",
+            Algorithm::Jacobi => "Jacobi",
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
