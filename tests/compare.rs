@@ -467,3 +467,26 @@ fn a_time_shift_moves_the_record_and_is_said() {
     .unwrap();
     assert!(e.contains("--time-shift NaN"), "{e}");
 }
+
+#[test]
+fn jacobi_on_a_lone_fmu_is_said_to_be_ignored() {
+    let dir = tmp("jacobi");
+    let fmu = vehicle_body_fmu(&dir);
+    let nominal = dir.join("nominal.csv");
+    measurement_csv(&fmu, &[], &nominal);
+    let r = compare(&CompareOptions {
+        jacobi: true,
+        ..options(&fmu, &nominal)
+    })
+    .unwrap()
+    .report;
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.starts_with("--jacobi is ignored")),
+        "{:?}",
+        r.warnings
+    );
+    assert!(r.master.is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1378,6 +1378,13 @@ pub fn compare(o: &CompareOptions) -> Result<Outcome, String> {
     let (m, mut sim, units, road_load, model_name, kind) = match &o.model {
         ModelSource::Fmu(path) => {
             let mut lf = load_fmu(path)?;
+            if o.jacobi {
+                warnings.push(
+                    "--jacobi is ignored: a lone FMU has no master algorithm (it replays the \
+                     record)"
+                        .to_string(),
+                );
+            }
             let m = read_record(&o.measurements, &fmu_classifier(&lf.fmu), o.time_shift_s)?;
             warnings.extend(m.warnings.iter().cloned());
             warnings.extend(input_gap_warnings(&m));

@@ -3571,12 +3571,6 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
             ));
         }
     }
-    if o.jacobi && o.system.is_none() {
-        warnings.push(
-            "--jacobi is ignored: a lone FMU has no master algorithm (it replays the record)"
-                .to_string(),
-        );
-    }
     // Unpack once; every worker instantiates from the folder.
     let _tmp;
     let dir: PathBuf = if o.system.is_some() {
@@ -3602,7 +3596,7 @@ pub fn diagnose(o: &DiagnoseOptions) -> Result<DiagnoseOutcome, String> {
         measurements: o.measurements.clone(),
         sets: o.sets.clone(),
         step: o.step.filter(|_| o.system.is_some()),
-        jacobi: o.jacobi && o.system.is_some(),
+        jacobi: o.jacobi,
         time_shift_s: o.time_shift_s,
         progress: false,
         windows: WindowOptions::default(),
